@@ -1,0 +1,187 @@
+"""Command-filtered adaptive backstepping for strict-feedback systems of any order.
+
+The system (n >= 2, x_{n+1} = u)::
+
+    ẋ_i = f_i(x_1..x_i) + g_i x_{i+1} + Δ_i,   |Δ_i| <= D_m (unknown constant)
+
+where Δ_i is present only on the ``disturbed`` steps (m numbers them 1, 2, ...).
+Step i of the design builds, with the paper's equation numbers for the
+gear-train instance (n = 4, disturbed steps 2 and 4):
+
+* error ``z_i = x_i − ᾱ_i`` with ``ᾱ_1 = y_r``                     (9), (11)
+* command filter ``ε_i dᾱ_i/dt + ᾱ_i = α_i``                          (10)
+* compensation ``ξ̇_i = −k_i ξ_i + g_i(ᾱ_{i+1} − α_{i+1} + ξ_{i+1})
+  − g_{i−1} ξ_{i−1} − l_i sign(ξ_i)``                     (13), (23), (34), (44)
+* compensated error ``χ_i = z_i − ξ_i``                  (14), (24), (35), (45)
+* virtual control ``α_{i+1} = [−f_i − tanh(χ_i/c_i) D̂_m + dᾱ_i/dt − k_i z_i
+  − g_{i−1} z_{i−1} − s_i sig^r(χ_i)] / g_i``, α_{n+1} = u (19), (29), (40), (49)
+* adaptive law ``dD̂_m/dt = γ χ_i tanh(χ_i/c_i) − λ_m D̂_m``            (50), (51)
+* Lyapunov function ``V_i = V_{i−1} + χ_i²/2 [+ (D_m − D̂_m)²/(2γ)]``
+                                                            (17), (27), (38), (47)
+
+``sig^r(χ) = |χ|^r sign(χ)`` is the reading of the paper's "χ^r" under which
+χ·sig^r(χ) = |χ|^(r+1), as eq. (20) uses.  The "*" design of Remark 4 is the
+same construction without the power terms (``finite_time=False``).
+
+dᾱ_i/dt in α_{i+1} is the filter's own derivative (α_i − ᾱ_i)/ε_i, so no
+virtual control is ever differentiated: each α_{i+1} holds α_i once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+
+def sig(x: sp.Expr, r: sp.Expr) -> sp.Expr:
+    """sig^r(x) = |x|^r sign(x)."""
+    return sp.Abs(x) ** r * sp.sign(x)
+
+
+@dataclass(frozen=True)
+class StrictFeedback:
+    """ẋ_i = f_i(x_1..x_i) + g_i x_{i+1} + Δ_i, with x_{n+1} = u."""
+
+    x: tuple[sp.Symbol, ...]
+    u: sp.Symbol
+    f: tuple[sp.Expr, ...]
+    g: tuple[sp.Expr, ...]
+    disturbed: tuple[int, ...]  # 1-based steps that carry a bounded Δ_i
+
+    def __post_init__(self) -> None:
+        n = len(self.x)
+        if n < 2 or len(self.f) != n or len(self.g) != n:
+            raise ValueError("need n >= 2 states and one f_i, g_i per state")
+        for i, (f, g) in enumerate(zip(self.f, self.g, strict=True), start=1):
+            if not f.free_symbols & set(self.x) <= set(self.x[:i]):
+                raise ValueError(f"f_{i} depends on states beyond x_{i}: not strict-feedback")
+            if g.free_symbols & {*self.x, self.u} or g == 0:
+                raise ValueError(f"g_{i} must be a nonzero constant")
+        if not set(self.disturbed) <= set(range(1, n + 1)):
+            raise ValueError("disturbed steps must lie in 1..n")
+
+    @property
+    def n(self) -> int:
+        return len(self.x)
+
+
+def _symbols(prefix: str, indices: range | tuple, **assumptions) -> dict[int, sp.Symbol]:
+    return {i: sp.Symbol(f"{prefix}{i}", **assumptions) for i in indices}
+
+
+@dataclass(frozen=True)
+class Controller:
+    """The designed controller and its Lyapunov functions (see module docstring).
+
+    ``laws[i]`` (i = 2..n) is α_i and ``laws[n+1]`` is u, each written with the
+    previous virtual control as the symbol ``virtual[i-1]``: the step-by-step
+    form the command filters make possible.  :meth:`expand` substitutes them.
+    """
+
+    system: StrictFeedback
+    finite_time: bool
+    y_r: sp.Symbol
+    yd_r: sp.Symbol
+    abar: dict[int, sp.Symbol]  # filter outputs ᾱ_2..ᾱ_n
+    xi: dict[int, sp.Symbol]  # compensation signals ξ_1..ξ_n
+    Dhat: dict[int, sp.Symbol]  # estimates D̂_m, keyed by step
+    D: dict[int, sp.Symbol]  # unknown bounds D_m, keyed by step
+    Delta: dict[int, sp.Symbol]  # disturbance signals Δ_i, keyed by step
+    gains: dict[str, sp.Symbol]
+    virtual: dict[int, sp.Symbol]  # α_2..α_n as symbols; virtual[n+1] is u
+    laws: dict[int, sp.Expr]
+    z: dict[int, sp.Expr]
+    chi: dict[int, sp.Expr]
+    rates: dict[sp.Symbol, sp.Expr]  # controller state -> its derivative
+    V: dict[int, sp.Expr]
+    chi_symbols: dict[int, sp.Symbol]  # coordinates χ_i for the Lyapunov analysis
+
+    @property
+    def n(self) -> int:
+        return self.system.n
+
+    @property
+    def states(self) -> tuple[sp.Symbol, ...]:
+        """Controller state order: ᾱ_2..ᾱ_n, ξ_1..ξ_n, D̂ by step."""
+        return (*self.abar.values(), *self.xi.values(), *self.Dhat.values())
+
+    def expand(self, expr: sp.Expr) -> sp.Expr:
+        """Substitute the control laws top-down until no virtual-control symbol is left."""
+        for i in range(self.n + 1, 1, -1):
+            expr = expr.xreplace({self.virtual[i]: self.laws[i]})
+        return expr
+
+    def closed_loop(self, disturbance: bool = True) -> dict[sp.Symbol, sp.Expr]:
+        """State -> derivative of plant and controller, laws expanded (Δ_i as symbols)."""
+        sys = self.system
+        nxt = (*sys.x[1:], self.virtual[self.n + 1])
+        field_ = {
+            x: f + g * x_next + (self.Delta.get(i, 0) if disturbance else 0)
+            for i, (x, f, g, x_next) in enumerate(zip(sys.x, sys.f, sys.g, nxt, strict=True),
+                                                  start=1)
+        }
+        field_ |= self.rates
+        return {q: self.expand(rate) for q, rate in field_.items()}
+
+    def to_chi(self, expr: sp.Expr) -> sp.Expr:
+        """Rewrite in the coordinates χ_i (x_i = χ_i + ξ_i + ᾱ_i, ᾱ_1 = y_r)."""
+        abar = {1: self.y_r, **self.abar}
+        return expr.xreplace({
+            x: self.chi_symbols[i] + self.xi[i] + abar[i]
+            for i, x in enumerate(self.system.x, start=1)
+        })
+
+
+def design(system: StrictFeedback, finite_time: bool = True) -> Controller:
+    """Build the command-filtered adaptive backstepping controller step by step."""
+    n = system.n
+    steps = range(1, n + 1)
+    pos = {"positive": True}
+    y_r, yd_r = sp.symbols("y_r yd_r", real=True)
+    m_of = {step: m for m, step in enumerate(system.disturbed, start=1)}
+    gains = {f"{name}{i}": sp.Symbol(f"{name}{i}", **pos) for name in "kls" for i in steps}
+    gains |= {f"c{i}": sp.Symbol(f"c{i}", **pos) for i in system.disturbed}
+    gains |= {f"lambda{m}": sp.Symbol(f"lambda{m}", **pos) for m in m_of.values()}
+    gains |= {f"eps{i}": sp.Symbol(f"eps{i}", **pos) for i in range(2, n + 1)}
+    gains |= {"r": sp.Symbol("r", **pos), "gamma": sp.Symbol("gamma", **pos)}
+    if not finite_time:
+        gains = {k: v for k, v in gains.items() if not (k[0] == "s" or k == "r")}
+    abar = _symbols("abar", range(2, n + 1), real=True)
+    xi = _symbols("xi", steps, real=True)
+    Dhat = {i: sp.Symbol(f"Dhat{m}", real=True) for i, m in m_of.items()}
+    D = {i: sp.Symbol(f"D{m}", **pos) for i, m in m_of.items()}
+    Delta = {i: sp.Symbol(f"Delta{m}", real=True) for i, m in m_of.items()}
+    virtual = _symbols("alpha", range(2, n + 1), real=True) | {n + 1: system.u}
+
+    G = gains
+    abar_all = {1: y_r, **abar}
+    abar_rate = {1: yd_r} | {i: (virtual[i] - abar[i]) / G[f"eps{i}"] for i in abar}
+    z = {i: system.x[i - 1] - abar_all[i] for i in steps}
+    chi = {i: z[i] - xi[i] for i in steps}
+    laws, rates, V = {}, {}, {}
+    V_prev = sp.S.Zero
+    for i in steps:
+        f, g = system.f[i - 1], system.g[i - 1]
+        g_prev = system.g[i - 2] if i > 1 else 0
+        k, l = G[f"k{i}"], G[f"l{i}"]
+        adapt = sp.tanh(chi[i] / G[f"c{i}"]) * Dhat[i] if i in Dhat else 0
+        power = G[f"s{i}"] * sig(chi[i], G["r"]) if finite_time else 0
+        laws[i + 1] = (-f - adapt + abar_rate[i] - k * z[i] - g_prev * z.get(i - 1, 0)
+                       - power) / g
+        coupling = g * (abar[i + 1] - virtual[i + 1] + xi[i + 1]) if i < n else 0
+        rates[xi[i]] = -k * xi[i] + coupling - g_prev * xi.get(i - 1, 0) - l * sp.sign(xi[i])
+        V[i] = V_prev + chi[i] ** 2 / 2
+        if i in Dhat:
+            m = m_of[i]
+            rates[Dhat[i]] = (G["gamma"] * chi[i] * sp.tanh(chi[i] / G[f"c{i}"])
+                              - G[f"lambda{m}"] * Dhat[i])
+            V[i] += (D[i] - Dhat[i]) ** 2 / (2 * G["gamma"])
+        V_prev = V[i]
+    rates = {a: abar_rate[i] for i, a in abar.items()} | rates
+    return Controller(
+        system=system, finite_time=finite_time, y_r=y_r, yd_r=yd_r, abar=abar, xi=xi,
+        Dhat=Dhat, D=D, Delta=Delta, gains=gains, virtual=virtual, laws=laws, z=z, chi=chi,
+        rates={q: rates[q] for q in (*abar.values(), *xi.values(), *Dhat.values())}, V=V,
+        chi_symbols=_symbols("chi", steps, real=True),
+    )

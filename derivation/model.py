@@ -1,0 +1,250 @@
+"""The model file: plant (Table 1), dead zone, controller constants and step.
+
+Every command reads one TOML file with this layout (see ``presets/paper.toml``)::
+
+    [plant]      J_l J_m C_l C_m N0 h                      (all > 0)
+    [dead_zone]  model = "unilateral", alpha               (alpha > 0)
+                 model = "asymmetric", alpha_l, alpha_r    (both > 0)
+    [controller] k l s (4 values each), r, c2, c4, gamma,
+                 lambda1, lambda2, eps (3 values: eps2..eps4)
+    [simulation] dt
+
+Loading checks types, ranges and the sufficient conditions the paper's proof
+states, and raises :class:`ModelError` with one line naming the field and the
+allowed range.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from .errors import UserError
+
+ORDER = 4
+"""Order of the gear-train model (states x1..x4, eq. 6)."""
+
+
+class ModelError(UserError):
+    """A model file that cannot be used; the message is one line for the user."""
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Physical parameters of eq. (1), Table 1."""
+
+    J_l: float
+    J_m: float
+    C_l: float
+    C_m: float
+    N0: float
+    h: float
+
+
+@dataclass(frozen=True)
+class DeadZone:
+    """Backlash gap: D[θ] = 0 for −alpha_l < θ < alpha_r (eq. 2 has alpha_l = 0).
+
+    ``unilateral`` is the paper's eq. (2) closed by contact at the starting
+    flank, D = hθ for θ ≤ 0 (the paper leaves θ ≤ 0 undefined, Remark 1).
+    """
+
+    model: str
+    alpha_l: float
+    alpha_r: float
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Design constants of eqs. (13)-(51); index i of k, l, s is step i = 1..4."""
+
+    k: tuple[float, ...]
+    l: tuple[float, ...]
+    s: tuple[float, ...]
+    r: float
+    c2: float
+    c4: float
+    gamma: float
+    lambda1: float
+    lambda2: float
+    eps: tuple[float, ...]  # ε2, ε3, ε4 of the command filters (10)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A validated model file."""
+
+    plant: Plant
+    dead_zone: DeadZone
+    gains: Gains
+    dt: float
+    source: str
+
+    def canonical(self) -> dict:
+        """The values as plain data, independent of comments and formatting."""
+        dz = {"model": self.dead_zone.model}
+        if self.dead_zone.model == "unilateral":
+            dz["alpha"] = self.dead_zone.alpha_r
+        else:
+            dz |= {"alpha_l": self.dead_zone.alpha_l, "alpha_r": self.dead_zone.alpha_r}
+        g = self.gains
+        return {
+            "plant": vars(self.plant).copy(),
+            "dead_zone": dz,
+            "controller": {
+                "k": list(g.k), "l": list(g.l), "s": list(g.s), "r": g.r,
+                "c2": g.c2, "c4": g.c4, "gamma": g.gamma,
+                "lambda1": g.lambda1, "lambda2": g.lambda2, "eps": list(g.eps),
+            },
+            "simulation": {"dt": self.dt},
+        }
+
+    def digest(self) -> str:
+        """SHA-256 of the canonical values (what generated headers cite)."""
+        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def plant_values(self) -> dict[str, float]:
+        """Plant parameter values by symbol name, including the gap."""
+        values = vars(self.plant).copy()
+        if self.dead_zone.model == "unilateral":
+            values["alpha"] = self.dead_zone.alpha_r
+        else:
+            values |= {"alpha_l": self.dead_zone.alpha_l, "alpha_r": self.dead_zone.alpha_r}
+        return values
+
+    def gain_values(self) -> dict[str, float]:
+        """Controller constants by symbol name (k1..k4, ..., eps2..eps4)."""
+        g = self.gains
+        values: dict[str, float] = {}
+        for name in ("k", "l", "s"):
+            values |= {f"{name}{i + 1}": v for i, v in enumerate(getattr(g, name))}
+        values |= {"r": g.r, "c2": g.c2, "c4": g.c4, "gamma": g.gamma,
+                   "lambda1": g.lambda1, "lambda2": g.lambda2}
+        values |= {f"eps{i + 2}": v for i, v in enumerate(g.eps)}
+        return values
+
+
+PLANT_FIELDS = {
+    "J_l": "moment of inertia of the load end, kg m^2",
+    "J_m": "moment of inertia of the driving end, kg m^2",
+    "C_l": "viscous friction of the load end, N m s/rad",
+    "C_m": "viscous friction of the driving end, N m s/rad",
+    "N0": "transmission ratio",
+    "h": "mesh stiffness (rigidity coefficient), N m/rad",
+}
+DEAD_ZONE_FIELDS = {
+    "unilateral": {"alpha": "backlash width, rad"},
+    "asymmetric": {"alpha_l": "gap below zero, rad", "alpha_r": "gap above zero, rad"},
+}
+CONTROLLER_VECTORS = {"k": ORDER, "l": ORDER, "s": ORDER, "eps": ORDER - 1}
+CONTROLLER_SCALARS = ("r", "c2", "c4", "gamma", "lambda1", "lambda2")
+
+
+def preset_path(name: str = "paper") -> Path:
+    """Path of a model preset shipped with the package."""
+    return Path(str(resources.files("derivation.presets").joinpath(f"{name}.toml")))
+
+
+def load_model(path: str | Path | None = None) -> Model:
+    """Read and validate a model file (default: the paper preset)."""
+    path = Path(path) if path is not None else preset_path()
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read model file ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{path}: malformed TOML ({exc})") from None
+    return parse_model(data, source=str(path))
+
+
+def parse_model(data: dict, source: str = "<model>") -> Model:
+    """Validate parsed TOML data and build a :class:`Model`."""
+    reader = _Reader(source)
+    reader.keys("", data, {"plant", "dead_zone", "controller", "simulation"})
+    plant_t = reader.section(data, "plant")
+    reader.keys("plant", plant_t, set(PLANT_FIELDS))
+    plant = Plant(**{key: reader.positive(plant_t, "plant", key) for key in PLANT_FIELDS})
+
+    dz_t = reader.section(data, "dead_zone")
+    kind = dz_t.get("model", "unilateral")
+    if kind not in DEAD_ZONE_FIELDS:
+        raise reader.error("dead_zone.model", kind, '"unilateral" or "asymmetric"')
+    reader.keys("dead_zone", dz_t, {"model", *DEAD_ZONE_FIELDS[kind]})
+    if kind == "unilateral":
+        dead_zone = DeadZone(kind, 0.0, reader.positive(dz_t, "dead_zone", "alpha"))
+    else:
+        dead_zone = DeadZone(kind, reader.positive(dz_t, "dead_zone", "alpha_l"),
+                             reader.positive(dz_t, "dead_zone", "alpha_r"))
+
+    ctl = reader.section(data, "controller")
+    reader.keys("controller", ctl, set(CONTROLLER_VECTORS) | set(CONTROLLER_SCALARS))
+    vectors = {key: reader.vector(ctl, key, n) for key, n in CONTROLLER_VECTORS.items()}
+    scalars = {key: reader.positive(ctl, "controller", key) for key in CONTROLLER_SCALARS}
+    if not scalars["r"] < 1:
+        raise reader.error("controller.r", scalars["r"], "0 < r < 1 (finite-time power)")
+    gains = Gains(**{key: tuple(v) for key, v in vectors.items()}, **scalars)
+    for i, (k, l) in enumerate(zip(gains.k, gains.l, strict=True), start=1):
+        if not 2 * k > l:
+            raise reader.error(f"controller.l[{i}]", l,
+                               f"l_{i} < 2 k_{i} = {2 * k:g} (sigma > 0 in eq. 56)")
+
+    sim = reader.section(data, "simulation")
+    reader.keys("simulation", sim, {"dt"})
+    dt = reader.positive(sim, "simulation", "dt")
+    if not dt < min(gains.eps):
+        raise reader.error("simulation.dt", dt,
+                           f"0 < dt < min(eps) = {min(gains.eps):g} (filter step)")
+    return Model(plant, dead_zone, gains, dt, source)
+
+
+class _Reader:
+    """Field access that turns every problem into a one-line :class:`ModelError`."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def error(self, field: str, value: object, allowed: str) -> ModelError:
+        return ModelError(f"{self.source}: {field} = {value!r}: allowed {allowed}")
+
+    def keys(self, where: str, table: dict, allowed: set[str]) -> None:
+        unknown = sorted(set(table) - allowed)
+        if unknown:
+            place = f"[{where}] " if where else ""
+            raise ModelError(f"{self.source}: unknown key {place}{unknown[0]!r}; "
+                             f"allowed keys: {', '.join(sorted(allowed))}")
+
+    def section(self, data: dict, name: str) -> dict:
+        table = data.get(name)
+        if not isinstance(table, dict):
+            raise ModelError(f"{self.source}: missing table [{name}]")
+        return table
+
+    def number(self, table: dict, where: str, key: str) -> float:
+        if key not in table:
+            raise ModelError(f"{self.source}: missing key {where}.{key}")
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, int | float) \
+                or not math.isfinite(value):
+            raise self.error(f"{where}.{key}", value, "a finite number")
+        return float(value)
+
+    def positive(self, table: dict, where: str, key: str) -> float:
+        value = self.number(table, where, key)
+        if not value > 0:
+            raise self.error(f"{where}.{key}", value, "> 0")
+        return value
+
+    def vector(self, table: dict, key: str, n: int) -> list[float]:
+        if key not in table:
+            raise ModelError(f"{self.source}: missing key controller.{key}")
+        values = table[key]
+        if not isinstance(values, list) or len(values) != n:
+            raise self.error(f"controller.{key}", values, f"a list of {n} numbers")
+        return [self.positive({f"{key}[{i}]": v}, "controller", f"{key}[{i}]")
+                for i, v in enumerate(values, start=1 if key != "eps" else 2)]

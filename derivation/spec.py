@@ -1,0 +1,139 @@
+"""The contract between the derivation and the later stages (``derivation.json``).
+
+A :class:`Spec` is what is needed to evaluate or generate code for the closed
+loop, and nothing else: ordered assignments for the controller (coefficients,
+α_2..α_n, u), the controller-state rates, the initialisation ᾱ_i(0) = α_i(0),
+and the plant's equations of motion with the dead zone.  Expressions are
+stored as ``sympy.srepr`` strings, which round-trip exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .derive import Derivation
+
+FORMAT = "ehbfta-derivation/1"
+
+
+@dataclass(frozen=True)
+class StrategySpec:
+    """One controller strategy as straight-line assignments."""
+
+    name: str
+    inputs: tuple[sp.Symbol, ...]  # x1..xn, y_r, yd_r
+    states: tuple[sp.Symbol, ...]  # ᾱ_2..ᾱ_n, ξ_1..ξ_n, D̂ by step
+    params: tuple[sp.Symbol, ...]  # the controller's parameter vector
+    assignments: tuple[tuple[sp.Symbol, sp.Expr], ...]  # evaluated in order
+    output: sp.Symbol  # u
+    virtual: tuple[sp.Symbol, ...]  # α_2..α_n (assigned above)
+    rates: tuple[sp.Expr, ...]  # d/dt of each state, in the assigned symbols
+    init: tuple[tuple[sp.Symbol, sp.Symbol], ...]  # (ᾱ_i, α_i): ᾱ_i(0) = α_i(0), in order
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """ẋ = rhs(x, u; params), eq. (1) with the dead zone (2)."""
+
+    states: tuple[sp.Symbol, ...]
+    input: sp.Symbol
+    params: tuple[sp.Symbol, ...]
+    rhs: tuple[sp.Expr, ...]
+    dead_zone_model: str
+
+
+@dataclass(frozen=True)
+class Spec:
+    """The derivation's output for one model."""
+
+    model_digest: str
+    model_values: dict  # the model file's canonical values
+    plant: PlantSpec
+    strategies: dict[str, StrategySpec]
+
+
+def build_spec(deriv: Derivation) -> Spec:
+    """Collect the closed loop of every strategy as a :class:`Spec`."""
+    coefficients = tuple((sp.Symbol(k, real=True), v)
+                         for k, v in deriv.plant.coefficients.items())
+    strategies = {}
+    for name, ctrl in deriv.controllers.items():
+        n = ctrl.n
+        laws = tuple((ctrl.virtual[i], ctrl.laws[i]) for i in range(2, n + 2))
+        strategies[name] = StrategySpec(
+            name=name,
+            inputs=(*ctrl.system.x, ctrl.y_r, ctrl.yd_r),
+            states=ctrl.states,
+            params=deriv.controller_params,
+            assignments=coefficients + laws,
+            output=ctrl.system.u,
+            virtual=tuple(ctrl.virtual[i] for i in range(2, n + 1)),
+            rates=tuple(ctrl.rates[q] for q in ctrl.states),
+            init=tuple((ctrl.abar[i], ctrl.virtual[i]) for i in range(2, n + 1)),
+        )
+    p = deriv.plant
+    plant = PlantSpec(states=p.x, input=p.u, params=p.params, rhs=p.rhs,
+                      dead_zone_model=deriv.model.dead_zone.model)
+    return Spec(model_digest=deriv.model.digest(), model_values=deriv.model.canonical(),
+                plant=plant, strategies=strategies)
+
+
+def _names(symbols: tuple[sp.Symbol, ...]) -> list[str]:
+    return [sp.srepr(s) for s in symbols]
+
+
+def to_json(spec: Spec) -> dict:
+    """Plain-data form of a spec (what ``derivation.json`` holds under ``spec``)."""
+    return {
+        "format": FORMAT,
+        "model_digest": spec.model_digest,
+        "model": spec.model_values,
+        "plant": {
+            "states": _names(spec.plant.states), "input": sp.srepr(spec.plant.input),
+            "params": _names(spec.plant.params), "rhs": [sp.srepr(e) for e in spec.plant.rhs],
+            "dead_zone_model": spec.plant.dead_zone_model,
+        },
+        "strategies": {
+            name: {
+                "inputs": _names(s.inputs), "states": _names(s.states),
+                "params": _names(s.params),
+                "assignments": [[sp.srepr(t), sp.srepr(e)] for t, e in s.assignments],
+                "output": sp.srepr(s.output), "virtual": _names(s.virtual),
+                "rates": [sp.srepr(e) for e in s.rates],
+                "init": [[sp.srepr(a), sp.srepr(b)] for a, b in s.init],
+            }
+            for name, s in spec.strategies.items()
+        },
+    }
+
+
+def _parse(text: str) -> sp.Expr:
+    return sp.sympify(text)
+
+
+def _exprs(items: list[str]) -> tuple[sp.Expr, ...]:
+    return tuple(_parse(e) for e in items)
+
+
+def from_json(data: dict) -> Spec:
+    """Rebuild a :class:`Spec` from :func:`to_json` output."""
+    if data.get("format") != FORMAT:
+        raise ValueError(f"not a {FORMAT} document")
+    p = data["plant"]
+    plant = PlantSpec(states=_exprs(p["states"]), input=_parse(p["input"]),
+                      params=_exprs(p["params"]), rhs=_exprs(p["rhs"]),
+                      dead_zone_model=p["dead_zone_model"])
+    strategies = {
+        name: StrategySpec(
+            name=name, inputs=_exprs(s["inputs"]), states=_exprs(s["states"]),
+            params=_exprs(s["params"]),
+            assignments=tuple((_parse(t), _parse(e)) for t, e in s["assignments"]),
+            output=_parse(s["output"]), virtual=_exprs(s["virtual"]), rates=_exprs(s["rates"]),
+            init=tuple((_parse(a), _parse(b)) for a, b in s["init"]),
+        )
+        for name, s in data["strategies"].items()
+    }
+    return Spec(model_digest=data["model_digest"], model_values=data["model"], plant=plant,
+                strategies=strategies)

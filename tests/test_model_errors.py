@@ -1,0 +1,58 @@
+"""Bad model files: one line naming the field and the allowed range, exit 2, nothing written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from derivation.model import ModelError, load_model
+
+from .helpers import preset_with, run_cli
+
+BAD = {
+    "malformed": ({}, "malformed TOML"),
+    "unknown key": ({"plant__J_x": "1.0"}, "unknown key [plant] 'J_x'"),
+    "missing key": ({"plant__J_l": None}, "missing key plant.J_l"),
+    "zero inertia": ({"plant__J_m": "0.0"}, "plant.J_m = 0.0: allowed > 0"),
+    "negative stiffness": ({"plant__h": "-0.2"}, "plant.h = -0.2: allowed > 0"),
+    "zero filter constant": ({"controller__eps": "[0.005, 0.0, 0.005]"},
+                             "controller.eps[3] = 0.0: allowed > 0"),
+    "r too large": ({"controller__r": "1.0"}, "controller.r = 1.0: allowed 0 < r < 1"),
+    "r zero": ({"controller__r": "0.0"}, "controller.r = 0.0: allowed > 0"),
+    "2k <= l": ({"controller__l": "[0.1, 45.0, 0.1, 0.1]"},
+                "controller.l[2] = 45.0: allowed l_2 < 2 k_2"),
+    "text for a number": ({"plant__N0": '"five"'}, "plant.N0 = 'five': allowed a finite number"),
+    "short vector": ({"controller__k": "[1.0, 2.0]"},
+                     "controller.k = [1.0, 2.0]: allowed a list of 4"),
+    "unknown dead zone": ({"dead_zone__model": '"sticky"'}, "dead_zone.model = 'sticky'"),
+    "step beyond filter": ({"simulation__dt": "0.01"}, "simulation.dt = 0.01: allowed 0 < dt <"),
+}
+
+
+@pytest.mark.parametrize("case", BAD)
+def test_bad_model_file(case: str, tmp_path: Path) -> None:
+    edits, message = BAD[case]
+    path = preset_with(tmp_path, **edits)
+    if case == "malformed":
+        path.write_text(path.read_text().replace("[plant]", "[plant"))
+    with pytest.raises(ModelError) as err:
+        load_model(path)
+    assert message in str(err.value)
+    out = tmp_path / "out"
+    result = run_cli("derive", "--model", path, "--out", out)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert "Traceback" not in result.stderr
+    assert not out.exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out-")]
+
+
+def test_missing_model_file(tmp_path: Path) -> None:
+    result = run_cli("derive", "--model", tmp_path / "nope.toml", "--out", tmp_path / "o")
+    assert result.returncode == 2 and "cannot read model file" in result.stderr
+
+
+def test_the_preset_is_accepted(paper_model) -> None:
+    assert paper_model.gains.r < 1 and paper_model.dead_zone.model == "unilateral"

@@ -50,8 +50,13 @@ class Spec:
 
     model_digest: str
     model_values: dict  # the model file's canonical values
+    values: dict[str, float]  # every parameter by symbol name, and "dt"
     plant: PlantSpec
     strategies: dict[str, StrategySpec]
+
+    def vector(self, symbols: tuple[sp.Symbol, ...]) -> list[float]:
+        """The model's values of a parameter vector, in the given order."""
+        return [self.values[s.name] for s in symbols]
 
 
 def build_spec(deriv: Derivation) -> Spec:
@@ -76,7 +81,9 @@ def build_spec(deriv: Derivation) -> Spec:
     p = deriv.plant
     plant = PlantSpec(states=p.x, input=p.u, params=p.params, rhs=p.rhs,
                       dead_zone_model=deriv.model.dead_zone.model)
-    return Spec(model_digest=deriv.model.digest(), model_values=deriv.model.canonical(),
+    model = deriv.model
+    values = model.plant_values() | model.gain_values() | {"dt": model.dt}
+    return Spec(model_digest=model.digest(), model_values=model.canonical(), values=values,
                 plant=plant, strategies=strategies)
 
 
@@ -90,6 +97,7 @@ def to_json(spec: Spec) -> dict:
         "format": FORMAT,
         "model_digest": spec.model_digest,
         "model": spec.model_values,
+        "values": spec.values,
         "plant": {
             "states": _names(spec.plant.states), "input": sp.srepr(spec.plant.input),
             "params": _names(spec.plant.params), "rhs": [sp.srepr(e) for e in spec.plant.rhs],
@@ -135,5 +143,5 @@ def from_json(data: dict) -> Spec:
         )
         for name, s in data["strategies"].items()
     }
-    return Spec(model_digest=data["model_digest"], model_values=data["model"], plant=plant,
-                strategies=strategies)
+    return Spec(model_digest=data["model_digest"], model_values=data["model"],
+                values=data["values"], plant=plant, strategies=strategies)

@@ -32,10 +32,26 @@ def cmd_derive(args: argparse.Namespace) -> int:
     _progress(f"derived the EHB instance in {time.perf_counter() - start:.2f} s")
     table = ehb_complexity(deriv, budget_s=args.classic_budget)
     report = build_report(deriv, table)
-    paths = write_files(args.out, report_files(report))
+    paths = write_files(args.out or Path("out"), report_files(report))
     print(complexity_markdown(table))
     for path in paths:
         print(f"wrote {path}")
+    return 0
+
+
+def cmd_codegen(args: argparse.Namespace) -> int:
+    """Generate the controller and integrator C code (default folder: build/generated)."""
+    from codegen.emit import generate
+    from derivation.derive import derive
+    from derivation.spec import build_spec
+
+    model = load_model(args.model)
+    start = time.perf_counter()
+    files = generate(build_spec(derive(model)))
+    out = args.out if args.out is not None else Path("build/generated")
+    write_files(out, files)
+    _progress(f"generated {len(files)} files in {time.perf_counter() - start:.2f} s")
+    print(f"wrote {out}/ ({', '.join(sorted(files))})")
     return 0
 
 
@@ -49,6 +65,7 @@ def _derive_options(p: argparse.ArgumentParser) -> None:
 
 
 COMMANDS["derive"] = (cmd_derive, _derive_options)
+COMMANDS["codegen"] = (cmd_codegen, lambda p: None)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -59,8 +76,8 @@ def parser() -> argparse.ArgumentParser:
                            description=func.__doc__)
         p.add_argument("--model", type=Path, default=None,
                        help="model TOML file (default: the paper preset)")
-        p.add_argument("--out", type=Path, default=Path("out"),
-                       help="output folder (default: out)")
+        p.add_argument("--out", type=Path, default=None,
+                       help="output folder (default: out; build/generated for codegen)")
         options(p)
         p.set_defaults(func=func)
     return top

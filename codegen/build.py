@@ -1,0 +1,47 @@
+"""Compiling the generated sources into a shared library (what Python loads)."""
+
+from __future__ import annotations
+
+import os
+import shlex
+import shutil
+import subprocess
+from pathlib import Path
+
+from derivation.errors import UserError
+
+from .emit import CFLAGS
+
+SOURCES = ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c")
+LIBRARY = "libehb.so"
+
+
+class CompilerError(UserError):
+    """No usable C compiler, or the generated code does not compile."""
+
+
+def compiler() -> str:
+    """The C compiler: $CC, else gcc, else cc; one clear error if there is none."""
+    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["gcc", "cc"]
+    for name in candidates:
+        path = shutil.which(shlex.split(name)[0]) if name.strip() else None
+        if path:
+            return name
+    raise CompilerError(f"no C compiler found (tried {', '.join(candidates)}): "
+                        "install gcc or set CC to a C99 compiler")
+
+
+def compile_library(source_dir: str | Path, build_dir: str | Path | None = None,
+                    cflags: str = CFLAGS) -> Path:
+    """Compile the generated sources in ``source_dir`` to ``build_dir/libehb.so``."""
+    source_dir = Path(source_dir)
+    build_dir = Path(build_dir) if build_dir is not None else source_dir
+    build_dir.mkdir(parents=True, exist_ok=True)
+    target = build_dir / LIBRARY
+    command = [*shlex.split(compiler()), *shlex.split(cflags), "-fPIC", "-shared",
+               "-o", str(target), *(str(source_dir / s) for s in SOURCES), "-lm"]
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    if result.returncode != 0:
+        first = (result.stderr.strip().splitlines() or ["(no output)"])[0]
+        raise CompilerError(f"compiling {source_dir} failed: {first}")
+    return target

@@ -1,0 +1,193 @@
+"""C sources for the closed loop: casadi's output, made strict-C99 clean, plus our glue.
+
+Files (all carry a "generated, do not edit" header with the generator
+versions and the source model's hash):
+
+* ``ehb_controller.c/.h``: every casadi Function in double precision;
+* ``ehb_controller_f32.c/.h``: the same in single precision, computing in
+  float throughout (``tanhf``, ``powf``, float literals), type ``casadi_float``;
+* ``ehb_params.h``: the layout of every vector and the source model's values;
+* ``ehb_simulate.c/.h``: N-step loops around ``closed_loop_step``;
+* ``example_main.c``, ``Makefile``, ``CMakeLists.txt``, ``README.md``.
+
+Output is a pure function of the spec and the generator versions: the same
+inputs give the same bytes.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from derivation import __version__
+from derivation.spec import Spec
+
+from .functions import SHORT, build_functions, sizes
+
+CFLAGS = "-std=c99 -pedantic -Wall -Wextra -Werror -O2"
+"""The flags the generated C must compile cleanly with."""
+
+PRECISIONS = {"double": ("ehb", "ehb_controller"), "float": ("ehb_f32", "ehb_controller_f32")}
+"""precision -> (function prefix, file stem)."""
+
+_LIBM = ("tanh", "pow", "fabs", "sqrt", "fmax", "fmin", "exp", "log", "floor", "ceil")
+_CALL = re.compile(r"(?<![\w.])(" + "|".join(_LIBM) + r")\(")
+_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?)(?![\w.])")
+_KERNEL = re.compile(r"^(static int casadi_f\d+\(.*\) \{)$", re.M)
+_RELEASE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$", re.M)
+
+
+def _template(name: str) -> str:
+    return resources.files("codegen.templates").joinpath(name).read_text()
+
+
+def fill(template: str, **values: str) -> str:
+    """Replace every ``@KEY@``; a placeholder left over is a generator bug."""
+    for key, value in values.items():
+        template = template.replace(f"@{key}@", value)
+    left = re.findall(r"@[A-Z_]+@", template)
+    if left:
+        raise KeyError(f"unfilled template placeholders {left}")
+    return template
+
+
+def header_lines(spec: Spec) -> list[str]:
+    """The provenance every generated file starts with."""
+    return [
+        "GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).",
+        f"Generator: ehbfta {__version__}, casadi {ca.__version__}, sympy {sp.__version__}.",
+        f"Source model: sha256 {spec.model_digest}.",
+    ]
+
+
+def c_header(spec: Spec) -> str:
+    lines = header_lines(spec)
+    return "/* " + "\n * ".join(lines) + "\n */"
+
+
+def hash_header(spec: Spec) -> str:
+    return "\n".join(f"# {line}" for line in header_lines(spec))
+
+
+def strict_c99(src: str) -> str:
+    """Silence casadi's unused parameters (iw, w, mem) so -Wextra -Werror passes."""
+    src = _KERNEL.sub(r"\1\n  (void)iw; (void)w; (void)mem;", src)
+    return _RELEASE.sub(r"\1\n  (void)mem;", src)
+
+
+def _float_literal(match: re.Match) -> str:
+    return f"{np.float32(float(match.group(1))):.9e}f"
+
+
+def single_precision(src: str) -> str:
+    """Rewrite casadi's C to compute in float: type, libm calls, literals."""
+    banner_end = src.find("*/") + 2
+    banner, body = src[:banner_end], src[banner_end:]
+    body = body.replace("#ifndef casadi_real\n#define casadi_real double\n#endif",
+                        "#ifndef casadi_float\n#define casadi_float float\n#endif")
+    body = re.sub(r"\bcasadi_real\b", "casadi_float", body)
+    body = _CALL.sub(lambda m: f"{m.group(1)}f(", body)
+    return banner + _LITERAL.sub(_float_literal, body)
+
+
+def casadi_sources(spec: Spec) -> dict[str, str]:
+    """``ehb_controller[_f32].c/.h`` from casadi, post-processed."""
+    files = {}
+    for precision, (prefix, stem) in PRECISIONS.items():
+        gen = ca.CodeGenerator(stem, {"with_header": True, "static_aux": True, "indent": 2})
+        for f in build_functions(spec, prefix):
+            gen.add(f)
+        c_src, h_src = _casadi_files(gen)
+        c_src = strict_c99(c_src.replace("#include <math.h>",
+                                         f'#include <math.h>\n#include "{stem}.h"', 1))
+        if precision == "float":
+            c_src, h_src = single_precision(c_src), single_precision(h_src)
+        files[f"{stem}.c"] = f"{c_header(spec)}\n{c_src}"
+        files[f"{stem}.h"] = f"{c_header(spec)}\n{h_src}"
+    return files
+
+
+def _casadi_files(gen: ca.CodeGenerator) -> tuple[str, str]:
+    """casadi writes the header only to disk: generate into a scratch folder and read both."""
+    with tempfile.TemporaryDirectory() as tmp:
+        c_file = Path(tmp) / gen.generate(f"{tmp}/")
+        return c_file.read_text(), c_file.with_suffix(".h").read_text()
+
+
+def _define_block(title: str, prefix: str, names: list[str]) -> list[str]:
+    lines = [f"/* {title} */"]
+    lines += [f"#define {prefix}_{re.sub(r'[^A-Za-z0-9]', '_', n).upper()} {i}"
+              for i, n in enumerate(names)]
+    return lines
+
+
+def _initializer(values: list[float]) -> str:
+    return "{ " + ", ".join(repr(float(v)) for v in values) + " }"
+
+
+def params_header(spec: Spec) -> str:
+    """Vector layouts (index macros) and the source model's values."""
+    z = sizes(spec)
+    s = next(iter(spec.strategies.values()))
+    pc = [p.name for p in s.params]
+    pp = [p.name for p in spec.plant.params]
+    lines = [c_header(spec), "#ifndef EHB_PARAMS_H", "#define EHB_PARAMS_H", "",
+             f"#define EHB_NX {z.n_x}    /* plant state x = (x1 load angle, x2 load speed, "
+             "x3 motor angle, x4 motor speed) */",
+             f"#define EHB_NC {z.n_c}    /* controller state c */",
+             f"#define EHB_NS {z.n_x + z.n_c}   /* closed-loop state s = (x, c) */",
+             f"#define EHB_NALPHA {z.n_alpha} /* virtual controls alpha_2..alpha_{z.n_x} */",
+             f"#define EHB_NPC {z.n_pc}  /* controller parameters p_c */",
+             f"#define EHB_NPP {z.n_pp}   /* plant parameters p_p */", ""]
+    lines += _define_block(f"controller state c ({', '.join(q.name for q in s.states)})",
+                           "EHB_C", [q.name for q in s.states]) + [""]
+    lines += _define_block("controller parameters p_c: the controller's plant model "
+                           "(Table 1 symbols), then the gains; the \"*\" strategy ignores "
+                           "s1..s4 and r", "EHB_PC", pc) + [""]
+    lines += _define_block(f"plant parameters p_p (dead zone: {spec.plant.dead_zone_model})",
+                           "EHB_PP", pp) + [""]
+    lines += ["/* The source model's values, as initializers: double p_c[EHB_NPC] = "
+              "EHB_PC_DEFAULT; */",
+              f"#define EHB_PC_DEFAULT {_initializer(spec.vector(s.params))}",
+              f"#define EHB_PP_DEFAULT {_initializer(spec.vector(spec.plant.params))}",
+              f"#define EHB_DT_DEFAULT {spec.values['dt']!r}", "",
+              "#endif /* EHB_PARAMS_H */", ""]
+    return "\n".join(lines)
+
+
+def simulate_sources(spec: Spec) -> dict[str, str]:
+    functions, prototypes = [], []
+    for precision, (prefix, _) in PRECISIONS.items():
+        real = "casadi_real" if precision == "double" else "casadi_float"
+        for strategy in spec.strategies:
+            name = f"{prefix}_{SHORT[strategy]}"
+            block = fill(_template("simulate_function.c.in"), NAME=name, REAL=real,
+                         STEP=f"{name}_closed_loop_step")
+            functions.append(block)
+            prototypes.append(block.split("\n{")[0].strip() + ";")
+    head = c_header(spec)
+    return {
+        "ehb_simulate.c": fill(_template("simulate.c.in"), HEADER=head,
+                               FUNCTIONS="".join(functions)),
+        "ehb_simulate.h": fill(_template("simulate.h.in"), HEADER=head,
+                               PROTOTYPES="\n".join(prototypes)),
+    }
+
+
+def generate(spec: Spec) -> dict[str, str]:
+    """Every file of the generated folder, by name."""
+    files = casadi_sources(spec)
+    files["ehb_params.h"] = params_header(spec)
+    files |= simulate_sources(spec)
+    files["example_main.c"] = fill(_template("example_main.c.in"), HEADER=c_header(spec))
+    files["Makefile"] = fill(_template("Makefile.in"), HEADER=hash_header(spec), CFLAGS=CFLAGS)
+    files["CMakeLists.txt"] = fill(_template("CMakeLists.txt.in"), HEADER=hash_header(spec))
+    files["README.md"] = fill(_template("README.md.in"),
+                              HEADER="<!-- " + " ".join(header_lines(spec)) + " -->")
+    return files

@@ -1,0 +1,133 @@
+"""casadi Functions for the sampled-data closed loop, built from the derivation's spec.
+
+Per strategy (``ft``: finite-time, ``star``: the "*" design):
+
+* ``controller_update(x, y_r, yd_r, c, p_c, dt) -> (u, c_next, alpha)``: one
+  sample of the deployable controller: α_2..α_n and u in order (eqs. 19, 29,
+  40, 49), then one explicit Euler step of the controller state
+  c = (ᾱ_2..ᾱ_n, ξ_1..ξ_n, D̂_1, D̂_2) (eqs. 10, 13, 23, 34, 44, 50, 51);
+* ``controller_init(x, y_r, yd_r, p_c) -> c0``: ᾱ_i(0) = α_i(0) (eq. 10), ξ = D̂ = 0;
+* ``plant_step(x, u, p_p, dt) -> x_next``: one RK4 step of eq. (1) with the dead
+  zone (2), u held (zero-order hold);
+* ``closed_loop_step(s, y_r, yd_r, p_c, p_p, dt) -> (s_next, u, alpha)`` with
+  s = (x, c): controller_update, then plant_step.
+
+The plant step does not depend on the strategy and is generated once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import sympy as sp
+
+from derivation.spec import PlantSpec, Spec, StrategySpec
+
+from .sx import to_sx
+
+SHORT = {"finite_time": "ft", "star": "star"}
+"""C name of each strategy."""
+
+OPTIONS = {"cse": True}
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """Vector lengths of the C interface."""
+
+    n_x: int
+    n_c: int
+    n_alpha: int
+    n_pc: int
+    n_pp: int
+
+
+def sizes(spec: Spec) -> Sizes:
+    s = next(iter(spec.strategies.values()))
+    return Sizes(n_x=len(spec.plant.states), n_c=len(s.states), n_alpha=len(s.virtual),
+                 n_pc=len(s.params), n_pp=len(spec.plant.params))
+
+
+def _bind(symbols: tuple[sp.Symbol, ...], vector: ca.SX) -> dict[sp.Symbol, ca.SX]:
+    return {s: vector[i] for i, s in enumerate(symbols)}
+
+
+def _assign(s: StrategySpec, env: dict[sp.Symbol, ca.SX],
+            after: dict[sp.Symbol, sp.Symbol] | None = None) -> dict[sp.Symbol, ca.SX]:
+    """Evaluate the assignments in order; ``after[target]`` also sets a state to it."""
+    env = dict(env)
+    for target, expr in s.assignments:
+        env[target] = to_sx(expr, env)
+        for state, source in (after or {}).items():
+            if source == target:
+                env[state] = env[target]
+    return env
+
+
+def controller_functions(s: StrategySpec, name: str) -> tuple[ca.Function, ca.Function]:
+    """``controller_update`` and ``controller_init`` of one strategy."""
+    n_x = len(s.inputs) - 2
+    x, c = ca.SX.sym("x", n_x), ca.SX.sym("c", len(s.states))
+    y_r, yd_r, dt = ca.SX.sym("y_r"), ca.SX.sym("yd_r"), ca.SX.sym("dt")
+    p = ca.SX.sym("p_c", len(s.params))
+    inputs = _bind(s.inputs, ca.vertcat(x, y_r, yd_r)) | _bind(s.params, p)
+
+    env = _assign(s, inputs | _bind(s.states, c))
+    rates = ca.vertcat(*[to_sx(r, env) for r in s.rates])
+    alpha = ca.vertcat(*[env[a] for a in s.virtual])
+    update = ca.Function(
+        f"{name}_controller_update", [x, y_r, yd_r, c, p, dt],
+        [env[s.output], c + dt * rates, alpha],
+        ["x", "y_r", "yd_r", "c", "p_c", "dt"], ["u", "c_next", "alpha"], OPTIONS)
+
+    zero = {q: ca.SX(0) for q in s.states}
+    env0 = _assign(s, inputs | zero, after=dict(s.init))
+    init = ca.Function(f"{name}_controller_init", [x, y_r, yd_r, p],
+                       [ca.vertcat(*[env0[q] for q in s.states])],
+                       ["x", "y_r", "yd_r", "p_c"], ["c0"], OPTIONS)
+    return update, init
+
+
+def plant_step(plant: PlantSpec, name: str) -> ca.Function:
+    """One RK4 step of the plant with u held over the step."""
+    x, u = ca.SX.sym("x", len(plant.states)), ca.SX.sym("u")
+    p, dt = ca.SX.sym("p_p", len(plant.params)), ca.SX.sym("dt")
+    rhs = ca.Function("rhs", [x, u, p], [ca.vertcat(*[
+        to_sx(e, _bind(plant.states, x) | {plant.input: u} | _bind(plant.params, p))
+        for e in plant.rhs])])
+    k1 = rhs(x, u, p)
+    k2 = rhs(x + dt / 2 * k1, u, p)
+    k3 = rhs(x + dt / 2 * k2, u, p)
+    k4 = rhs(x + dt * k3, u, p)
+    return ca.Function(f"{name}_plant_step", [x, u, p, dt],
+                       [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+                       ["x", "u", "p_p", "dt"], ["x_next"], OPTIONS)
+
+
+def closed_loop_step(update: ca.Function, plant: ca.Function, name: str,
+                     n_x: int, n_c: int, n_pp: int) -> ca.Function:
+    """controller_update then plant_step, on the stacked state s = (x, c)."""
+    s = ca.SX.sym("s", n_x + n_c)
+    y_r, yd_r, dt = ca.SX.sym("y_r"), ca.SX.sym("yd_r"), ca.SX.sym("dt")
+    p_c, p_p = ca.SX.sym("p_c", update.size1_in(4)), ca.SX.sym("p_p", n_pp)
+    x, c = s[:n_x], s[n_x:]
+    u, c_next, alpha = update(x, y_r, yd_r, c, p_c, dt)
+    x_next = plant(x, u, p_p, dt)
+    return ca.Function(f"{name}_closed_loop_step", [s, y_r, yd_r, p_c, p_p, dt],
+                       [ca.vertcat(x_next, c_next), u, alpha],
+                       ["s", "y_r", "yd_r", "p_c", "p_p", "dt"], ["s_next", "u", "alpha"],
+                       OPTIONS)
+
+
+def build_functions(spec: Spec, prefix: str = "ehb") -> list[ca.Function]:
+    """Every generated function, in the order they appear in the C file."""
+    z = sizes(spec)
+    plant = plant_step(spec.plant, prefix)
+    functions = [plant]
+    for strategy, s in spec.strategies.items():
+        name = f"{prefix}_{SHORT[strategy]}"
+        update, init = controller_functions(s, name)
+        functions += [update, init,
+                      closed_loop_step(update, plant, name, z.n_x, z.n_c, z.n_pp)]
+    return functions

@@ -1,0 +1,149 @@
+"""sympy -> casadi conversion against sympy's own (mpmath, 40-digit) evaluation."""
+
+from __future__ import annotations
+
+import casadi as ca
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from codegen.sx import UnsupportedNode, to_sx
+from derivation.spec import build_spec
+
+N_RANDOM, N_SWITCHING = 1000, 250
+
+
+def _expressions(spec) -> dict[str, sp.Expr]:
+    exprs = {f"plant dx{i}": e for i, e in enumerate(spec.plant.rhs, start=1)}
+    for name, s in spec.strategies.items():
+        exprs |= {f"{name} {t}": e for t, e in s.assignments}
+        exprs |= {f"{name} d{q}/dt": e for q, e in zip(s.states, s.rates, strict=True)}
+    return exprs
+
+
+def _points(symbols: list[sp.Symbol], spec, rng: np.random.Generator) -> list[dict]:
+    """Random points, and points exactly on χ_i = 0, ξ_i = 0, θ = 0, θ = α."""
+    def base() -> dict:
+        point = {}
+        for s in symbols:
+            if s.name in spec.values and s.name != "r":
+                point[s] = spec.values[s.name] * rng.uniform(0.5, 2.0)
+            elif s.name == "r":
+                point[s] = rng.uniform(0.1, 0.9)
+            else:
+                point[s] = rng.uniform(-2, 2)
+        return point
+
+    points = [base() for _ in range(N_RANDOM)]
+    by_name = {s.name: s for s in symbols}
+    gap = by_name.get("alpha") or by_name.get("alpha_r")
+    for j in range(N_SWITCHING):
+        p = base()
+        dyadic = lambda: rng.integers(-128, 128) / 64  # noqa: E731 - exact in binary
+        for i in range(1, 5):
+            xi, x = by_name.get(f"xi{i}"), by_name.get(f"x{i}")
+            ref = by_name.get("y_r" if i == 1 else f"abar{i}")
+            if xi is not None:
+                p[xi] = 0.0 if j % 3 == 0 else dyadic()  # ξ_i = 0 exactly
+                if x is not None and ref is not None and j % 2:
+                    p[ref] = dyadic()
+                    p[x] = p[ref] + p[xi]  # χ_i = 0 exactly
+        if {"x1", "x3", "N0"} <= set(by_name):
+            p[by_name["N0"]], p[by_name["x1"]] = 5.0, dyadic()
+            offset = 0.0
+            if gap is not None:
+                p[gap] = 0.25
+                offset = 0.25 * (j % 2)
+            p[by_name["x3"]] = 5.0 * p[by_name["x1"]] + offset  # θ = 0 or θ = α exactly
+        points.append(p)
+    return points
+
+
+def magnitude(expr: sp.Basic) -> sp.Basic:
+    """expr with every sum replaced by the sum of its terms' magnitudes.
+
+    Evaluated, it bounds what floating-point rounding is relative to: a sum of
+    large terms that cancels cannot be computed to 1e-12 of its (small) result
+    by any double-precision code, only to 1e-12 of its terms.
+    """
+    if isinstance(expr, sp.Add):
+        return sp.Add(*[sp.Abs(magnitude(a)) for a in expr.args])
+    if isinstance(expr, sp.Piecewise):
+        return sp.Piecewise(*[(magnitude(p.expr), p.cond) for p in expr.args])
+    if expr.is_Atom or isinstance(expr, sp.Pow) and not expr.exp.is_Integer:
+        return expr if expr.is_Atom else sp.Pow(magnitude(expr.base), expr.exp)
+    return expr.func(*[magnitude(a) for a in expr.args])
+
+
+def _check(expr: sp.Expr, spec, rng) -> tuple[float, int]:
+    """Worst |casadi - exact| / max(|exact|, magnitude) over the test points."""
+    symbols = sorted(expr.free_symbols, key=lambda s: s.name)
+    vec = ca.SX.sym("v", len(symbols))
+    f = ca.Function("f", [vec], [to_sx(expr, {s: vec[i] for i, s in enumerate(symbols)})])
+    ref = sp.lambdify(symbols, expr, modules="mpmath")
+    scale = sp.lambdify(symbols, magnitude(expr), modules="mpmath")
+    worst = 0.0
+    points = _points(symbols, spec, rng)
+    with mpmath.workdps(40):
+        for p in points:
+            values = [p[s] for s in symbols]
+            exact = [mpmath.mpf(v) for v in values]
+            got, want = float(f(values)), ref(*exact)
+            size = max(abs(want), abs(scale(*exact)))
+            err = abs(mpmath.mpf(got) - want)
+            worst = max(worst, float(err / size) if size != 0 else float(err))
+    return worst, len(points)
+
+
+@pytest.mark.parametrize("model", ["unilateral", "asymmetric"])
+def test_converter_matches_sympy(model: str, paper_model, request) -> None:
+    from derivation.derive import derive
+    deriv = request.getfixturevalue("deriv") if model == "unilateral" else \
+        derive(_asymmetric(paper_model))
+    spec = build_spec(deriv)
+    rng = np.random.default_rng(1)
+    for name, expr in _expressions(spec).items():
+        worst, count = _check(expr, spec, rng)
+        assert count >= 1000
+        assert worst <= 1e-12, f"{name}: relative error {worst:.2e}"
+
+
+def _asymmetric(model):
+    import dataclasses
+    from derivation.model import DeadZone
+    return dataclasses.replace(model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
+
+
+def test_every_node_kind() -> None:
+    x, y = sp.symbols("x y", real=True)
+    expr = sp.Piecewise((sp.Max(x, y) - sp.Min(x, 2), sp.And(x > 0, y <= 1)),
+                        (sp.Abs(x) ** sp.Rational(1, 3) * sp.sign(y), sp.Or(sp.Eq(x, 1), y < -1)),
+                        (sp.tanh(x) ** 2 / y + sp.sqrt(sp.Abs(y)), sp.Ne(x, 3)), (x, True))
+    vec = ca.SX.sym("v", 2)
+    f = ca.Function("f", [vec], [to_sx(expr, {x: vec[0], y: vec[1]})])
+    ref = sp.lambdify((x, y), expr, modules="mpmath")
+    for xv, yv in [(0.5, 0.5), (1.0, 3.0), (-0.3, -2.0), (2.0, 2.0), (3.0, 0.7)]:
+        assert float(f([xv, yv])) == pytest.approx(float(ref(xv, yv)), rel=1e-14)
+
+
+def test_unsupported_node_is_named() -> None:
+    x = sp.Symbol("x")
+    with pytest.raises(UnsupportedNode, match="besselj"):
+        to_sx(sp.besselj(0, x), {x: ca.SX.sym("x")})
+    with pytest.raises(UnsupportedNode, match="free symbol y"):
+        to_sx(x + sp.Symbol("y"), {x: ca.SX.sym("x")})
+
+
+def test_the_check_can_fail(deriv) -> None:
+    """A converter with tanh replaced by sin is caught by the same comparison."""
+    from codegen import sx
+    spec = build_spec(deriv)
+    law = dict(spec.strategies["finite_time"].assignments)[sp.Symbol("alpha3", real=True)]
+    original = sx._FUNCTIONS[sp.tanh]
+    sx._FUNCTIONS[sp.tanh] = ca.sin
+    try:
+        worst, _ = _check(law, spec, np.random.default_rng(2))
+    finally:
+        sx._FUNCTIONS[sp.tanh] = original
+    assert worst > 1e-6

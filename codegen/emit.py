@@ -121,10 +121,10 @@ def _casadi_files(gen: ca.CodeGenerator) -> tuple[str, str]:
 
 
 def _define_block(title: str, prefix: str, names: list[str]) -> list[str]:
-    lines = [f"/* {title} */"]
-    lines += [f"#define {prefix}_{re.sub(r'[^A-Za-z0-9]', '_', n).upper()} {i}"
-              for i, n in enumerate(names)]
-    return lines
+    """A comment and one index macro per name, then a blank line."""
+    return [f"/* {title} */",
+            *(f"#define {prefix}_{re.sub(r'[^A-Za-z0-9]', '_', n).upper()} {i}"
+              for i, n in enumerate(names)), ""]
 
 
 def _initializer(values: list[float]) -> str:
@@ -146,12 +146,12 @@ def params_header(spec: Spec) -> str:
              f"#define EHB_NPC {z.n_pc}  /* controller parameters p_c */",
              f"#define EHB_NPP {z.n_pp}   /* plant parameters p_p */", ""]
     lines += _define_block(f"controller state c ({', '.join(q.name for q in s.states)})",
-                           "EHB_C", [q.name for q in s.states]) + [""]
+                           "EHB_C", [q.name for q in s.states])
     lines += _define_block("controller parameters p_c: the controller's plant model "
                            "(Table 1 symbols), then the gains; the \"*\" strategy ignores "
-                           "s1..s4 and r", "EHB_PC", pc) + [""]
+                           "s1..s4 and r", "EHB_PC", pc)
     lines += _define_block(f"plant parameters p_p (dead zone: {spec.plant.dead_zone_model})",
-                           "EHB_PP", pp) + [""]
+                           "EHB_PP", pp)
     lines += ["/* The source model's values, as initializers: double p_c[EHB_NPC] = "
               "EHB_PC_DEFAULT; */",
               f"#define EHB_PC_DEFAULT {_initializer(spec.vector(s.params))}",

@@ -71,7 +71,7 @@ def magnitude(expr: sp.Basic) -> sp.Basic:
         return sp.Add(*[sp.Abs(magnitude(a)) for a in expr.args])
     if isinstance(expr, sp.Piecewise):
         return sp.Piecewise(*[(magnitude(p.expr), p.cond) for p in expr.args])
-    if expr.is_Atom or isinstance(expr, sp.Pow) and not expr.exp.is_Integer:
+    if expr.is_Atom or (isinstance(expr, sp.Pow) and not expr.exp.is_Integer):
         return expr if expr.is_Atom else sp.Pow(magnitude(expr.base), expr.exp)
     return expr.func(*[magnitude(a) for a in expr.args])
 
@@ -111,6 +111,7 @@ def test_converter_matches_sympy(model: str, paper_model, request) -> None:
 
 def _asymmetric(model):
     import dataclasses
+
     from derivation.model import DeadZone
     return dataclasses.replace(model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
 

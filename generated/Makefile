@@ -1,0 +1,28 @@
+# GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).
+# Generator: ehbfta 0.1.0, casadi 3.8.2, sympy 1.14.0.
+# Source model: sha256 b712488a2e0a7d5a533de7b2657055b8f1263a6618918d0b4401281d87dc14a9.
+# Builds the static and shared library and the example from the sources here.
+CC ?= cc
+CFLAGS ?= -std=c99 -pedantic -Wall -Wextra -Werror -O2
+SOURCES = ehb_controller.c ehb_controller_f32.c ehb_simulate.c
+OBJECTS = $(SOURCES:.c=.o)
+HEADERS = $(wildcard *.h)
+
+all: libehb.a libehb.so example_main
+
+%.o: %.c $(HEADERS)
+	$(CC) $(CFLAGS) -fPIC -c $< -o $@
+
+libehb.a: $(OBJECTS)
+	$(AR) rcs $@ $(OBJECTS)
+
+libehb.so: $(OBJECTS)
+	$(CC) -shared -o $@ $(OBJECTS) -lm
+
+example_main: example_main.c libehb.a $(HEADERS)
+	$(CC) $(CFLAGS) -o $@ example_main.c libehb.a -lm
+
+clean:
+	rm -f $(OBJECTS) libehb.a libehb.so example_main
+
+.PHONY: all clean

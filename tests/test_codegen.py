@@ -1,0 +1,338 @@
+"""Generated C: reproducible, strict-C99 clean, stateless, and equal to the derivation."""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from codegen.binding import Library
+from codegen.build import CompilerError, compile_library, compiler
+from codegen.emit import CFLAGS, generate
+from derivation.derive import derive
+from derivation.files import write_files
+from derivation.model import DeadZone
+from derivation.numeric import closed_loop, rk4
+from derivation.spec import Spec, build_spec
+
+ROOT = Path(__file__).resolve().parent.parent
+STRATEGIES = ("finite_time", "star")
+
+
+@dataclasses.dataclass(frozen=True)
+class Built:
+    spec: Spec
+    files: dict[str, str]
+    folder: Path
+    double: Library
+    single: Library
+
+
+def _build(spec: Spec, folder: Path) -> Built:
+    files = generate(spec)
+    write_files(folder, files)
+    lib = compile_library(folder, folder / "build")
+    return Built(spec, files, folder, Library(lib, "double"), Library(lib, "float"))
+
+
+@pytest.fixture(scope="module")
+def built(deriv, tmp_path_factory) -> Built:
+    return _build(build_spec(deriv), tmp_path_factory.mktemp("gen"))
+
+
+@pytest.fixture(scope="module")
+def built_asymmetric(paper_model, tmp_path_factory) -> Built:
+    model = dataclasses.replace(paper_model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
+    return _build(build_spec(derive(model)), tmp_path_factory.mktemp("gen_asym"))
+
+
+def stale(folder: Path, files: dict[str, str]) -> list[str]:
+    """Differences between a folder and freshly generated files, as readable lines."""
+    present = {p.name: p.read_text() for p in folder.iterdir() if p.is_file()}
+    problems = [f"extra file {n}" for n in sorted(set(present) - set(files))]
+    problems += [f"missing file {n}" for n in sorted(set(files) - set(present))]
+    for name in sorted(set(files) & set(present)):
+        if present[name] != files[name]:
+            problems += list(difflib.unified_diff(present[name].splitlines(),
+                                                  files[name].splitlines(), f"{folder.name}/{name}",
+                                                  "regenerated", lineterm="", n=1))[:40]
+    return problems
+
+
+def test_regenerated_equals_checked_in(built: Built) -> None:
+    problems = stale(ROOT / "generated", built.files)
+    assert not problems, "generated/ is stale (run `make regen`):\n" + "\n".join(problems)
+
+
+def test_golden_check_catches_an_edit(built: Built, tmp_path: Path) -> None:
+    folder = tmp_path / "generated"
+    shutil.copytree(ROOT / "generated", folder)
+    text = (folder / "ehb_controller.c").read_text()
+    (folder / "ehb_controller.c").write_text(text.replace("a01=", "a01=-", 1))
+    (folder / "notes.txt").write_text("hand-written\n")
+    problems = stale(folder, built.files)
+    assert "extra file notes.txt" in problems
+    assert any(line.startswith("+") and "a01=" in line for line in problems)
+
+
+def test_generation_is_deterministic(built: Built) -> None:
+    assert generate(built.spec) == built.files
+
+
+def test_headers_state_provenance(built: Built) -> None:
+    import casadi
+    import sympy
+    for name, text in built.files.items():
+        head = "\n".join(text.splitlines()[:4])
+        assert "GENERATED FILE - DO NOT EDIT" in head, name
+        assert f"casadi {casadi.__version__}" in head and f"sympy {sympy.__version__}" in head
+        assert built.spec.model_digest in head, name
+    assert "generated/** linguist-generated=true" in (ROOT / ".gitattributes").read_text()
+
+
+def writable_symbols(source: Path, tmp_path: Path) -> list[str]:
+    """Symbols of an object file in .bss/.data/common: mutable static state."""
+    obj = tmp_path / f"{source.name}.o"
+    subprocess.run([compiler(), *CFLAGS.split(), "-c", str(source), "-o", str(obj)], check=True)
+    listing = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True)
+    return [line for line in listing.stdout.splitlines()
+            if len(line.split()) >= 2 and line.split()[-2] in {"B", "b", "D", "d", "C"}]
+
+
+def test_no_heap_and_no_mutable_static_state(built: Built, tmp_path: Path) -> None:
+    for name in ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c"):
+        text = built.files[name]
+        assert not any(f in text for f in ("malloc(", "calloc(", "realloc(", "free(")), name
+        assert writable_symbols(built.folder / name, tmp_path) == [], name
+
+
+def test_static_state_check_catches_a_counter(tmp_path: Path) -> None:
+    source = tmp_path / "stateful.c"
+    source.write_text("static int calls;\nint step(void) { return ++calls; }\n")
+    assert len(writable_symbols(source, tmp_path)) == 1
+
+
+def test_single_precision_really_is_single(built: Built, tmp_path: Path) -> None:
+    src = built.folder / "ehb_controller_f32.c"
+    obj = tmp_path / "f32.o"
+    subprocess.run([compiler(), *CFLAGS.split(), "-Wdouble-promotion", "-c", str(src), "-o",
+                    str(obj)], check=True)
+    undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True,
+                               check=True).stdout.split()
+    assert "tanhf" in undefined and "powf" in undefined
+    assert not {"tanh", "pow", "exp", "fabs"} & set(undefined)
+
+
+def test_loader_refuses_a_float_build_read_as_double(built: Built, tmp_path: Path,
+                                                     monkeypatch) -> None:
+    """Building the double sources with -Dcasadi_real=float is caught at load time."""
+    import codegen.binding as binding
+
+    lib = compile_library(built.folder, tmp_path, cflags=CFLAGS + " -Dcasadi_real=float")
+    with pytest.raises(TypeError, match="4-byte reals, not double"):
+        Library(lib, "double")
+    monkeypatch.setitem(binding.PRECISIONS, "float", binding.PRECISIONS["double"])
+    with pytest.raises(TypeError, match="8-byte reals, not float"):
+        Library(built.double.path, "float")
+
+
+def test_makefile_builds_and_example_is_clean_under_sanitizers(built: Built,
+                                                               tmp_path: Path) -> None:
+    folder = tmp_path / "src"
+    shutil.copytree(built.folder, folder, ignore=shutil.ignore_patterns("build"))
+    subprocess.run(["make", "-s", "-C", str(folder)], check=True, capture_output=True)
+    assert (folder / "libehb.a").exists() and (folder / "libehb.so").exists()
+    out = subprocess.run([str(folder / "example_main")], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert out[0] == "t,y_r,x1,x2,x3,x4,u" and len(out) == 501
+    assert all(np.isfinite([float(v) for v in line.split(",")]).all() for line in out[1:])
+    sanitized = tmp_path / "example_asan"
+    build = subprocess.run(
+        [compiler(), *CFLAGS.split(), "-g", "-fsanitize=address,undefined",
+         "-fno-sanitize-recover=all", "-o", str(sanitized), str(folder / "example_main.c"),
+         *(str(folder / s) for s in ("ehb_controller.c", "ehb_controller_f32.c",
+                                     "ehb_simulate.c")), "-lm"], capture_output=True)
+    if build.returncode == 0:
+        run = subprocess.run([str(sanitized)], capture_output=True, text=True)
+    elif shutil.which("valgrind"):
+        run = subprocess.run(["valgrind", "--error-exitcode=3", "-q",
+                              str(folder / "example_main")], capture_output=True, text=True)
+    else:
+        pytest.skip("neither the sanitizers nor valgrind are available")
+    assert run.returncode == 0 and run.stderr == "", run.stderr[-2000:]
+
+
+def test_cmake_build(built: Built, tmp_path: Path) -> None:
+    if not shutil.which("cmake"):
+        pytest.skip("cmake is not installed")
+    subprocess.run(["cmake", "-S", str(built.folder), "-B", str(tmp_path)], check=True,
+                   capture_output=True)
+    subprocess.run(["cmake", "--build", str(tmp_path)], check=True, capture_output=True)
+    assert (tmp_path / "example_main").exists()
+
+
+def _random_cases(n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        yield rng.uniform(-2, 2, 4), rng.uniform(-2, 2, 9), *rng.uniform(-2, 2, 2), \
+            rng.uniform(-5, 5)
+
+
+def relative_error(got: np.ndarray, want: np.ndarray) -> float:
+    """max |got - want| / |want|, where want == 0 counts |got| (so 0 must be exact)."""
+    err = np.abs(got - want)
+    nonzero = want != 0
+    err[nonzero] /= np.abs(want[nonzero])
+    return float(err.max())
+
+
+def _agreement(b: Built) -> None:
+    spec = b.spec
+    p_c = np.array(spec.vector(spec.strategies["finite_time"].params))
+    p_p = np.array(spec.vector(spec.plant.params))
+    dt = 1e-3
+    for strategy in STRATEGIES:
+        ref = closed_loop(spec, strategy)
+        worst = 0.0
+        for x, c, y_r, yd_r, u_in in _random_cases(500, seed=3):
+            u, c_next, alpha = b.double.controller_update(strategy, x, y_r, yd_r, c, p_c, dt)
+            u2, c2, a2 = ref.controller(tuple(x), y_r, yd_r, tuple(c), p_c, dt)
+            x_next = b.double.plant_step(x, u_in, p_p, dt)
+            x2 = rk4(ref.plant_rate, tuple(x), u_in, p_p, dt)
+            c0 = b.double.controller_init(strategy, x, y_r, yd_r, p_c)
+            c02 = ref.init(tuple(x), y_r, yd_r, p_c)
+            s_next, u3, _ = b.double.closed_loop_step(strategy, np.concatenate([x, c]), y_r,
+                                                      yd_r, p_c, p_p, dt)
+            got = np.concatenate([u, c_next, alpha, x_next, c0, s_next, u3])
+            want = np.concatenate([[u2], c2, a2, x2, c02,
+                                   rk4(ref.plant_rate, tuple(x), u2, p_p, dt), c2, [u2]])
+            worst = max(worst, relative_error(got, want))
+        assert worst <= 1e-12, f"{strategy}: relative deviation {worst:.2e}"
+
+
+def test_compiled_equals_derivation(built: Built) -> None:
+    _agreement(built)
+
+
+def test_agreement_check_catches_a_sign_flip(built: Built, tmp_path: Path) -> None:
+    """C generated from a spec with one flipped term is caught by the same comparison."""
+    s = built.spec.strategies["star"]
+    target, law = s.assignments[-2]  # α4
+    assert target.name == "alpha4"
+    k3 = next(p for p in s.params if p.name == "k3")
+    flipped = law - 2 * k3 * law.coeff(k3)  # -k3 z3 -> +k3 z3
+    bad = dataclasses.replace(s, assignments=(*s.assignments[:-2], (target, flipped),
+                                              s.assignments[-1]))
+    spec = dataclasses.replace(built.spec, strategies={**built.spec.strategies, "star": bad})
+    wrong = _build(spec, tmp_path / "bad")
+    with pytest.raises(AssertionError, match="star: relative deviation"):
+        _agreement(Built(built.spec, wrong.files, wrong.folder, wrong.double, wrong.single))
+
+
+def test_asymmetric_backlash_gives_different_code_that_passes(built: Built,
+                                                              built_asymmetric: Built) -> None:
+    assert built_asymmetric.files["ehb_controller.c"] != built.files["ehb_controller.c"]
+    assert "EHB_PP_ALPHA_L" in built_asymmetric.files["ehb_params.h"]
+    _agreement(built_asymmetric)
+    # the agreement check is not vacuous: the unilateral plant differs from the asymmetric one
+    x = np.array([0.1, 0.0, 0.4, 0.0])  # θ = -0.1 < -alpha_l: contact on the far flank
+    p = np.array(built_asymmetric.spec.vector(built_asymmetric.spec.plant.params))
+    assert not np.allclose(built_asymmetric.double.plant_step(x, 0.0, p, 1e-3),
+                           built.double.plant_step(x, 0.0, p[:-1], 1e-3))
+
+
+def interleaving_matters(update, cases: list) -> bool:
+    """Step two controller instances alone, then interleaved: do the results differ?"""
+    def run(order: list[int]) -> dict[int, list[np.ndarray]]:
+        state = {0: cases[0][1], 1: cases[1][1]}
+        outs: dict[int, list[np.ndarray]] = {0: [], 1: []}
+        steps = {0: iter(cases[0::2]), 1: iter(cases[1::2])}
+        for who in order:
+            x, _, y_r, yd_r, _ = next(steps[who])
+            u, state[who] = update(x, y_r, yd_r, state[who])
+            outs[who].append(np.concatenate([u, state[who]]))
+        return outs
+
+    half = len(cases) // 2
+    alone = run([0] * half + [1] * half)
+    mixed = run([0, 1] * half)
+    return not all(np.array_equal(p, q) for who in (0, 1)
+                   for p, q in zip(alone[who], mixed[who], strict=True))
+
+
+def test_two_instances_interleaved_equal_each_alone(built: Built) -> None:
+    spec = built.spec
+    p_c = np.array(spec.vector(spec.strategies["finite_time"].params))
+
+    def update(x, y_r, yd_r, c):
+        u, c_next, _ = built.double.controller_update("finite_time", x, y_r, yd_r, c, p_c, 1e-4)
+        return u, c_next
+
+    assert not interleaving_matters(update, list(_random_cases(40, seed=5)))
+
+
+def test_interleaving_check_catches_hidden_state() -> None:
+    hidden = {"calls": 0}
+
+    def update(x, y_r, yd_r, c):
+        hidden["calls"] += 1
+        return np.array([y_r + hidden["calls"]]), c + x[0]
+
+    assert interleaving_matters(update, list(_random_cases(40, seed=5)))
+
+
+def test_simulate_equals_stepping(built: Built) -> None:
+    spec = built.spec
+    p_c = np.array(spec.vector(spec.strategies["finite_time"].params))
+    p_p = np.array(spec.vector(spec.plant.params))
+    y = np.linspace(0, 0.05, 200)
+    yd = np.full(200, 1.0)
+    c0 = built.double.controller_init("finite_time", np.zeros(4), y[0], yd[0], p_c)
+    s = np.concatenate([np.zeros(4), c0])
+    run = built.double.simulate("finite_time", s, y, yd, p_c, p_p, 1e-4)
+    assert run.status == 0
+    for k in range(200):
+        s, u, _ = built.double.closed_loop_step("finite_time", s, y[k], yd[k], p_c, p_p, 1e-4)
+        assert np.array_equal(s, run.states[k + 1]) and u[0] == run.u[k]
+
+
+def test_simulate_reports_the_step_that_blew_up(built: Built) -> None:
+    spec = built.spec
+    p_c = np.array(spec.vector(spec.strategies["finite_time"].params))
+    p_p = np.array(spec.vector(spec.plant.params))
+    y = np.zeros(50)
+    y[10] = np.inf
+    s = np.concatenate([np.zeros(4), built.double.controller_init("finite_time", np.zeros(4),
+                                                                  0.0, 0.0, p_c)])
+    assert built.double.simulate("finite_time", s, y, np.zeros(50), p_c, p_p, 1e-4).status == 11
+
+
+def test_float_build_deviates_from_double_by_single_precision(built: Built) -> None:
+    spec = built.spec
+    p_c = np.array(spec.vector(spec.strategies["finite_time"].params))
+    worst = 0.0
+    for x, c, y_r, yd_r, _ in _random_cases(200, seed=7):
+        u_d = built.double.controller_update("finite_time", x, y_r, yd_r, c, p_c, 1e-3)[0]
+        u_f = built.single.controller_update("finite_time", x, y_r, yd_r, c, p_c, 1e-3)[0]
+        worst = max(worst, abs(float(u_f[0]) - float(u_d[0])) / abs(float(u_d[0])))
+    assert 1e-9 < worst < 1e-3
+
+
+def test_missing_compiler_is_one_clear_error(monkeypatch, tmp_path: Path) -> None:
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    with pytest.raises(CompilerError, match=r"no C compiler found .*install gcc or set CC"):
+        compile_library(tmp_path)
+
+
+def test_compile_error_is_reported(tmp_path: Path) -> None:
+    for name in ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c"):
+        (tmp_path / name).write_text("int broken(void) { return }\n")
+    with pytest.raises(CompilerError, match="failed"):
+        compile_library(tmp_path)
+    assert os.environ.get("CC") != "/nonexistent/cc"

@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 run: $(STAMP)   ## the main job on the paper defaults
-	$(BIN)/ehbfta derive
+	$(BIN)/ehbfta pipeline
 
 test: $(STAMP)  ## the whole test suite
 	$(BIN)/python -m pytest

@@ -90,7 +90,8 @@ class Library:
     def closed_loop_step(self, strategy: str, s, y_r, yd_r, p_c, p_p, dt) -> list[np.ndarray]:
         return self.call(f"{SHORT[strategy]}_closed_loop_step", s, y_r, yd_r, p_c, p_p, dt)
 
-    def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float) -> Run:
+    def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float,
+                 geared_sensing: bool = False) -> Run:
         """len(y_r) closed-loop steps in one C call (y_r[k], yd_r[k] sampled at k dt)."""
         f = getattr(self._lib, f"{self.prefix}_{SHORT[strategy]}_simulate")
         f.restype = ctypes.c_long
@@ -98,13 +99,13 @@ class Library:
         y_r, yd_r, p_c, p_p = (np.ascontiguousarray(v, dtype=self.dtype)
                                for v in (y_r, yd_r, p_c, p_p))
         n = len(y_r)
-        _, _, sizes, _ = self._function(f"{SHORT[strategy]}_closed_loop_step")
+        _, _, sizes, _ = self._function(f"{SHORT[strategy]}_controller_update")
         states = np.empty((n + 1, len(s0)), dtype=self.dtype)
         u = np.empty(n, dtype=self.dtype)
         alpha = np.empty((n, sizes[2]), dtype=self.dtype)
         ptr = ctypes.POINTER(self.real)
         status = f(*(a.ctypes.data_as(ptr) for a in (s0, y_r, yd_r, p_c, p_p)),
-                   self.real(dt), ctypes.c_long(n),
+                   self.real(dt), ctypes.c_long(n), ctypes.c_int(int(geared_sensing)),
                    *(a.ctypes.data_as(ptr) for a in (states, u, alpha)))
         if status < 0:
             raise RuntimeError(f"{strategy}_simulate failed")

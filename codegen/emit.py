@@ -168,7 +168,7 @@ def simulate_sources(spec: Spec) -> dict[str, str]:
         for strategy in spec.strategies:
             name = f"{prefix}_{SHORT[strategy]}"
             block = fill(_template("simulate_function.c.in"), NAME=name, REAL=real,
-                         STEP=f"{name}_closed_loop_step")
+                         UPDATE=f"{name}_controller_update", PLANT=f"{prefix}_plant_step")
             functions.append(block)
             prototypes.append(block.split("\n{")[0].strip() + ";")
     head = c_header(spec)

@@ -44,6 +44,7 @@ class Plant:
     C_m: float
     N0: float
     h: float
+    u_max: float
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,7 @@ PLANT_FIELDS = {
     "C_m": "viscous friction of the driving end, N m s/rad",
     "N0": "transmission ratio",
     "h": "mesh stiffness (rigidity coefficient), N m/rad",
+    "u_max": "peak motor torque, N m (the plant receives u clipped to ±u_max)",
 }
 DEAD_ZONE_FIELDS = {
     "unilateral": {"alpha": "backlash width, rad"},

@@ -19,6 +19,7 @@ POSITIVE = {"positive": True}
 
 J_l, J_m, C_l, C_m, N0, h = sp.symbols("J_l J_m C_l C_m N0 h", **POSITIVE)
 ALPHA, ALPHA_L, ALPHA_R = sp.symbols("alpha alpha_l alpha_r", **POSITIVE)
+U_MAX = sp.Symbol("u_max", **POSITIVE)  # the motor's peak torque: the plant sees sat(u)
 X = sp.symbols("x1:5", real=True)
 U = sp.Symbol("u", real=True)
 D_SIGNAL = sp.Symbol("d", real=True)  # the bounded part of D[θ], eq. (3)
@@ -46,7 +47,7 @@ class Plant:
     D: sp.Expr  # transmitted torque D[θ] as a Piecewise in the states, eq. (2)
     d: sp.Expr  # d = D[θ] − hθ, eq. (4)
     d_bound: sp.Expr  # sup |d|, eq. (5)
-    rhs: tuple[sp.Expr, ...]  # ẋ with the true dead zone, eq. (1) in the states (6)
+    rhs: tuple[sp.Expr, ...]  # ẋ with the dead zone and sat(u), eq. (1) in the states (6)
     coefficients: dict[str, sp.Expr]  # a1..a3, b1..b4 in physical parameters, eq. (6)
     system: StrictFeedback  # eq. (6) in strict-feedback form, coefficients as symbols
     disturbances: dict[int, sp.Expr]  # step -> Δd as a multiple of d, eqs. (7)-(8)
@@ -102,6 +103,11 @@ def sup_abs(segments: tuple[Segment, ...], theta: sp.Symbol) -> sp.Expr:
     return sp.Max(*candidates)
 
 
+def saturation(u: sp.Expr) -> sp.Expr:
+    """The torque the motor delivers: u clipped to ±u_max (not part of the paper's model)."""
+    return sp.Max(-U_MAX, sp.Min(U_MAX, u))
+
+
 def build_plant(dead_zone_model: str = "unilateral") -> Plant:
     """Derive eqs. (2)-(8) from eq. (1) for the given dead-zone model."""
     segments, gap = dead_zone_segments(dead_zone_model, THETA_S)
@@ -115,6 +121,7 @@ def build_plant(dead_zone_model: str = "unilateral") -> Plant:
         return (X[1], (N0 * torque - C_l * X[1]) / J_l, X[3], (U - torque - C_m * X[3]) / J_m)
 
     rhs = motion(D)
+    rhs = tuple(e.xreplace({U: saturation(U)}) for e in rhs)
     linear = [sp.expand(e) for e in motion(h * THETA + D_SIGNAL)]  # eq. (3) substituted
     coefficients, f, g, disturbances, bounds = {}, [], [], {}, {}
     names = {1: "a", 3: "b"}  # the paper's letters for the rows of x2' and x4'
@@ -142,7 +149,7 @@ def build_plant(dead_zone_model: str = "unilateral") -> Plant:
             bounds[i + 1] = sp.Abs(d_coeff) * d_bound
     system = StrictFeedback(x=X, u=U, f=tuple(f), g=tuple(g), disturbed=tuple(disturbances))
     return Plant(
-        params=(J_l, J_m, C_l, C_m, N0, h, *gap), x=X, u=U, segments=segments, D=D, d=d,
+        params=(J_l, J_m, C_l, C_m, N0, h, *gap, U_MAX), x=X, u=U, segments=segments, D=D, d=d,
         d_bound=d_bound, rhs=rhs, coefficients=coefficients, system=system,
         disturbances=disturbances, bounds=bounds,
     )

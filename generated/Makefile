@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).
 # Generator: ehbfta 0.1.0, casadi 3.8.2, sympy 1.14.0.
-# Source model: sha256 b712488a2e0a7d5a533de7b2657055b8f1263a6618918d0b4401281d87dc14a9.
+# Source model: sha256 a0d3393ffad5aaf11227e983d6ead42f720475cd940e9a9d67f0ace76bcf7c1e.
 # Builds the static and shared library and the example from the sources here.
 CC ?= cc
 CFLAGS ?= -std=c99 -pedantic -Wall -Wextra -Werror -O2

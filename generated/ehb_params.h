@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).
  * Generator: ehbfta 0.1.0, casadi 3.8.2, sympy 1.14.0.
- * Source model: sha256 b712488a2e0a7d5a533de7b2657055b8f1263a6618918d0b4401281d87dc14a9.
+ * Source model: sha256 a0d3393ffad5aaf11227e983d6ead42f720475cd940e9a9d67f0ace76bcf7c1e.
  */
 #ifndef EHB_PARAMS_H
 #define EHB_PARAMS_H
@@ -10,7 +10,7 @@
 #define EHB_NS 13   /* closed-loop state s = (x, c) */
 #define EHB_NALPHA 3 /* virtual controls alpha_2..alpha_4 */
 #define EHB_NPC 27  /* controller parameters p_c */
-#define EHB_NPP 7   /* plant parameters p_p */
+#define EHB_NPP 8   /* plant parameters p_p */
 
 /* controller state c (abar2, abar3, abar4, xi1, xi2, xi3, xi4, Dhat1, Dhat2) */
 #define EHB_C_ABAR2 0
@@ -60,10 +60,11 @@
 #define EHB_PP_N0 4
 #define EHB_PP_H 5
 #define EHB_PP_ALPHA 6
+#define EHB_PP_U_MAX 7
 
 /* The source model's values, as initializers: double p_c[EHB_NPC] = EHB_PC_DEFAULT; */
-#define EHB_PC_DEFAULT { 0.5, 0.01, 0.12, 0.1, 5.0, 0.2, 20.0, 20.0, 20.0, 20.0, 0.1, 0.1, 0.1, 0.1, 2.0, 2.0, 2.0, 2.0, 0.5, 0.01, 0.01, 10.0, 1.0, 1.0, 0.005, 0.005, 0.005 }
-#define EHB_PP_DEFAULT { 0.5, 0.01, 0.12, 0.1, 5.0, 0.2, 0.05 }
+#define EHB_PC_DEFAULT { 0.5, 0.01, 0.12, 0.1, 5.0, 0.2, 4.0, 4.0, 40.0, 40.0, 0.05, 0.05, 0.05, 0.05, 0.4, 0.4, 4.0, 4.0, 0.5, 0.01, 0.01, 1.0, 1.0, 1.0, 0.02, 0.008, 0.008 }
+#define EHB_PP_DEFAULT { 0.5, 0.01, 0.12, 0.1, 5.0, 0.2, 0.05, 20.0 }
 #define EHB_DT_DEFAULT 1e-05
 
 #endif /* EHB_PARAMS_H */

@@ -204,14 +204,14 @@ def _agreement(b: Built) -> None:
             u, c_next, alpha = b.double.controller_update(strategy, x, y_r, yd_r, c, p_c, dt)
             u2, c2, a2 = ref.controller(tuple(x), y_r, yd_r, tuple(c), p_c, dt)
             x_next = b.double.plant_step(x, u_in, p_p, dt)
-            x2 = rk4(ref.plant_rate, tuple(x), u_in, p_p, dt)
+            x2 = rk4(ref.plant_rate, tuple(x), u_in, p_p, dt=dt)
             c0 = b.double.controller_init(strategy, x, y_r, yd_r, p_c)
             c02 = ref.init(tuple(x), y_r, yd_r, p_c)
             s_next, u3, _ = b.double.closed_loop_step(strategy, np.concatenate([x, c]), y_r,
                                                       yd_r, p_c, p_p, dt)
             got = np.concatenate([u, c_next, alpha, x_next, c0, s_next, u3])
             want = np.concatenate([[u2], c2, a2, x2, c02,
-                                   rk4(ref.plant_rate, tuple(x), u2, p_p, dt), c2, [u2]])
+                                   rk4(ref.plant_rate, tuple(x), u2, p_p, dt=dt), c2, [u2]])
             worst = max(worst, relative_error(got, want))
         assert worst <= 1e-12, f"{strategy}: relative deviation {worst:.2e}"
 
@@ -244,7 +244,7 @@ def test_asymmetric_backlash_gives_different_code_that_passes(built: Built,
     x = np.array([0.1, 0.0, 0.4, 0.0])  # θ = -0.1 < -alpha_l: contact on the far flank
     p = np.array(built_asymmetric.spec.vector(built_asymmetric.spec.plant.params))
     assert not np.allclose(built_asymmetric.double.plant_step(x, 0.0, p, 1e-3),
-                           built.double.plant_step(x, 0.0, p[:-1], 1e-3))
+                           built.double.plant_step(x, 0.0, np.delete(p, 6), 1e-3))
 
 
 def interleaving_matters(update, cases: list) -> bool:

@@ -70,7 +70,7 @@ def test_reformulation_is_exact_and_bounded(model: str) -> None:
 def test_asymmetric_bound_is_the_wider_flank() -> None:
     plant = build_plant("asymmetric")
     assert plant.d_bound == sp.Max(h * ALPHA_L, h * ALPHA_R)
-    assert plant.params[-2:] == (ALPHA_L, ALPHA_R)
+    assert plant.params[-3:-1] == (ALPHA_L, ALPHA_R)
     assert THETA_S.name == "theta"
 
 

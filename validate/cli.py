@@ -11,13 +11,18 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from derivation.errors import UserError
 from derivation.files import write_files
 from derivation.model import load_model
 
+if TYPE_CHECKING:
+    from .pipeline import Options
 
-def _progress(message: str) -> None:
+
+def say(message: str) -> None:
+    """Progress on the terminal (stderr, so stdout carries only results)."""
     print(f"[ehbfta] {message}", file=sys.stderr, flush=True)
 
 
@@ -29,7 +34,7 @@ def cmd_derive(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     start = time.perf_counter()
     deriv = derive(model)
-    _progress(f"derived the EHB instance in {time.perf_counter() - start:.2f} s")
+    say(f"derived the EHB instance in {time.perf_counter() - start:.2f} s")
     table = ehb_complexity(deriv, budget_s=args.classic_budget)
     report = build_report(deriv, table)
     paths = write_files(args.out or Path("out"), report_files(report))
@@ -37,6 +42,12 @@ def cmd_derive(args: argparse.Namespace) -> int:
     for path in paths:
         print(f"wrote {path}")
     return 0
+
+
+def _derive_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--classic-budget", type=float, default=3.0, metavar="SECONDS",
+                   help="time allowed for the next order of the classic (unfiltered) "
+                        "design in the complexity table (default 3)")
 
 
 def cmd_codegen(args: argparse.Namespace) -> int:
@@ -50,22 +61,57 @@ def cmd_codegen(args: argparse.Namespace) -> int:
     files = generate(build_spec(derive(model)))
     out = args.out if args.out is not None else Path("build/generated")
     write_files(out, files)
-    _progress(f"generated {len(files)} files in {time.perf_counter() - start:.2f} s")
+    say(f"generated {len(files)} files in {time.perf_counter() - start:.2f} s")
     print(f"wrote {out}/ ({', '.join(sorted(files))})")
     return 0
 
 
-COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {}
+def _run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--build", type=Path, default=Path("build"),
+                   help="folder for the generated C and the compiled library (default: build)")
+    p.add_argument("--record-dt", type=float, default=1e-3, metavar="SECONDS",
+                   help="sample spacing of the Rerun recordings (default 0.001; the step "
+                        "itself records every sample)")
+    p.add_argument("--jobs", type=int, default=2,
+                   help="worker processes for the reference recomputations (0: none)")
 
 
-def _derive_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--classic-budget", type=float, default=3.0, metavar="SECONDS",
-                   help="time allowed for the next order of the classic (unfiltered) "
-                        "design in the complexity table (default 3)")
+def _options(args: argparse.Namespace, dt: float) -> Options:
+    from .pipeline import Options
+
+    return Options(model_path=args.model, out=args.out or Path("out"), build=args.build,
+                   stride=max(1, round(args.record_dt / dt)), jobs=max(0, args.jobs))
 
 
-COMMANDS["derive"] = (cmd_derive, _derive_options)
-COMMANDS["codegen"] = (cmd_codegen, lambda p: None)
+def _finish(report: Path) -> int:
+    print(f"report: {report}")
+    for rrd in sorted(report.parent.glob("*.rrd")):
+        print(f"view:   rerun {rrd}")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """Generate, compile and validate against references and the paper; record to Rerun."""
+    from .pipeline import validate_command
+
+    model = load_model(args.model)
+    return _finish(validate_command(_options(args, model.dt), say=say))
+
+
+def cmd_pipeline(args: argparse.Namespace) -> int:
+    """The main job: derive, audit, codegen, compile, validate, report (what make run runs)."""
+    from .pipeline import pipeline
+
+    model = load_model(args.model)
+    return _finish(pipeline(_options(args, model.dt), say=say))
+
+
+COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
+    "derive": (cmd_derive, _derive_options),
+    "codegen": (cmd_codegen, lambda p: None),
+    "validate": (cmd_validate, _run_options),
+    "pipeline": (cmd_pipeline, _run_options),
+}
 
 
 def parser() -> argparse.ArgumentParser:

@@ -1,0 +1,183 @@
+"""The main job: outputs, recordings, reference checks, the paper's rules, bad runs."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from derivation.spec import build_spec
+from validate import paper
+from validate.experiments import BY_NAME, EXPERIMENTS, Experiment
+from validate.metrics import corners, metrics, settling_time
+from validate.recording import read_series, signals
+from validate.runner import Result, SimulationError, build, run
+
+from .helpers import preset_with, run_cli
+
+RERUN = Path(sys.executable).with_name("rerun")
+
+
+@pytest.fixture(scope="module")
+def pipeline_out(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    root = tmp_path_factory.mktemp("pipeline")
+    result = run_cli("pipeline", "--out", root / "out", "--build", root / "build")
+    assert result.returncode == 0, result.stderr[-3000:]
+    return root, result
+
+
+@pytest.fixture(scope="module")
+def lib(deriv, pipeline_out):
+    return build(build_spec(deriv), pipeline_out[0] / "build")
+
+
+def test_pipeline_writes_everything_and_says_where(pipeline_out) -> None:
+    root, result = pipeline_out
+    out = root / "out"
+    names = {p.name for p in out.iterdir()}
+    assert {"derivation.md", "derivation.json", "report.md"} <= names
+    assert {f"{e.name}.rrd" for e in EXPERIMENTS} <= names
+    assert len([n for n in names if n.endswith(".png")]) == len(EXPERIMENTS)
+    assert f"report: {out / 'report.md'}" in result.stdout
+    assert f"rerun {out / 'exp1.rrd'}" in result.stdout
+    assert not [p for p in root.iterdir() if p.name.startswith(".out-")]
+
+
+def test_report_checks_all_pass(pipeline_out) -> None:
+    report = (pipeline_out[0] / "out" / "report.md").read_text()
+    table = report.split("## Reference trajectories")[1].split("### Step convergence")[0]
+    rows = [line for line in table.splitlines() if line.startswith("| ") and "---" not in line]
+    assert len(rows) >= 2 * len(EXPERIMENTS) + 1
+    assert all(line.rstrip().endswith("yes |") for line in rows[1:]), table
+    assert "**not justified**" not in report
+    for claim in paper.CLAIMS:
+        assert claim.text in report
+
+
+def _verify(path: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([str(RERUN), "rrd", "verify", str(path)], capture_output=True,
+                          text=True)
+
+
+@pytest.mark.parametrize("name", [e.name for e in EXPERIMENTS])
+def test_recording_verifies(pipeline_out, name: str) -> None:
+    check = _verify(pipeline_out[0] / "out" / f"{name}.rrd")
+    assert check.returncode == 0 and "1 file verified without error" in check.stderr
+
+
+def test_verify_catches_a_truncated_file(pipeline_out, tmp_path: Path) -> None:
+    data = (pipeline_out[0] / "out" / "exp1.rrd").read_bytes()
+    broken = tmp_path / "broken.rrd"
+    broken.write_bytes(data[: len(data) // 2])
+    check = _verify(broken)
+    assert check.returncode != 0 or "1 file verified without error" not in check.stderr
+
+
+def recording_mismatches(path: Path, runs: dict[str, Result], n0: float,
+                         stride: int) -> list[str]:
+    """Series of a recording that do not hold exactly the simulated samples."""
+    bad = []
+    for strategy, r in runs.items():
+        for name, values in signals(r, n0).items():
+            t, v = read_series(path, f"/{strategy}/{name}")
+            expect_t = np.round(r.t[::stride] * 1e9) / 1e9
+            if not (np.array_equal(t, expect_t) and
+                    np.array_equal(v.view(np.uint64), values[::stride].view(np.uint64))):
+                bad.append(f"/{strategy}/{name}")
+    return bad
+
+
+@pytest.mark.parametrize("name", ["exp1", "hil2"])
+def test_recording_holds_exactly_the_simulated_samples(pipeline_out, lib, deriv,
+                                                       name: str) -> None:
+    spec = build_spec(deriv)
+    runs = {s: run(lib, spec, BY_NAME[name], s) for s in ("finite_time", "star")}
+    stride = round(1e-3 / spec.values["dt"])
+    path = pipeline_out[0] / "out" / f"{name}.rrd"
+    assert recording_mismatches(path, runs, spec.values["N0"], stride) == []
+    t, _ = read_series(path, "/finite_time/x1")
+    assert len(t) == len(runs["finite_time"].t[::stride])
+
+
+def test_readback_check_catches_a_changed_sample(pipeline_out, lib, deriv) -> None:
+    spec = build_spec(deriv)
+    runs = {s: run(lib, spec, BY_NAME["exp1"], s) for s in ("finite_time", "star")}
+    runs["star"].x[1000, 0] += 1e-12  # one recorded sample, off by far less than printing shows
+    stride = round(1e-3 / spec.values["dt"])
+    bad = recording_mismatches(pipeline_out[0] / "out" / "exp1.rrd", runs, spec.values["N0"],
+                               stride)
+    assert bad == ["/star/x1", "/star/e1", "/star/theta"]  # x1 and what is computed from it
+
+
+def test_blow_up_names_experiment_time_and_signal(lib, deriv) -> None:
+    spec = build_spec(deriv)
+
+    def poisoned(t: np.ndarray):
+        y, yd = BY_NAME["exp1"].reference(t)
+        return y, np.where(t >= 0.25, np.inf, yd)
+
+    exp = Experiment("poisoned", "exp1 with an infinite reference rate from 0.25 s", "-",
+                     poisoned, 0.5)
+    with pytest.raises(SimulationError, match=r"poisoned \(star\): the state became non-finite "
+                                              r"at t = 0.25001 s \(abar2\)"):
+        run(lib, spec, exp, "star")
+
+
+def test_failed_run_leaves_out_as_it_was(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("earlier results\n")
+    model = preset_with(tmp_path, controller__k="[80.0, 80.0, 80.0, 80.0]")
+    result = run_cli("validate", "--model", model, "--out", out, "--build", tmp_path / "b")
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert lines == [lines[-1]] and "Traceback" not in result.stderr
+    assert "controller.k, controller.eps: the linearised closed loop is unstable" in lines[0]
+    assert not (tmp_path / "b").exists()  # it stopped before generating anything
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out-")]
+
+
+def _result(t: np.ndarray, e1: np.ndarray) -> Result:
+    """A run of Exp. 1 whose load-angle error is ``e1``."""
+    n = len(t)
+    y_r, yd_r = BY_NAME["exp1"].reference(t)
+    return Result(experiment=BY_NAME["exp1"], strategy="finite_time", dt=float(t[1] - t[0]),
+                  t=t, y_r=y_r, yd_r=yd_r, x=np.zeros((n, 4)),
+                  c=np.zeros((n, 9)), u=np.zeros(n - 1), alpha=np.zeros((n - 1, 3)),
+                  measured_x1=y_r + e1, state_names=(), u_max=1.0)
+
+
+def test_paper_rules() -> None:
+    t = np.linspace(0, 5, 5001)
+    runs = {"finite_time": _result(t, 0.003 * np.sin(7 * t)),
+            "star": _result(t, 0.009 * np.sin(7 * t))}
+    band, reduction = (c for c in paper.CLAIMS if c.experiment == "exp1")
+    assert paper.judge(band, runs).verdict == "reproduced"  # 0.003 is within 2x of 0.002
+    assert paper.judge(reduction, runs).verdict == "reproduced"  # R = 2/3
+    runs["finite_time"] = _result(t, 0.005 * np.sin(7 * t))
+    assert paper.judge(band, runs).verdict == "not reproduced"  # 2.5x
+    assert paper.judge(reduction, runs).verdict == "direction only"  # R = 0.44
+    runs["finite_time"] = _result(t, 0.01 * np.sin(7 * t))
+    assert paper.judge(reduction, runs).verdict == "not reproduced"  # R < 0
+
+
+def test_settling_and_corners() -> None:
+    t = np.arange(0, 3, 0.001)
+    y, yd = BY_NAME["exp1"].reference(t)
+    assert np.allclose(corners(t, y, yd), [0.0, 1.0])
+    e = np.where(t < 1, 0.1 * np.exp(-5 * t), 0.1 * np.exp(-5 * (t - 1)))
+    # |e| <= 0.02 from t = ln(5)/5 after each corner
+    assert settling_time(t, e, np.array([0.0, 1.0]), 0.02) == pytest.approx(np.log(5) / 5,
+                                                                           abs=2e-3)
+    assert settling_time(t, np.full_like(t, 0.5), np.array([0.0]), 0.02) == float("inf")
+    r = _result(t, e)
+    assert metrics(r).settling == pytest.approx(np.log(5) / 5, abs=2e-3)
+
+
+def test_rerun_cli_is_installed() -> None:
+    assert RERUN.exists() and shutil.which(str(RERUN))

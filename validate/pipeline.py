@@ -1,0 +1,147 @@
+"""The main job: derive -> audit -> codegen -> compile -> validate -> report.
+
+Everything is written into a staging folder and moved into place at the end,
+so a failure (bad input, a run that blows up) leaves ``out/`` as it was.
+The reference recomputations, the slowest part, run in worker processes
+while the main process simulates, records and plots.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from codegen.binding import Library
+from derivation.derive import derive
+from derivation.files import StagedFolder
+from derivation.model import Model, load_model
+from derivation.report import build_report, ehb_complexity, report_files
+from derivation.spec import Spec, build_spec, from_json
+from derivation.stepsize import check_step
+
+from . import paper
+from .experiments import BY_NAME, EXPERIMENTS
+from .figures import figure
+from .metrics import metrics
+from .recording import write_recording
+from .reference import Agreement, convergence, derivation_reference, peer, plant_integration
+from .report import Findings, markdown
+from .runner import build, run
+
+STRATEGIES = ("finite_time", "star")
+CONVERGENCE_RUNS = ("exp1", "exp2")  # a smooth reference and the one with the sharpest corners
+PEER_RUNS = ("exp1",)
+
+
+def _quiet(_message: str) -> None:
+    """Library callers get no progress output; the CLI passes its own reporter."""
+
+
+@dataclass(frozen=True)
+class Options:
+    model_path: Path | None
+    out: Path
+    build: Path
+    stride: int  # record every stride-th sample
+    jobs: int  # worker processes for the reference recomputations
+
+
+def reference_job(model_path: str | None, library: str, experiment: str,
+                  strategy: str) -> Agreement:
+    """Worker: rerun one experiment in C and recompute it from the derivation."""
+    spec = build_spec(derive(load_model(model_path)))
+    result = run(Library(library), spec, BY_NAME[experiment], strategy)
+    return derivation_reference(spec, result)
+
+
+def validate(spec: Spec, lib: Library, model: Model, options: Options, staging: Path,
+             say: Callable[[str], None] = _quiet) -> Findings:
+    """Run every experiment with both strategies; fill ``staging`` and return the findings."""
+    values = spec.values
+    gap = (-values.get("alpha_l", 0.0), values.get("alpha", values.get("alpha_r")))
+    findings = Findings(model=model.source, digest=spec.model_digest, dt=values["dt"],
+                        u_max=values["u_max"], stride=options.stride)
+    pool = ProcessPoolExecutor(max_workers=options.jobs) if options.jobs > 0 else None
+    pending: list[Future] = []
+    try:
+        for exp in EXPERIMENTS:
+            start = time.perf_counter()
+            runs = {s: run(lib, spec, exp, s) for s in STRATEGIES}
+            for s, r in runs.items():
+                findings.metrics[(exp.name, s)] = metrics(r)
+                if pool is not None:
+                    pending.append(pool.submit(reference_job, str(options.model_path)
+                                               if options.model_path else None,
+                                               str(lib.path), exp.name, s))
+                else:
+                    findings.agreements.append(derivation_reference(spec, r))
+            findings.verdicts += [paper.judge(c, runs) for c in paper.CLAIMS
+                                  if c.experiment == exp.name]
+            rrd = f"{exp.name}.rrd"
+            write_recording(staging / rrd, runs, values["N0"], gap,
+                            _info(exp.title, spec), options.stride)
+            findings.recordings[exp.name] = rrd
+            png = f"fig{exp.figure}_{exp.name}.png"
+            figure(runs, values["N0"], staging / png)
+            findings.figures[exp.name] = png
+            if exp.name in PEER_RUNS:
+                findings.agreements += [peer(lib, spec, r) for r in runs.values()]
+            if exp.name in CONVERGENCE_RUNS:
+                findings.agreements.append(plant_integration(spec, runs["finite_time"]))
+            say(f"{exp.name}: simulated, recorded and plotted in "
+                f"{time.perf_counter() - start:.1f} s")
+            del runs
+        for name in CONVERGENCE_RUNS:
+            findings.convergence.append(convergence(lib, spec, BY_NAME[name]))
+        say("step convergence study done")
+        for job in pending:
+            findings.agreements.append(job.result())
+        say("reference recomputations done")
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    return findings
+
+
+def _info(title: str, spec: Spec) -> str:
+    gains = ", ".join(f"{k} = {v:g}" for k, v in spec.values.items())
+    return f"# {title}\n\nModel sha256 `{spec.model_digest}`.\n\n{gains}\n"
+
+
+def validate_command(options: Options, say: Callable[[str], None] = _quiet) -> Path:
+    """``ehbfta validate``: codegen, compile and validate the model; write the report."""
+    model = load_model(options.model_path)
+    spec = build_spec(derive(model))
+    check_step(spec)
+    with StagedFolder(options.out) as staging:
+        lib = build(spec, options.build)
+        say(f"generated and compiled {lib.path}")
+        findings = validate(spec, lib, model, options, staging, say)
+        (staging / "report.md").write_text(markdown(findings))
+    return options.out / "report.md"
+
+
+def pipeline(options: Options, audit: Callable[[Model, Path], list[str]] | None = None,
+             say: Callable[[str], None] = _quiet) -> Path:
+    """``ehbfta pipeline``: every stage, outputs replacing ``options.out`` at the end."""
+    model = load_model(options.model_path)
+    with StagedFolder(options.out, replace=True) as staging:
+        start = time.perf_counter()
+        deriv = derive(model)
+        for name, text in report_files(build_report(deriv, ehb_complexity(deriv, 1.0))).items():
+            (staging / name).write_text(text)
+        say(f"derive: derivation.md, derivation.json in {time.perf_counter() - start:.1f} s")
+        spec = from_json(json.loads((staging / "derivation.json").read_text())["spec"])
+        check_step(spec)
+        extra = audit(model, staging) if audit is not None else []
+        start = time.perf_counter()
+        lib = build(spec, options.build)
+        say(f"codegen + compile: {lib.path} in {time.perf_counter() - start:.1f} s")
+        findings = validate(spec, lib, model, options, staging, say)
+        findings.extra += extra
+        (staging / "report.md").write_text(markdown(findings))
+    return options.out / "report.md"

@@ -1,0 +1,142 @@
+"""Rerun recordings: one .rrd per experiment, both strategies overlaid.
+
+The default blueprint reproduces the panels (a)-(f) of the paper's Figures 6-8
+(load angle and its error, load speed and its error, ξ1, ᾱ2), and adds the
+torque u, the estimates D̂1, D̂2, the dead-zone displacement θ with the gap
+marked, and a 2D view of the mesh: the driving tooth moving in the gap of the
+driven gear.  Series are sent with ``send_columns`` on the duration timeline
+``time``, at every ``stride``-th simulated sample (bit-exact values).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+from rerun.chunk import RrdReader
+
+from .runner import Result
+
+TIMELINE = "time"
+COLORS = {"finite_time": [214, 39, 40], "star": [31, 119, 180], "reference": [40, 40, 40],
+          "gap": [120, 120, 120]}
+LABELS = {"finite_time": "finite-time", "star": "* (no power terms)"}
+
+PANELS = (  # (title, signal, with the reference?)
+    ("(a) load angle x1, rad", "x1", "y_r"),
+    ("(b) x1 tracking error, rad", "e1", None),
+    ("(c) load speed x2, rad/s", "x2", "yd_r"),
+    ("(d) x2 tracking error, rad/s", "e2", None),
+    ("(e) compensation signal ξ1", "xi1", None),
+    ("(f) command filter output ᾱ2, rad/s", "abar2", None),
+    ("motor torque u (commanded), N m", "u", None),
+    ("estimate D̂1", "Dhat1", None),
+    ("estimate D̂2", "Dhat2", None),
+    ("dead-zone displacement θ = x3 − N0 x1, rad (gap shaded by its edges)", "theta", "gap"),
+)
+
+
+def signals(r: Result, n0: float) -> dict[str, np.ndarray]:
+    """Every recorded series of one run at t_0..t_N (u and α repeat their last value)."""
+    u = np.append(r.u, r.u[-1])
+    return {
+        "x1": r.x[:, 0], "x2": r.x[:, 1], "x3": r.x[:, 2], "x4": r.x[:, 3],
+        "e1": r.e1, "e2": r.x[:, 1] - r.yd_r, "u": u,
+        "theta": r.x[:, 2] - n0 * r.x[:, 0],
+        **{name: r.column(name) for name in r.state_names[r.x.shape[1]:]},
+    }
+
+
+def _nanoseconds(t: np.ndarray) -> np.ndarray:
+    return np.round(t * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+def blueprint(strategies: Sequence[str]) -> rrb.Blueprint:
+    views = []
+    for title, name, extra in PANELS:
+        contents = [f"/{s}/{name}" for s in strategies]
+        if extra == "gap":
+            contents += ["/gap/**"]
+        elif extra:
+            contents.append(f"/reference/{extra}")
+        views.append(rrb.TimeSeriesView(name=title, origin="/", contents=contents))
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Grid(*views, grid_columns=2, name="signals"),
+            rrb.Vertical(rrb.Spatial2DView(name="gear mesh (driving tooth in the gap)",
+                                           origin="/mesh"),
+                         rrb.TextDocumentView(name="run", origin="/info"), row_shares=[2, 1]),
+            column_shares=[3, 1]),
+        rrb.TimePanel(timeline=TIMELINE), collapse_panels=True)
+
+
+def _series(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarray,
+            name: str, color: list[int]) -> None:
+    rec.log(path, rr.SeriesLines(names=name, colors=color, widths=1.5), static=True)
+    rec.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=_nanoseconds(t))],
+                     columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values)))
+
+
+def _mesh(rec: rr.RecordingStream, runs: dict[str, Result], gap: tuple[float, float],
+          n0: float, frames: int = 500) -> None:
+    """The driving tooth at θ between the driven gear's flanks at −α_l and α_r."""
+    lower, upper = gap
+    width = max(upper - lower, 1e-3)
+    for row, (strategy, r) in enumerate(runs.items()):
+        y = -1.5 * row
+        rec.log(f"/mesh/{strategy}/driven", rr.Boxes2D(
+            mins=[[lower - width, y - 0.5], [upper, y - 0.5]], sizes=[[width, 1.0]] * 2,
+            colors=COLORS["gap"], labels=["driven", "driven"]), static=True)
+        index = np.linspace(0, len(r.t) - 1, frames).astype(int)
+        theta = r.x[index, 2] - n0 * r.x[index, 0]
+        # contact compresses the mesh: show the tooth stopped at the flank it presses
+        shown = np.clip(theta, lower - 0.5 * width, upper + 0.5 * width)
+        centers = np.stack([shown - 0.25 * width, np.full(frames, y)], axis=1)
+        rec.log(f"/mesh/{strategy}/driving", rr.Boxes2D.from_fields(
+            colors=COLORS[strategy], labels=[LABELS[strategy]]), static=True)
+        rec.send_columns(
+            f"/mesh/{strategy}/driving",
+            indexes=[rr.TimeColumn(TIMELINE, duration=_nanoseconds(r.t[index]))],
+            columns=rr.Boxes2D.columns(centers=centers,
+                                       half_sizes=np.full((frames, 2), [0.25 * width, 0.3])))
+
+
+def write_recording(path: str | Path, runs: dict[str, Result], n0: float,
+                    gap: tuple[float, float], info: str, stride: int) -> None:
+    """Write ``runs`` (strategy -> result of one experiment) to ``path``."""
+    first = next(iter(runs.values()))
+    rec = rr.RecordingStream(f"ehbfta_{first.experiment.name}",
+                             recording_id=f"ehbfta-{first.experiment.name}")
+    rec.save(str(path), default_blueprint=blueprint(list(runs)))
+    t = first.t[::stride]
+    _series(rec, "/reference/y_r", t, first.y_r[::stride], "y_r", COLORS["reference"])
+    _series(rec, "/reference/yd_r", t, first.yd_r[::stride], "dy_r/dt", COLORS["reference"])
+    for edge, value in zip(("lower", "upper"), gap, strict=True):
+        _series(rec, f"/gap/{edge}", first.t[[0, -1]], np.array([value, value]),
+                f"gap {edge} edge", COLORS["gap"])
+    for strategy, r in runs.items():
+        for name, values in signals(r, n0).items():
+            _series(rec, f"/{strategy}/{name}", t, values[::stride],
+                    f"{name} {LABELS[strategy]}", COLORS[strategy])
+    _mesh(rec, runs, gap, n0)
+    rec.log("/info", rr.TextDocument(info, media_type=rr.MediaType.MARKDOWN), static=True)
+    rec.disconnect()  # writes the footer
+
+
+def read_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
+    """(time in s, values) of one scalar series of a recording, in time order."""
+    import pyarrow as pa
+
+    chunks = RrdReader(str(path)).stream().filter(
+        content=entity, has_timeline=TIMELINE, components="Scalars:scalars").to_chunks()
+    times, values = [], []
+    for chunk in chunks:
+        batch = chunk.to_record_batch()
+        times.append(batch.column(TIMELINE).cast(pa.int64()).to_numpy())
+        values.append(batch.column("Scalars:scalars").flatten().to_numpy())
+    t, v = np.concatenate(times), np.concatenate(values)
+    order = np.argsort(t, kind="stable")
+    return t[order] / 1e9, v[order]

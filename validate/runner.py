@@ -1,0 +1,105 @@
+"""Running the compiled generated code on an experiment.
+
+``build`` generates the C for a spec into a build folder and compiles it
+(``generated/`` itself changes only through ``make regen``); ``run`` drives
+one experiment with one strategy through ``<strategy>_simulate``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from codegen.binding import Library
+from codegen.build import compile_library
+from codegen.emit import generate
+from derivation.errors import UserError
+from derivation.files import write_files
+from derivation.numeric import geared
+from derivation.spec import Spec
+
+from .experiments import Experiment
+
+
+class SimulationError(UserError):
+    """A run whose state became non-finite."""
+
+
+def build(spec: Spec, folder: str | Path) -> Library:
+    """Generate and compile the C for ``spec`` in ``folder``; load the double build."""
+    folder = Path(folder)
+    write_files(folder / "generated", generate(spec))
+    return Library(compile_library(folder / "generated", folder), "double")
+
+
+@dataclass(frozen=True)
+class Result:
+    """One simulated run, sampled at t_k = k dt."""
+
+    experiment: Experiment
+    strategy: str
+    dt: float
+    t: np.ndarray  # (N+1,)
+    y_r: np.ndarray  # (N+1,) reference at every t_k
+    yd_r: np.ndarray
+    x: np.ndarray  # (N+1, 4) true plant state
+    c: np.ndarray  # (N+1, 9) controller state
+    u: np.ndarray  # (N,) torque held over [t_k, t_k+1)
+    alpha: np.ndarray  # (N, 3) virtual controls α_2..α_4 at t_k
+    measured_x1: np.ndarray  # (N+1,) the load angle the controller sees
+    state_names: tuple[str, ...]
+    u_max: float  # the plant's torque limit
+
+    @property
+    def e1(self) -> np.ndarray:
+        """Tracking error of the load angle as the paper plots it (measured x1 − y_r)."""
+        return self.measured_x1 - self.y_r
+
+    def column(self, name: str) -> np.ndarray:
+        """A state by name (x1..x4, abar2.., xi1.., Dhat1..)."""
+        i, n = self.state_names.index(name), self.x.shape[1]
+        return self.x[:, i] if i < n else self.c[:, i - n]
+
+
+def parameter_vectors(spec: Spec, values: Mapping[str, float] | None = None,
+                      plant_values: Mapping[str, float] | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """p_c and p_p: the controller's and the true plant's parameters (default: the model)."""
+    values = spec.values if values is None else values
+    plant_values = values if plant_values is None else plant_values
+    s = next(iter(spec.strategies.values()))
+    return (np.array([values[p.name] for p in s.params]),
+            np.array([plant_values[p.name] for p in spec.plant.params]))
+
+
+def run(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
+        dt: float | None = None, values: Mapping[str, float] | None = None,
+        plant_values: Mapping[str, float] | None = None) -> Result:
+    """Simulate one experiment from rest; raises :class:`SimulationError` on a blow-up."""
+    dt = spec.values["dt"] if dt is None else dt
+    p_c, p_p = parameter_vectors(spec, values, plant_values)
+    t, y_r, yd_r = experiment.samples(dt)
+    x0 = np.zeros(len(spec.plant.states))
+    n0 = p_c[[p.name for p in spec.strategies[strategy].params].index("N0")]
+    seen = np.array(geared(tuple(x0), n0)) if experiment.geared_sensing else x0
+    c0 = lib.controller_init(strategy, seen, y_r[0], yd_r[0], p_c)
+    out = lib.simulate(strategy, np.concatenate([x0, c0]), y_r, yd_r, p_c, p_p, dt,
+                       geared_sensing=experiment.geared_sensing)
+    names = (*(q.name for q in spec.plant.states),
+             *(q.name for q in spec.strategies[strategy].states))
+    if out.status:
+        k = out.status
+        bad = names[int(np.flatnonzero(~np.isfinite(out.states[k]))[0])]
+        raise SimulationError(
+            f"{experiment.name} ({strategy}): the state became non-finite at t = {k * dt:.6g} s "
+            f"({bad}); the loop is unstable for these gains or dt = {dt:g} is too large")
+    x = out.states[:, :len(x0)]
+    y_all, yd_all = experiment.reference(t)
+    return Result(
+        experiment=experiment, strategy=strategy, dt=dt, t=t, y_r=y_all, yd_r=yd_all, x=x,
+        c=out.states[:, len(x0):], u=out.u, alpha=out.alpha,
+        measured_x1=x[:, 2] / n0 if experiment.geared_sensing else x[:, 0],
+        state_names=names, u_max=float(p_p[[p.name for p in spec.plant.params].index("u_max")]))

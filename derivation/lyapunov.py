@@ -36,8 +36,9 @@ def chi_dynamics(ctrl: Controller) -> dict[int, sp.Expr]:
     return rates
 
 
-def lyapunov_rate(ctrl: Controller, adaptive_law: bool = True) -> sp.Expr:
-    """V̇_n by the chain rule along the closed loop, in χ coordinates.
+def lyapunov_rate(ctrl: Controller, adaptive_law: bool = True,
+                  step: int | None = None) -> sp.Expr:
+    """V̇_step (default V̇_n) by the chain rule along the closed loop, in χ coordinates.
 
     With ``adaptive_law=False`` the estimate rates stay free symbols ``Dhatdot_m``
     (the form of eq. 53); otherwise the laws (50)-(51) are used (eq. 54).
@@ -45,7 +46,7 @@ def lyapunov_rate(ctrl: Controller, adaptive_law: bool = True) -> sp.Expr:
     field = ctrl.closed_loop()
     if not adaptive_law:
         field |= {q: estimate_rate_symbol(q) for q in ctrl.Dhat.values()}
-    V = ctrl.V[ctrl.n]
+    V = ctrl.V[ctrl.n if step is None else step]
     rate = sum(sp.diff(V, q) * field[q] for q in field) + sp.diff(V, ctrl.y_r) * ctrl.yd_r
     rate = ctrl.to_chi(rate)
     # χ sig^r(χ) = |χ|^(r+1): rewrite sign(χ) = |χ|/χ (both sides vanish at χ = 0).
@@ -57,15 +58,25 @@ def estimate_rate_symbol(Dhat: sp.Symbol) -> sp.Symbol:
     return sp.Symbol(f"{Dhat.name}dot", real=True)
 
 
-def canonical_rate(ctrl: Controller, adaptive_law: bool = True) -> sp.Expr:
-    """The right-hand side of eq. (53) (or (54) with the adaptive laws), exactly."""
+def canonical_rate(ctrl: Controller, adaptive_law: bool = True,
+                   step: int | None = None) -> sp.Expr:
+    """The right-hand side of eq. (53) (or (54) with the adaptive laws), exactly.
+
+    For ``step`` i < n, the same terms up to step i plus the coupling
+    g_i χ_i χ_{i+1} that step i + 1 cancels: eqs. (20), (30), (41).
+    """
     G, chi = ctrl.gains, ctrl.chi_symbols
+    last = ctrl.n if step is None else step
     total = sp.S.Zero
-    for i in range(1, ctrl.n + 1):
+    for i in range(1, last + 1):
         total += -G[f"k{i}"] * chi[i] ** 2 + chi[i] * G[f"l{i}"] * sp.sign(ctrl.xi[i])
         if ctrl.finite_time:
             total -= G[f"s{i}"] * sp.Abs(chi[i]) ** (G["r"] + 1)
+    if last < ctrl.n:
+        total += ctrl.system.g[last - 1] * chi[last] * chi[last + 1]
     for m, (i, Dhat) in enumerate(ctrl.Dhat.items(), start=1):
+        if i > last:
+            continue
         D, tanh = ctrl.D[i], sp.tanh(chi[i] / G[f"c{i}"])
         total += chi[i] * ctrl.Delta[i] - chi[i] * tanh * D
         if adaptive_law:
@@ -76,6 +87,8 @@ def canonical_rate(ctrl: Controller, adaptive_law: bool = True) -> sp.Expr:
     return total
 
 
-def identity_residual(ctrl: Controller, adaptive_law: bool = True) -> sp.Expr:
-    """V̇_n − RHS of eq. (53)/(54), expanded: 0 when the design is right."""
-    return sp.expand(lyapunov_rate(ctrl, adaptive_law) - canonical_rate(ctrl, adaptive_law))
+def identity_residual(ctrl: Controller, adaptive_law: bool = True,
+                      step: int | None = None) -> sp.Expr:
+    """V̇ − RHS of eq. (53)/(54) (or of step ``step``), expanded: 0 when the design is right."""
+    return sp.expand(lyapunov_rate(ctrl, adaptive_law, step)
+                     - canonical_rate(ctrl, adaptive_law, step))

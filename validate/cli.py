@@ -66,6 +66,28 @@ def cmd_codegen(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_audit(args: argparse.Namespace) -> int:
+    """Audit the paper's stability proof step by step; write audit.md and audit.json."""
+    from derivation.audit.report import report_files, summary
+    from derivation.derive import derive
+
+    from .pipeline import audit_along_ramp
+
+    model = load_model(args.model)
+    start = time.perf_counter()
+    audit = audit_along_ramp(derive(model), model.dt)
+    paths = write_files(args.out or Path("out"), report_files(audit, model.source))
+    say(f"audited in {time.perf_counter() - start:.1f} s: {summary(audit)}")
+    for path in paths:
+        print(f"wrote {path}")
+    return 1 if args.strict and audit.unproven else 0
+
+
+def _audit_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--strict", action="store_true",
+                   help="exit 1 if any step is refuted or not checkable")
+
+
 def _run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--build", type=Path, default=Path("build"),
                    help="folder for the generated C and the compiled library (default: build)")
@@ -108,6 +130,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
 
 COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "derive": (cmd_derive, _derive_options),
+    "audit": (cmd_audit, _audit_options),
     "codegen": (cmd_codegen, lambda p: None),
     "validate": (cmd_validate, _run_options),
     "pipeline": (cmd_pipeline, _run_options),

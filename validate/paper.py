@@ -81,6 +81,12 @@ CLAIMS = (
 )
 
 
+def narrowest_band(experiment: str) -> float:
+    """Width of the narrowest error band the paper reports for an experiment (inf if none)."""
+    widths = [c.band[1] - c.band[0] for c in CLAIMS if c.experiment == experiment and c.band]
+    return min(widths, default=float("inf"))
+
+
 @dataclass(frozen=True)
 class Verdict:
     claim: Claim

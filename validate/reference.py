@@ -13,7 +13,9 @@
   implementations can agree more closely than that.
 * **Step convergence**: the C loop at dt·{4, 2, 1, 1/2, 1/4}; the default dt is
   justified when its estimated error (against dt/4, times 4/3 for a first-order
-  method) is at most ``CONVERGENCE_SHARE`` = 1 % of the run's error band.
+  method) is at most ``CONVERGENCE_SHARE`` = 5 % of the narrowest error band
+  the comparison needs: the run's own and the paper's (a band known to 5 % is
+  more than the factor-of-2 rules of :mod:`validate.paper` can use).
 * **Plant integration** (scipy ``solve_ivp``, DOP853, rtol = atol = 1e-12) on a
   smooth part of the run (no dead-zone edge crossed), with the C's own held
   torques: what RK4 loses at dt, tolerance ``PLANT_TOL`` = 1e-9.
@@ -44,7 +46,7 @@ from .runner import Result, parameter_vectors, run
 
 REFERENCE_TOL = 1e-9
 PLANT_TOL = 1e-9
-CONVERGENCE_SHARE = 0.01
+CONVERGENCE_SHARE = 0.05
 PEER_SECONDS = 0.05
 
 
@@ -98,11 +100,11 @@ class Convergence:
     errors: tuple[float, ...]  # max |x1(dt) − x1(finest)| on the coarsest grid
     orders: tuple[float, ...]  # observed order between successive dts
     default_error: float  # estimated error of the default dt
-    band: float  # the run's error band at the default dt
+    band: float  # the narrowest band to resolve: the run's, or the paper's if narrower
     ok: bool
 
 
-def convergence(lib: Library, spec: Spec, experiment: Experiment,
+def convergence(lib: Library, spec: Spec, experiment: Experiment, paper_band: float,
                 strategy: str = "finite_time") -> Convergence:
     """Halve the step four times around the default and measure x1 against the finest."""
     dt0 = spec.values["dt"]
@@ -115,7 +117,7 @@ def convergence(lib: Library, spec: Spec, experiment: Experiment,
     orders = tuple(float(np.log2(a / b)) if b > 0 else float("nan")
                    for a, b in itertools.pairwise(errors))
     default_error = errors[2] * 4 / 3  # first-order Richardson estimate of |x(dt0) − x(0)|
-    band = metrics(runs[2]).band
+    band = min(metrics(runs[2]).band, paper_band)
     return Convergence(experiment.name, strategy, tuple(dt0 * f for f in factors[:-1]),
                        errors, orders, default_error, band,
                        default_error <= CONVERGENCE_SHARE * band)

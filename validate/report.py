@@ -83,8 +83,8 @@ def convergence_table(f: Findings) -> list[str]:
     lines.append("")
     for c in f.convergence:
         lines.append(f"- {c.experiment}: estimated error of the default dt {c.default_error:.2e} "
-                     f"rad = {100 * c.default_error / c.band:.3f} % of the error band "
-                     f"{c.band:.3g} rad (allowed {100 * CONVERGENCE_SHARE:g} %): "
+                     f"rad = {100 * c.default_error / c.band:.2f} % of the narrowest band to "
+                     f"resolve, {c.band:.3g} rad (allowed {100 * CONVERGENCE_SHARE:g} %): "
                      f"{'justified' if c.ok else '**not justified**'}.")
     return lines
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from derivation.errors import UserError
 
-from .emit import CFLAGS
+from .emit import CFLAGS, FAST_FLAGS
 
 SOURCES = ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c")
 LIBRARY = "libehb.so"
@@ -32,7 +32,7 @@ def compiler() -> str:
 
 
 def compile_library(source_dir: str | Path, build_dir: str | Path | None = None,
-                    cflags: str = CFLAGS) -> Path:
+                    cflags: str = f"{CFLAGS} {FAST_FLAGS}") -> Path:
     """Compile the generated sources in ``source_dir`` to ``build_dir/libehb.so``."""
     source_dir = Path(source_dir)
     build_dir = Path(build_dir) if build_dir is not None else source_dir

@@ -33,6 +33,10 @@ from .functions import SHORT, build_functions, sizes
 CFLAGS = "-std=c99 -pedantic -Wall -Wextra -Werror -O2"
 """The flags the generated C must compile cleanly with."""
 
+FAST_FLAGS = "-fno-math-errno"
+"""Added for speed where the C is built here: the code never reads errno, and without
+it tanh and pow need no errno bookkeeping (about 40 % of the finite-time step)."""
+
 PRECISIONS = {"double": ("ehb", "ehb_controller"), "float": ("ehb_f32", "ehb_controller_f32")}
 """precision -> (function prefix, file stem)."""
 
@@ -186,7 +190,8 @@ def generate(spec: Spec) -> dict[str, str]:
     files["ehb_params.h"] = params_header(spec)
     files |= simulate_sources(spec)
     files["example_main.c"] = fill(_template("example_main.c.in"), HEADER=c_header(spec))
-    files["Makefile"] = fill(_template("Makefile.in"), HEADER=hash_header(spec), CFLAGS=CFLAGS)
+    files["Makefile"] = fill(_template("Makefile.in"), HEADER=hash_header(spec),
+                             CFLAGS=f"{CFLAGS} {FAST_FLAGS}")
     files["CMakeLists.txt"] = fill(_template("CMakeLists.txt.in"), HEADER=hash_header(spec))
     files["README.md"] = fill(_template("README.md.in"),
                               HEADER="<!-- " + " ".join(header_lines(spec)) + " -->")

@@ -54,27 +54,29 @@ def _bind(symbols: tuple[sp.Symbol, ...], vector: ca.SX) -> dict[sp.Symbol, ca.S
 
 
 def _assign(s: StrategySpec, env: dict[sp.Symbol, ca.SX],
-            after: dict[sp.Symbol, sp.Symbol] | None = None) -> dict[sp.Symbol, ca.SX]:
+            after: dict[sp.Symbol, sp.Symbol] | None = None,
+            smooth: float | None = None) -> dict[sp.Symbol, ca.SX]:
     """Evaluate the assignments in order; ``after[target]`` also sets a state to it."""
     env = dict(env)
     for target, expr in s.assignments:
-        env[target] = to_sx(expr, env)
+        env[target] = to_sx(expr, env, smooth)
         for state, source in (after or {}).items():
             if source == target:
                 env[state] = env[target]
     return env
 
 
-def controller_functions(s: StrategySpec, name: str) -> tuple[ca.Function, ca.Function]:
-    """``controller_update`` and ``controller_init`` of one strategy."""
+def controller_functions(s: StrategySpec, name: str, smooth: float | None = None
+                         ) -> tuple[ca.Function, ca.Function]:
+    """``controller_update`` and ``controller_init`` of one strategy (``smooth``: see to_sx)."""
     n_x = len(s.inputs) - 2
     x, c = ca.SX.sym("x", n_x), ca.SX.sym("c", len(s.states))
     y_r, yd_r, dt = ca.SX.sym("y_r"), ca.SX.sym("yd_r"), ca.SX.sym("dt")
     p = ca.SX.sym("p_c", len(s.params))
     inputs = _bind(s.inputs, ca.vertcat(x, y_r, yd_r)) | _bind(s.params, p)
 
-    env = _assign(s, inputs | _bind(s.states, c))
-    rates = ca.vertcat(*[to_sx(r, env) for r in s.rates])
+    env = _assign(s, inputs | _bind(s.states, c), smooth=smooth)
+    rates = ca.vertcat(*[to_sx(r, env, smooth) for r in s.rates])
     alpha = ca.vertcat(*[env[a] for a in s.virtual])
     update = ca.Function(
         f"{name}_controller_update", [x, y_r, yd_r, c, p, dt],
@@ -82,7 +84,7 @@ def controller_functions(s: StrategySpec, name: str) -> tuple[ca.Function, ca.Fu
         ["x", "y_r", "yd_r", "c", "p_c", "dt"], ["u", "c_next", "alpha"], OPTIONS)
 
     zero = {q: ca.SX(0) for q in s.states}
-    env0 = _assign(s, inputs | zero, after=dict(s.init))
+    env0 = _assign(s, inputs | zero, after=dict(s.init), smooth=smooth)
     init = ca.Function(f"{name}_controller_init", [x, y_r, yd_r, p],
                        [ca.vertcat(*[env0[q] for q in s.states])],
                        ["x", "y_r", "yd_r", "p_c"], ["c0"], OPTIONS)

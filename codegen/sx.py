@@ -60,9 +60,19 @@ _FUNCTIONS: dict[type, Callable[..., ca.SX]] = {
 }
 
 
-def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX]) -> ca.SX:
-    """Convert ``expr`` with ``symbols`` mapping each free symbol to an SX."""
+def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX],
+          smooth: float | None = None) -> ca.SX:
+    """Convert ``expr`` with ``symbols`` mapping each free symbol to an SX.
+
+    With ``smooth`` = δ, the two non-smooth nodes of the controller become a
+    differentiable surrogate for optimisation: sign(x) -> tanh(x/δ) and
+    |x| -> sqrt(x² + δ²).  Generated code never uses it.
+    """
     cache: dict[sp.Basic, ca.SX] = {}
+    functions = dict(_FUNCTIONS)
+    if smooth is not None:
+        functions[sp.sign] = lambda x: ca.tanh(x / smooth)
+        functions[sp.Abs] = lambda x: ca.sqrt(x * x + smooth ** 2)
 
     def convert(e: sp.Basic) -> ca.SX | bool:
         if e in cache:
@@ -85,8 +95,8 @@ def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX]) -> ca.SX:
                 out = ca.power(convert(base), convert(exp))
         elif isinstance(e, sp.Piecewise):
             out = _piecewise(*[(convert(p.expr), convert(p.cond)) for p in e.args])
-        elif type(e) in _FUNCTIONS:
-            out = _FUNCTIONS[type(e)](*[convert(a) for a in e.args])
+        elif type(e) in functions:
+            out = functions[type(e)](*[convert(a) for a in e.args])
         else:
             raise UnsupportedNode(f"sympy node {type(e).__name__} ({e}) is not supported")
         cache[e] = out

@@ -3,7 +3,7 @@
 # Source model: sha256 a0d3393ffad5aaf11227e983d6ead42f720475cd940e9a9d67f0ace76bcf7c1e.
 # Builds the static and shared library and the example from the sources here.
 CC ?= cc
-CFLAGS ?= -std=c99 -pedantic -Wall -Wextra -Werror -O2
+CFLAGS ?= -std=c99 -pedantic -Wall -Wextra -Werror -O2 -fno-math-errno
 SOURCES = ehb_controller.c ehb_controller_f32.c ehb_simulate.c
 OBJECTS = $(SOURCES:.c=.o)
 HEADERS = $(wildcard *.h)

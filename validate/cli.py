@@ -128,12 +128,48 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     return _finish(pipeline(_options(args, model.dt), say=say))
 
 
+def cmd_tune(args: argparse.Namespace) -> int:
+    """Tune the gains (casadi + IPOPT) under the torque limit; write a model file."""
+    from derivation.derive import derive
+    from derivation.spec import build_spec
+    from derivation.stepsize import check_step
+
+    from .runner import build
+    from .tune import Setup
+    from .tuning import tune_command
+
+    model = load_model(args.model)
+    spec = build_spec(derive(model))
+    check_step(spec)
+    out = args.out or Path("out/tuned.toml")
+    start = time.perf_counter()
+    lib = build(spec, args.build)
+    files = tune_command(model, spec, lib, out, Setup(max_iter=args.max_iter), say,
+                         sweep=args.pareto)
+    paths = write_files(out.parent, files)
+    say(f"tuned in {time.perf_counter() - start:.0f} s")
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def _tune_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--build", type=Path, default=Path("build"),
+                   help="folder for the generated C and the compiled library (default: build)")
+    p.add_argument("--max-iter", type=int, default=40,
+                   help="IPOPT iterations per stage (default 40)")
+    p.add_argument("--pareto", action="store_true",
+                   help="also re-tune for several u_max and plot the error band against "
+                        "u_max (a few minutes more)")
+
+
 COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "derive": (cmd_derive, _derive_options),
     "audit": (cmd_audit, _audit_options),
     "codegen": (cmd_codegen, lambda p: None),
     "validate": (cmd_validate, _run_options),
     "pipeline": (cmd_pipeline, _run_options),
+    "tune": (cmd_tune, _tune_options),
 }
 
 
@@ -146,7 +182,8 @@ def parser() -> argparse.ArgumentParser:
         p.add_argument("--model", type=Path, default=None,
                        help="model TOML file (default: the paper preset)")
         p.add_argument("--out", type=Path, default=None,
-                       help="output folder (default: out; build/generated for codegen)")
+                       help="output folder (default: out; build/generated for codegen); "
+                            "for tune, the gains file (default: out/tuned.toml)")
         options(p)
         p.set_defaults(func=func)
     return top

@@ -48,7 +48,7 @@ _RELEASE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$"
 
 
 def _template(name: str) -> str:
-    return resources.files("codegen.templates").joinpath(name).read_text()
+    return resources.files("codegen").joinpath("templates", name).read_text()
 
 
 def fill(template: str, **values: str) -> str:

@@ -29,7 +29,7 @@ def test_tuning_improves_the_cost_from_the_defaults(short) -> None:
 
 
 def test_constraints_hold_at_the_solution(short, paper_model) -> None:
-    setup, result = short
+    _, result = short
     assert result.constraints["torque margin, N m"] >= -1e-6
     assert result.constraints["proof conditions, min"] >= -1e-9
     v = result.values

@@ -1,0 +1,201 @@
+"""``make bench``: the speed targets of the project, measured in one run.
+
+Every number is a median over repeats (the machine is shared and noisy);
+ratios are taken within this one run.  Results go to
+``validate/bench_results.md`` (quoted in the README) and ``.json``.
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from codegen.build import compiler
+from codegen.emit import CFLAGS, FAST_FLAGS, generate
+from codegen.functions import build_functions
+from derivation.derive import derive
+from derivation.files import write_files
+from derivation.model import load_model
+from derivation.numeric import simulate
+from derivation.spec import build_spec
+
+from .experiments import BY_NAME
+from .pipeline import audit_along_ramp
+from .runner import build, parameter_vectors
+
+RESULTS = Path(__file__).with_name("bench_results.md")
+
+
+def median_time(func: Callable[[], object], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def cli_time(args: list[str], repeats: int, cwd: Path) -> float:
+    def once() -> None:
+        subprocess.run([sys.executable, "-m", "validate.cli", *args], cwd=cwd, check=True,
+                       capture_output=True)
+    return median_time(once, repeats)
+
+
+def op_counts(f: ca.Function) -> dict[str, int]:
+    """Elementary operations of a casadi Function, and its pow/tanh calls."""
+    names = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
+    ops = collections.Counter(names[f.instruction_id(k)] for k in range(f.n_instructions()))
+    skip = {"OP_INPUT", "OP_OUTPUT", "OP_CONST", "OP_PARAMETER"}
+    return {"ops": sum(v for k, v in ops.items() if k not in skip),
+            "pow": ops.get("OP_POW", 0) + ops.get("OP_CONSTPOW", 0), "tanh": ops.get("OP_TANH", 0)}
+
+
+def clock_ghz() -> float:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("cpu MHz"):
+                return float(line.split(":")[1]) / 1000
+    except OSError:
+        pass
+    return float("nan")
+
+
+def c_benchmarks(folder: Path) -> dict[str, float]:
+    source = resources.files("validate").joinpath("bench_step.c").read_text()
+    (folder / "bench_step.c").write_text(source)
+    exe = folder / "bench_step"
+    subprocess.run([compiler(), *CFLAGS.split(), FAST_FLAGS, "-o", str(exe),
+                    str(folder / "bench_step.c"),
+                    *(str(folder / s) for s in ("ehb_controller.c", "ehb_controller_f32.c",
+                                                 "ehb_simulate.c")), "-lm"], check=True)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    return {name: float(value) for name, value in (line.split() for line in out.splitlines())}
+
+
+def main() -> int:
+    root = Path.cwd()
+    model = load_model()
+    rows: list[tuple[str, float, str, str]] = []  # (measurement, value, unit, target)
+
+    def say(text: str) -> None:
+        print(f"[bench] {text}", file=sys.stderr, flush=True)
+
+    say("derive")
+    rows.append(("derive the EHB instance (both strategies)",
+                 median_time(lambda: derive(model), 5), "s", "< 5 s"))
+    deriv = derive(model)
+    spec = build_spec(deriv)
+    say("codegen")
+    rows.append(("generate the C (in process)",
+                 median_time(lambda: generate(build_spec(derive(model))), 5), "s", ""))
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        rows.append(("`ehbfta codegen` on the paper model",
+                     cli_time(["codegen", "--out", str(tmp / "gen")], 3, root), "s", "< 10 s"))
+        say("C benchmarks")
+        write_files(tmp / "c", generate(spec))
+        c = c_benchmarks(tmp / "c")
+        lib = build(spec, tmp / "lib")
+        p_c, p_p = parameter_vectors(spec)
+        _t, y, yd = BY_NAME["exp1"].samples(spec.values["dt"])
+        s0 = np.concatenate([np.zeros(4), lib.controller_init("finite_time", np.zeros(4), y[0],
+                                                              yd[0], p_c)])
+        binding_sim = median_time(lambda: lib.simulate("finite_time", s0, y, yd, p_c, p_p,
+                                                       spec.values["dt"]), 5)
+        x, cst = np.zeros(4), s0[4:]
+        per_call = median_time(lambda: [lib.controller_update("finite_time", x, 0.1, 1.0, cst,
+                                                              p_c, 1e-5) for _ in range(2000)],
+                               5) / 2000
+    step = next(f for f in build_functions(spec) if f.name() == "ehb_ft_closed_loop_step")
+    star = next(f for f in build_functions(spec) if f.name() == "ehb_star_closed_loop_step")
+    counts, counts_star = op_counts(step), op_counts(star)
+    say("casadi VM")
+    n_vm = 50000
+    vm = step.mapaccum("vm", n_vm)
+    vm_time = median_time(lambda: vm(s0, y[:n_vm].reshape(1, -1), yd[:n_vm].reshape(1, -1),
+                                     p_c, p_p, spec.values["dt"]), 3) / n_vm
+    say("Python reference")
+    n_py = 50000
+    py_time = median_time(lambda: simulate(spec, "finite_time", y[:n_py], yd[:n_py],
+                                           spec.values["dt"]), 3) / n_py
+    ghz = clock_ghz()
+    rows += [
+        ("finite-time `closed_loop_step` in a C loop", c["ft_closed_loop_step"] * 1e9, "ns",
+         "<= 150 ns"),
+        ("\"*\" `closed_loop_step` in a C loop", c["star_closed_loop_step"] * 1e9, "ns", ""),
+        ("5-s experiment (5e5 steps) in one `simulate` call, C", c["ft_simulate_5s"] * 1e3,
+         "ms", "<= 100 ms"),
+        ("same through the Python binding (ctypes)", binding_sim * 1e3, "ms", ""),
+        ("same in the casadi VM (mapaccum, per step x 5e5)", vm_time * 5e5 * 1e3, "ms", ""),
+        ("same in the Python reference (derivation.numeric, per step x 5e5)",
+         py_time * 5e5 * 1e3, "ms", ""),
+        ("one `controller_update` call from Python (ctypes)", per_call * 1e6, "µs", ""),
+    ]
+    say("audit")
+    rows.append(("`run_audit` with the along-trajectory checks",
+                 median_time(lambda: audit_along_ramp(deriv, model.dt), 3), "s", "< 60 s"))
+    with tempfile.TemporaryDirectory() as tmp:
+        say("pipeline (3 runs)")
+        rows.append(("`ehbfta pipeline` (make run)",
+                     cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/b"], 3,
+                              root), "s", "< 60 s"))
+        say("tune (1 run)")
+        rows.append(("`ehbfta tune` on the defaults",
+                     cli_time(["tune", "--out", f"{tmp}/t/tuned.toml", "--build", f"{tmp}/b"],
+                              1, root), "s", "< 300 s"))
+    ns_c = c["ft_closed_loop_step"] * 1e9
+    bound = counts["ops"] / (4 * ghz)
+    notes = [
+        f"Operation count of `ehb_ft_closed_loop_step` (casadi, after CSE): {counts['ops']} "
+        f"elementary operations, {counts['pow']} pow and {counts['tanh']} tanh calls; "
+        f"\"*\": {counts_star['ops']} operations, {counts_star['pow']} pow, "
+        f"{counts_star['tanh']} tanh.",
+        f"At {ghz:.2f} GHz and at most 4 operations per cycle the finite-time step cannot "
+        f"take less than {bound:.0f} ns; it takes {ns_c:.0f} ns ({ns_c / bound:.1f}x the "
+        "bound), the rest being the dependent chain of divisions and the libm calls.",
+        f"Ratios in this run: C simulate vs casadi VM {vm_time * 5e5 / c['ft_simulate_5s']:.0f}x, "
+        f"vs Python reference {py_time * 5e5 / c['ft_simulate_5s']:.0f}x; Python binding "
+        f"overhead on the 5-s run {binding_sim / c['ft_simulate_5s']:.2f}x.",
+    ]
+    write(rows, notes)
+    return 0
+
+
+def write(rows: list[tuple[str, float, str, str]], notes: list[str]) -> None:
+    def met(value: float, unit: str, target: str) -> str:
+        if not target:
+            return ""
+        limit = float(target.split()[1])
+        return "yes" if value <= limit else "**no**"
+
+    lines = ["# Benchmark results", "",
+             f"`make bench` on {platform.machine()}, {os.cpu_count()} cores, "
+             f"{platform.python_implementation()} {platform.python_version()}, "
+             f"{time.strftime('%Y-%m-%d')}.  Medians over repeats within one run.", "",
+             "| measurement | median | target | met |", "|---|---|---|---|"]
+    lines += [f"| {name} | {value:.3g} {unit} | {target} | {met(value, unit, target)} |"
+              for name, value, unit, target in rows]
+    lines += ["", *[f"- {n}" for n in notes], ""]
+    RESULTS.write_text("\n".join(lines))
+    RESULTS.with_suffix(".json").write_text(json.dumps(
+        {"rows": [{"measurement": n, "median": v, "unit": u, "target": t}
+                  for n, v, u, t in rows], "notes": notes}, indent=1) + "\n")
+    print(RESULTS.read_text())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

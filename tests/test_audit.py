@@ -88,7 +88,11 @@ def test_bound_56_fails_for_vdot_itself(audit) -> None:
 def test_lemma_1(audit) -> None:
     it = item(audit, "(58), (60), Lemma 1")
     assert it.verdict == VERIFIED and it.evidence["max (time to enter) / T1"] <= 1
-    assert item(audit, "(59)").verdict == CORRECTED
+    chi59 = item(audit, "(59)")
+    assert chi59.verdict == CORRECTED
+    e = it.evidence
+    bound = (e["b'"] / (0.5 * e["beta"])) ** (1 / 0.75)  # B^(1/p) at η = 1/2, p = 3/4
+    assert chi59.evidence["derived |chi_i| bound"] == pytest.approx((2 * bound) ** 0.5)
     conclusion = item(audit, "Lemma 1 conclusion")
     assert conclusion.verdict == REFUTED
     v = conclusion.evidence["V* (corrected constants)"]
@@ -119,8 +123,10 @@ def test_theorem(audit) -> None:
 
 
 def test_wrong_kappa_is_refuted(deriv) -> None:
-    it = item(run_audit(deriv, None, kappa=Fraction(1, 5), search_samples=1000), "(31)")
+    audit = run_audit(deriv, None, kappa=Fraction(1, 5), search_samples=1000)
+    it = item(audit, "(31)")
     assert it.verdict == REFUTED
+    assert item(audit, "(56), first inequality").verdict == REFUTED  # it rests on (31)
     assert it.evidence["counterexample x = eps/c"] == pytest.approx((1 + KAPPA_TRUE) / 2,
                                                                       abs=0.2)
     assert it.evidence["exceeds kappa"]

@@ -7,6 +7,7 @@ import difflib
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -236,10 +237,14 @@ def test_agreement_check_catches_a_sign_flip(built: Built, tmp_path: Path) -> No
 
 
 def test_asymmetric_backlash_gives_different_code_that_passes(built: Built,
-                                                              built_asymmetric: Built) -> None:
+                                                              built_asymmetric: Built,
+                                                              tmp_path: Path) -> None:
     assert built_asymmetric.files["ehb_controller.c"] != built.files["ehb_controller.c"]
     assert "EHB_PP_ALPHA_L" in built_asymmetric.files["ehb_params.h"]
     _agreement(built_asymmetric)
+    for name in ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c"):
+        assert "malloc(" not in built_asymmetric.files[name]
+        assert writable_symbols(built_asymmetric.folder / name, tmp_path) == [], name
     # the agreement check is not vacuous: the unilateral plant differs from the asymmetric one
     x = np.array([0.1, 0.0, 0.4, 0.0])  # θ = -0.1 < -alpha_l: contact on the far flank
     p = np.array(built_asymmetric.spec.vector(built_asymmetric.spec.plant.params))
@@ -328,6 +333,16 @@ def test_missing_compiler_is_one_clear_error(monkeypatch, tmp_path: Path) -> Non
     monkeypatch.setenv("CC", "/nonexistent/cc")
     with pytest.raises(CompilerError, match=r"no C compiler found .*install gcc or set CC"):
         compile_library(tmp_path)
+
+
+def test_missing_compiler_from_the_command_line(tmp_path: Path) -> None:
+    env = dict(os.environ, CC="/nonexistent/cc")
+    result = subprocess.run([sys.executable, "-m", "validate.cli", "validate", "--out",
+                             str(tmp_path / "out"), "--build", str(tmp_path / "b")],
+                            capture_output=True, text=True, env=env)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines()[-1].startswith("ehbfta: error: no C compiler")
+    assert "Traceback" not in result.stderr and not (tmp_path / "out").exists()
 
 
 def test_compile_error_is_reported(tmp_path: Path) -> None:

@@ -144,8 +144,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     out = args.out or Path("out/tuned.toml")
     start = time.perf_counter()
     lib = build(spec, args.build)
-    files = tune_command(model, spec, lib, out, Setup(max_iter=args.max_iter), say,
-                         sweep=args.pareto)
+    files = tune_command(model, spec, lib, out, Setup(max_iter=args.max_iter), say)
     paths = write_files(out.parent, files)
     say(f"tuned in {time.perf_counter() - start:.0f} s")
     for path in paths:
@@ -156,11 +155,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
 def _tune_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--build", type=Path, default=Path("build"),
                    help="folder for the generated C and the compiled library (default: build)")
-    p.add_argument("--max-iter", type=int, default=40,
-                   help="IPOPT iterations per stage (default 40)")
-    p.add_argument("--pareto", action="store_true",
-                   help="also re-tune for several u_max and plot the error band against "
-                        "u_max (a few minutes more)")
+    p.add_argument("--max-iter", type=int, default=30,
+                   help="IPOPT iterations per penalty stage, three times that for the last "
+                        "(default 30)")
 
 
 COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {

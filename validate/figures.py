@@ -9,17 +9,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from .recording import COLORS, LABELS, signals
+from .recording import COLORS, LABELS, PANELS, signals
 from .runner import Result
 
-SIMULATION_PANELS = (
-    ("(a) tracking of x1 (rad)", "x1", "y_r"),
-    ("(b) tracking error of x1 (rad)", "e1", None),
-    ("(c) tracking of x2 (rad/s)", "x2", "yd_r"),
-    ("(d) tracking error of x2 (rad/s)", "e2", None),
-    ("(e) compensation signal ξ1", "xi1", None),
-    ("(f) command filter output ᾱ2 (rad/s)", "abar2", None),
-)
+SIMULATION_PANELS = PANELS[:6]  # (a)-(f) of Figures 6-8
 HIL_PANELS = SIMULATION_PANELS[:2]
 
 

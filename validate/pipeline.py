@@ -32,7 +32,14 @@ from .experiments import BY_NAME, EXPERIMENTS
 from .figures import figure
 from .metrics import metrics
 from .recording import write_recording
-from .reference import Agreement, convergence, derivation_reference, peer, plant_integration
+from .reference import (
+    Agreement,
+    convergence,
+    derivation_reference,
+    peer,
+    plant_integration,
+    single_precision,
+)
 from .report import Findings, markdown
 from .runner import build, run
 
@@ -104,6 +111,7 @@ def validate(spec: Spec, lib: Library, model: Model, options: Options, staging: 
             findings.agreements += [peer(lib, spec, r) for r in runs.values()]
         if exp.name in CONVERGENCE_RUNS:
             findings.agreements.append(plant_integration(spec, runs["finite_time"]))
+            findings.agreements.append(single_precision(lib, spec, runs["finite_time"]))
         say(f"{exp.name}: simulated, recorded and plotted in "
             f"{time.perf_counter() - start:.1f} s")
         del runs

@@ -19,6 +19,9 @@
 * **Plant integration** (scipy ``solve_ivp``, DOP853, rtol = atol = 1e-12) on a
   smooth part of the run (no dead-zone edge crossed), with the C's own held
   torques: what RK4 loses at dt, tolerance ``PLANT_TOL`` = 1e-9.
+* **Single precision**: the float32 build (computing in float throughout)
+  against the double build on the same run; tolerance ``SINGLE_SHARE`` = 1 % of
+  the run's error band on x1: whether float32 firmware would change the result.
 * **Peer simulation** (python-control): the plant as a discrete-time ``nlsys``
   (RK4 of the sympy equations) driven by the compiled controller through
   ``interconnect`` and ``input_output_response``, over the first
@@ -48,6 +51,7 @@ REFERENCE_TOL = 1e-9
 PLANT_TOL = 1e-9
 CONVERGENCE_SHARE = 0.05
 PEER_SECONDS = 0.05
+SINGLE_SHARE = 0.01
 
 
 def reference_tolerance(spec: Spec, strategy: str) -> float:
@@ -121,6 +125,17 @@ def convergence(lib: Library, spec: Spec, experiment: Experiment, paper_band: fl
     return Convergence(experiment.name, strategy, tuple(dt0 * f for f in factors[:-1]),
                        errors, orders, default_error, band,
                        default_error <= CONVERGENCE_SHARE * band)
+
+
+def single_precision(lib: Library, spec: Spec, result: Result) -> Agreement:
+    """The same run through the float32 functions of the library."""
+    single = run(Library(lib.path, "float"), spec, result.experiment, result.strategy)
+    diff = float(np.abs(single.x[:, 0].astype(float) - result.x[:, 0]).max())
+    du = float(np.abs(single.u.astype(float) - result.u).max() / np.abs(result.u).max())
+    return Agreement("float32 build (controller and plant step in float) vs double, x1",
+                     result.experiment.name,
+                     result.strategy, diff, du, SINGLE_SHARE * metrics(result).band,
+                     len(result.u))
 
 
 def smooth_window(result: Result, spec: Spec, length: int) -> slice:

@@ -12,10 +12,12 @@ of every experiment (scaled by u_max); 2k_i − l_i >= δ (σ > 0 in eq. 56); an
 audit's corrected (56) needs.
 
 The default gains command about 2000 times u_max at the reference corners,
-and IPOPT's restoration phase cannot recover feasibility from there.  So the
-torque limit is first imposed by an exterior penalty μ·mean(max(0, |u|/u_max −
+and IPOPT's restoration phase cannot recover feasibility from there (nor,
+with thousands of torque constraints, reliably from small violations).  So the
+torque limit is imposed by an exterior penalty μ·mean(max(0, |u|/u_max −
 limit)²) with μ raised in ``PENALTY_STAGES``, each stage warm-started from the
-last; a final stage then imposes it as the hard constraint.
+last; the margin below u_max absorbs what the last stage leaves, and the
+result is checked on the true controller (see :mod:`validate.tuning`).
 
 Method: single shooting.  The only unknowns are ~22 constants, the closed
 loop is simulated over thousands of fixed steps, and it is stable for the
@@ -42,18 +44,21 @@ from derivation.spec import Spec
 
 from .experiments import EXPERIMENTS, Experiment
 
+# k_i and 1/ε_i are kept ≤ 0.2 / dt of the surrogate (dt = 2 ms): faster modes would be
+# resolved by the surrogate's coarse Euler step differently from the true controller.
 BOUNDS: dict[str, tuple[float, float]] = {
-    **{f"k{i}": (0.1, 300.0) for i in range(1, 5)},
+    **{f"k{i}": (0.1, 100.0) for i in range(1, 5)},
     **{f"l{i}": (1e-3, 2.0) for i in range(1, 5)},
     **{f"s{i}": (1e-3, 100.0) for i in range(1, 5)},
     "r": (0.1, 0.9),
     "c2": (1e-3, 1.0), "c4": (1e-3, 1.0),
     "gamma": (1e-2, 100.0), "lambda1": (1e-2, 100.0), "lambda2": (1e-2, 100.0),
-    **{f"eps{i}": (1e-3, 0.5) for i in range(2, 5)},
+    **{f"eps{i}": (0.01, 0.5) for i in range(2, 5)},
 }
 LINEAR = {"r"}
 CONDITION_MARGIN = 1e-3
-PENALTY_STAGES = (1e-2, 1.0, 1e2, 1e4)
+PENALTY_STAGES = (1e-2, 1.0, 1e2, 1e4, 1e6)
+STAGE_SECONDS = 60.0  # IPOPT wall-clock limit per stage
 
 
 @dataclass(frozen=True)
@@ -66,7 +71,7 @@ class Setup:
     u_max: float | None = None  # None: the model's
     torque_margin: float = 0.1
     smooth: float = 1e-3
-    max_iter: int = 40  # per stage
+    max_iter: int = 30  # per stage (three times that for the last)
 
 
 @dataclass
@@ -142,11 +147,11 @@ def _closed_loop(spec: Spec, smooth: float, geared_sensing: bool) -> ca.Function
 
 
 def tune(spec: Spec, setup: Setup = Setup(), say: Callable[[str], None] = lambda _m: None,
-         start: dict[str, float] | None = None, penalty_stages: bool = True) -> Result:
+         start: dict[str, float] | None = None, stages: tuple[float, ...] = PENALTY_STAGES
+         ) -> Result:
     """Optimise the gains from ``start`` (default: the model's) under ``setup``.
 
-    ``penalty_stages=False`` runs only the final, hard-constrained stage: for a
-    start that is already nearly feasible (a refinement, or a neighbouring u_max).
+    ``stages`` are the penalty weights, in order (a refinement runs the last only).
     """
     begin = time.perf_counter()
     values = dict(spec.values)
@@ -188,23 +193,21 @@ def tune(spec: Spec, setup: Setup = Setup(), say: Callable[[str], None] = lambda
     evaluate = ca.Function("evaluate", [w], [cost])
     cost_start = float(evaluate(x_start))
     penalty = ca.sumsqr(ca.fmax(0, ca.fabs(torque) - limit)) / torque.numel()
-    stages = [(f"penalty weight {mu:g}", cost + mu * penalty, ca.vertcat(*conditions))
-              for mu in (PENALTY_STAGES if penalty_stages else ())]
-    stages.append((f"|u| <= {limit * u_max:.4g} N m as a constraint", cost, g))
     x_opt, iterations, status = x_start, 0, ""
-    for stage, (tag, objective, constraints) in enumerate(stages, start=1):
-        label = f"stage {stage}/{len(stages)}: {tag}"
-        progress = _Progress(len(names), constraints.numel(),
+    for stage, mu in enumerate(stages, start=1):
+        last = stage == len(stages)
+        label = f"stage {stage}/{len(stages)}: penalty weight {mu:g}"
+        progress = _Progress(len(names), len(conditions),
                              lambda m, label=label: say(f"{m} ({label})"))
-        solver = ca.nlpsol("tune", "ipopt", {"x": w, "f": objective, "g": constraints}, {
-            "ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": setup.max_iter,
+        solver = ca.nlpsol("tune", "ipopt", {"x": w, "f": cost + mu * penalty,
+                                             "g": ca.vertcat(*conditions)}, {
+            "ipopt.hessian_approximation": "limited-memory",
+            "ipopt.max_iter": setup.max_iter * (3 if last else 1),
+            "ipopt.max_wall_time": STAGE_SECONDS * (2 if last else 1),
             "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4, "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": False, "show_eval_warnings": False, "iteration_callback": progress})
-        hard = constraints.numel() == g.numel()
-        lbg = ([-limit] * torque.numel() if hard else []) + [CONDITION_MARGIN] * len(conditions)
-        ubg = ([limit] * torque.numel() if hard else []) + [ca.inf] * len(conditions)
-        sol = solver(x0=x_opt, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            "ipopt.sb": "yes", "print_time": False, "show_eval_warnings": False,
+            "iteration_callback": progress})
+        sol = solver(x0=x_opt, lbx=lbx, ubx=ubx, lbg=CONDITION_MARGIN, ubg=ca.inf)
         x_opt = np.array(sol["x"]).ravel()
         iterations += int(solver.stats().get("iter_count", 0))
         status = str(solver.stats().get("return_status"))

@@ -10,8 +10,9 @@ After :func:`validate.tune.tune` (the smoothed surrogate at a coarse step):
 * the tuned gains face ±20 % mismatch in J_l, J_m, C_l, C_m, h, α between
   the controller's model and the plant (Remark 3): all 64 corners and a seeded
   random sample;
-* a Pareto sweep re-tunes for several u_max (on Exp. 1 and Exp. 2) and plots
-  the error band against u_max with the paper's reported bands marked.
+* a Pareto sweep tunes afresh from the model's gains for several u_max (on
+  Exp. 1 and Exp. 2) and plots the error band against u_max with the paper's
+  reported bands marked.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from .experiments import BY_NAME, EXPERIMENTS
 from .metrics import Metrics, metrics, window_band
 from .report import LABELS
 from .runner import SimulationError, run
-from .tune import BOUNDS, Result, Setup, tune
+from .tune import BOUNDS, PENALTY_STAGES, Result, Setup, tune
 
 STRATEGIES = ("finite_time", "star")
 MISMATCHED = ("J_l", "J_m", "C_l", "C_m", "h", "alpha")
@@ -71,7 +72,7 @@ def refine(lib: Library, spec: Spec, setup: Setup, result: Result,
         say(f"tune: true controller commands {peak:.4g} N m > u_max = {u_max:g}; refining "
             f"(round {round_}, margin {margin:.3f})")
         setup = replace(setup, torque_margin=margin)
-        again = tune(spec, setup, say, start=result.values, penalty_stages=False)
+        again = tune(spec, setup, say, start=result.values, stages=PENALTY_STAGES[-1:])
         result = replace(again, cost_start=result.cost_start,
                          iterations=result.iterations + again.iterations,
                          seconds=result.seconds + again.seconds)
@@ -135,15 +136,14 @@ def pareto(lib: Library, spec: Spec, base: Result, setup: Setup,
     """(u_max, Exp. 1 band, Exp. 2 near-zero band, true peak |u|) for re-tuned gains."""
     points = []
     sweep = sorted({base.values["u_max"], *PARETO_U_MAX})
-    pareto_setup = replace(setup, experiments=(BY_NAME["exp1"], BY_NAME["exp2"]),
-                           max_iter=max(10, setup.max_iter // 2))
+    pareto_setup = replace(setup, experiments=(BY_NAME["exp1"], BY_NAME["exp2"]))
     for u_max in sweep:
         if u_max == base.values["u_max"]:
             values = base.values
-        else:
+        else:  # an independent tuning from the model's gains, as for the main result
             say(f"tune: Pareto point u_max = {u_max:g} N m")
             point_setup = replace(pareto_setup, u_max=u_max)
-            start = base.values | {"u_max": u_max}
+            start = {"u_max": u_max}
             values = refine(lib, spec, point_setup, tune(spec, point_setup, say, start=start),
                             say)[0].values
         r1 = run(lib, spec, BY_NAME["exp1"], "finite_time", values=values)
@@ -207,12 +207,14 @@ def model_toml(model: Model, values: dict[str, float], header: list[str]) -> str
 
 
 def markdown(result: Result, peak: float, table: dict, robust: list[Robustness],
-             points: list, setup: Setup, model: Model, pareto_png: str | None) -> str:
+             points: list, setup: Setup, model: Model, pareto_png: str) -> str:
     u_max = result.values["u_max"]
     lines = [
         "# Gain tuning", "",
         f"Model `{model.source}`; objective and method: see `validate/tune.py`.  Surrogate "
-        f"step {setup.dt:g} s over the first {setup.horizon:g} s of each experiment; "
+        f"step {setup.dt:g} s over "
+        f"{'all' if setup.horizon is None else f'the first {setup.horizon:g} s'} of each "
+        "experiment; "
         f"smoothing δ = {setup.smooth:g}.", "",
         f"- cost (Σ mean((e1/range)²) over the experiments, surrogate): "
         f"{result.cost_start:.4g} at the defaults → {result.cost:.4g} tuned "
@@ -240,9 +242,6 @@ def markdown(result: Result, peak: float, table: dict, robust: list[Robustness],
               "unstable plants |", "|---|---|---|---|---|---|"]
     lines += [f"| {r.experiment} | {r.e1_rms:.4f} | {r.nominal_e1_rms:.4f} | {r.band:.4f} | "
               f"{r.u_peak:.4g} | {r.unstable} |" for r in robust]
-    if pareto_png is None:
-        lines += ["", "The Pareto sweep (`ehbfta tune --pareto`) was not run.", ""]
-        return "\n".join(lines)
     lines += ["", "## Pareto: error band against u_max", "",
               "Re-tuned on Exp. 1 and Exp. 2 for each limit (and refined until the true "
               "controller respects it), evaluated on the true controller.",
@@ -254,7 +253,7 @@ def markdown(result: Result, peak: float, table: dict, robust: list[Robustness],
 
 
 def tune_command(model: Model, spec: Spec, lib: Library, out: Path, setup: Setup,
-                 say: Callable[[str], None], sweep: bool = False) -> dict[str, str | bytes]:
+                 say: Callable[[str], None]) -> dict[str, str | bytes]:
     """Everything ``ehbfta tune`` writes, by file name (relative to out's folder)."""
     result = tune(spec, setup, say)
     result, peak = refine(lib, spec, setup, result, say)
@@ -262,16 +261,14 @@ def tune_command(model: Model, spec: Spec, lib: Library, out: Path, setup: Setup
     table = compare(lib, spec, spec.values, result.values)
     say("tune: robustness to ±20 % plant mismatch")
     robust = robustness(lib, spec, result.values)
-    points = pareto(lib, spec, result, setup, say) if sweep else []
+    points = pareto(lib, spec, result, setup, say)
     stem = out.stem
-    png = f"{stem}_pareto.png" if sweep else None
+    png = f"{stem}_pareto.png"
     header = [f"Tuned by `ehbfta tune` from {model.source} (sha256 {model.digest()}).",
               f"Surrogate cost {result.cost_start:.4g} -> {result.cost:.4g}; true peak |u| "
               f"{peak:.4g} N m for u_max = {result.values['u_max']:g} N m.",
               f"Report: {stem}_report.md"]
-    files: dict[str, str | bytes] = {
-        out.name: model_toml(model, result.values, header),
-        f"{stem}_report.md": markdown(result, peak, table, robust, points, setup, model, png)}
-    if png is not None:
-        files[png] = pareto_figure(points)
-    return files
+    return {out.name: model_toml(model, result.values, header),
+            f"{stem}_report.md": markdown(result, peak, table, robust, points, setup, model,
+                                          png),
+            png: pareto_figure(points)}

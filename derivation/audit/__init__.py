@@ -48,7 +48,8 @@ def run_audit(deriv: Derivation, reference: tuple[np.ndarray, np.ndarray, np.nda
     items.append(steps.adaptive_identity(ctrl))
     items.append(steps.tanh_inequality(kappa))
     items += [steps.young(c), steps.completion(c)]
-    bound = steps.bound_56(c, sigma)
+    parts = [i for i in items if i.eq in ("(31)", "(50)-(51), (54)", "(55)", "(57)")]
+    bound = steps.bound_56(c, parts, sigma)
     items += bound
     items.append(steps.vdot_search(c, v4dot_function(deriv, values), samples=search_samples))
     lemma = steps.lemma1(c)

@@ -145,13 +145,18 @@ def _chi_term(k: float, l: float, s: float, sigma: float, beta: float, p: float
     return {"y = chi^2/2": y, "lhs - rhs": -(lin * y + pow_ * y ** p)}
 
 
-def bound_56(c: Constants, sigma: float | None = None) -> list[Item]:
-    """(56): the bound after (55) and (57), then −σ V4 − β V4^p + b with printed σ, β, b."""
+def bound_56(c: Constants, parts: list[Item], sigma: float | None = None) -> list[Item]:
+    """(56): the bound after (55) and (57), then −σ V4 − β V4^p + b with printed σ, β, b.
+
+    ``parts`` are the audited (31), (54), (55), (57) whose sum is the first inequality.
+    """
     sigma = c.sigma if sigma is None else sigma
     p, beta = float(c.p), c.beta
+    held = {i.eq: i.verdict == VERIFIED for i in parts}
     items = [Item("(56), first inequality", "V̇4 <= −Σ(k_i − l_i/2)χ_i² − Σ s_i |χ_i|^(r+1) "
-                  "− Σ λ_m D̃_m²/(2γ) + b", "sum of the verified (31), (54), (55), (57) with "
-                  "|Δ_m| <= D_m", VERIFIED, {})]
+                  "− Σ λ_m D̃_m²/(2γ) + b", "term by term: (54) exactly, then (31) with "
+                  "|Δ_m| <= D_m, (55) and (57)", VERIFIED if all(held.values()) else REFUTED,
+                  {f"{eq} verified": ok for eq, ok in held.items()})]
     # χ part, per step
     bad = [(i, ce) for i, (k, l, s) in enumerate(zip(c.k, c.l, c.s, strict=True), start=1)
            if (ce := _chi_term(float(k), float(l), float(s), sigma, beta, p)) is not None]
@@ -275,7 +280,12 @@ def lemma1(c: Constants) -> list[Item]:
             worst = max(worst, t_in / t1)
             runs += 1
     v_star = _equilibrium(sigma, beta, b, p)
-    chi_bound = math.sqrt(2 * (b / ((1 - 0.5) * beta)) ** (1 / p))
+    # (59): V4^p <= B and V4 >= χ_i²/2 give |χ_i| <= (2 B^(1/p))^(1/2); the extracted
+    # print has B^(1/p) with λ for η and no root: compare the two at η = 1/2.
+    chi, B, q = sp.symbols("chi B q", positive=True)
+    derived = sp.solve(sp.Eq(chi ** 2 / 2, B ** (1 / q)), chi)[0]
+    bound_now = float(derived.subs({B: b / (0.5 * beta), q: p}))
+    printed_now = (b / (0.5 * beta)) ** (1 / p)
     items = [Item("(58), (60), Lemma 1", "V^p <= b/((1−η)β) is reached within "
                   "T1 <= ln((σV0^(1−p) + ηβ)/(ηβ)) / (σ(1−p))", "analytic: W = V^(1−p) obeys "
                   "Ẇ <= −(1−p)(σW + ηβ) outside the set; checked on the comparison ODE "
@@ -284,13 +294,16 @@ def lemma1(c: Constants) -> list[Item]:
                   {"runs": runs, "max (time to enter) / T1": worst, "sigma'": sigma,
                    "beta": beta, "b'": b})]
     items.append(Item("(59)", "χ_i bounded by (b/((1−λ)β))^(1/p) (as extracted; λ, no root)",
-                      "from V4 >= χ_i²/2 and (58)", CORRECTED,
-                      {"bound at eta = 1/2, corrected constants": chi_bound},
+                      "solved from V4 >= χ_i²/2 and (58) with sympy; both bounds evaluated at "
+                      "η = 1/2 with the corrected constants",
+                      CORRECTED if not math.isclose(bound_now, printed_now) else VERIFIED,
+                      {"derived |chi_i| bound": bound_now, "printed form": printed_now},
                       correction="|χ_i| <= (2 (b/((1−η)β))^(1/p))^(1/2) with η of (58); "
                                  "λ there is a misprint for η"))
     items.append(Item("Lemma 1 conclusion", "the system \"converges\" in finite time",
                       "counterexample: V̇ = −σV − βV^p + b satisfies the hypothesis with "
-                      "equality and settles at V* > 0", REFUTED,
+                      "equality; its equilibrium V* solved by bisection",
+                      REFUTED if v_star > 0 else VERIFIED,
                       {"V* (corrected constants)": v_star},
                       correction="practical finite-time stability: V enters "
                                  "{V^p <= b/((1−η)β)} in finite time; it does not reach 0"))

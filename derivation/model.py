@@ -2,7 +2,7 @@
 
 Every command reads one TOML file with this layout (see ``presets/paper.toml``)::
 
-    [plant]      J_l J_m C_l C_m N0 h                      (all > 0)
+    [plant]      J_l J_m C_l C_m N0 h u_max                (all > 0)
     [dead_zone]  model = "unilateral", alpha               (alpha > 0)
                  model = "asymmetric", alpha_l, alpha_r    (both > 0)
     [controller] k l s (4 values each), r, c2, c4, gamma,

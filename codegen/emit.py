@@ -138,8 +138,8 @@ def _initializer(values: list[float]) -> str:
 def params_header(spec: Spec) -> str:
     """Vector layouts (index macros) and the source model's values."""
     z = sizes(spec)
-    s = next(iter(spec.strategies.values()))
-    pc = [p.name for p in s.params]
+    s = spec.strategies["finite_time"]
+    pc = [p.name for p in spec.controller_params]
     pp = [p.name for p in spec.plant.params]
     lines = [c_header(spec), "#ifndef EHB_PARAMS_H", "#define EHB_PARAMS_H", "",
              f"#define EHB_NX {z.n_x}    /* plant state x = (x1 load angle, x2 load speed, "
@@ -158,7 +158,7 @@ def params_header(spec: Spec) -> str:
                            "EHB_PP", pp)
     lines += ["/* The source model's values, as initializers: double p_c[EHB_NPC] = "
               "EHB_PC_DEFAULT; */",
-              f"#define EHB_PC_DEFAULT {_initializer(spec.vector(s.params))}",
+              f"#define EHB_PC_DEFAULT {_initializer(spec.vector(spec.controller_params))}",
               f"#define EHB_PP_DEFAULT {_initializer(spec.vector(spec.plant.params))}",
               f"#define EHB_DT_DEFAULT {spec.values['dt']!r}", "",
               "#endif /* EHB_PARAMS_H */", ""]

@@ -44,9 +44,9 @@ class Sizes:
 
 
 def sizes(spec: Spec) -> Sizes:
-    s = next(iter(spec.strategies.values()))
+    s = spec.strategies["finite_time"]
     return Sizes(n_x=len(spec.plant.states), n_c=len(s.states), n_alpha=len(s.virtual),
-                 n_pc=len(s.params), n_pp=len(spec.plant.params))
+                 n_pc=len(spec.controller_params), n_pp=len(spec.plant.params))
 
 
 def _bind(symbols: tuple[sp.Symbol, ...], vector: ca.SX) -> dict[sp.Symbol, ca.SX]:

@@ -54,15 +54,20 @@ XI_EQS = {1: "(13)", 2: "(23)", 3: "(34)", 4: "(44)"}
 V_EQS = {1: "(17)", 2: "(27)", 3: "(38)", 4: "(47)"}
 
 
+def _rate_label(state: str) -> str:
+    """The equation a controller state's rate implements."""
+    if state.startswith("xi"):
+        return f"eq. {XI_EQS.get(int(state[2:]), '')}".strip()
+    return "eq. (50)-(51)" if state.startswith("Dhat") else "eq. (10)"
+
+
 def controller_entries(ctrl: Controller) -> dict:
     """Every derived expression of one controller, as report entries."""
     n = ctrl.n
     laws = [_entry(f"eq. {LAW_EQS.get(i, '')}".strip(),
                    ctrl.virtual[i].name, ctrl.laws[i], ctrl.expand(ctrl.laws[i]))
             for i in range(2, n + 2)]
-    rates = [_entry(f"eq. {XI_EQS.get(int(q.name[2:]), '')}" if q.name.startswith("xi")
-                    else "eq. (50)-(51)" if q.name.startswith("Dhat") else "eq. (10)",
-                    f"d{q.name}/dt", ctrl.rates[q]) for q in ctrl.states]
+    rates = [_entry(_rate_label(q.name), f"d{q.name}/dt", ctrl.rates[q]) for q in ctrl.states]
     lyap = [_entry(f"eq. {V_EQS.get(i, '')}".strip(), f"V{i}", ctrl.V[i]) for i in ctrl.V]
     chi = [_entry("closed loop", f"dchi{i}/dt", e) for i, e in chi_dynamics(ctrl).items()]
     residuals = {"eq53": str(identity_residual(ctrl, adaptive_law=False)),

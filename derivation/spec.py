@@ -54,6 +54,11 @@ class Spec:
     plant: PlantSpec
     strategies: dict[str, StrategySpec]
 
+    @property
+    def controller_params(self) -> tuple[sp.Symbol, ...]:
+        """The controller's parameter vector p_c, shared by every strategy."""
+        return next(iter(self.strategies.values())).params
+
     def vector(self, symbols: tuple[sp.Symbol, ...]) -> list[float]:
         """The model's values of a parameter vector, in the given order."""
         return [self.values[s.name] for s in symbols]
@@ -87,7 +92,7 @@ def build_spec(deriv: Derivation) -> Spec:
                 plant=plant, strategies=strategies)
 
 
-def _names(symbols: tuple[sp.Symbol, ...]) -> list[str]:
+def _sreprs(symbols: tuple[sp.Symbol, ...]) -> list[str]:
     return [sp.srepr(s) for s in symbols]
 
 
@@ -99,16 +104,16 @@ def to_json(spec: Spec) -> dict:
         "model": spec.model_values,
         "values": spec.values,
         "plant": {
-            "states": _names(spec.plant.states), "input": sp.srepr(spec.plant.input),
-            "params": _names(spec.plant.params), "rhs": [sp.srepr(e) for e in spec.plant.rhs],
+            "states": _sreprs(spec.plant.states), "input": sp.srepr(spec.plant.input),
+            "params": _sreprs(spec.plant.params), "rhs": [sp.srepr(e) for e in spec.plant.rhs],
             "dead_zone_model": spec.plant.dead_zone_model,
         },
         "strategies": {
             name: {
-                "inputs": _names(s.inputs), "states": _names(s.states),
-                "params": _names(s.params),
+                "inputs": _sreprs(s.inputs), "states": _sreprs(s.states),
+                "params": _sreprs(s.params),
                 "assignments": [[sp.srepr(t), sp.srepr(e)] for t, e in s.assignments],
-                "output": sp.srepr(s.output), "virtual": _names(s.virtual),
+                "output": sp.srepr(s.output), "virtual": _sreprs(s.virtual),
                 "rates": [sp.srepr(e) for e in s.rates],
                 "init": [[sp.srepr(a), sp.srepr(b)] for a, b in s.init],
             }

@@ -21,7 +21,7 @@ from .model import ModelError
 from .spec import Spec
 
 
-def linear_loop(spec: Spec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def linear_loop(spec: Spec) -> tuple[np.ndarray, ...]:
     """(A, B, K, F): ẋ = A x + B u, u = K (x, c), ċ = F (x, c), at rest, in contact."""
     s = spec.strategies["star"]
     values = {p: spec.values[p.name] for p in (*s.params, *spec.plant.params)}
@@ -60,39 +60,39 @@ def sampled_map(A: np.ndarray, B: np.ndarray, K: np.ndarray, F: np.ndarray,
     return np.vstack([top, bottom])
 
 
-def continuous_abscissa(spec: Spec) -> float:
+Loop = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def continuous_abscissa(loop: Loop) -> float:
     """Largest real part of the eigenvalues of the linearised continuous-time loop."""
-    A, B, K, F = linear_loop(spec)
+    A, B, K, F = loop
     n = A.shape[0]
     closed = np.vstack([np.hstack([A, np.zeros((n, F.shape[0]))]) + B @ K, F])
     return float(np.max(np.linalg.eigvals(closed).real))
 
 
-def spectral_radius(spec: Spec, dt: float) -> float:
-    return float(np.max(np.abs(np.linalg.eigvals(sampled_map(*linear_loop(spec), dt)))))
+def spectral_radius(loop: Loop, dt: float) -> float:
+    """Spectral radius of the linearised sampled map at step dt."""
+    return float(np.max(np.abs(np.linalg.eigvals(sampled_map(*loop, dt)))))
 
 
-def max_stable_step(spec: Spec, upper: float = 1.0) -> float:
+def max_stable_step(loop: Loop, upper: float = 1.0) -> float:
     """The largest dt (to 1 %) below ``upper`` with spectral radius < 1."""
-    loop = linear_loop(spec)
-
-    def stable(dt: float) -> bool:
-        return float(np.max(np.abs(np.linalg.eigvals(sampled_map(*loop, dt))))) < 1
-
     lo, hi = 0.0, upper
     while hi - lo > 0.01 * hi:
         mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+        lo, hi = (mid, hi) if spectral_radius(loop, mid) < 1 else (lo, mid)
     return lo
 
 
 def check_step(spec: Spec, dt: float | None = None) -> None:
     """Raise :class:`ModelError` naming simulation.dt if the step is unstable."""
     dt = spec.values["dt"] if dt is None else dt
-    radius = spectral_radius(spec, dt)
+    loop = linear_loop(spec)
+    radius = spectral_radius(loop, dt)
     if radius < 1:
         return
-    abscissa = continuous_abscissa(spec)
+    abscissa = continuous_abscissa(loop)
     if abscissa >= 0:
         raise ModelError("controller.k, controller.eps: the linearised closed loop is unstable "
                          f"at any step (an eigenvalue has real part {abscissa:+.3g} 1/s); "
@@ -100,4 +100,4 @@ def check_step(spec: Spec, dt: float | None = None) -> None:
                          "(faster command filters, smaller eps, or smaller k)")
     raise ModelError(f"simulation.dt = {dt!r}: unstable for these gains (spectral radius "
                      f"{radius:.6g} of the linearised sampled loop); allowed 0 < dt < "
-                     f"{max_stable_step(spec, dt):.3g}")
+                     f"{max_stable_step(loop, dt):.3g}")

@@ -70,8 +70,7 @@ def parameter_vectors(spec: Spec, values: Mapping[str, float] | None = None,
     """p_c and p_p: the controller's and the true plant's parameters (default: the model)."""
     values = spec.values if values is None else values
     plant_values = values if plant_values is None else plant_values
-    s = next(iter(spec.strategies.values()))
-    return (np.array([values[p.name] for p in s.params]),
+    return (np.array([values[p.name] for p in spec.controller_params]),
             np.array([plant_values[p.name] for p in spec.plant.params]))
 
 
@@ -83,7 +82,7 @@ def run(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
     p_c, p_p = parameter_vectors(spec, values, plant_values)
     t, y_r, yd_r = experiment.samples(dt)
     x0 = np.zeros(len(spec.plant.states))
-    n0 = p_c[[p.name for p in spec.strategies[strategy].params].index("N0")]
+    n0 = p_c[[p.name for p in spec.controller_params].index("N0")]
     seen = np.array(geared(tuple(x0), n0)) if experiment.geared_sensing else x0
     c0 = lib.controller_init(strategy, seen, y_r[0], yd_r[0], p_c)
     out = lib.simulate(strategy, np.concatenate([x0, c0]), y_r, yd_r, p_c, p_p, dt,

@@ -139,7 +139,7 @@ def _closed_loop(spec: Spec, smooth: float, geared_sensing: bool) -> ca.Function
     y, yd, dt = ca.MX.sym("y"), ca.MX.sym("yd"), ca.MX.sym("dt")
     p_c, p_p = ca.MX.sym("p_c", update.size1_in(4)), ca.MX.sym("p_p", plant.size1_in(2))
     x, c = s[:n_x], s[n_x:]
-    n0 = p_c[[p.name for p in spec.strategies["finite_time"].params].index("N0")]
+    n0 = p_c[[p.name for p in spec.controller_params].index("N0")]
     seen = ca.vertcat(x[2] / n0, x[3] / n0, x[2:]) if geared_sensing else x
     u, c_next, _ = update(seen, y, yd, c, p_c, dt)
     return ca.Function("sample", [s, y, yd, p_c, p_p, dt],
@@ -158,7 +158,7 @@ def tune(spec: Spec, setup: Setup = Setup(), say: Callable[[str], None] = lambda
     if start:
         values |= start
     u_max = setup.u_max if setup.u_max is not None else values["u_max"]
-    s_params = spec.strategies["finite_time"].params
+    s_params = spec.controller_params
     names = list(BOUNDS)
     w = ca.MX.sym("w", len(names))
     gain = {n: _decode(n, w[i]) for i, n in enumerate(names)}

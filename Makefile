@@ -17,8 +17,8 @@ run: $(STAMP)   ## the main job on the paper defaults
 test: $(STAMP)  ## the whole test suite
 	$(BIN)/python -m pytest
 
-bench: $(STAMP) ## speed targets; writes validate/bench_results.md
-	$(BIN)/python -m validate.bench
+bench: $(STAMP) ## speed targets; writes bench/results.md
+	$(BIN)/python bench/bench.py
 
 regen: $(STAMP) ## rewrite generated/ from the paper model
 	$(BIN)/ehbfta codegen --out generated

@@ -8,7 +8,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from derivation.errors import UserError
+from ehbfta.derivation.errors import UserError
 
 from .emit import CFLAGS, FAST_FLAGS
 

@@ -25,8 +25,8 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from derivation import __version__
-from derivation.spec import Spec
+from ehbfta.derivation.spec import Spec
+from ehbfta.version import __version__
 
 from .functions import SHORT, build_functions, sizes
 
@@ -48,7 +48,7 @@ _RELEASE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$"
 
 
 def _template(name: str) -> str:
-    return resources.files("codegen").joinpath("templates", name).read_text()
+    return resources.files("ehbfta.codegen").joinpath("templates", name).read_text()
 
 
 def fill(template: str, **values: str) -> str:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
-from derivation.spec import PlantSpec, Spec, StrategySpec
+from ehbfta.derivation.spec import PlantSpec, Spec, StrategySpec
 
 from .sx import to_sx
 

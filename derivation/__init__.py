@@ -6,5 +6,3 @@ Transmission Mechanism with Unilateral Dead Zone Nonlinearity", Machines 2024,
 (eqs. 1-8) -> :mod:`.backstepping` (eqs. 9-51) -> :mod:`.lyapunov` (eqs. 53-54)
 -> :mod:`.spec` (the contract later stages read).
 """
-
-__version__ = "0.1.0"

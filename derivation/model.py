@@ -150,7 +150,7 @@ CONTROLLER_SCALARS = ("r", "c2", "c4", "gamma", "lambda1", "lambda2")
 
 def preset_path(name: str = "paper") -> Path:
     """Path of a model preset shipped with the package."""
-    return Path(str(resources.files("derivation.presets").joinpath(f"{name}.toml")))
+    return Path(str(resources.files("ehbfta.derivation.presets").joinpath(f"{name}.toml")))
 
 
 def load_model(path: str | Path | None = None) -> Model:

@@ -7,7 +7,8 @@ from dataclasses import asdict
 
 import sympy as sp
 
-from . import __version__
+from ehbfta.version import __version__
+
 from .backstepping import Controller
 from .complexity import Row, complexity_table, op_counts
 from .derive import Derivation

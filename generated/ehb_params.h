@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).
- * Generator: ehbfta 0.1.0, casadi 3.8.2, sympy 1.14.0.
+ * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
  * Source model: sha256 a0d3393ffad5aaf11227e983d6ead42f720475cd940e9a9d67f0ace76bcf7c1e.
  */
 #ifndef EHB_PARAMS_H

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from derivation.derive import Derivation, derive
-from derivation.model import Model, load_model
+from ehbfta.derivation.derive import Derivation, derive
+from ehbfta.derivation.model import Model, load_model
 
 
 @pytest.fixture(scope="session")

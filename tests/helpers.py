@@ -7,12 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-from derivation.model import preset_path
+from ehbfta.derivation.model import preset_path
 
 
 def run_cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess:
     """Run ``ehbfta`` in a subprocess (as a user would) and capture its output."""
-    return subprocess.run([sys.executable, "-m", "validate.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "ehbfta", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, check=False)
 
 

@@ -12,10 +12,10 @@ import sympy as sp
 import z3
 from flint import arb
 
-from derivation.audit import CORRECTED, NOT_CHECKABLE, REFUTED, VERIFIED, run_audit
-from derivation.audit.tools import bisect_upper, z3_prove
-from derivation.derive import derive
-from validate.pipeline import audit_along_ramp
+from ehbfta.derivation.audit import CORRECTED, NOT_CHECKABLE, REFUTED, VERIFIED, run_audit
+from ehbfta.derivation.audit.tools import bisect_upper, z3_prove
+from ehbfta.derivation.derive import derive
+from ehbfta.pipeline import audit_along_ramp
 
 from .helpers import run_cli
 

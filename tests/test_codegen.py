@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen.binding import Library
-from codegen.build import CompilerError, compile_library, compiler
-from codegen.emit import CFLAGS, generate
-from derivation.derive import derive
-from derivation.files import write_files
-from derivation.model import DeadZone
-from derivation.numeric import closed_loop, rk4
-from derivation.spec import Spec, build_spec
+from ehbfta.codegen.binding import Library
+from ehbfta.codegen.build import CompilerError, compile_library, compiler
+from ehbfta.codegen.emit import CFLAGS, generate
+from ehbfta.derivation.derive import derive
+from ehbfta.derivation.files import write_files
+from ehbfta.derivation.model import DeadZone
+from ehbfta.derivation.numeric import closed_loop, rk4
+from ehbfta.derivation.spec import Spec, build_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 STRATEGIES = ("finite_time", "star")
@@ -133,7 +133,7 @@ def test_single_precision_really_is_single(built: Built, tmp_path: Path) -> None
 def test_loader_refuses_a_float_build_read_as_double(built: Built, tmp_path: Path,
                                                      monkeypatch) -> None:
     """Building the double sources with -Dcasadi_real=float is caught at load time."""
-    import codegen.binding as binding
+    import ehbfta.codegen.binding as binding
 
     lib = compile_library(built.folder, tmp_path, cflags=CFLAGS + " -Dcasadi_real=float")
     with pytest.raises(TypeError, match="4-byte reals, not double"):
@@ -337,7 +337,7 @@ def test_missing_compiler_is_one_clear_error(monkeypatch, tmp_path: Path) -> Non
 
 def test_missing_compiler_from_the_command_line(tmp_path: Path) -> None:
     env = dict(os.environ, CC="/nonexistent/cc")
-    result = subprocess.run([sys.executable, "-m", "validate.cli", "validate", "--out",
+    result = subprocess.run([sys.executable, "-m", "ehbfta", "validate", "--out",
                              str(tmp_path / "out"), "--build", str(tmp_path / "b")],
                             capture_output=True, text=True, env=env)
     assert result.returncode == 2

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import itertools
 
-from derivation.complexity import complexity_table
+from ehbfta.derivation.complexity import complexity_table
 
 from .helpers import run_cli
 

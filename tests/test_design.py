@@ -7,10 +7,10 @@ import dataclasses
 import pytest
 import sympy as sp
 
-from derivation.backstepping import Controller, StrictFeedback, design, sig
-from derivation.complexity import linear_chain
-from derivation.lyapunov import chi_dynamics, identity_residual
-from derivation.plant import build_plant
+from ehbfta.derivation.backstepping import Controller, StrictFeedback, design, sig
+from ehbfta.derivation.complexity import linear_chain
+from ehbfta.derivation.lyapunov import chi_dynamics, identity_residual
+from ehbfta.derivation.plant import build_plant
 
 
 def nonlinear_chain() -> StrictFeedback:

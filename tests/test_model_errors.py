@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from derivation.model import ModelError, load_model
+from ehbfta.derivation.model import ModelError, load_model
 
 from .helpers import preset_with, run_cli
 

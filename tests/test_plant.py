@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derivation.plant import (
+from ehbfta.derivation.plant import (
     ALPHA,
     ALPHA_L,
     ALPHA_R,
@@ -75,7 +75,7 @@ def test_asymmetric_bound_is_the_wider_flank() -> None:
 
 
 def test_affine_pieces_only() -> None:
-    from derivation.plant import Segment, sup_abs
+    from ehbfta.derivation.plant import Segment, sup_abs
 
     with pytest.raises(ValueError, match="unbounded"):
         sup_abs((Segment(h * THETA_S, 0, sp.oo),), THETA_S)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from codegen.sx import UnsupportedNode, to_sx
-from derivation.spec import build_spec
+from ehbfta.codegen.sx import UnsupportedNode, to_sx
+from ehbfta.derivation.spec import build_spec
 
 N_RANDOM, N_SWITCHING = 1000, 250
 
@@ -98,7 +98,7 @@ def _check(expr: sp.Expr, spec, rng) -> tuple[float, int]:
 
 @pytest.mark.parametrize("model", ["unilateral", "asymmetric"])
 def test_converter_matches_sympy(model: str, paper_model, request) -> None:
-    from derivation.derive import derive
+    from ehbfta.derivation.derive import derive
     deriv = request.getfixturevalue("deriv") if model == "unilateral" else \
         derive(_asymmetric(paper_model))
     spec = build_spec(deriv)
@@ -112,7 +112,7 @@ def test_converter_matches_sympy(model: str, paper_model, request) -> None:
 def _asymmetric(model):
     import dataclasses
 
-    from derivation.model import DeadZone
+    from ehbfta.derivation.model import DeadZone
     return dataclasses.replace(model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
 
 
@@ -138,7 +138,7 @@ def test_unsupported_node_is_named() -> None:
 
 def test_the_check_can_fail(deriv) -> None:
     """A converter with tanh replaced by sin is caught by the same comparison."""
-    from codegen import sx
+    from ehbfta.codegen import sx
     spec = build_spec(deriv)
     law = dict(spec.strategies["finite_time"].assignments)[sp.Symbol("alpha3", real=True)]
     original = sx._FUNCTIONS[sp.tanh]

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from derivation.model import ModelError, load_model, parse_model
-from derivation.spec import build_spec
-from validate.experiments import BY_NAME
-from validate.tune import BOUNDS, CONDITION_MARGIN, Setup, tune
-from validate.tuning import MISMATCH, MISMATCHED, mismatched_plants, model_toml
+from ehbfta.derivation.model import ModelError, load_model, parse_model
+from ehbfta.derivation.spec import build_spec
+from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.tuning.optimize import BOUNDS, CONDITION_MARGIN, Setup, tune
+from ehbfta.validate.tuning.study import MISMATCH, MISMATCHED, mismatched_plants, model_toml
 
 from .helpers import preset_with, run_cli
 

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from derivation.spec import build_spec
-from validate import paper
-from validate.experiments import BY_NAME, EXPERIMENTS, Experiment
-from validate.metrics import corners, metrics, settling_time
-from validate.recording import read_series, signals
-from validate.runner import Result, SimulationError, build, run
+from ehbfta.derivation.spec import build_spec
+from ehbfta.validate import paper
+from ehbfta.validate.experiments import BY_NAME, EXPERIMENTS, Experiment
+from ehbfta.validate.metrics import corners, metrics, settling_time
+from ehbfta.validate.output.recording import read_series, signals
+from ehbfta.validate.runner import Result, SimulationError, build, run
 
 from .helpers import preset_with, run_cli
 

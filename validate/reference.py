@@ -39,9 +39,9 @@ import control as ct
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from codegen.binding import Library
-from derivation.numeric import closed_loop, geared, simulate
-from derivation.spec import Spec
+from ehbfta.codegen.binding import Library
+from ehbfta.derivation.numeric import closed_loop, geared, simulate
+from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
 from .metrics import metrics

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 from . import paper
 from .experiments import EXPERIMENTS
 from .metrics import SETTLE_SHARE, TRANSIENT_S, Metrics
+from .output.recording import LABELS
 from .paper import Verdict
-from .recording import LABELS
 from .reference import CONVERGENCE_SHARE, Agreement, Convergence
 
 

@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from codegen.binding import Library
-from codegen.build import compile_library
-from codegen.emit import generate
-from derivation.errors import UserError
-from derivation.files import write_files
-from derivation.numeric import geared
-from derivation.spec import Spec
+from ehbfta.codegen.binding import Library
+from ehbfta.codegen.build import compile_library
+from ehbfta.codegen.emit import generate
+from ehbfta.derivation.errors import UserError
+from ehbfta.derivation.files import write_files
+from ehbfta.derivation.numeric import geared
+from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
 

@@ -18,7 +18,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
-from .runner import Result
+from ..runner import Result
 
 TIMELINE = "time"
 COLORS = {"finite_time": [214, 39, 40], "star": [31, 119, 180], "reference": [40, 40, 40],

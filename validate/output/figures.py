@@ -9,8 +9,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from ..runner import Result
 from .recording import COLORS, LABELS, PANELS, signals
-from .runner import Result
 
 SIMULATION_PANELS = PANELS[:6]  # (a)-(f) of Figures 6-8
 HIL_PANELS = SIMULATION_PANELS[:2]

@@ -13,9 +13,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from derivation.errors import UserError
-from derivation.files import write_files
-from derivation.model import load_model
+from ehbfta.derivation.errors import UserError
+from ehbfta.derivation.files import write_files
+from ehbfta.derivation.model import load_model
 
 if TYPE_CHECKING:
     from .pipeline import Options
@@ -28,8 +28,13 @@ def say(message: str) -> None:
 
 def cmd_derive(args: argparse.Namespace) -> int:
     """Derive the plant and both controllers; write derivation.md and derivation.json."""
-    from derivation.derive import derive
-    from derivation.report import build_report, complexity_markdown, ehb_complexity, report_files
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.report import (
+        build_report,
+        complexity_markdown,
+        ehb_complexity,
+        report_files,
+    )
 
     model = load_model(args.model)
     start = time.perf_counter()
@@ -52,9 +57,9 @@ def _derive_options(p: argparse.ArgumentParser) -> None:
 
 def cmd_codegen(args: argparse.Namespace) -> int:
     """Generate the controller and integrator C code (default folder: build/generated)."""
-    from codegen.emit import generate
-    from derivation.derive import derive
-    from derivation.spec import build_spec
+    from ehbfta.codegen.emit import generate
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.spec import build_spec
 
     model = load_model(args.model)
     start = time.perf_counter()
@@ -68,8 +73,8 @@ def cmd_codegen(args: argparse.Namespace) -> int:
 
 def cmd_audit(args: argparse.Namespace) -> int:
     """Audit the paper's stability proof step by step; write audit.md and audit.json."""
-    from derivation.audit.report import report_files, summary
-    from derivation.derive import derive
+    from ehbfta.derivation.audit.report import report_files, summary
+    from ehbfta.derivation.derive import derive
 
     from .pipeline import audit_along_ramp
 
@@ -130,13 +135,12 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """Tune the gains (casadi + IPOPT) under the torque limit; write a model file."""
-    from derivation.derive import derive
-    from derivation.spec import build_spec
-    from derivation.stepsize import check_step
-
-    from .runner import build
-    from .tune import Setup
-    from .tuning import tune_command
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.derivation.stepsize import check_step
+    from ehbfta.validate.runner import build
+    from ehbfta.validate.tuning.optimize import Setup
+    from ehbfta.validate.tuning.study import tune_command
 
     model = load_model(args.model)
     spec = build_spec(derive(model))

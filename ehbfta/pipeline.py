@@ -16,23 +16,22 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from codegen.binding import Library
-from derivation.audit import REFUTED, Audit, run_audit
-from derivation.audit.report import report_files as audit_files
-from derivation.audit.report import summary as audit_summary
-from derivation.derive import Derivation, derive
-from derivation.files import StagedFolder
-from derivation.model import Model, load_model
-from derivation.report import build_report, ehb_complexity, report_files
-from derivation.spec import Spec, build_spec, from_json
-from derivation.stepsize import check_step
-
-from . import paper
-from .experiments import BY_NAME, EXPERIMENTS
-from .figures import figure
-from .metrics import metrics
-from .recording import write_recording
-from .reference import (
+from ehbfta.codegen.binding import Library
+from ehbfta.derivation.audit import REFUTED, Audit, run_audit
+from ehbfta.derivation.audit.report import report_files as audit_files
+from ehbfta.derivation.audit.report import summary as audit_summary
+from ehbfta.derivation.derive import Derivation, derive
+from ehbfta.derivation.files import StagedFolder
+from ehbfta.derivation.model import Model, load_model
+from ehbfta.derivation.report import build_report, ehb_complexity, report_files
+from ehbfta.derivation.spec import Spec, build_spec, from_json
+from ehbfta.derivation.stepsize import check_step
+from ehbfta.validate import paper
+from ehbfta.validate.experiments import BY_NAME, EXPERIMENTS
+from ehbfta.validate.metrics import metrics
+from ehbfta.validate.output.figures import figure
+from ehbfta.validate.output.recording import write_recording
+from ehbfta.validate.reference import (
     Agreement,
     convergence,
     derivation_reference,
@@ -40,8 +39,8 @@ from .reference import (
     plant_integration,
     single_precision,
 )
-from .report import Findings, markdown
-from .runner import build, run
+from ehbfta.validate.report import Findings, markdown
+from ehbfta.validate.runner import build, run
 
 STRATEGIES = ("finite_time", "star")
 CONVERGENCE_RUNS = ("exp1", "exp2")  # a smooth reference and the one with the sharpest corners

@@ -2,7 +2,7 @@
 
 Every number is a median over repeats (the machine is shared and noisy);
 ratios are taken within this one run.  Results go to
-``validate/bench_results.md`` (quoted in the README) and ``.json``.
+``bench/results.md`` (quoted in the README) and ``.json``.
 """
 
 from __future__ import annotations
@@ -17,26 +17,24 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
-from importlib import resources
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from codegen.build import compiler
-from codegen.emit import CFLAGS, FAST_FLAGS, generate
-from codegen.functions import build_functions
-from derivation.derive import derive
-from derivation.files import write_files
-from derivation.model import load_model
-from derivation.numeric import simulate
-from derivation.spec import build_spec
+from ehbfta.codegen.build import compiler
+from ehbfta.codegen.emit import CFLAGS, FAST_FLAGS, generate
+from ehbfta.codegen.functions import build_functions
+from ehbfta.derivation.derive import derive
+from ehbfta.derivation.files import write_files
+from ehbfta.derivation.model import load_model
+from ehbfta.derivation.numeric import simulate
+from ehbfta.derivation.spec import build_spec
+from ehbfta.pipeline import audit_along_ramp
+from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.runner import build, parameter_vectors
 
-from .experiments import BY_NAME
-from .pipeline import audit_along_ramp
-from .runner import build, parameter_vectors
-
-RESULTS = Path(__file__).with_name("bench_results.md")
+RESULTS = Path(__file__).with_name("results.md")
 
 
 def median_time(func: Callable[[], object], repeats: int) -> float:
@@ -50,7 +48,7 @@ def median_time(func: Callable[[], object], repeats: int) -> float:
 
 def cli_time(args: list[str], repeats: int, cwd: Path) -> float:
     def once() -> None:
-        subprocess.run([sys.executable, "-m", "validate.cli", *args], cwd=cwd, check=True,
+        subprocess.run([sys.executable, "-m", "ehbfta", *args], cwd=cwd, check=True,
                        capture_output=True)
     return median_time(once, repeats)
 
@@ -75,7 +73,7 @@ def clock_ghz() -> float:
 
 
 def c_benchmarks(folder: Path) -> dict[str, float]:
-    source = resources.files("validate").joinpath("bench_step.c").read_text()
+    source = (Path(__file__).with_name("bench_step.c")).read_text()
     (folder / "bench_step.c").write_text(source)
     exe = folder / "bench_step"
     subprocess.run([compiler(), *CFLAGS.split(), FAST_FLAGS, "-o", str(exe),

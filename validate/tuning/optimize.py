@@ -17,7 +17,7 @@ with thousands of torque constraints, reliably from small violations).  So the
 torque limit is imposed by an exterior penalty μ·mean(max(0, |u|/u_max −
 limit)²) with μ raised in ``PENALTY_STAGES``, each stage warm-started from the
 last; the margin below u_max absorbs what the last stage leaves, and the
-result is checked on the true controller (see :mod:`validate.tuning`).
+result is checked on the true controller (see :mod:`ehbfta.validate.tuning.study`).
 
 Method: single shooting.  The only unknowns are ~22 constants, the closed
 loop is simulated over thousands of fixed steps, and it is stable for the
@@ -39,10 +39,10 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from codegen.functions import controller_functions, plant_step
-from derivation.spec import Spec
+from ehbfta.codegen.functions import controller_functions, plant_step
+from ehbfta.derivation.spec import Spec
 
-from .experiments import EXPERIMENTS, Experiment
+from ..experiments import EXPERIMENTS, Experiment
 
 # k_i and 1/ε_i are kept ≤ 0.2 / dt of the surrogate (dt = 2 ms): faster modes would be
 # resolved by the surrogate's coarse Euler step differently from the true controller.

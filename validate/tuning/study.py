@@ -1,6 +1,6 @@
 """``ehbfta tune``: optimise, check on the true controller, compare, stress, sweep u_max.
 
-After :func:`validate.tune.tune` (the smoothed surrogate at a coarse step):
+After :func:`ehbfta.validate.tuning.optimize.tune` (the smoothed surrogate at a coarse step):
 
 * the gains run on the true generated controller at the model's step; if the
   commanded torque still exceeds u_max anywhere, the hard-constrained stage is
@@ -30,16 +30,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from codegen.binding import Library
-from derivation.model import Model, parse_model
-from derivation.spec import Spec
+from ehbfta.codegen.binding import Library
+from ehbfta.derivation.model import Model, parse_model
+from ehbfta.derivation.spec import Spec
 
-from . import paper
-from .experiments import BY_NAME, EXPERIMENTS
-from .metrics import Metrics, metrics, window_band
-from .report import LABELS
-from .runner import SimulationError, run
-from .tune import BOUNDS, PENALTY_STAGES, Result, Setup, tune
+from .. import paper
+from ..experiments import BY_NAME, EXPERIMENTS
+from ..metrics import Metrics, metrics, window_band
+from ..report import LABELS
+from ..runner import SimulationError, run
+from .optimize import BOUNDS, PENALTY_STAGES, Result, Setup, tune
 
 STRATEGIES = ("finite_time", "star")
 MISMATCHED = ("J_l", "J_m", "C_l", "C_m", "h", "alpha")

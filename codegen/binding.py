@@ -90,8 +90,7 @@ class Library:
     def closed_loop_step(self, strategy: str, s, y_r, yd_r, p_c, p_p, dt) -> list[np.ndarray]:
         return self.call(f"{SHORT[strategy]}_closed_loop_step", s, y_r, yd_r, p_c, p_p, dt)
 
-    def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float,
-                 geared_sensing: bool = False) -> Run:
+    def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float) -> Run:
         """len(y_r) closed-loop steps in one C call (y_r[k], yd_r[k] sampled at k dt)."""
         f = getattr(self._lib, f"{self.prefix}_{SHORT[strategy]}_simulate")
         f.restype = ctypes.c_long
@@ -105,7 +104,7 @@ class Library:
         alpha = np.empty((n, sizes[2]), dtype=self.dtype)
         ptr = ctypes.POINTER(self.real)
         status = f(*(a.ctypes.data_as(ptr) for a in (s0, y_r, yd_r, p_c, p_p)),
-                   self.real(dt), ctypes.c_long(n), ctypes.c_int(int(geared_sensing)),
+                   self.real(dt), ctypes.c_long(n),
                    *(a.ctypes.data_as(ptr) for a in (states, u, alpha)))
         if status < 0:
             raise RuntimeError(f"{strategy}_simulate failed")

@@ -131,8 +131,13 @@ def _define_block(title: str, prefix: str, names: list[str]) -> list[str]:
               for i, n in enumerate(names)), ""]
 
 
+def _c_number(v: float) -> str:
+    """A C99 constant for v (INFINITY from math.h for an absent limit)."""
+    return "INFINITY" if v == float("inf") else repr(float(v))
+
+
 def _initializer(values: list[float]) -> str:
-    return "{ " + ", ".join(repr(float(v)) for v in values) + " }"
+    return "{ " + ", ".join(_c_number(v) for v in values) + " }"
 
 
 def params_header(spec: Spec) -> str:
@@ -142,6 +147,7 @@ def params_header(spec: Spec) -> str:
     pc = [p.name for p in spec.controller_params]
     pp = [p.name for p in spec.plant.params]
     lines = [c_header(spec), "#ifndef EHB_PARAMS_H", "#define EHB_PARAMS_H", "",
+             "#include <math.h> /* INFINITY: a parameter without a limit */", "",
              f"#define EHB_NX {z.n_x}    /* plant state x = (x1 load angle, x2 load speed, "
              "x3 motor angle, x4 motor speed) */",
              f"#define EHB_NC {z.n_c}    /* controller state c */",

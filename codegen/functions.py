@@ -1,6 +1,7 @@
 """casadi Functions for the sampled-data closed loop, built from the derivation's spec.
 
-Per strategy (``ft``: finite-time, ``star``: the "*" design):
+Per strategy (``ft``: finite-time, ``star``: the "*" design, ``sat``: the
+saturation-aware finite-time design):
 
 * ``controller_update(x, y_r, yd_r, c, p_c, dt) -> (u, c_next, alpha)``: one
   sample of the deployable controller: α_2..α_n and u in order (eqs. 19, 29,
@@ -26,7 +27,7 @@ from ehbfta.derivation.spec import PlantSpec, Spec, StrategySpec
 
 from .sx import to_sx
 
-SHORT = {"finite_time": "ft", "star": "star"}
+SHORT = {"finite_time": "ft", "star": "star", "saturated": "sat"}
 """C name of each strategy."""
 
 OPTIONS = {"cse": True}

@@ -1,7 +1,7 @@
 """sympy expressions -> casadi SX, node by node.
 
 Covers every node the derivation produces: numbers, symbols, Add, Mul, Pow
-(integer, rational and symbolic exponents), Abs, sign, tanh, Piecewise with its
+(integer, rational and symbolic exponents), Abs, sign, tanh, exp, log, Piecewise with its
 relational and boolean conditions, Max and Min.  Any other node raises
 :class:`UnsupportedNode` naming it.
 """
@@ -46,6 +46,8 @@ _FUNCTIONS: dict[type, Callable[..., ca.SX]] = {
     sp.Abs: ca.fabs,
     sp.sign: ca.sign,
     sp.tanh: ca.tanh,
+    sp.exp: ca.exp,
+    sp.log: ca.log,
     sp.Max: _fold(ca.fmax),
     sp.Min: _fold(ca.fmin),
     sp.StrictLessThan: ca.lt,

@@ -23,6 +23,18 @@ gear-train instance (n = 4, disturbed steps 2 and 4):
 χ·sig^r(χ) = |χ|^(r+1), as eq. (20) uses.  The "*" design of Remark 4 is the
 same construction without the power terms (``finite_time=False``).
 
+**Saturation-aware design** (``saturation=True``; not in the paper): the last
+command u_c (eq. 49's law) passes a magnitude limit, u = sat(u_c) with
+|u| <= u_max, and the last compensation signal absorbs what the limit removes,
+
+    ξ̇_n = −k_n ξ_n − g_{n−1} ξ_{n−1} − l_n sign(ξ_n) + g_n (u − u_c),
+
+as in command-filtered backstepping with magnitude-limited filters (Farrell,
+Polycarpou, Sharma, Dong, IEEE TAC 54(6), 2009, where the compensated errors
+χ_i = z_i − ξ_i are those used here).  The χ dynamics, and so V̇ of (53)-(54),
+are then exactly those of the unconstrained design whatever u is; saturation
+only drives ξ.  sat() is NaN-safe: a non-finite u_c gives u = 0.
+
 dᾱ_i/dt in α_{i+1} is the filter's own derivative (α_i − ᾱ_i)/ε_i, so no
 virtual control is ever differentiated: each α_{i+1} holds α_i once.
 """
@@ -37,6 +49,16 @@ import sympy as sp
 def sig(x: sp.Expr, r: sp.Expr) -> sp.Expr:
     """sig^r(x) = |x|^r sign(x)."""
     return sp.Abs(x) ** r * sp.sign(x)
+
+
+U_MAX = sp.Symbol("u_max", positive=True)
+"""The torque limit of the saturation-aware design (the plant's ``u_max``)."""
+
+
+def sat(u: sp.Expr, limit: sp.Expr = U_MAX) -> sp.Expr:
+    """u clipped to ±limit; 0 when u is not a number (every comparison with NaN fails)."""
+    return sp.Piecewise((u, sp.Abs(u) <= limit), (limit, u > limit), (-limit, u < -limit),
+                        (0, True))
 
 
 @dataclass(frozen=True)
@@ -77,10 +99,13 @@ class Controller:
     ``laws[i]`` (i = 2..n) is α_i and ``laws[n+1]`` is u, each written with the
     previous virtual control as the symbol ``virtual[i-1]``: the step-by-step
     form the command filters make possible.  :meth:`expand` substitutes them.
+    With saturation, ``virtual[n+1]`` is the command u_c and ``applied`` is
+    sat(u_c), the input the plant receives (else ``applied`` is ``virtual[n+1]``).
     """
 
     system: StrictFeedback
     finite_time: bool
+    saturation: bool
     y_r: sp.Symbol
     yd_r: sp.Symbol
     abar: dict[int, sp.Symbol]  # filter outputs ᾱ_2..ᾱ_n
@@ -96,6 +121,7 @@ class Controller:
     rates: dict[sp.Symbol, sp.Expr]  # controller state -> its derivative
     V: dict[int, sp.Expr]
     chi_symbols: dict[int, sp.Symbol]  # coordinates χ_i for the Lyapunov analysis
+    applied: sp.Expr  # the plant's input, in virtual[n+1]
 
     @property
     def n(self) -> int:
@@ -108,6 +134,7 @@ class Controller:
 
     def expand(self, expr: sp.Expr) -> sp.Expr:
         """Substitute the control laws top-down until no virtual-control symbol is left."""
+        expr = expr.xreplace({self.system.u: self.applied}) if self.saturation else expr
         for i in range(self.n + 1, 1, -1):
             expr = expr.xreplace({self.virtual[i]: self.laws[i]})
         return expr
@@ -115,7 +142,7 @@ class Controller:
     def closed_loop(self, disturbance: bool = True) -> dict[sp.Symbol, sp.Expr]:
         """State -> derivative of plant and controller, laws expanded (Δ_i as symbols)."""
         sys = self.system
-        nxt = (*sys.x[1:], self.virtual[self.n + 1])
+        nxt = (*sys.x[1:], self.system.u)
         field_ = {
             x: f + g * x_next + (self.Delta.get(i, 0) if disturbance else 0)
             for i, (x, f, g, x_next) in enumerate(zip(sys.x, sys.f, sys.g, nxt, strict=True),
@@ -133,26 +160,31 @@ class Controller:
         })
 
 
-def design(system: StrictFeedback, finite_time: bool = True) -> Controller:
+def design(system: StrictFeedback, finite_time: bool = True,
+           saturation: bool = False) -> Controller:
     """Build the command-filtered adaptive backstepping controller step by step."""
     n = system.n
     steps = range(1, n + 1)
     pos = {"positive": True}
     y_r, yd_r = sp.symbols("y_r yd_r", real=True)
     m_of = {step: m for m, step in enumerate(system.disturbed, start=1)}
+    # in the model file's order: k, l, s by step, r, c, γ, λ, ε
     gains = {f"{name}{i}": sp.Symbol(f"{name}{i}", **pos) for name in "kls" for i in steps}
+    gains |= {"r": sp.Symbol("r", **pos)}
     gains |= {f"c{i}": sp.Symbol(f"c{i}", **pos) for i in system.disturbed}
+    gains |= {"gamma": sp.Symbol("gamma", **pos)}
     gains |= {f"lambda{m}": sp.Symbol(f"lambda{m}", **pos) for m in m_of.values()}
     gains |= {f"eps{i}": sp.Symbol(f"eps{i}", **pos) for i in range(2, n + 1)}
-    gains |= {"r": sp.Symbol("r", **pos), "gamma": sp.Symbol("gamma", **pos)}
     if not finite_time:
         gains = {k: v for k, v in gains.items() if not (k[0] == "s" or k == "r")}
+    command = sp.Symbol("u_c", real=True) if saturation else system.u
+    applied = sat(command) if saturation else command
     abar = _symbols("abar", range(2, n + 1), real=True)
     xi = _symbols("xi", steps, real=True)
     Dhat = {i: sp.Symbol(f"Dhat{m}", real=True) for i, m in m_of.items()}
     D = {i: sp.Symbol(f"D{m}", **pos) for i, m in m_of.items()}
     Delta = {i: sp.Symbol(f"Delta{m}", real=True) for i, m in m_of.items()}
-    virtual = _symbols("alpha", range(2, n + 1), real=True) | {n + 1: system.u}
+    virtual = _symbols("alpha", range(2, n + 1), real=True) | {n + 1: command}
 
     G = gains
     abar_all = {1: y_r, **abar}
@@ -169,7 +201,8 @@ def design(system: StrictFeedback, finite_time: bool = True) -> Controller:
         power = G[f"s{i}"] * sig(chi[i], G["r"]) if finite_time else 0
         laws[i + 1] = (-f - adapt + abar_rate[i] - k * z[i] - g_prev * z.get(i - 1, 0)
                        - power) / g
-        coupling = g * (abar[i + 1] - virtual[i + 1] + xi[i + 1]) if i < n else 0
+        coupling = g * (abar[i + 1] - virtual[i + 1] + xi[i + 1]) if i < n else \
+            g * (system.u - command)  # 0 without saturation
         rates[xi[i]] = -k * xi[i] + coupling - g_prev * xi.get(i - 1, 0) - l * sp.sign(xi[i])
         V[i] = V_prev + chi[i] ** 2 / 2
         if i in Dhat:
@@ -180,8 +213,9 @@ def design(system: StrictFeedback, finite_time: bool = True) -> Controller:
         V_prev = V[i]
     rates = {a: abar_rate[i] for i, a in abar.items()} | rates
     return Controller(
-        system=system, finite_time=finite_time, y_r=y_r, yd_r=yd_r, abar=abar, xi=xi,
-        Dhat=Dhat, D=D, Delta=Delta, gains=gains, virtual=virtual, laws=laws, z=z, chi=chi,
+        system=system, finite_time=finite_time, saturation=saturation, y_r=y_r, yd_r=yd_r,
+        abar=abar, xi=xi, Dhat=Dhat, D=D, Delta=Delta, gains=gains, virtual=virtual, laws=laws,
+        z=z, chi=chi,
         rates={q: rates[q] for q in (*abar.values(), *xi.values(), *Dhat.values())}, V=V,
-        chi_symbols=_symbols("chi", steps, real=True),
+        chi_symbols=_symbols("chi", steps, real=True), applied=applied,
     )

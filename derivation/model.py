@@ -2,12 +2,15 @@
 
 Every command reads one TOML file with this layout (see ``presets/paper.toml``)::
 
-    [plant]      J_l J_m C_l C_m N0 h u_max                (all > 0)
+    [plant]      J_l J_m C_l C_m N0 h (all > 0), u_max (> 0, optional:
+                 absent means no torque limit, as in the paper)
     [dead_zone]  model = "unilateral", alpha               (alpha > 0)
                  model = "asymmetric", alpha_l, alpha_r    (both > 0)
     [controller] k l s (4 values each), r, c2, c4, gamma,
                  lambda1, lambda2, eps (3 values: eps2..eps4)
     [simulation] dt
+    [provenance] optional: where the values came from (strings and numbers,
+                 recorded but not part of the model's digest)
 
 Loading checks types, ranges and the sufficient conditions the paper's proof
 states, and raises :class:`ModelError` with one line naming the field and the
@@ -20,7 +23,7 @@ import hashlib
 import json
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -44,7 +47,11 @@ class Plant:
     C_m: float
     N0: float
     h: float
-    u_max: float
+    u_max: float = math.inf  # the actuator's torque limit; inf: none (the paper's set-up)
+
+    @property
+    def limited(self) -> bool:
+        return math.isfinite(self.u_max)
 
 
 @dataclass(frozen=True)
@@ -85,6 +92,12 @@ class Model:
     gains: Gains
     dt: float
     source: str
+    provenance: dict = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        """The model file's stem (``paper`` for the paper preset)."""
+        return Path(self.source).stem
 
     def canonical(self) -> dict:
         """The values as plain data, independent of comments and formatting."""
@@ -94,8 +107,9 @@ class Model:
         else:
             dz |= {"alpha_l": self.dead_zone.alpha_l, "alpha_r": self.dead_zone.alpha_r}
         g = self.gains
+        plant = {k: v for k, v in vars(self.plant).items() if math.isfinite(v)}
         return {
-            "plant": vars(self.plant).copy(),
+            "plant": plant,
             "dead_zone": dz,
             "controller": {
                 "k": list(g.k), "l": list(g.l), "s": list(g.s), "r": g.r,
@@ -107,8 +121,14 @@ class Model:
 
     def digest(self) -> str:
         """SHA-256 of the canonical values (what generated headers cite)."""
-        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()
+        return _sha256(self.canonical())
+
+    def plant_digest(self) -> str:
+        """SHA-256 of what the plant's response to a torque depends on: the plant without
+        its limit, the dead zone and the step (not the controller)."""
+        data = self.canonical()
+        data["plant"].pop("u_max", None)
+        return _sha256({k: data[k] for k in ("plant", "dead_zone", "simulation")})
 
     def plant_values(self) -> dict[str, float]:
         """Plant parameter values by symbol name, including the gap."""
@@ -131,6 +151,11 @@ class Model:
         return values
 
 
+def _sha256(data: dict) -> str:
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 PLANT_FIELDS = {
     "J_l": "moment of inertia of the load end, kg m^2",
     "J_m": "moment of inertia of the driving end, kg m^2",
@@ -140,6 +165,7 @@ PLANT_FIELDS = {
     "h": "mesh stiffness (rigidity coefficient), N m/rad",
     "u_max": "peak motor torque, N m (the plant receives u clipped to ±u_max)",
 }
+OPTIONAL_PLANT_FIELDS = {"u_max"}
 DEAD_ZONE_FIELDS = {
     "unilateral": {"alpha": "backlash width, rad"},
     "asymmetric": {"alpha_l": "gap below zero, rad", "alpha_r": "gap above zero, rad"},
@@ -168,10 +194,11 @@ def load_model(path: str | Path | None = None) -> Model:
 def parse_model(data: dict, source: str = "<model>") -> Model:
     """Validate parsed TOML data and build a :class:`Model`."""
     reader = _Reader(source)
-    reader.keys("", data, {"plant", "dead_zone", "controller", "simulation"})
+    reader.keys("", data, {"plant", "dead_zone", "controller", "simulation", "provenance"})
     plant_t = reader.section(data, "plant")
     reader.keys("plant", plant_t, set(PLANT_FIELDS))
-    plant = Plant(**{key: reader.positive(plant_t, "plant", key) for key in PLANT_FIELDS})
+    plant = Plant(**{key: reader.positive(plant_t, "plant", key) for key in PLANT_FIELDS
+                     if key in plant_t or key not in OPTIONAL_PLANT_FIELDS})
 
     dz_t = reader.section(data, "dead_zone")
     kind = dz_t.get("model", "unilateral")
@@ -202,7 +229,12 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
     if not dt < min(gains.eps):
         raise reader.error("simulation.dt", dt,
                            f"0 < dt < min(eps) = {min(gains.eps):g} (filter step)")
-    return Model(plant, dead_zone, gains, dt, source)
+    provenance = data.get("provenance", {})
+    if not isinstance(provenance, dict) or not all(
+            isinstance(v, str | int | float) and not isinstance(v, bool)
+            for v in provenance.values()):
+        raise reader.error("provenance", provenance, "a table of strings and numbers")
+    return Model(plant, dead_zone, gains, dt, source, dict(provenance))
 
 
 class _Reader:

@@ -152,21 +152,15 @@ class Trajectory:
     alpha: np.ndarray
 
 
-def geared(x: tuple, n0: float) -> tuple:
-    """The state as the paper's test rig measures it: load side through the gear ratio."""
-    return (x[2] / n0, x[3] / n0, *x[2:])
-
-
-def _sample_function(loop: ClosedLoop, n_x: int, n0: float | None, dt: float) -> Callable:
+def _sample_function(loop: ClosedLoop, n_x: int, dt: float) -> Callable:
     """One whole sample (measure, controller, RK4 plant step) as one compiled function.
 
     Written out rather than composed from :func:`rk4`: the reference runs
     hundreds of thousands of samples, and Python pays for every call.
     """
     x = [f"x{i}" for i in range(n_x)]
-    meas = list(x) if n0 is None else [f"{x[2]} / {n0!r}", f"{x[3]} / {n0!r}", *x[2:]]
     lines = [f"def sample({', '.join(x)}, y_r, yd_r, c):",
-             f"    u, c_next, alpha = controller({', '.join(meas)}, y_r, yd_r, *c)"]
+             f"    u, c_next, alpha = controller({', '.join(x)}, y_r, yd_r, *c)"]
     stages = [("k1", x), ("k2", [f"{v} + {dt / 2!r} * k1[{i}]" for i, v in enumerate(x)]),
               ("k3", [f"{v} + {dt / 2!r} * k2[{i}]" for i, v in enumerate(x)]),
               ("k4", [f"{v} + {dt!r} * k3[{i}]" for i, v in enumerate(x)])]
@@ -180,15 +174,14 @@ def _sample_function(loop: ClosedLoop, n_x: int, n0: float | None, dt: float) ->
 
 
 def simulate(spec: Spec, strategy: str, y_r: np.ndarray, yd_r: np.ndarray, dt: float,
-             values: Mapping[str, float] | None = None, geared_sensing: bool = False,
+             values: Mapping[str, float] | None = None,
              x0: Sequence[float] = (0.0,) * 4) -> Trajectory:
     """Run the sampled-data loop for len(y_r) steps (y_r[k] at t_k = k dt)."""
     values = spec.values if values is None else values
     loop = closed_loop(spec, strategy, values, dt)
-    n0 = values["N0"] if geared_sensing else None
-    sample = _sample_function(loop, len(x0), n0, dt)
+    sample = _sample_function(loop, len(x0), dt)
     x = tuple(float(v) for v in x0)
-    c = loop.init(geared(x, n0) if n0 else x, float(y_r[0]), float(yd_r[0]))
+    c = loop.init(x, float(y_r[0]), float(yd_r[0]))
     xs, cs, us, als = list(x), list(c), [], []
     collecting = gc.isenabled()
     gc.disable()  # the loop makes only short-lived tuples; collecting scans the long lists

@@ -13,13 +13,12 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .backstepping import StrictFeedback
+from .backstepping import U_MAX, StrictFeedback
 
 POSITIVE = {"positive": True}
 
 J_l, J_m, C_l, C_m, N0, h = sp.symbols("J_l J_m C_l C_m N0 h", **POSITIVE)
 ALPHA, ALPHA_L, ALPHA_R = sp.symbols("alpha alpha_l alpha_r", **POSITIVE)
-U_MAX = sp.Symbol("u_max", **POSITIVE)  # the motor's peak torque: the plant sees sat(u)
 X = sp.symbols("x1:5", real=True)
 U = sp.Symbol("u", real=True)
 D_SIGNAL = sp.Symbol("d", real=True)  # the bounded part of D[θ], eq. (3)
@@ -103,9 +102,32 @@ def sup_abs(segments: tuple[Segment, ...], theta: sp.Symbol) -> sp.Expr:
     return sp.Max(*candidates)
 
 
+def softplus(x: sp.Expr, delta: sp.Expr) -> sp.Expr:
+    """δ log(1 + e^(x/δ)) in the overflow-free form max(x, 0) + δ log(1 + e^(−|x|/δ))."""
+    return sp.Max(x, 0) + delta * sp.log(1 + sp.exp(-sp.Abs(x) / delta))
+
+
+def smoothed_torque(dead_zone_model: str, theta: sp.Expr, delta: sp.Expr) -> sp.Expr:
+    """D[θ] with each contact kink rounded over a width δ: h sp(θ − α_r) − h sp(−α_l − θ).
+
+    It tends to D[θ] of eq. (2) as δ → 0 (|error| <= h δ ln 2); for optimisers that need
+    derivatives (the benchmark of :mod:`ehbfta.validate.optimal`), never for simulation.
+    """
+    first, _gap, last = dead_zone_segments(dead_zone_model, THETA_S)[0]
+    return h * (softplus(theta - first.lo, delta) - softplus(last.hi - theta, delta))
+
+
+def motion(torque: sp.Expr, u: sp.Expr) -> tuple[sp.Expr, ...]:
+    """Eq. (1) solved for the accelerations, x = (θ_l, θ̇_l, θ_m, θ̇_m), eq. (6)."""
+    return (X[1], (N0 * torque - C_l * X[1]) / J_l, X[3], (u - torque - C_m * X[3]) / J_m)
+
+
 def saturation(u: sp.Expr) -> sp.Expr:
-    """The torque the motor delivers: u clipped to ±u_max (not part of the paper's model)."""
-    return sp.Max(-U_MAX, sp.Min(U_MAX, u))
+    """The torque the motor delivers: u clipped to ±u_max (not part of the paper's model).
+
+    A NaN torque stays NaN (every comparison with it fails), so a simulation shows
+    a broken controller instead of hiding it behind the limit."""
+    return sp.Piecewise((U_MAX, u > U_MAX), (-U_MAX, u < -U_MAX), (u, True))
 
 
 def build_plant(dead_zone_model: str = "unilateral") -> Plant:
@@ -116,13 +138,8 @@ def build_plant(dead_zone_model: str = "unilateral") -> Plant:
     d = piecewise(d_segments, THETA)
     d_bound = sup_abs(d_segments, THETA_S)
 
-    # Eq. (1) solved for the accelerations, x = (θ_l, θ̇_l, θ_m, θ̇_m), eq. (6).
-    def motion(torque: sp.Expr) -> tuple[sp.Expr, ...]:
-        return (X[1], (N0 * torque - C_l * X[1]) / J_l, X[3], (U - torque - C_m * X[3]) / J_m)
-
-    rhs = motion(D)
-    rhs = tuple(e.xreplace({U: saturation(U)}) for e in rhs)
-    linear = [sp.expand(e) for e in motion(h * THETA + D_SIGNAL)]  # eq. (3) substituted
+    rhs = motion(D, saturation(U))
+    linear = [sp.expand(e) for e in motion(h * THETA + D_SIGNAL, U)]  # eq. (3) substituted
     coefficients, f, g, disturbances, bounds = {}, [], [], {}, {}
     names = {1: "a", 3: "b"}  # the paper's letters for the rows of x2' and x4'
     for i, rate in enumerate(linear):

@@ -72,6 +72,8 @@ def build_spec(deriv: Derivation) -> Spec:
     for name, ctrl in deriv.controllers.items():
         n = ctrl.n
         laws = tuple((ctrl.virtual[i], ctrl.laws[i]) for i in range(2, n + 2))
+        if ctrl.saturation:  # the command u_c, then the input the plant receives
+            laws += ((ctrl.system.u, ctrl.applied),)
         strategies[name] = StrategySpec(
             name=name,
             inputs=(*ctrl.system.x, ctrl.y_r, ctrl.yd_r),

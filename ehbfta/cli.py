@@ -7,9 +7,11 @@ Every subcommand takes ``--model FILE`` (default: the paper preset) and
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -93,62 +95,84 @@ def _audit_options(p: argparse.ArgumentParser) -> None:
                    help="exit 1 if any step is refuted or not checkable")
 
 
+MULTI_MODEL = {"validate", "pipeline", "limits"}
+"""Commands that take several --model files (default: the presets of the pipeline)."""
+
+
 def _run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--build", type=Path, default=Path("build"),
-                   help="folder for the generated C and the compiled library (default: build)")
+                   help="folder for the generated C, the libraries and the cache "
+                        "(default: build)")
     p.add_argument("--record-dt", type=float, default=1e-3, metavar="SECONDS",
                    help="sample spacing of the Rerun recordings (default 0.001; the step "
                         "itself records every sample)")
     p.add_argument("--jobs", type=int, default=2,
-                   help="worker processes for the reference recomputations (0: none)")
+                   help="worker processes for the cached studies (0: none)")
 
 
-def _options(args: argparse.Namespace, dt: float) -> Options:
-    from .pipeline import Options
+def _options(args: argparse.Namespace, audit: bool) -> Options:
+    from .pipeline import Options, model_paths
 
-    return Options(model_path=args.model, out=args.out or Path("out"), build=args.build,
-                   stride=max(1, round(args.record_dt / dt)), jobs=max(0, args.jobs))
+    options = Options(models=tuple(args.model or ()), out=args.out or Path("out"),
+                      build=args.build, stride=1, jobs=max(0, args.jobs), audit=audit)
+    dt = min(load_model(p).dt for p in model_paths(options))
+    if not (math.isfinite(args.record_dt) and args.record_dt > 0):
+        raise UserError(f"--record-dt = {args.record_dt!r}: allowed a spacing > 0 s")
+    return replace(options, stride=max(1, round(args.record_dt / dt)))
 
 
 def _finish(report: Path) -> int:
+    rerun = Path(sys.executable).with_name("rerun")
     print(f"report: {report}")
-    for rrd in sorted(report.parent.glob("*.rrd")):
-        print(f"view:   rerun {rrd}")
+    for rrd in sorted(report.parent.glob("*/*.rrd")):
+        print(f"view:   {rerun} {rrd}")
     return 0
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    """Generate, compile and validate against references and the paper; record to Rerun."""
-    from .pipeline import validate_command
+    """Generate, compile and validate every preset against references, the paper and the
+    physical benchmark; record to Rerun."""
+    from .pipeline import pipeline
 
-    model = load_model(args.model)
-    return _finish(validate_command(_options(args, model.dt), say=say))
+    return _finish(pipeline(_options(args, audit=False), say=say))
 
 
 def cmd_pipeline(args: argparse.Namespace) -> int:
-    """The main job: derive, audit, codegen, compile, validate, report (what make run runs)."""
+    """The main job: derive, audit, codegen, compile, validate both presets, report."""
     from .pipeline import pipeline
 
-    model = load_model(args.model)
-    return _finish(pipeline(_options(args, model.dt), say=say))
+    return _finish(pipeline(_options(args, audit=True), say=say))
+
+
+def cmd_limits(args: argparse.Namespace) -> int:
+    """Sweep the torque limit: which claims reproduce, and the benchmark, against u_max."""
+    from .limits import limits_command
+
+    paths = limits_command(_options(args, audit=False), say)
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
-    """Tune the gains (casadi + IPOPT) under the torque limit; write a model file."""
+    """Search the gains on the compiled controller (CMA-ES); write them as a model file."""
     from ehbfta.derivation.derive import derive
     from ehbfta.derivation.spec import build_spec
     from ehbfta.derivation.stepsize import check_step
-    from ehbfta.validate.runner import build
-    from ehbfta.validate.tuning.optimize import Setup
-    from ehbfta.validate.tuning.study import tune_command
+    from ehbfta.validate.tuning.search import Setup
+
+    from .tune import tune_command
 
     model = load_model(args.model)
     spec = build_spec(derive(model))
     check_step(spec)
+    if args.evaluations < 1:
+        raise UserError(f"--evaluations = {args.evaluations}: allowed >= 1")
     out = args.out or Path("out/tuned.toml")
     start = time.perf_counter()
-    lib = build(spec, args.build)
-    files = tune_command(model, spec, lib, out, Setup(max_iter=args.max_iter), say)
+    setup = Setup(objective=args.objective, strategy=args.strategy,
+                  evaluations=args.evaluations, seed=args.seed, workers=max(1, args.jobs))
+    files = tune_command(model, spec, setup, args.build, out, say)
     paths = write_files(out.parent, files)
     say(f"tuned in {time.perf_counter() - start:.0f} s")
     for path in paths:
@@ -157,11 +181,20 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _tune_options(p: argparse.ArgumentParser) -> None:
+    from ehbfta.derivation.derive import STRATEGIES
+    from ehbfta.validate.tuning.search import OBJECTIVES
+
     p.add_argument("--build", type=Path, default=Path("build"),
-                   help="folder for the generated C and the compiled library (default: build)")
-    p.add_argument("--max-iter", type=int, default=30,
-                   help="IPOPT iterations per penalty stage, three times that for the last "
-                        "(default 30)")
+                   help="folder for the generated C, the library and the cache (default: build)")
+    p.add_argument("--objective", choices=OBJECTIVES, default="tracking",
+                   help="claims: the paper's claims, then the least torque; tracking: the "
+                        "error against the physical benchmark under the limit (default)")
+    p.add_argument("--strategy", choices=tuple(STRATEGIES), default="saturated",
+                   help="the strategy the tracking objective tunes (default: saturated)")
+    p.add_argument("--evaluations", type=int, default=400,
+                   help="candidate gain sets to simulate (default 400)")
+    p.add_argument("--seed", type=int, default=1, help="seed of the search (default 1)")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
 
 
 COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
@@ -171,6 +204,7 @@ COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "validate": (cmd_validate, _run_options),
     "pipeline": (cmd_pipeline, _run_options),
     "tune": (cmd_tune, _tune_options),
+    "limits": (cmd_limits, _run_options),
 }
 
 
@@ -180,11 +214,17 @@ def parser() -> argparse.ArgumentParser:
     for name, (func, options) in COMMANDS.items():
         p = sub.add_parser(name, help=func.__doc__.splitlines()[0],
                            description=func.__doc__)
-        p.add_argument("--model", type=Path, default=None,
-                       help="model TOML file (default: the paper preset)")
+        if name in MULTI_MODEL:
+            p.add_argument("--model", type=Path, action="append", default=None,
+                           help="model TOML file, repeatable (default: the paper and the "
+                                "actuator presets)")
+        else:
+            p.add_argument("--model", type=Path, default=None,
+                           help="model TOML file (default: the paper preset)")
         p.add_argument("--out", type=Path, default=None,
-                       help="output folder (default: out; build/generated for codegen); "
-                            "for tune, the gains file (default: out/tuned.toml)")
+                       help="output folder (default: out; build/generated for codegen; "
+                            "validate/results for limits); for tune, the gains file "
+                            "(default: out/tuned.toml)")
         options(p)
         p.set_defaults(func=func)
     return top

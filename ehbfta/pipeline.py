@@ -1,50 +1,66 @@
-"""The main job: derive -> audit -> codegen -> compile -> validate -> report.
+"""The main job: derive -> audit -> codegen -> compile -> validate every preset -> report.
+
+By default two presets are validated side by side: the paper's conditions
+(``paper``: no torque limit) and a real actuator (``actuator``: the same plant
+with a motor's torque limit); ``--model`` replaces them by the files given.
 
 Everything is written into a staging folder and moved into place at the end,
-so a failure (bad input, a run that blows up) leaves ``out/`` as it was.
-The reference recomputations, the slowest part, need the compiled library and
-run in worker processes while the main process audits, simulates, records
-and plots; so the C is generated and compiled right after the derivation.
+so a failure (bad input, a run that blows up) leaves ``out/`` as it was.  The
+expensive results that are pure functions of the model and the code — the
+physical benchmarks, the reference recomputations, the robustness study, the
+step-convergence study, the python-control peer — come from the cache under
+the build folder (:mod:`ehbfta.cache`), else are computed in worker processes
+while the main process audits, simulates, records and plots.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from ehbfta.cache import Cache
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation.audit import REFUTED, Audit, run_audit
 from ehbfta.derivation.audit.report import report_files as audit_files
 from ehbfta.derivation.audit.report import summary as audit_summary
 from ehbfta.derivation.derive import Derivation, derive
 from ehbfta.derivation.files import StagedFolder
-from ehbfta.derivation.model import Model, load_model
+from ehbfta.derivation.model import Model, load_model, preset_path
 from ehbfta.derivation.report import build_report, ehb_complexity, report_files
-from ehbfta.derivation.spec import Spec, build_spec, from_json
+from ehbfta.derivation.spec import Spec, build_spec, to_json
 from ehbfta.derivation.stepsize import check_step
-from ehbfta.validate import paper
+from ehbfta.validate import optimal, paper
 from ehbfta.validate.experiments import BY_NAME, EXPERIMENTS
+from ehbfta.validate.limits import load_sweep
 from ehbfta.validate.metrics import metrics
 from ehbfta.validate.output.figures import figure
 from ehbfta.validate.output.recording import write_recording
 from ehbfta.validate.reference import (
     Agreement,
+    Convergence,
     convergence,
     derivation_reference,
     peer,
     plant_integration,
     single_precision,
 )
-from ehbfta.validate.report import Findings, markdown
-from ehbfta.validate.runner import build, run
+from ehbfta.validate.report import Findings, PresetFindings, markdown
+from ehbfta.validate.robustness import Robustness, robustness
+from ehbfta.validate.runner import Result, SimulationError, build, run
 
-STRATEGIES = ("finite_time", "star")
+PRESETS = ("paper", "actuator")
+REFERENCE_RUNS = (("exp1", "finite_time"), ("exp1", "star"), ("exp2", "finite_time"),
+                  ("exp1", "saturated"))
+"""(experiment, strategy) recomputed from the derivation, on the first preset where the
+strategy runs under a limit it would hit (saturated) or on the first preset (others)."""
 CONVERGENCE_RUNS = ("exp1", "exp2")  # a smooth reference and the one with the sharpest corners
 PEER_RUNS = ("exp1",)
+ROBUSTNESS = (("exp1", "saturated"), ("exp2", "saturated"))
 
 
 def _quiet(_message: str) -> None:
@@ -53,103 +69,73 @@ def _quiet(_message: str) -> None:
 
 @dataclass(frozen=True)
 class Options:
-    model_path: Path | None
+    models: tuple[Path, ...]  # model files; empty: the presets of PRESETS
     out: Path
     build: Path
     stride: int  # record every stride-th sample
-    jobs: int  # worker processes for the reference recomputations
+    jobs: int  # worker processes (0: compute everything in this process)
+    audit: bool = True  # derivation and audit stages (ehbfta pipeline) or not (validate)
 
 
-def reference_job(model_path: str | None, library: str, experiment: str,
-                  strategy: str) -> Agreement:
-    """Worker: rerun one experiment in C and recompute it from the derivation."""
-    spec = build_spec(derive(load_model(model_path)))
+def model_paths(options: Options) -> tuple[Path, ...]:
+    return options.models or tuple(preset_path(name) for name in PRESETS)
+
+
+def structure_key(spec: Spec) -> str:
+    """What the generated C depends on besides the values: presets that share it share
+    one compiled library (their values are runtime parameters)."""
+    data = to_json(spec)
+    text = json.dumps({k: data[k] for k in ("plant", "strategies")}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def strategies(model: Model, spec: Spec) -> tuple[str, ...]:
+    """The strategies run on a model: the saturation-aware one only where there is a
+    limit (without one it is the finite-time strategy, step for step)."""
+    return tuple(s for s in spec.strategies if s != "saturated" or model.plant.limited)
+
+
+# Worker jobs: each rebuilds what it needs from the model file (derive takes 10 ms).
+
+def _spec(model_path: str) -> Spec:
+    return build_spec(derive(load_model(model_path)))
+
+
+def benchmark_job(model_path: str, experiment: str, u_max: float) -> dict:
+    return optimal.benchmark(_spec(model_path), BY_NAME[experiment], u_max).to_json()
+
+
+def reference_job(model_path: str, library: str, experiment: str, strategy: str) -> dict:
+    spec = _spec(model_path)
     result = run(Library(library), spec, BY_NAME[experiment], strategy)
-    return derivation_reference(spec, result)
+    return asdict(derivation_reference(spec, result))
 
 
-def start_references(pool: ProcessPoolExecutor | None, options: Options,
-                     lib: Library) -> list[Future] | None:
-    """Submit every run's derivation reference to worker processes (None: no pool)."""
-    if pool is None:
-        return None
-    model = str(options.model_path) if options.model_path else None
-    return [pool.submit(reference_job, model, str(lib.path), exp.name, s)
-            for exp in EXPERIMENTS for s in STRATEGIES]
+def robustness_job(model_path: str, library: str, experiment: str, strategy: str) -> dict:
+    return asdict(robustness(Library(library), _spec(model_path), BY_NAME[experiment],
+                             strategy))
 
 
-def validate(spec: Spec, lib: Library, model: Model, options: Options, staging: Path,
-             say: Callable[[str], None] = _quiet,
-             references: list[Future] | None = None) -> Findings:
-    """Run every experiment with both strategies; fill ``staging`` and return the findings.
+class Jobs:
+    """Cached results, computed in a process pool (or inline without one)."""
 
-    ``references`` are the derivation recomputations already running in workers
-    (see :func:`start_references`); without them they are computed here.
-    """
-    values = spec.values
-    gap = (-values.get("alpha_l", 0.0), values.get("alpha", values.get("alpha_r")))
-    findings = Findings(model=model.source, digest=spec.model_digest, dt=values["dt"],
-                        u_max=values["u_max"], stride=options.stride)
-    for exp in EXPERIMENTS:
-        start = time.perf_counter()
-        runs = {s: run(lib, spec, exp, s) for s in STRATEGIES}
-        for s, r in runs.items():
-            findings.metrics[(exp.name, s)] = metrics(r)
-            if references is None:
-                findings.agreements.append(derivation_reference(spec, r))
-        findings.verdicts += [paper.judge(c, runs) for c in paper.CLAIMS
-                              if c.experiment == exp.name]
-        rrd = f"{exp.name}.rrd"
-        write_recording(staging / rrd, runs, values["N0"], gap,
-                        _info(exp.title, spec), options.stride)
-        findings.recordings[exp.name] = rrd
-        png = f"fig{exp.figure}_{exp.name}.png"
-        figure(runs, values["N0"], staging / png)
-        findings.figures[exp.name] = png
-        if exp.name in PEER_RUNS:
-            findings.agreements += [peer(lib, spec, r) for r in runs.values()]
-        if exp.name in CONVERGENCE_RUNS:
-            findings.agreements.append(plant_integration(spec, runs["finite_time"]))
-            findings.agreements.append(single_precision(lib, spec, runs["finite_time"]))
-        say(f"{exp.name}: simulated, recorded and plotted in "
-            f"{time.perf_counter() - start:.1f} s")
-        del runs
-    for name in CONVERGENCE_RUNS:
-        findings.convergence.append(convergence(lib, spec, BY_NAME[name],
-                                                paper.narrowest_band(name)))
-    say("step convergence study done")
-    for job in references or []:
-        findings.agreements.append(job.result())
-    say("reference recomputations done")
-    return findings
+    def __init__(self, cache: Cache, pool: ProcessPoolExecutor | None) -> None:
+        self.cache, self.pool = cache, pool
+        self.pending: dict[tuple, tuple[Future | None, Callable, tuple]] = {}
 
+    def submit(self, kind: str, parts: tuple, func: Callable, *args: object) -> tuple:
+        handle = (kind, *parts)
+        if self.cache.load(kind, *parts) is not None:
+            self.pending[handle] = (None, func, args)
+        else:
+            future = self.pool.submit(func, *args) if self.pool else None
+            self.pending[handle] = (future, func, args)
+        return handle
 
-def _info(title: str, spec: Spec) -> str:
-    gains = ", ".join(f"{k} = {v:g}" for k, v in spec.values.items())
-    return f"# {title}\n\nModel sha256 `{spec.model_digest}`.\n\n{gains}\n"
-
-
-def _pool(options: Options) -> ProcessPoolExecutor | None:
-    return ProcessPoolExecutor(max_workers=options.jobs) if options.jobs > 0 else None
-
-
-def validate_command(options: Options, say: Callable[[str], None] = _quiet) -> Path:
-    """``ehbfta validate``: codegen, compile and validate the model; write the report."""
-    model = load_model(options.model_path)
-    spec = build_spec(derive(model))
-    check_step(spec)
-    with StagedFolder(options.out) as staging:
-        lib = build(spec, options.build)
-        say(f"generated and compiled {lib.path}")
-        pool = _pool(options)
-        try:
-            references = start_references(pool, options, lib)
-            findings = validate(spec, lib, model, options, staging, say, references)
-        finally:
-            if pool is not None:
-                pool.shutdown(cancel_futures=True)
-        (staging / "report.md").write_text(markdown(findings))
-    return options.out / "report.md"
+    def result(self, handle: tuple) -> dict:
+        future, func, args = self.pending[handle]
+        kind, *parts = handle
+        return self.cache.get(lambda: future.result() if future else func(*args), kind, *parts)
 
 
 def audit_along_ramp(deriv: Derivation, dt: float) -> Audit:
@@ -169,30 +155,135 @@ def audit_stage(deriv: Derivation, dt: float, staging: Path) -> list[str]:
             f"{'; '.join(refuted) or 'nothing'}.", ""]
 
 
-def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Path:
-    """``ehbfta pipeline``: every stage, outputs replacing ``options.out`` at the end."""
-    model = load_model(options.model_path)
-    with StagedFolder(options.out, replace=True) as staging:
-        start = time.perf_counter()
-        deriv = derive(model)
-        for name, text in report_files(build_report(deriv, ehb_complexity(deriv, 1.0))).items():
-            (staging / name).write_text(text)
-        say(f"derive: derivation.md, derivation.json in {time.perf_counter() - start:.1f} s")
-        spec = from_json(json.loads((staging / "derivation.json").read_text())["spec"])
-        check_step(spec)
-        start = time.perf_counter()
-        lib = build(spec, options.build)
-        say(f"codegen + compile: {lib.path} in {time.perf_counter() - start:.1f} s")
-        pool = _pool(options)
+def _runs(lib: Library, spec: Spec, model: Model, experiment: str
+          ) -> dict[str, Result | None]:
+    out: dict[str, Result | None] = {}
+    for s in strategies(model, spec):
         try:
-            references = start_references(pool, options, lib)  # run while we audit
+            out[s] = run(lib, spec, BY_NAME[experiment], s)
+        except SimulationError:
+            out[s] = None
+    return out
+
+
+def _info(title: str, model: Model, spec: Spec) -> str:
+    gains = ", ".join(f"{k} = {v:g}" for k, v in spec.values.items())
+    return f"# {title}\n\nModel `{model.name}` (sha256 `{spec.model_digest}`).\n\n{gains}\n"
+
+
+def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
+                    bench: dict[str, tuple], robust: list[tuple], folder: Path,
+                    options: Options, say: Callable[[str], None]) -> PresetFindings:
+    """Every experiment with every strategy of one model: metrics, verdicts, files."""
+    values = spec.values
+    gap = (-values.get("alpha_l", 0.0), values.get("alpha", values.get("alpha_r")))
+    found = PresetFindings(name=model.name, source=model.source, digest=spec.model_digest,
+                           u_max=model.plant.u_max, provenance=model.provenance)
+    folder.mkdir(parents=True, exist_ok=True)
+    for exp in EXPERIMENTS:
+        start = time.perf_counter()
+        runs = _runs(lib, spec, model, exp.name)
+        for s, r in runs.items():
+            if r is not None:
+                found.metrics[(exp.name, s)] = metrics(r)
+        found.verdicts += [paper.judge(c, runs) for c in paper.SIMULATION_CLAIMS
+                           if c.experiment == exp.name]
+        best = None
+        if exp.name in bench:
+            best = optimal.Benchmark.from_json(jobs.result(bench[exp.name]))
+            found.benchmarks[exp.name] = best
+        finite = {s: r for s, r in runs.items() if r is not None}
+        trace = optimal.trace(spec, exp, best) if best else None
+        rrd = f"{model.name}/{exp.name}.rrd"
+        write_recording(folder / f"{exp.name}.rrd", finite, values["N0"], gap,
+                        _info(exp.title, model, spec), options.stride, benchmark=trace)
+        found.recordings[exp.name] = rrd
+        png = f"fig{exp.figure}_{exp.name}.png"
+        figure(finite, values["N0"], folder / png, benchmark=trace)
+        found.figures[exp.name] = f"{model.name}/{png}"
+        say(f"{model.name} {exp.name}: simulated, recorded and plotted in "
+            f"{time.perf_counter() - start:.1f} s")
+    found.robustness = [Robustness(**jobs.result(h)) for h in robust]
+    return found
+
+
+def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Path:
+    """``ehbfta pipeline`` (and ``validate``): outputs replacing ``options.out`` at the end."""
+    models = [load_model(p) for p in model_paths(options)]
+    specs = {m.name: build_spec(derive(m)) for m in models}
+    for spec in specs.values():
+        check_step(spec)
+    cache = Cache(options.build / "cache")
+    with StagedFolder(options.out, replace=True) as staging:
+        findings = Findings(limits=load_sweep(), stride=options.stride)
+        primary = models[0]
+        deriv = derive(primary)
+        if options.audit:
             start = time.perf_counter()
-            extra = audit_stage(deriv, spec.values["dt"], staging)
-            say(f"audit: audit.md, audit.json in {time.perf_counter() - start:.1f} s")
-            findings = validate(spec, lib, model, options, staging, say, references)
+            report = build_report(deriv, ehb_complexity(deriv, 1.0))
+            for name, text in report_files(report).items():
+                (staging / name).write_text(text)
+            say(f"derive: derivation.md, derivation.json in {time.perf_counter() - start:.1f} s")
+        libs: dict[str, Library] = {}
+        for m in models:
+            key = structure_key(specs[m.name])
+            if key not in libs:
+                start = time.perf_counter()
+                libs[key] = build(specs[m.name], options.build / key)
+                say(f"codegen + compile: {libs[key].path} in "
+                    f"{time.perf_counter() - start:.1f} s")
+        lib_of = {m.name: libs[structure_key(specs[m.name])] for m in models}
+        pool = ProcessPoolExecutor(options.jobs) if options.jobs > 0 else None
+        try:
+            jobs = Jobs(cache, pool)
+            bench = {m.name: {e.name: jobs.submit(
+                "benchmark", (m.plant_digest(), e.name, m.plant.u_max), benchmark_job,
+                m.source, e.name, m.plant.u_max) for e in EXPERIMENTS}
+                for m in models if m.plant.limited}
+            robust = {m.name: [jobs.submit("robustness", (m.digest(), e, s), robustness_job,
+                                           m.source, str(lib_of[m.name].path), e, s)
+                               for e, s in ROBUSTNESS if s in strategies(m, specs[m.name])]
+                      for m in models}
+            references = []
+            for e, s in REFERENCE_RUNS:
+                m = next((m for m in models if s in strategies(m, specs[m.name])), None)
+                if m is not None:
+                    references.append(jobs.submit("reference", (m.digest(), e, s),
+                                                  reference_job, m.source,
+                                                  str(lib_of[m.name].path), e, s))
+            if options.audit:
+                start = time.perf_counter()
+                findings.extra += audit_stage(deriv, specs[primary.name].values["dt"], staging)
+                say(f"audit: audit.md, audit.json in {time.perf_counter() - start:.1f} s")
+            for m in models:
+                findings.presets.append(validate_preset(
+                    m, specs[m.name], lib_of[m.name], jobs, bench.get(m.name, {}),
+                    robust[m.name], staging / m.name, options, say))
+            findings.agreements += _checks(primary, specs[primary.name], lib_of[primary.name],
+                                           cache)
+            findings.convergence += [Convergence(**cache.get(
+                lambda e=e: asdict(convergence(lib_of[primary.name], specs[primary.name],
+                                               BY_NAME[e], paper.narrowest_band(e))),
+                "convergence", primary.digest(), e)) for e in CONVERGENCE_RUNS]
+            findings.agreements += [Agreement(**jobs.result(h)) for h in references]
+            say("references, benchmarks and robustness done")
         finally:
             if pool is not None:
                 pool.shutdown(cancel_futures=True)
-        findings.extra += extra
         (staging / "report.md").write_text(markdown(findings))
     return options.out / "report.md"
+
+
+def _checks(model: Model, spec: Spec, lib: Library, cache: Cache) -> list[Agreement]:
+    """Peer, plant integration and single precision on the first preset (cached)."""
+    out = []
+    for e in CONVERGENCE_RUNS:
+        def compute(e: str = e) -> list[dict]:
+            r = run(lib, spec, BY_NAME[e], "finite_time")
+            checks = [plant_integration(spec, r), single_precision(lib, spec, r)]
+            if e in PEER_RUNS:
+                checks += [peer(lib, spec, run(lib, spec, BY_NAME[e], s))
+                           for s in paper.PAPER_STRATEGIES]
+            return [asdict(c) for c in checks]
+        out += [Agreement(**a) for a in cache.get(compute, "checks", model.digest(), e)]
+    return out

@@ -1,15 +1,17 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).
  * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
- * Source model: sha256 a0d3393ffad5aaf11227e983d6ead42f720475cd940e9a9d67f0ace76bcf7c1e.
+ * Source model: sha256 fd5971b0e4ae24c88ec912d2e487b395061b8b08db1409e0d7f1f047cf6e7125.
  */
 #ifndef EHB_PARAMS_H
 #define EHB_PARAMS_H
+
+#include <math.h> /* INFINITY: a parameter without a limit */
 
 #define EHB_NX 4    /* plant state x = (x1 load angle, x2 load speed, x3 motor angle, x4 motor speed) */
 #define EHB_NC 9    /* controller state c */
 #define EHB_NS 13   /* closed-loop state s = (x, c) */
 #define EHB_NALPHA 3 /* virtual controls alpha_2..alpha_4 */
-#define EHB_NPC 27  /* controller parameters p_c */
+#define EHB_NPC 28  /* controller parameters p_c */
 #define EHB_NPP 8   /* plant parameters p_p */
 
 /* controller state c (abar2, abar3, abar4, xi1, xi2, xi3, xi4, Dhat1, Dhat2) */
@@ -51,6 +53,7 @@
 #define EHB_PC_EPS2 24
 #define EHB_PC_EPS3 25
 #define EHB_PC_EPS4 26
+#define EHB_PC_U_MAX 27
 
 /* plant parameters p_p (dead zone: unilateral) */
 #define EHB_PP_J_L 0
@@ -63,8 +66,8 @@
 #define EHB_PP_U_MAX 7
 
 /* The source model's values, as initializers: double p_c[EHB_NPC] = EHB_PC_DEFAULT; */
-#define EHB_PC_DEFAULT { 0.5, 0.01, 0.12, 0.1, 5.0, 0.2, 4.0, 4.0, 40.0, 40.0, 0.05, 0.05, 0.05, 0.05, 0.4, 0.4, 4.0, 4.0, 0.5, 0.01, 0.01, 1.0, 1.0, 1.0, 0.02, 0.008, 0.008 }
-#define EHB_PP_DEFAULT { 0.5, 0.01, 0.12, 0.1, 5.0, 0.2, 0.05, 20.0 }
+#define EHB_PC_DEFAULT { 0.5, 0.01, 0.12, 0.1, 5.0, 0.2, 0.4646364833970447, 32.46201986900765, 177.60337185722588, 273.37986345388987, 0.17058915527410892, 0.003481775603018043, 13.762989924665199, 0.0911139860214468, 20.475494167325014, 0.00581064115628836, 0.008635440864733637, 0.9505681055516657, 0.14662492620022688, 0.003651380024152106, 0.00420067019552552, 0.018749260674467253, 0.003380815371437392, 0.0012859757752501748, 0.0017212717095704021, 0.0020026574634294933, 0.0003132889439408681, INFINITY }
+#define EHB_PP_DEFAULT { 0.5, 0.01, 0.12, 0.1, 5.0, 0.2, 0.05, INFINITY }
 #define EHB_DT_DEFAULT 1e-05
 
 #endif /* EHB_PARAMS_H */

@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).
  * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
- * Source model: sha256 a0d3393ffad5aaf11227e983d6ead42f720475cd940e9a9d67f0ace76bcf7c1e.
+ * Source model: sha256 fd5971b0e4ae24c88ec912d2e487b395061b8b08db1409e0d7f1f047cf6e7125.
  */
 /* N-step simulation loops: controller_update, then plant_step, per sample.
  * No heap, no static state: the casadi work arrays live on the stack and are
@@ -12,27 +12,21 @@
 #define MAX2(a, b) ((a) > (b) ? (a) : (b))
 
 long ehb_ft_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
-    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps, int geared_sensing,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
     casadi_real* s, casadi_real* u, casadi_real* alpha)
 {
   const casadi_real* arg[MAX2(ehb_ft_controller_update_SZ_ARG, ehb_plant_step_SZ_ARG)];
   casadi_real* res[MAX2(ehb_ft_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_ft_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_ft_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
-  casadi_real measured[EHB_NX], u_k;
+  casadi_real u_k;
   long k;
   int i;
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const casadi_real* now = s + k * EHB_NS;
     casadi_real* next = s + (k + 1) * EHB_NS;
-    for (i = 0; i < EHB_NX; ++i) measured[i] = now[i];
-    if (geared_sensing) {
-      /* load side known only through the gear ratio, as on the paper's test rig */
-      measured[0] = now[2] / p_c[EHB_PC_N0];
-      measured[1] = now[3] / p_c[EHB_PC_N0];
-    }
-    arg[0] = measured; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
+    arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
     if (ehb_ft_controller_update(arg, res, iw, w, 0)) return -1;
@@ -48,27 +42,21 @@ long ehb_ft_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi
 }
 
 long ehb_star_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
-    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps, int geared_sensing,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
     casadi_real* s, casadi_real* u, casadi_real* alpha)
 {
   const casadi_real* arg[MAX2(ehb_star_controller_update_SZ_ARG, ehb_plant_step_SZ_ARG)];
   casadi_real* res[MAX2(ehb_star_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_star_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_star_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
-  casadi_real measured[EHB_NX], u_k;
+  casadi_real u_k;
   long k;
   int i;
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const casadi_real* now = s + k * EHB_NS;
     casadi_real* next = s + (k + 1) * EHB_NS;
-    for (i = 0; i < EHB_NX; ++i) measured[i] = now[i];
-    if (geared_sensing) {
-      /* load side known only through the gear ratio, as on the paper's test rig */
-      measured[0] = now[2] / p_c[EHB_PC_N0];
-      measured[1] = now[3] / p_c[EHB_PC_N0];
-    }
-    arg[0] = measured; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
+    arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
     if (ehb_star_controller_update(arg, res, iw, w, 0)) return -1;
@@ -83,28 +71,52 @@ long ehb_star_simulate(const casadi_real* s0, const casadi_real* y_r, const casa
   return 0;
 }
 
+long ehb_sat_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
+    casadi_real* s, casadi_real* u, casadi_real* alpha)
+{
+  const casadi_real* arg[MAX2(ehb_sat_controller_update_SZ_ARG, ehb_plant_step_SZ_ARG)];
+  casadi_real* res[MAX2(ehb_sat_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
+  casadi_int iw[MAX2(MAX2(ehb_sat_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
+  casadi_real w[MAX2(MAX2(ehb_sat_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
+  casadi_real u_k;
+  long k;
+  int i;
+  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
+  for (k = 0; k < n_steps; ++k) {
+    const casadi_real* now = s + k * EHB_NS;
+    casadi_real* next = s + (k + 1) * EHB_NS;
+    arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
+    arg[4] = p_c; arg[5] = &dt;
+    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
+    if (ehb_sat_controller_update(arg, res, iw, w, 0)) return -1;
+    if (u) u[k] = u_k;
+    arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
+    res[0] = next;
+    if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NS; ++i) {
+      if (!isfinite(next[i])) return k + 1;
+    }
+  }
+  return 0;
+}
+
 long ehb_f32_ft_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
-    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps, int geared_sensing,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
     casadi_float* s, casadi_float* u, casadi_float* alpha)
 {
   const casadi_float* arg[MAX2(ehb_f32_ft_controller_update_SZ_ARG, ehb_f32_plant_step_SZ_ARG)];
   casadi_float* res[MAX2(ehb_f32_ft_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_f32_ft_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_ft_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
-  casadi_float measured[EHB_NX], u_k;
+  casadi_float u_k;
   long k;
   int i;
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const casadi_float* now = s + k * EHB_NS;
     casadi_float* next = s + (k + 1) * EHB_NS;
-    for (i = 0; i < EHB_NX; ++i) measured[i] = now[i];
-    if (geared_sensing) {
-      /* load side known only through the gear ratio, as on the paper's test rig */
-      measured[0] = now[2] / p_c[EHB_PC_N0];
-      measured[1] = now[3] / p_c[EHB_PC_N0];
-    }
-    arg[0] = measured; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
+    arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
     if (ehb_f32_ft_controller_update(arg, res, iw, w, 0)) return -1;
@@ -120,30 +132,54 @@ long ehb_f32_ft_simulate(const casadi_float* s0, const casadi_float* y_r, const 
 }
 
 long ehb_f32_star_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
-    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps, int geared_sensing,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
     casadi_float* s, casadi_float* u, casadi_float* alpha)
 {
   const casadi_float* arg[MAX2(ehb_f32_star_controller_update_SZ_ARG, ehb_f32_plant_step_SZ_ARG)];
   casadi_float* res[MAX2(ehb_f32_star_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_f32_star_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_star_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
-  casadi_float measured[EHB_NX], u_k;
+  casadi_float u_k;
   long k;
   int i;
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const casadi_float* now = s + k * EHB_NS;
     casadi_float* next = s + (k + 1) * EHB_NS;
-    for (i = 0; i < EHB_NX; ++i) measured[i] = now[i];
-    if (geared_sensing) {
-      /* load side known only through the gear ratio, as on the paper's test rig */
-      measured[0] = now[2] / p_c[EHB_PC_N0];
-      measured[1] = now[3] / p_c[EHB_PC_N0];
-    }
-    arg[0] = measured; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
+    arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
     if (ehb_f32_star_controller_update(arg, res, iw, w, 0)) return -1;
+    if (u) u[k] = u_k;
+    arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
+    res[0] = next;
+    if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NS; ++i) {
+      if (!isfinite(next[i])) return k + 1;
+    }
+  }
+  return 0;
+}
+
+long ehb_f32_sat_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
+    casadi_float* s, casadi_float* u, casadi_float* alpha)
+{
+  const casadi_float* arg[MAX2(ehb_f32_sat_controller_update_SZ_ARG, ehb_f32_plant_step_SZ_ARG)];
+  casadi_float* res[MAX2(ehb_f32_sat_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
+  casadi_int iw[MAX2(MAX2(ehb_f32_sat_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
+  casadi_float w[MAX2(MAX2(ehb_f32_sat_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
+  casadi_float u_k;
+  long k;
+  int i;
+  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
+  for (k = 0; k < n_steps; ++k) {
+    const casadi_float* now = s + k * EHB_NS;
+    casadi_float* next = s + (k + 1) * EHB_NS;
+    arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
+    arg[4] = p_c; arg[5] = &dt;
+    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
+    if (ehb_f32_sat_controller_update(arg, res, iw, w, 0)) return -1;
     if (u) u[k] = u_k;
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;

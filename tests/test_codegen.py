@@ -23,7 +23,7 @@ from ehbfta.derivation.numeric import closed_loop, rk4
 from ehbfta.derivation.spec import Spec, build_spec
 
 ROOT = Path(__file__).resolve().parent.parent
-STRATEGIES = ("finite_time", "star")
+STRATEGIES = ("finite_time", "star", "saturated")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -193,9 +193,19 @@ def relative_error(got: np.ndarray, want: np.ndarray) -> float:
     return float(err.max())
 
 
+MODERATE_GAINS = {**{f"k{i}": k for i, k in enumerate((4.0, 4.0, 40.0, 40.0), 1)},
+                  **{f"l{i}": 0.05 for i in range(1, 5)},
+                  **{f"s{i}": s for i, s in enumerate((0.4, 0.4, 4.0, 4.0), 1)},
+                  "r": 0.5, "c2": 0.01, "c4": 0.01, "gamma": 1.0, "lambda1": 1.0,
+                  "lambda2": 1.0, "eps2": 0.02, "eps3": 0.008, "eps4": 0.008, "u_max": 20.0}
+"""Gains of moderate size for the agreement checks: they test the code, not a preset's
+conditioning (the paper preset's k4 s1 products cancel ~1e4-fold in u)."""
+
+
 def _agreement(b: Built) -> None:
     spec = b.spec
-    p_c = np.array(spec.vector(spec.strategies["finite_time"].params))
+    p_c = np.array([MODERATE_GAINS.get(p.name, spec.values[p.name])
+                    for p in spec.controller_params])
     p_p = np.array(spec.vector(spec.plant.params))
     dt = 1e-3
     for strategy in STRATEGIES:
@@ -316,6 +326,40 @@ def test_simulate_reports_the_step_that_blew_up(built: Built) -> None:
     s = np.concatenate([np.zeros(4), built.double.controller_init("finite_time", np.zeros(4),
                                                                   0.0, 0.0, p_c)])
     assert built.double.simulate("finite_time", s, y, np.zeros(50), p_c, p_p, 1e-4).status == 11
+
+
+def largest_torque(lib: Library, spec: Spec, strategy: str, u_max: float) -> float:
+    """max |u| of controller_update over random, huge and non-finite inputs (NaN: inf)."""
+    names = [p.name for p in spec.controller_params]
+    p_c = np.array(spec.vector(spec.controller_params))
+    p_c[names.index("u_max")] = u_max
+    rng = np.random.default_rng(11)
+    bad = (np.nan, np.inf, -np.inf, 1e300)
+    worst = 0.0
+    for k, (x, c, y_r, yd_r, _) in enumerate(_random_cases(400, seed=13)):
+        x, c = x * 10.0 ** rng.integers(0, 7), c * 10.0 ** rng.integers(0, 7)
+        if k % 4 == 0:  # one adversarial entry somewhere in the inputs
+            where = rng.integers(0, 15)
+            value = bad[k // 4 % len(bad)]
+            if where < 4:
+                x[where] = value
+            elif where < 13:
+                c[where - 4] = value
+            else:
+                y_r, yd_r = (value, yd_r) if where == 13 else (y_r, value)
+        u = float(lib.controller_update(strategy, x, y_r, yd_r, c, p_c, 1e-5)[0][0])
+        worst = max(worst, abs(u) if np.isfinite(u) else np.inf)
+    return worst
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered in cast")  # 1e300 as float32
+def test_saturated_controller_never_exceeds_the_limit(built: Built) -> None:
+    for lib in (built.double, built.single):
+        assert largest_torque(lib, built.spec, "saturated", 20.0) <= 20.0
+
+
+def test_torque_bound_check_catches_an_unlimited_controller(built: Built) -> None:
+    assert largest_torque(built.double, built.spec, "finite_time", 20.0) > 20.0
 
 
 def test_float_build_deviates_from_double_by_single_precision(built: Built) -> None:

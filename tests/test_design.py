@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 import sympy as sp
 
@@ -28,13 +29,44 @@ SYSTEMS = {
 }
 
 
-@pytest.mark.parametrize("finite_time", [True, False], ids=["finite-time", "star"])
+DESIGNS = {"finite-time": {}, "star": {"finite_time": False}, "saturated": {"saturation": True}}
+
+
+@pytest.mark.parametrize("options", DESIGNS)
 @pytest.mark.parametrize("name", SYSTEMS)
 @pytest.mark.parametrize("adaptive_law", [False, True], ids=["eq53", "eq54"])
-def test_lyapunov_derivative_is_eq_53_54(name: str, finite_time: bool,
-                                         adaptive_law: bool) -> None:
-    ctrl = design(SYSTEMS[name], finite_time=finite_time)
+def test_lyapunov_derivative_is_eq_53_54(name: str, options: str, adaptive_law: bool) -> None:
+    ctrl = design(SYSTEMS[name], **DESIGNS[options])
     assert identity_residual(ctrl, adaptive_law=adaptive_law) == 0
+
+
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_saturation_compensation_is_what_keeps_the_identity(name: str) -> None:
+    """Without g_n(u − u_c) in ξ̇_n the saturated design's V̇ picks up χ_n g_n (u − u_c)."""
+    ctrl = design(SYSTEMS[name], saturation=True)
+    n, xi_n = ctrl.n, ctrl.xi[ctrl.n]
+    g_n, u, u_c = ctrl.system.g[n - 1], ctrl.system.u, ctrl.virtual[n + 1]
+    rates = dict(ctrl.rates) | {xi_n: ctrl.rates[xi_n] - g_n * (u - u_c)}
+    residual = identity_residual(dataclasses.replace(ctrl, rates=rates))
+    gap = ctrl.to_chi(ctrl.expand(u - u_c))  # sat(u_c) − u_c with the laws substituted
+    expected = ctrl.chi_symbols[n] * g_n * gap
+    assert residual != 0
+    # equal at random points (sign(χ) is written |χ|/χ in the residual, so compare values)
+    free = sorted(residual.free_symbols | expected.free_symbols, key=str)
+    difference = sp.lambdify(free, residual - expected)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        point = rng.uniform(0.1, 2.0, len(free)) * rng.choice([-1, 1], len(free))
+        point[[i for i, s in enumerate(free) if s.is_positive]] **= 2  # gains, limits > 0
+        assert abs(difference(*point)) < 1e-9 * (1 + abs(sp.lambdify(free, expected)(*point)))
+
+
+def test_saturated_input_is_bounded_and_nan_safe() -> None:
+    ctrl = design(build_plant().system, saturation=True)
+    u_c, u_max = ctrl.virtual[5], sp.Symbol("u_max", positive=True)
+    applied = sp.lambdify((u_c, u_max), ctrl.applied)
+    assert [applied(v, 20.0) for v in (5.0, 25.0, -1e9, float("nan"))] == [5.0, 20.0, -20.0, 0]
+    assert applied(3e4, float("inf")) == 3e4  # no limit: the command itself
 
 
 def _flip_k_term(ctrl: Controller, step: int) -> Controller:

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from ehbfta.derivation.spec import build_spec
+from ehbfta.pipeline import PRESETS
 from ehbfta.validate import paper
 from ehbfta.validate.experiments import BY_NAME, EXPERIMENTS, Experiment
 from ehbfta.validate.metrics import corners, metrics, settling_time
@@ -32,18 +33,20 @@ def pipeline_out(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
 
 @pytest.fixture(scope="module")
 def lib(deriv, pipeline_out):
-    return build(build_spec(deriv), pipeline_out[0] / "build")
+    return build(build_spec(deriv), pipeline_out[0] / "build" / "test")
 
 
 def test_pipeline_writes_everything_and_says_where(pipeline_out) -> None:
     root, result = pipeline_out
     out = root / "out"
     names = {p.name for p in out.iterdir()}
-    assert {"derivation.md", "derivation.json", "report.md"} <= names
-    assert {f"{e.name}.rrd" for e in EXPERIMENTS} <= names
-    assert len([n for n in names if n.endswith(".png")]) == len(EXPERIMENTS)
+    assert {"derivation.md", "derivation.json", "report.md", *PRESETS} <= names
+    for preset in PRESETS:
+        files = {p.name for p in (out / preset).iterdir()}
+        assert {f"{e.name}.rrd" for e in EXPERIMENTS} <= files
+        assert len([n for n in files if n.endswith(".png")]) == len(EXPERIMENTS)
+        assert f"{RERUN} {out / preset / 'exp1.rrd'}" in result.stdout
     assert f"report: {out / 'report.md'}" in result.stdout
-    assert f"rerun {out / 'exp1.rrd'}" in result.stdout
     assert not [p for p in root.iterdir() if p.name.startswith(".out-")]
 
 
@@ -63,14 +66,15 @@ def _verify(path: Path) -> subprocess.CompletedProcess:
                           text=True)
 
 
+@pytest.mark.parametrize("preset", PRESETS)
 @pytest.mark.parametrize("name", [e.name for e in EXPERIMENTS])
-def test_recording_verifies(pipeline_out, name: str) -> None:
-    check = _verify(pipeline_out[0] / "out" / f"{name}.rrd")
+def test_recording_verifies(pipeline_out, preset: str, name: str) -> None:
+    check = _verify(pipeline_out[0] / "out" / preset / f"{name}.rrd")
     assert check.returncode == 0 and "1 file verified without error" in check.stderr
 
 
 def test_verify_catches_a_truncated_file(pipeline_out, tmp_path: Path) -> None:
-    data = (pipeline_out[0] / "out" / "exp1.rrd").read_bytes()
+    data = (pipeline_out[0] / "out" / "paper" / "exp1.rrd").read_bytes()
     broken = tmp_path / "broken.rrd"
     broken.write_bytes(data[: len(data) // 2])
     check = _verify(broken)
@@ -91,13 +95,13 @@ def recording_mismatches(path: Path, runs: dict[str, Result], n0: float,
     return bad
 
 
-@pytest.mark.parametrize("name", ["exp1", "hil2"])
+@pytest.mark.parametrize("name", ["exp1", "exp3"])
 def test_recording_holds_exactly_the_simulated_samples(pipeline_out, lib, deriv,
                                                        name: str) -> None:
     spec = build_spec(deriv)
     runs = {s: run(lib, spec, BY_NAME[name], s) for s in ("finite_time", "star")}
     stride = round(1e-3 / spec.values["dt"])
-    path = pipeline_out[0] / "out" / f"{name}.rrd"
+    path = pipeline_out[0] / "out" / "paper" / f"{name}.rrd"
     assert recording_mismatches(path, runs, spec.values["N0"], stride) == []
     t, _ = read_series(path, "/finite_time/x1")
     assert len(t) == len(runs["finite_time"].t[::stride])
@@ -108,8 +112,8 @@ def test_readback_check_catches_a_changed_sample(pipeline_out, lib, deriv) -> No
     runs = {s: run(lib, spec, BY_NAME["exp1"], s) for s in ("finite_time", "star")}
     runs["star"].x[1000, 0] += 1e-12  # one recorded sample, off by far less than printing shows
     stride = round(1e-3 / spec.values["dt"])
-    bad = recording_mismatches(pipeline_out[0] / "out" / "exp1.rrd", runs, spec.values["N0"],
-                               stride)
+    bad = recording_mismatches(pipeline_out[0] / "out" / "paper" / "exp1.rrd", runs,
+                               spec.values["N0"], stride)
     assert bad == ["/star/x1", "/star/e1", "/star/theta"]  # x1 and what is computed from it
 
 
@@ -142,14 +146,16 @@ def test_failed_run_leaves_out_as_it_was(tmp_path: Path) -> None:
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out-")]
 
 
-def _result(t: np.ndarray, e1: np.ndarray) -> Result:
-    """A run of Exp. 1 whose load-angle error is ``e1``."""
+def _result(t: np.ndarray, e1: np.ndarray, experiment: str = "exp1") -> Result:
+    """A run of an experiment whose load-angle error is ``e1``."""
     n = len(t)
-    y_r, yd_r = BY_NAME["exp1"].reference(t)
-    return Result(experiment=BY_NAME["exp1"], strategy="finite_time", dt=float(t[1] - t[0]),
-                  t=t, y_r=y_r, yd_r=yd_r, x=np.zeros((n, 4)),
+    y_r, yd_r = BY_NAME[experiment].reference(t)
+    x = np.zeros((n, 4))
+    x[:, 0] = y_r + e1
+    return Result(experiment=BY_NAME[experiment], strategy="finite_time",
+                  dt=float(t[1] - t[0]), t=t, y_r=y_r, yd_r=yd_r, x=x,
                   c=np.zeros((n, 9)), u=np.zeros(n - 1), alpha=np.zeros((n - 1, 3)),
-                  measured_x1=y_r + e1, state_names=(), u_max=1.0)
+                  state_names=(), u_max=1.0)
 
 
 def test_paper_rules() -> None:
@@ -181,3 +187,49 @@ def test_settling_and_corners() -> None:
 
 def test_rerun_cli_is_installed() -> None:
     assert RERUN.exists() and shutil.which(str(RERUN))
+
+
+def test_exp3_settling_is_judged_although_the_run_ends_at_a_step() -> None:
+    """5.0 mod 1.5 = 0.5: y_r steps at the last sample, which the controller never saw."""
+    dt = 1e-3
+    t = np.arange(round(5 / dt) + 1) * dt
+    y, yd = BY_NAME["exp3"].reference(t)
+    starts = corners(t, y, yd)
+    assert starts[-1] == pytest.approx(5.0)  # the step at the very end is a corner
+    since = t - starts[np.searchsorted(starts, t, side="right") - 1]
+    jump = np.concatenate([[0.0], np.diff(y)])[np.searchsorted(t, starts)]
+    size = np.abs(jump)[np.searchsorted(starts, t, side="right") - 1]
+    e = -size * np.exp(-30 * since)  # each step's error decays from the step's size
+    e[-1] = -0.1  # the last sample sits after the final step
+    r = _result(t, e, "exp3")
+    assert np.isfinite(metrics(r).settling) and metrics(r).settling < 0.2
+
+
+def test_a_diverged_run_reproduces_nothing() -> None:
+    t = np.linspace(0, 5, 5001)
+    huge = {"finite_time": _result(t, 2.4e4 * np.sin(7 * t)),
+            "star": _result(t, 9.1e5 * np.sin(7 * t))}
+    assert huge["finite_time"].lost and not _result(t, 0.1 * np.sin(t)).lost
+    for claim in (c for c in paper.CLAIMS if c.experiment == "exp1"):
+        verdict = paper.judge(claim, huge)
+        assert verdict.verdict == paper.DIVERGED and not verdict.reproduced
+    blown = {"finite_time": None, "star": _result(t, 0.009 * np.sin(7 * t))}
+    reduction = next(c for c in paper.CLAIMS if c.key == "exp1 reduction")
+    assert paper.judge(reduction, blown).verdict == paper.DIVERGED
+
+
+def test_hardware_claims_are_not_judged_nor_counted() -> None:
+    hil = [c for c in paper.CLAIMS if c.experiment.startswith("hil")]
+    assert hil and all(c.hardware for c in hil)
+    verdicts = [paper.judge(c, {}) for c in hil]
+    assert {v.verdict for v in verdicts} == {paper.HARDWARE}
+    assert len(paper.SIMULATION_CLAIMS) == 6 and paper.count(verdicts) == 0
+
+
+def test_abs_sine_starts_from_the_right_derivative() -> None:
+    period = np.pi / 2.5
+    t = np.array([0.0, period, 2 * period, 0.3])
+    y, yd = BY_NAME["exp2"].reference(t)
+    assert np.allclose(y[:3], 0, atol=1e-12) and np.allclose(yd[:3], 5.0)
+    assert yd[3] == pytest.approx(5 * np.cos(0.75)) and y[3] == pytest.approx(2 * np.sin(0.75))
+    assert BY_NAME["exp3"].duration == 5.0

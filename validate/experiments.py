@@ -1,10 +1,18 @@
-"""The paper's experiments: reference trajectories y_r(t), ẏ_r(t) and what was reported.
+"""The paper's simulation experiments: reference trajectories y_r(t), ẏ_r(t).
 
-Section 4 (simulation, Figures 6-8) and Section 5 (hardware in the loop,
-Figures 10-11).  The HIL runs are simulated here on the model, with the one
-difference the paper describes about its rig: the load angle is not measured
-but computed from the motor angle through the gear ratio (``geared_sensing``).
-Their lengths are not given; 5 s, as the simulations, is used.
+Section 4 (Figures 6-8), all three 5 s long.  Exp. 3's length: the set-up
+paragraph says 15 s, the experiment's own description (Remark 4) says it
+"ends after 5 s", as the other two do; 5 s is used.
+
+The HIL experiments of Section 5 (Figures 10-11) ran on the paper's rig
+(master cylinder, push rod): their claims are listed in :mod:`.paper` as
+hardware results, not simulated here, because the Table 1 model is not a
+model of that rig.
+
+ẏ_r is the right derivative wherever the reference has a corner: the
+controller samples ẏ_r at t_k and holds what follows over [t_k, t_k+1), so
+the right derivative is the one its filters should start from.  At t = 0 the
+abs. sine starts with ẏ_r(0) = +5 rad/s while the plant is at rest.
 """
 
 from __future__ import annotations
@@ -18,14 +26,15 @@ Signal = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 def ramp(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Slope 1 rad/s, held at 1 rad after 1 s (Exp. 1, eq. 61; HIL 1)."""
+    """Slope 1 rad/s, held at 1 rad after 1 s (Exp. 1, eq. 61)."""
     return np.minimum(t, 1.0), np.where(t < 1.0, 1.0, 0.0)
 
 
 def abs_sine(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """|2 sin 2.5t| (Exp. 2, eq. 62; HIL 2); ẏ_r is the one-sided derivative at the corners."""
-    s = np.sin(2.5 * t)
-    return np.abs(2 * s), 5 * np.cos(2.5 * t) * np.where(s >= 0, 1.0, -1.0)
+    """|2 sin 2.5t| (Exp. 2, eq. 62): 2 sin φ with φ = 2.5t mod π, so ẏ_r = 5 cos φ is
+    the right derivative at the corners φ = 0 (+5 rad/s, also at t = 0)."""
+    phase = np.mod(2.5 * t, np.pi)
+    return 2 * np.sin(phase), 5 * np.cos(phase)
 
 
 def step_train(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -43,7 +52,6 @@ class Experiment:
     figure: str
     reference: Signal
     duration: float
-    geared_sensing: bool = False
 
     def samples(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """t_k = k dt for k = 0..N, and y_r, ẏ_r at t_0..t_{N-1} (what the controller sees)."""
@@ -57,9 +65,5 @@ EXPERIMENTS = (
     Experiment("exp1", "Exp. 1: ramp to 1 rad in 1 s, held", "6", ramp, 5.0),
     Experiment("exp2", "Exp. 2: |2 sin 2.5t|", "7", abs_sine, 5.0),
     Experiment("exp3", "Exp. 3: steps 0 / 0.2 / 0.1 rad, period 1.5 s", "8", step_train, 5.0),
-    Experiment("hil1", "HIL 1: ramp to 1 rad in 1 s (load angle via gear ratio)", "10", ramp,
-               5.0, geared_sensing=True),
-    Experiment("hil2", "HIL 2: |2 sin 2.5t| (load angle via gear ratio)", "11", abs_sine, 5.0,
-               geared_sensing=True),
 )
 BY_NAME = {e.name: e for e in EXPERIMENTS}

@@ -37,6 +37,11 @@ class Metrics:
         """Width of the error band after the transient."""
         return self.e1_max - self.e1_min
 
+    @property
+    def max_after(self) -> float:
+        """Largest |e1| after the transient (what the physical benchmark minimises)."""
+        return max(-self.e1_min, self.e1_max)
+
 
 def corners(t: np.ndarray, y_r: np.ndarray, yd_r: np.ndarray) -> np.ndarray:
     """Times where y_r or ẏ_r jumps (steps and corners of the reference), and t = 0."""
@@ -49,7 +54,9 @@ def corners(t: np.ndarray, y_r: np.ndarray, yd_r: np.ndarray) -> np.ndarray:
 def settling_time(t: np.ndarray, e: np.ndarray, starts: np.ndarray, band: float) -> float:
     """Worst time from a corner until |e| stays within ±band up to the next corner."""
     worst = 0.0
-    edges = [*starts, t[-1] + (t[1] - t[0])]
+    # a corner at the last sample (Exp. 3 at 5 s: 5.0 mod 1.5 = 0.5) only closes the window
+    # before it: the controller never saw the reference after it
+    edges = [*starts] if starts[-1] >= t[-1] else [*starts, t[-1] + (t[1] - t[0])]
     for start, end in itertools.pairwise(edges):
         window = (t >= start) & (t < end)
         outside = np.flatnonzero(np.abs(e[window]) > band)
@@ -58,6 +65,18 @@ def settling_time(t: np.ndarray, e: np.ndarray, starts: np.ndarray, band: float)
         if outside[-1] == window.sum() - 1:
             return float("inf")
         worst = max(worst, float(t[window][outside[-1] + 1] - start))
+    return worst
+
+
+def tail_error(r: Result, share: float = 0.2) -> float:
+    """Largest |e1| over the last ``share`` of each stretch between reference corners:
+    how far from settled a run is where :func:`settling_time` says ∞."""
+    edges = [*corners(r.t, r.y_r, r.yd_r), r.t[-1]]
+    worst = 0.0
+    for start, end in itertools.pairwise(edges):
+        window = (r.t >= end - share * (end - start)) & (r.t < end)
+        if window.any():
+            worst = max(worst, float(np.abs(r.e1[window]).max()))
     return worst
 
 

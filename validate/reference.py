@@ -40,7 +40,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ehbfta.codegen.binding import Library
-from ehbfta.derivation.numeric import closed_loop, geared, simulate
+from ehbfta.derivation.numeric import closed_loop, simulate
 from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
@@ -89,7 +89,7 @@ def derivation_reference(spec: Spec, result: Result) -> Agreement:
     """The run recomputed from the sympy expressions (same dt, same values)."""
     e = result.experiment
     _, y, yd = e.samples(result.dt)
-    ref = simulate(spec, result.strategy, y, yd, result.dt, geared_sensing=e.geared_sensing)
+    ref = simulate(spec, result.strategy, y, yd, result.dt)
     diff = state_difference(np.hstack([result.x, result.c]), np.hstack([ref.x, ref.c]))
     du = np.abs(result.u - ref.u).max() / max(np.abs(ref.u).max(), 1e-300)
     return Agreement("derivation (sympy -> Python) reference", e.name, result.strategy,
@@ -180,7 +180,6 @@ def peer(lib: Library, spec: Spec, result: Result, seconds: float = PEER_SECONDS
     loop = closed_loop(spec, strategy, spec.values, dt)
     n_x, n_c = result.x.shape[1], result.c.shape[1]
     x_names = [q.name for q in spec.plant.states]
-    n0 = spec.values["N0"]
 
     def plant_update(_t, x, u, _params):
         k1 = loop.plant_rate(tuple(x), u[0])
@@ -188,9 +187,6 @@ def peer(lib: Library, spec: Spec, result: Result, seconds: float = PEER_SECONDS
         k3 = loop.plant_rate(tuple(x + dt / 2 * np.array(k2)), u[0])
         k4 = loop.plant_rate(tuple(x + dt * np.array(k3)), u[0])
         return x + dt / 6 * (np.array(k1) + 2 * np.array(k2) + 2 * np.array(k3) + np.array(k4))
-
-    def measured(x) -> np.ndarray:
-        return np.array(geared(tuple(x), n0)) if e.geared_sensing else np.asarray(x)
 
     last: dict = {}
 
@@ -200,7 +196,7 @@ def peer(lib: Library, spec: Spec, result: Result, seconds: float = PEER_SECONDS
         if key not in last:
             last.clear()
             x, y_r, yd_r = inputs[:n_x], inputs[n_x], inputs[n_x + 1]
-            last[key] = lib.controller_update(strategy, measured(x), y_r, yd_r, c, p_c, dt)
+            last[key] = lib.controller_update(strategy, x, y_r, yd_r, c, p_c, dt)
         return last[key]
 
     def controller_update(_t, c, inputs, _params):

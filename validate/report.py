@@ -1,33 +1,55 @@
-"""``report.md``: metrics beside the paper, reference checks, figures, recordings."""
+"""``report.md``: the paper's claims under every preset, the physical benchmark, metrics,
+robustness, reference checks, figures and recordings."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 
-from . import paper
+from . import optimal, paper
 from .experiments import EXPERIMENTS
+from .limits import smallest_limit
 from .metrics import SETTLE_SHARE, TRANSIENT_S, Metrics
 from .output.recording import LABELS
 from .paper import Verdict
 from .reference import CONVERGENCE_SHARE, Agreement, Convergence
+from .robustness import MISMATCH, MISMATCHED, Robustness
+
+
+@dataclass
+class PresetFindings:
+    """What one model's validation measured."""
+
+    name: str
+    source: str
+    digest: str
+    u_max: float
+    provenance: dict
+    metrics: dict[tuple[str, str], Metrics] = field(default_factory=dict)
+    verdicts: list[Verdict] = field(default_factory=list)
+    benchmarks: dict[str, optimal.Benchmark] = field(default_factory=dict)
+    robustness: list[Robustness] = field(default_factory=list)
+    figures: dict[str, str] = field(default_factory=dict)  # experiment -> file name
+    recordings: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def limit(self) -> str:
+        return f"±{self.u_max:g} N m" if math.isfinite(self.u_max) else "no torque limit"
+
+    def peak_u(self, strategies: tuple[str, ...] = paper.PAPER_STRATEGIES) -> float:
+        return max((m.u_peak for (_, s), m in self.metrics.items() if s in strategies),
+                   default=math.nan)
 
 
 @dataclass
 class Findings:
-    """Everything the validation measured, filled in experiment by experiment."""
+    """Everything the validation measured."""
 
-    model: str
-    digest: str
-    dt: float
-    u_max: float
-    metrics: dict[tuple[str, str], Metrics] = field(default_factory=dict)
-    verdicts: list[Verdict] = field(default_factory=list)
+    limits: dict | None = None  # the checked-in torque-limit sweep
+    stride: int = 1
+    presets: list[PresetFindings] = field(default_factory=list)
     agreements: list[Agreement] = field(default_factory=list)
     convergence: list[Convergence] = field(default_factory=list)
-    figures: dict[str, str] = field(default_factory=dict)  # experiment -> file name
-    recordings: dict[str, str] = field(default_factory=dict)
-    stride: int = 1
     extra: list[str] = field(default_factory=list)  # sections other stages add
 
     @property
@@ -39,27 +61,101 @@ def _fmt(v: float) -> str:
     return "∞" if math.isinf(v) else f"{v:.3g}"
 
 
-def metrics_table(f: Findings) -> list[str]:
+def _sweep_of(f: Findings, p: PresetFindings) -> dict | None:
+    """The sweep rows of a preset, if the checked-in sweep is for this very model."""
+    for m in (f.limits or {}).get("models", []):
+        if m["model"] == p.name and m["digest"] == p.digest:
+            return m
+    return None
+
+
+def claims_table(f: Findings) -> list[str]:
+    head = "| claim | the paper reports | window | " + " | ".join(
+        f"{p.name} ({p.limit}): we measure | verdict" for p in f.presets)
+    head += " | smallest limit at which it reproduces |"
+    lines = [head, "|---|---|---|" + "---|---|" * len(f.presets) + "---|"]
+    for claim in paper.CLAIMS:
+        cells = [claim.key, claim.text,
+                 "—" if claim.hardware else paper.WINDOWS[claim.window][0]]
+        for p in f.presets:
+            v = next((v for v in p.verdicts if v.claim == claim), None)
+            cells += (["—", f"*{paper.HARDWARE}*"] if claim.hardware else
+                      [v.measured, f"**{v.verdict}**"] if v else ["—", "—"])
+        limits = []
+        for p in f.presets:
+            sweep = _sweep_of(f, p)
+            if claim.hardware or sweep is None:
+                continue
+            found = smallest_limit(sweep, claim.key)
+            top = sweep["rows"][-1]["u_max"]
+            limits.append(f"{p.name}: {f'{found:g} N m' if found else f'not below {top:g} N m'}")
+        cells.append("; ".join(limits) or "—")
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def window_table(f: Findings) -> list[str]:
+    lines = ["| preset | claim | window | we measure | verdict |", "|---|---|---|---|---|"]
+    for p in f.presets:
+        for v in p.verdicts:
+            rows = [(v.claim.window, v.measured, v.verdict), *v.by_window]
+            lines += [f"| {p.name} | {v.claim.key} | {paper.WINDOWS[w][0]} | {m} | {verdict} |"
+                      for w, m, verdict in rows if v.by_window]
+    return lines
+
+
+def benchmark_table(f: Findings) -> list[str]:
+    lines = ["| preset | experiment | limit | benchmark max abs(e1), t ≥ 0.5 s (optimiser's "
+             "own) | benchmark RMS e1 | " + " | ".join(
+                 f"{LABELS[s]}: max abs(e1) (× benchmark)" for s in _strategies(f)) + " |",
+             "|---|---|---|---|---|" + "---|" * len(_strategies(f))]
+    for p in f.presets:
+        for e, b in p.benchmarks.items():
+            cells = [p.name, e, p.limit]
+            if b.window is None:
+                cells += [f"— (∫e1² only; {b.optimiser_max_e1:.3g} rad peak)", f"{b.rms_e1:.3g}"]
+            else:
+                cells += [f"{b.max_e1:.3g} ({b.optimiser_max_e1:.3g})", f"{b.rms_e1:.3g}"]
+            for s in _strategies(f):
+                m = p.metrics.get((e, s))
+                if m is None:
+                    cells.append("—")
+                elif b.window is None:
+                    cells.append(f"RMS {m.e1_rms:.3g} ({m.e1_rms / b.rms_e1:.2g}×)")
+                else:
+                    cells.append(f"{m.max_after:.3g} ({m.max_after / b.max_e1:.2g}×)")
+            lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def _strategies(f: Findings) -> list[str]:
+    seen: list[str] = []
+    for p in f.presets:
+        for _, s in p.metrics:
+            if s not in seen:
+                seen.append(s)
+    return seen
+
+
+def robustness_table(f: Findings) -> list[str]:
+    lines = ["| preset | experiment | strategy | plants | unstable | worst max abs(e1), "
+             "t ≥ 0.5 s | nominal | worst RMS e1 |", "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {p.name} | {r.experiment} | {LABELS[r.strategy]} | {r.plants} | "
+              f"{r.unstable} | {_fmt(r.worst_max_e1)} | {_fmt(r.nominal_max_e1)} | "
+              f"{_fmt(r.worst_rms_e1)} |" for p in f.presets for r in p.robustness]
+    return lines
+
+
+def metrics_table(p: PresetFindings) -> list[str]:
     lines = [f"| run | strategy | e1 band, t ≥ {TRANSIENT_S} s (rad) | peak abs(e1) | RMS e1 | "
              "peak abs(e2) (rad/s) | RMS e2 | peak abs(u) (N m) | RMS u | ∫u² dt | "
              f"time at ±u_max | settling to ±{SETTLE_SHARE:.0%} of the range (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for (exp, strategy), m in f.metrics.items():
+    for (exp, strategy), m in p.metrics.items():
         lines.append(f"| {exp} | {LABELS[strategy]} | {m.e1_min:+.4f} … {m.e1_max:+.4f} | "
                      f"{m.e1_peak:.4f} | {m.e1_rms:.4f} | {m.e2_peak:.3g} | {m.e2_rms:.3g} | "
                      f"{m.u_peak:.3g} | {m.u_rms:.3g} | {m.effort:.3g} | "
                      f"{100 * m.saturated:.1f} % | {_fmt(m.settling)} |")
-    return lines
-
-
-def claims_table(f: Findings) -> list[str]:
-    lines = ["| run | strategy | the paper reports | window | we measure | verdict |",
-             "|---|---|---|---|---|---|"]
-    for v in f.verdicts:
-        c = v.claim
-        who = "both" if c.kind != "band" else LABELS[c.strategy]
-        lines.append(f"| {c.experiment} | {who} | {c.text} | {paper.WINDOWS[c.window][0]} | "
-                     f"{v.measured} | **{v.verdict}** |")
     return lines
 
 
@@ -89,32 +185,63 @@ def convergence_table(f: Findings) -> list[str]:
     return lines
 
 
+def summary(f: Findings) -> list[str]:
+    n = len(paper.SIMULATION_CLAIMS)
+    lines = []
+    for p in f.presets:
+        lines.append(f"- **{p.name}** ({p.limit}): {paper.count(p.verdicts)} of {n} simulation "
+                     f"claims reproduce; the paper's two strategies command up to "
+                     f"{p.peak_u():.3g} N m.")
+    for p in f.presets:
+        for e, b in p.benchmarks.items():
+            if b.window is None:
+                continue
+            ratios = [f"{LABELS[s]} {m.max_after / b.max_e1:.2g}×" for (ee, s), m in
+                      p.metrics.items() if ee == e]
+            lines.append(f"- {p.name}, {e}: the best open-loop torque history within "
+                         f"{p.limit} reaches max abs(e1) = {b.max_e1:.3g} rad after 0.5 s; "
+                         f"the controllers: {', '.join(ratios)} that.")
+    return lines
+
+
 def markdown(f: Findings) -> str:
-    counts = {v: sum(x.verdict == v for x in f.verdicts)
-              for v in ("reproduced", "direction only", "not reproduced")}
     out = [
         "# Validation report", "",
-        f"Model `{f.model}` (sha256 `{f.digest}`), dt = {f.dt:g} s, torque limit "
-        f"±{f.u_max:g} N m (the plant receives the clipped torque).  Every run goes through "
-        "the compiled generated C, from rest (x = 0, ξ = 0, D̂ = 0, ᾱ_i(0) = α_i(0)).", "",
-        f"Paper claims: {counts['reproduced']} reproduced, {counts['direction only']} in "
-        f"direction only, {counts['not reproduced']} not reproduced at these gains.", "",
-        "## Metrics", "", *metrics_table(f), "",
-        "e1 is the load-angle error as the paper plots it: for the HIL runs the load angle "
-        "the controller sees (motor angle / N0).", "",
-        "## Against the paper", "", paper.__doc__.strip().split("\n\n", 1)[1], "",
-        *claims_table(f), "",
-        "## Reference trajectories independent of the generated code", "",
-        *agreement_table(f), "",
-        "### Step convergence", "", *convergence_table(f), "",
+        "Every run goes through the compiled generated C, from rest (x = 0, ξ = 0, D̂ = 0, "
+        "ᾱ_i(0) = α_i(0)), at each model's dt.  Presets: " + "; ".join(
+            f"`{p.name}` ({p.source}, sha256 `{p.digest[:12]}`, {p.limit})"
+            for p in f.presets) + ".", "",
+        "## Summary", "", *summary(f), "",
+        "## The paper's claims under each preset", "", paper.__doc__.strip().split("\n\n", 1)[1],
+        "", *claims_table(f), "",
+        "The last column comes from the checked-in torque-limit sweep (`ehbfta limits`, "
+        "`validate/results/limits.md`), where it was run for this very model.", "",
+        "### Sensitivity to the window", "",
+        "The windows the paper's words allow, beside the primary one:", "", *window_table(f), "",
+        "## The physical benchmark", "", optimal.__doc__.strip().split("\n\n")[-1], "",
+        *benchmark_table(f), "",
+        "## Robustness to plant mismatch (Remark 3)", "",
+        f"True plant's {', '.join(MISMATCHED)} each ×(1 ± {MISMATCH:g}) against the "
+        "controller's nominal model: every corner and a seeded sample.", "",
+        *robustness_table(f), "",
     ]
+    for p in f.presets:
+        prov = "; ".join(f"{k}: {v}" for k, v in p.provenance.items())
+        out += [f"## Metrics: {p.name} ({p.limit})", "",
+                f"Gains' provenance: {prov or 'as written in the model file'}.", "",
+                *metrics_table(p), ""]
+    out += ["e1 = x1 − y_r is the load-angle error (the paper's z1).", "",
+            "## Reference trajectories independent of the generated code", "",
+            *agreement_table(f), "", "### Step convergence", "", *convergence_table(f), ""]
     out += f.extra
     out += ["## Figures", ""]
-    for exp in EXPERIMENTS:
-        if exp.name in f.figures:
-            out += [f"### {exp.title}", "", f"![{exp.name}]({f.figures[exp.name]})", ""]
+    for p in f.presets:
+        for exp in EXPERIMENTS:
+            if exp.name in p.figures:
+                out += [f"### {p.name}: {exp.title}", "",
+                        f"![{p.name} {exp.name}]({p.figures[exp.name]})", ""]
     out += ["## Rerun recordings", "",
-            f"Each holds both strategies at every {f.stride}-th simulated sample "
-            f"({f.dt * f.stride * 1e3:g} ms), with a blueprint of the panels above.", ""]
-    out += [f"- `rerun out/{name}`" for name in f.recordings.values()]
+            f"Each holds every strategy of one experiment at every {f.stride}-th simulated "
+            "sample, and the benchmark where there is a limit; `ehbfta view` opens one.", ""]
+    out += [f"- `{name}`" for p in f.presets for name in p.recordings.values()]
     return "\n".join(out) + "\n"

@@ -18,7 +18,6 @@ from ehbfta.codegen.build import compile_library
 from ehbfta.codegen.emit import generate
 from ehbfta.derivation.errors import UserError
 from ehbfta.derivation.files import write_files
-from ehbfta.derivation.numeric import geared
 from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
@@ -49,14 +48,22 @@ class Result:
     c: np.ndarray  # (N+1, 9) controller state
     u: np.ndarray  # (N,) torque held over [t_k, t_k+1)
     alpha: np.ndarray  # (N, 3) virtual controls α_2..α_4 at t_k
-    measured_x1: np.ndarray  # (N+1,) the load angle the controller sees
     state_names: tuple[str, ...]
-    u_max: float  # the plant's torque limit
+    u_max: float  # the plant's torque limit (inf: none)
 
     @property
     def e1(self) -> np.ndarray:
-        """Tracking error of the load angle as the paper plots it (measured x1 − y_r)."""
-        return self.measured_x1 - self.y_r
+        """Tracking error of the load angle, x1 − y_r (the paper's z1)."""
+        return self.x[:, 0] - self.y_r
+
+    @property
+    def lost(self) -> bool:
+        """The run lost the reference: somewhere |e1| exceeds twice the reference's range
+        (right after a step |e1| is the step, up to the whole range).
+
+        Such a run stayed finite but diverged; no claim is judged on it.
+        """
+        return bool(np.max(np.abs(self.e1)) > 2 * np.ptp(self.y_r))
 
     def column(self, name: str) -> np.ndarray:
         """A state by name (x1..x4, abar2.., xi1.., Dhat1..)."""
@@ -82,11 +89,8 @@ def run(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
     p_c, p_p = parameter_vectors(spec, values, plant_values)
     t, y_r, yd_r = experiment.samples(dt)
     x0 = np.zeros(len(spec.plant.states))
-    n0 = p_c[[p.name for p in spec.controller_params].index("N0")]
-    seen = np.array(geared(tuple(x0), n0)) if experiment.geared_sensing else x0
-    c0 = lib.controller_init(strategy, seen, y_r[0], yd_r[0], p_c)
-    out = lib.simulate(strategy, np.concatenate([x0, c0]), y_r, yd_r, p_c, p_p, dt,
-                       geared_sensing=experiment.geared_sensing)
+    c0 = lib.controller_init(strategy, x0, y_r[0], yd_r[0], p_c)
+    out = lib.simulate(strategy, np.concatenate([x0, c0]), y_r, yd_r, p_c, p_p, dt)
     names = (*(q.name for q in spec.plant.states),
              *(q.name for q in spec.strategies[strategy].states))
     if out.status:
@@ -99,6 +103,5 @@ def run(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
     y_all, yd_all = experiment.reference(t)
     return Result(
         experiment=experiment, strategy=strategy, dt=dt, t=t, y_r=y_all, yd_r=yd_all, x=x,
-        c=out.states[:, len(x0):], u=out.u, alpha=out.alpha,
-        measured_x1=x[:, 2] / n0 if experiment.geared_sensing else x[:, 0],
-        state_names=names, u_max=float(p_p[[p.name for p in spec.plant.params].index("u_max")]))
+        c=out.states[:, len(x0):], u=out.u, alpha=out.alpha, state_names=names,
+        u_max=float(p_p[[p.name for p in spec.plant.params].index("u_max")]))

@@ -1,4 +1,5 @@
-"""PNG figures in the layout of the paper's Figures 6-8 (simulation) and 10-11 (HIL)."""
+"""PNG figures in the layout of the paper's Figures 6-8 (panels (a)-(f)), every strategy
+overlaid, and the physical benchmark dashed in (a) and (b) where there is one."""
 
 from __future__ import annotations
 
@@ -9,41 +10,53 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from ..optimal import Trace
 from ..runner import Result
 from .recording import COLORS, LABELS, PANELS, signals
 
-SIMULATION_PANELS = PANELS[:6]  # (a)-(f) of Figures 6-8
-HIL_PANELS = SIMULATION_PANELS[:2]
+FIGURE_PANELS = PANELS[:6]  # (a)-(f) of Figures 6-8
 
 
 def _color(strategy: str) -> tuple[float, ...]:
     return tuple(c / 255 for c in COLORS[strategy])
 
 
-def figure(runs: dict[str, Result], n0: float, path: Path, dpi: int = 90) -> Path:
-    """One figure for one experiment: its panels with both strategies overlaid."""
+def figure(runs: dict[str, Result], n0: float, path: Path, benchmark: Trace | None = None,
+           dpi: int = 90) -> Path:
+    """One figure for one experiment: its panels with every strategy overlaid.
+
+    The legend sits below the panels, off the data (the first second holds the
+    transients the paper zooms into).
+    """
     first = next(iter(runs.values()))
-    panels = HIL_PANELS if first.experiment.geared_sensing else SIMULATION_PANELS
-    rows = (len(panels) + 1) // 2
-    fig, axes = plt.subplots(rows, 2, figsize=(11, 3 * rows), squeeze=False)
+    rows = (len(FIGURE_PANELS) + 1) // 2
+    fig, axes = plt.subplots(rows, 2, figsize=(11, 3 * rows + 0.6), squeeze=False)
     series = {s: signals(r, n0) for s, r in runs.items()}
     # thin the lines for drawing only: 1 ms is finer than the figure's pixels
     step = max(1, round(1e-3 / first.dt))
-    for ax, (title, name, reference) in zip(axes.flat, panels, strict=False):
-        if reference:
+    for ax, (title, name, reference) in zip(axes.flat, FIGURE_PANELS, strict=False):
+        if reference and reference in ("y_r", "yd_r"):
             ax.plot(first.t[::step], getattr(first, reference)[::step], color="k", lw=1,
                     ls="--", label="reference")
         for strategy, values in series.items():
             ax.plot(first.t[::step], values[name][::step], color=_color(strategy), lw=1,
                     label=LABELS[strategy])
+        if benchmark is not None and name in ("x1", "e1"):
+            ax.plot(benchmark.t[::step], getattr(benchmark, name)[::step], lw=1.2, ls="--",
+                    color=_color("benchmark"), label=LABELS["benchmark"])
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("t (s)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    for ax in list(axes.flat)[len(panels):]:
-        ax.axis("off")
+    handles, labels = [], []
+    for ax in axes.flat:
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            if label not in labels:
+                handles.append(h)
+                labels.append(label)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8,
+               frameon=False)
     fig.suptitle(f"{first.experiment.title} (paper Figure {first.experiment.figure})")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path

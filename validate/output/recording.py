@@ -4,8 +4,11 @@ The default blueprint reproduces the panels (a)-(f) of the paper's Figures 6-8
 (load angle and its error, load speed and its error, ξ1, ᾱ2), and adds the
 torque u, the estimates D̂1, D̂2, the dead-zone displacement θ with the gap
 marked, and a 2D view of the mesh: the driving tooth moving in the gap of the
-driven gear.  Series are sent with ``send_columns`` on the duration timeline
-``time``, at every ``stride``-th simulated sample (bit-exact values).
+driven gear.  Where the run has a torque limit, the u panel draws it, and the
+physical benchmark (the best open-loop torque history, :mod:`..optimal`) is
+drawn beside the strategies in the x1, e1 and u panels.  Series are sent with
+``send_columns`` on the duration timeline ``time``, at every ``stride``-th
+simulated sample (bit-exact values).
 """
 
 from __future__ import annotations
@@ -18,21 +21,23 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
+from ..optimal import Trace
 from ..runner import Result
 
 TIMELINE = "time"
-COLORS = {"finite_time": [214, 39, 40], "star": [31, 119, 180], "reference": [40, 40, 40],
-          "gap": [120, 120, 120]}
-LABELS = {"finite_time": "finite-time", "star": "* (no power terms)"}
+COLORS = {"finite_time": [214, 39, 40], "star": [31, 119, 180], "saturated": [44, 160, 44],
+          "benchmark": [148, 103, 189], "reference": [40, 40, 40], "gap": [120, 120, 120]}
+LABELS = {"finite_time": "finite-time", "star": "* (no power terms)",
+          "saturated": "saturation-aware", "benchmark": "benchmark (best open loop)"}
 
 PANELS = (  # (title, signal, with the reference?)
     ("(a) load angle x1, rad", "x1", "y_r"),
-    ("(b) x1 tracking error, rad", "e1", None),
+    ("(b) x1 tracking error, rad", "e1", "benchmark"),
     ("(c) load speed x2, rad/s", "x2", "yd_r"),
     ("(d) x2 tracking error, rad/s", "e2", None),
     ("(e) compensation signal ξ1", "xi1", None),
     ("(f) command filter output ᾱ2, rad/s", "abar2", None),
-    ("motor torque u (commanded), N m", "u", None),
+    ("motor torque u (applied; limit dashed), N m", "u", "limit"),
     ("estimate D̂1", "Dhat1", None),
     ("estimate D̂2", "Dhat2", None),
     ("dead-zone displacement θ = x3 − N0 x1, rad (gap shaded by its edges)", "theta", "gap"),
@@ -58,10 +63,14 @@ def blueprint(strategies: Sequence[str]) -> rrb.Blueprint:
     views = []
     for title, name, extra in PANELS:
         contents = [f"/{s}/{name}" for s in strategies]
-        if extra == "gap":
-            contents += ["/gap/**"]
+        if extra in ("gap", "limit"):
+            contents += [f"/{extra}/**"]
+        elif extra == "benchmark":
+            contents.append(f"/benchmark/{name}")
         elif extra:
             contents.append(f"/reference/{extra}")
+        if name in ("x1", "u"):
+            contents.append(f"/benchmark/{name}")
         views.append(rrb.TimeSeriesView(name=title, origin="/", contents=contents))
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -105,7 +114,8 @@ def _mesh(rec: rr.RecordingStream, runs: dict[str, Result], gap: tuple[float, fl
 
 
 def write_recording(path: str | Path, runs: dict[str, Result], n0: float,
-                    gap: tuple[float, float], info: str, stride: int) -> None:
+                    gap: tuple[float, float], info: str, stride: int,
+                    benchmark: Trace | None = None) -> None:
     """Write ``runs`` (strategy -> result of one experiment) to ``path``."""
     first = next(iter(runs.values()))
     rec = rr.RecordingStream(f"ehbfta_{first.experiment.name}",
@@ -117,10 +127,19 @@ def write_recording(path: str | Path, runs: dict[str, Result], n0: float,
     for edge, value in zip(("lower", "upper"), gap, strict=True):
         _series(rec, f"/gap/{edge}", first.t[[0, -1]], np.array([value, value]),
                 f"gap {edge} edge", COLORS["gap"])
+    if np.isfinite(first.u_max):
+        for edge, value in (("upper", first.u_max), ("lower", -first.u_max)):
+            _series(rec, f"/limit/{edge}", first.t[[0, -1]], np.array([value, value]),
+                    f"torque limit {value:+g} N m", COLORS["gap"])
     for strategy, r in runs.items():
         for name, values in signals(r, n0).items():
             _series(rec, f"/{strategy}/{name}", t, values[::stride],
                     f"{name} {LABELS[strategy]}", COLORS[strategy])
+    if benchmark is not None:
+        u = np.append(benchmark.u, benchmark.u[-1])
+        for name, values in (("x1", benchmark.x1), ("e1", benchmark.e1), ("u", u)):
+            _series(rec, f"/benchmark/{name}", benchmark.t[::stride], values[::stride],
+                    f"{name} {LABELS['benchmark']}", COLORS["benchmark"])
     _mesh(rec, runs, gap, n0)
     rec.log("/info", rr.TextDocument(info, media_type=rr.MediaType.MARKDOWN), static=True)
     rec.disconnect()  # writes the footer

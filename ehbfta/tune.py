@@ -1,0 +1,110 @@
+"""``ehbfta tune``: search the gains, write them as a model file with their provenance.
+
+Objectives (:mod:`ehbfta.validate.tuning.objectives`):
+
+* ``claims``: the paper's own conditions — how many of its simulation claims
+  reproduce, then the least peak torque (this is how the paper preset's gains
+  were found);
+* ``tracking``: under the model's torque limit, the error after the transient
+  in units of the physical benchmark (how the actuator preset's were found).
+
+The search (:mod:`ehbfta.validate.tuning.search`) runs the compiled controller.
+The written file is the source model with its ``[controller]`` table replaced
+and a ``[provenance]`` table added: the command, the seed, the code's date and
+the objective reached.
+"""
+
+from __future__ import annotations
+
+import shlex
+import subprocess
+import sys
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+from ehbfta.cache import Cache
+from ehbfta.derivation.errors import UserError
+from ehbfta.derivation.model import Model
+from ehbfta.derivation.spec import Spec
+from ehbfta.validate import optimal
+from ehbfta.validate.experiments import EXPERIMENTS
+from ehbfta.validate.runner import build
+from ehbfta.validate.tuning import modelfile
+from ehbfta.validate.tuning.search import Result, Setup, search
+
+
+def code_date() -> str:
+    """The date of the code that ran: the last commit's, where this is a git checkout."""
+    try:
+        out = subprocess.run(["git", "log", "-1", "--format=%cs %h"], capture_output=True,
+                             text=True, cwd=Path(__file__).parent, timeout=10, check=True)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (not a git checkout)"
+
+
+def benchmarks(spec: Spec, model: Model, cache: Cache, say: Callable[[str], None]
+               ) -> dict[str, optimal.Benchmark]:
+    """The physical benchmark of every experiment at the model's limit (cached)."""
+    out = {}
+    for e in EXPERIMENTS:
+        def compute(e=e) -> dict:
+            say(f"benchmark: {e.name} at ±{model.plant.u_max:g} N m (optimal control)")
+            return optimal.benchmark(spec, e, model.plant.u_max).to_json()
+        out[e.name] = optimal.Benchmark.from_json(
+            cache.get(compute, "benchmark", model.plant_digest(), e.name, model.plant.u_max))
+    return out
+
+
+def report(model: Model, setup: Setup, result: Result, provenance: dict) -> str:
+    lines = ["# Gain search", "",
+             f"From `{model.source}` (sha256 `{model.digest()}`), objective "
+             f"`{setup.objective}`" + (f", strategy `{setup.strategy}`"
+                                        if setup.objective == "tracking" else "") + ".", "",
+             f"- score {result.start.value:.6g} at the start → {result.best.value:.6g} "
+             f"({result.evaluations} evaluations, {result.seconds:.0f} s, seed {setup.seed})"]
+    if setup.objective == "claims":
+        lines.append(f"- simulation claims reproduced: {result.start.reproduced} → "
+                     f"{result.best.reproduced} of 6; peak abs(u) {result.start.peak_u:.3g} → "
+                     f"{result.best.peak_u:.3g} N m")
+    lines += ["", "| quantity | start | found |", "|---|---|---|"]
+    lines += [f"| {k} | {result.start.detail.get(k, float('nan')):.4g} | {v:.4g} |"
+              for k, v in result.best.detail.items()]
+    default = model.gain_values()
+    lines += ["", "| constant | start | found |", "|---|---|---|"]
+    lines += [f"| {n} | {default[n]:.6g} | {result.values[n]:.6g} |" for n in default]
+    lines += ["", "Provenance (also in the model file):", ""]
+    lines += [f"- {k}: {v}" for k, v in provenance.items()]
+    return "\n".join(lines) + "\n"
+
+
+def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: Path,
+                 say: Callable[[str], None]) -> dict[str, str]:
+    """Everything ``ehbfta tune`` writes, by file name (relative to out's folder)."""
+    if setup.objective == "tracking":
+        if not model.plant.limited:
+            raise UserError(f"{model.source}: plant.u_max is absent: the tracking objective "
+                            "needs a torque limit (allowed: u_max > 0 N m)")
+        bench = benchmarks(spec, model, Cache(build_dir / "cache"), say)
+        setup = replace(setup, benchmarks={n: (b.max_e1, b.rms_e1) for n, b in bench.items()})
+    lib = build(spec, build_dir)
+    model_path = model.source if Path(model.source).exists() else None
+    result = search(spec, model_path, str(lib.path), tuple(model.gain_values()), setup, say)
+    provenance = {
+        "command": shlex.join(["ehbfta", *sys.argv[1:]]) if sys.argv[0].endswith(
+            ("ehbfta", "__main__.py")) else "ehbfta tune",
+        "objective": setup.objective, "seed": setup.seed, "evaluations": result.evaluations,
+        "score": result.best.value, "code": code_date(),
+        "started_from": f"{model.name} (sha256 {model.digest()[:12]})",
+    }
+    if setup.objective == "claims":
+        provenance |= {"claims_reproduced": result.best.reproduced,
+                       "peak_u": result.best.peak_u}
+    else:
+        provenance["strategy"] = setup.strategy
+    comment = (f"Found by `{provenance['command']}` (objective {setup.objective}, seed "
+               f"{setup.seed}); see [provenance] at the end.")
+    text = modelfile.rewrite(Path(model.source).read_text(), result.values, comment,
+                             provenance, name=str(out))
+    return {out.name: text, f"{out.stem}_report.md": report(model, setup, result, provenance)}

@@ -1,0 +1,45 @@
+"""The content-addressed cache: a changed model, option or source file gives a new key."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from ehbfta.cache import Cache, source_digest
+from ehbfta.derivation.model import load_model
+
+from .helpers import preset_with
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_a_changed_source_file_changes_the_digest(tmp_path: Path) -> None:
+    copy = tmp_path / "validate"
+    shutil.copytree(ROOT / "validate", copy, ignore=shutil.ignore_patterns("__pycache__"))
+    before = source_digest({"ehbfta.validate": copy})
+    assert source_digest({"ehbfta.validate": copy}) == before  # deterministic
+    target = copy / "optimal.py"
+    target.write_text(target.read_text().replace("SLACK = 0.01", "SLACK = 0.02"))
+    assert source_digest({"ehbfta.validate": copy}) != before
+    (copy / "notes.md").write_text("not source\n")  # documentation does not count
+    target.write_text(target.read_text().replace("SLACK = 0.02", "SLACK = 0.01"))
+    assert source_digest({"ehbfta.validate": copy}) == before
+
+
+def test_a_changed_model_or_option_misses(tmp_path: Path) -> None:
+    cache = Cache(tmp_path / "cache")
+    model = load_model()
+    other = load_model(preset_with(tmp_path, plant__C_l="0.13"))
+    calls = []
+
+    def compute() -> dict:
+        calls.append(1)
+        return {"value": len(calls)}
+
+    assert cache.get(compute, "bench", model.digest(), "exp1") == {"value": 1}
+    assert cache.get(compute, "bench", model.digest(), "exp1") == {"value": 1}  # a hit
+    assert cache.get(compute, "bench", other.digest(), "exp1") == {"value": 2}
+    assert cache.get(compute, "bench", model.digest(), "exp2") == {"value": 3}
+    assert model.plant_digest() != other.plant_digest()
+    assert len(calls) == 3
+    assert not list((tmp_path / "cache").rglob(".tmp-*"))  # writes are atomic

@@ -1,0 +1,89 @@
+"""The gain search's parts: its space, its objectives, the model file it writes."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
+from ehbfta.derivation.spec import build_spec
+from ehbfta.validate import paper
+from ehbfta.validate.limits import smallest_limit
+from ehbfta.validate.tuning import modelfile
+from ehbfta.validate.tuning.objectives import CLAIM_WEIGHT, claims, shortfall
+from ehbfta.validate.tuning.search import search_space
+
+from .helpers import run_cli
+
+
+@pytest.fixture(scope="module")
+def space(deriv):
+    return search_space(build_spec(deriv), tuple(deriv.model.gain_values()))
+
+
+def test_every_point_of_the_space_is_a_valid_model(space, paper_model) -> None:
+    rng = np.random.default_rng(0)
+    source = preset_path().read_text()
+    for z in rng.uniform(space.lower - 1, space.upper + 1, (200, len(space.names))):
+        values = space.decode(z)
+        assert all(2 * values[f"k{i}"] > values[f"l{i}"] for i in range(1, 5))
+        assert min(values[f"eps{i}"] for i in (2, 3, 4)) >= 20 * paper_model.dt * (1 - 1e-12)
+        modelfile.rewrite(source, values, "test", {"seed": 0})  # loads, or raises
+
+
+def test_coordinates_round_trip(space, paper_model) -> None:
+    values = paper_model.gain_values()
+    back = space.decode(space.encode(values))
+    assert all(back[n] == pytest.approx(values[n], rel=1e-12) for n in space.names)
+
+
+def test_rewrite_keeps_the_rest_of_the_file_and_records_provenance(paper_model) -> None:
+    source = preset_path().read_text()
+    values = paper_model.gain_values() | {"k1": 7.25, "l1": 0.125}
+    text = modelfile.rewrite(source, values, "found by a test", {"command": "ehbfta tune"})
+    model = parse_model(tomllib.loads(text))
+    assert model.gains.k[0] == 7.25 and model.gains.l[0] == 0.125
+    assert model.provenance == {"command": "ehbfta tune"}
+    assert model.plant == paper_model.plant and "Table 1" in text
+    assert text.splitlines().count("[provenance]") == 1 and "# found by a test" in text
+    with pytest.raises(ModelError, match=r"controller.l\[1\]"):  # 2 k1 > l1 broken
+        modelfile.rewrite(source, values | {"l1": 20.0}, "bad", {})
+
+
+def test_the_paper_preset_reproduces_what_its_provenance_says(deriv, tmp_path: Path) -> None:
+    from ehbfta.validate.runner import build
+    spec = build_spec(deriv)
+    score = claims(build(spec, tmp_path), spec, spec.values)
+    assert score.reproduced == deriv.model.provenance["claims_reproduced"] == 6
+    assert math.isclose(score.peak_u, deriv.model.provenance["peak_u"], rel_tol=1e-9)
+    assert score.value < CLAIM_WEIGHT  # no claim fails
+
+
+def test_shortfall_is_zero_exactly_for_a_reproduced_claim() -> None:
+    band = next(c for c in paper.CLAIMS if c.key == "exp1 band finite_time")
+    ok = paper.Verdict(band, "", paper.REPRODUCED, 1.5)
+    near = paper.Verdict(band, "", paper.NOT_REPRODUCED, 2.5)
+    far = paper.Verdict(band, "", paper.NOT_REPRODUCED, 100.0)
+    assert shortfall(ok, {}) == 0 and 0 < shortfall(near, {}) < shortfall(far, {}) <= 1
+
+
+def test_smallest_limit_is_the_start_of_the_last_reproducing_run() -> None:
+    rows = [{"u_max": u, "claims": {"c": v}} for u, v in
+            ((1, paper.REPRODUCED), (10, paper.NOT_REPRODUCED), (100, paper.REPRODUCED),
+             (1000, paper.REPRODUCED))]
+    assert smallest_limit({"rows": rows}, "c") == 100
+    rows[-1]["claims"]["c"] = paper.DIVERGED
+    assert smallest_limit({"rows": rows}, "c") is None
+
+
+def test_tune_refuses_bad_options(tmp_path: Path) -> None:
+    out = tmp_path / "t.toml"
+    result = run_cli("tune", "--evaluations", "0", "--out", out)
+    assert result.returncode == 2 and "--evaluations = 0: allowed >= 1" in result.stderr
+    result = run_cli("tune", "--objective", "tracking", "--out", out, "--build", tmp_path / "b")
+    assert result.returncode == 2 and "plant.u_max is absent" in result.stderr
+    assert not out.exists() and load_model().provenance["objective"] == "claims"

@@ -1,0 +1,118 @@
+"""The torque-limit sweep (``ehbfta limits``): what reproduces, and what is possible,
+as the motor's limit u_max grows.
+
+For each model (the presets by default) and each u_max of :data:`GRID`, the
+model's own gains run every experiment with every strategy, the plant and the
+saturation-aware controller both limited to ±u_max; the paper's claims are
+judged as in the report, and the largest |e1| after the transient is kept.
+For the limits up to :data:`BENCHMARK_UP_TO`, the physical benchmark
+(:mod:`.optimal`) gives the best bound any torque history within the limit
+reaches.  The result is checked in (``results/limits.json``, ``limits.md``)
+and the report reads it: per claim, the smallest limit at which it reproduces.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ehbfta.codegen.binding import Library
+from ehbfta.derivation.model import Model
+from ehbfta.derivation.spec import Spec
+
+from . import paper
+from .experiments import EXPERIMENTS
+from .runner import Result, SimulationError, run
+
+GRID = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8)
+BENCHMARK_UP_TO = 1e3
+"""The benchmark's 10 ms torque knots, not the limit, bind above this."""
+RESULTS = "results/limits.json"
+
+
+def sweep_model(model: Model, spec: Spec, lib: Library, grid: tuple[float, ...],
+                say: Callable[[str], None]) -> dict:
+    """One model's rows of the sweep (no benchmarks)."""
+    rows = []
+    for u_max in grid:
+        values = dict(spec.values) | {"u_max": u_max}
+        verdicts, bounds, peaks = [], {}, {}
+        for e in EXPERIMENTS:
+            runs: dict[str, Result | None] = {}
+            for s in spec.strategies:
+                try:
+                    runs[s] = run(lib, spec, e, s, values=values)
+                except SimulationError:
+                    runs[s] = None
+                r = runs[s]
+                bounds[f"{e.name} {s}"] = (math.inf if r is None or r.lost else
+                                           float(np.abs(r.e1[r.t >= 0.5]).max()))
+                peaks[f"{e.name} {s}"] = math.inf if r is None else float(np.abs(r.u).max())
+            verdicts += [paper.judge(c, runs) for c in paper.SIMULATION_CLAIMS
+                         if c.experiment == e.name]
+        rows.append({"u_max": u_max, "claims": {v.claim.key: v.verdict for v in verdicts},
+                     "max_e1": bounds, "commanded_peak_u": peaks})
+        say(f"limits: {model.name} at ±{u_max:g} N m: {paper.count(verdicts)} of "
+            f"{len(paper.SIMULATION_CLAIMS)} claims")
+    return {"model": model.name, "digest": model.digest(), "plant": model.plant_digest(),
+            "rows": rows}
+
+
+def smallest_limit(model_sweep: dict, claim_key: str) -> float | None:
+    """The smallest u_max of the sweep from which on the claim reproduces (None: never)."""
+    found = None
+    for row in reversed(model_sweep["rows"]):
+        if row["claims"].get(claim_key) != paper.REPRODUCED:
+            break
+        found = row["u_max"]
+    return found
+
+
+def load_sweep() -> dict | None:
+    """The checked-in sweep, or None if there is none."""
+    path = Path(str(resources.files("ehbfta.validate").joinpath(RESULTS)))
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _fmt(v: float) -> str:
+    return "diverged" if not math.isfinite(v) else f"{v:.3g}"
+
+
+def markdown(sweep: dict) -> str:
+    lines = ["# Torque-limit sweep", "",
+             "Written by `ehbfta limits`; see `validate/limits.py` for what is run.  "
+             "max abs(e1) is over t >= 0.5 s; the benchmark is the best open-loop torque "
+             "history with full preview (`validate/optimal.py`), replayed on the true plant.",
+             ""]
+    for m in sweep["models"]:
+        keys = [c.key for c in paper.SIMULATION_CLAIMS]
+        lines += [f"## {m['model']} (sha256 `{m['digest'][:12]}`)", "",
+                  "| u_max (N m) | claims reproduced | " + " | ".join(keys) + " |",
+                  "|---|---|" + "---|" * len(keys)]
+        for row in m["rows"]:
+            n = sum(row["claims"][k] == paper.REPRODUCED for k in keys)
+            lines.append(f"| {row['u_max']:g} | {n} | " + " | ".join(
+                "yes" if row["claims"][k] == paper.REPRODUCED else "no" for k in keys) + " |")
+        lines += ["", "Smallest limit from which on each claim reproduces: " + "; ".join(
+            f"{k}: {_limit(smallest_limit(m, k), m)}" for k in keys) + ".", ""]
+        strategies = sorted({k.split()[1] for k in m["rows"][0]["max_e1"]})
+        lines += ["| u_max (N m) | experiment | " + " | ".join(strategies) +
+                  " | benchmark |", "|---|---|" + "---|" * (len(strategies) + 1)]
+        for row in m["rows"]:
+            for e in ("exp1", "exp2"):
+                bench = sweep["benchmarks"].get(m["plant"], {}).get(f"{e} {row['u_max']:g}")
+                lines.append(f"| {row['u_max']:g} | {e} | " + " | ".join(
+                    _fmt(row["max_e1"][f"{e} {s}"]) for s in strategies) +
+                    f" | {_fmt(bench) if bench is not None else '—'} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _limit(found: float | None, model_sweep: dict) -> str:
+    top = model_sweep["rows"][-1]["u_max"]
+    return f"not below {top:g} N m" if found is None else f"{found:g} N m"

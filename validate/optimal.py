@@ -1,0 +1,246 @@
+"""The physical benchmark: the best tracking the plant allows under a torque limit.
+
+For one experiment and one limit u_max, an optimal-control problem chooses the
+torque u(t), |u| <= u_max, knowing the whole reference in advance, to minimise
+the paper's metric, the largest |e1| = |x1 − y_r| after the initial
+transient (t >= 0.5 s, :data:`WINDOW`), and, as a second objective, ∫ e1² dt
+over the run (alone for Exp. 3: its steps force |e1| = 0.2 at each step, so a
+bound over the run means nothing there).
+
+The window is t >= 0.5 s for Exp. 2 too, although its band claim is taken near
+y_r = 0: the paper says the error stays "close to 0" away from zero as well,
+and a bound near zero alone is reached best by letting the load swing away from
+the reference in between (at 20 N m: 0.049 rad near zero at an RMS error of
+2.8 rad, against 0.17 rad RMS for the best ∫ e1²).  A bound after the
+transient also bounds the error near zero; the report gives both.
+
+Method (casadi + IPOPT, direct multiple shooting):
+
+* u is held over knots of ``KNOT_DT`` = 10 ms; the plant (eq. 1) advances over
+  a knot by ``SUBSTEPS`` = 2 RK4 steps, and the error is constrained at every
+  substep (5 ms), so the optimiser sees the error between knots (on Exp. 1 at
+  20 N m, 5 ms knots of 5 substeps improve the replayed bound by 1 %);
+* the dead zone's two kinks are rounded over δ = ``DELTA`` rad
+  (:func:`ehbfta.derivation.plant.smoothed_torque`) so that IPOPT has
+  derivatives; the plant starts at rest, as every run does;
+* stage 1 minimises ∫ e1² (a start); stage 2, warm-started from it, minimises
+  the bound E with −E <= e1 <= E on the window; stage 3 keeps the bound within
+  ``SLACK`` = 1 % of E and minimises ∫ e1² (the second objective: among the
+  trajectories that nearly reach the best bound, the one that tracks best).
+
+The optimal u is then **replayed on the true plant** (sharp dead zone, the
+generated RK4 step at the model's dt, u held over each knot) and what is
+reported is the replay, not the optimiser's own number.
+
+This is the best open-loop trajectory found, with full preview: a local optimum
+of a non-convex problem, not a proven lower bound on what any controller can
+reach.  It shows how far a feedback controller, which sees no preview, is from
+what the plant and the torque limit allow.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from ehbfta.codegen.functions import plant_step
+from ehbfta.codegen.sx import to_sx
+from ehbfta.derivation.plant import THETA as PLANT_THETA
+from ehbfta.derivation.plant import U, X, motion, smoothed_torque
+from ehbfta.derivation.spec import Spec
+
+from . import paper
+from .experiments import Experiment, Signal
+from .paper import Window
+
+KNOT_DT = 1e-2
+SUBSTEPS = 2
+DELTA = 1e-4
+SLACK = 0.01
+WINDOW = {"exp1": "after", "exp2": "after"}
+"""Experiment -> the window (key of paper.WINDOWS) of the bound; others: ∫ e1² only."""
+MAX_ITER = 3000
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """The best open-loop trajectory found for one experiment and torque limit."""
+
+    experiment: str
+    u_max: float
+    window: str | None  # key of paper.WINDOWS that max_e1 is taken over (None: no band)
+    knot_dt: float
+    u: np.ndarray  # torque held over [k knot_dt, (k + 1) knot_dt)
+    max_e1: float  # max |e1| over the window, replayed on the true plant
+    rms_e1: float  # RMS of e1 over the run, replayed
+    optimiser_max_e1: float  # the optimiser's own max |e1| on its grid (smoothed plant)
+    status: str
+    iterations: int
+    seconds: float
+
+    def to_json(self) -> dict:
+        return asdict(self) | {"u": self.u.tolist()}
+
+    @classmethod
+    def from_json(cls, data: dict) -> Benchmark:
+        return cls(**(data | {"u": np.array(data["u"])}))
+
+
+def _smooth_rhs(spec: Spec) -> ca.Function:
+    """ẋ(x, u) of eq. (1) with the smoothed dead zone, at the model's values, u unclipped."""
+    delta = sp.Symbol("delta", positive=True)
+    rhs = motion(smoothed_torque(spec.plant.dead_zone_model, PLANT_THETA, delta), U)
+    x, u = ca.SX.sym("x", len(X)), ca.SX.sym("u")
+    values = {p: ca.SX(spec.values[p.name]) for p in spec.plant.params}
+    env = {s: x[i] for i, s in enumerate(X)} | {U: u, delta: ca.SX(DELTA)} | values
+    return ca.Function("rhs", [x, u], [ca.vertcat(*[to_sx(e, env) for e in rhs])])
+
+
+def _knot(rhs: ca.Function) -> ca.Function:
+    """(x, u) -> (x after one knot, x1 at each of the SUBSTEPS substeps)."""
+    x, u = ca.SX.sym("x", len(X)), ca.SX.sym("u")
+    h = KNOT_DT / SUBSTEPS
+    xs, x1 = x, []
+    for _ in range(SUBSTEPS):
+        k1 = rhs(xs, u)
+        k2 = rhs(xs + h / 2 * k1, u)
+        k3 = rhs(xs + h / 2 * k2, u)
+        k4 = rhs(xs + h * k3, u)
+        xs = xs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x1.append(xs[0])
+    return ca.Function("knot", [x, u], [xs, ca.vertcat(*x1)])
+
+
+def _ipopt(opti: ca.Opti) -> None:
+    opti.solver("ipopt", {"expand": True, "print_time": False, "ipopt.print_level": 0,
+                          "ipopt.sb": "yes", "ipopt.max_iter": MAX_ITER,
+                          "ipopt.mu_strategy": "adaptive", "ipopt.tol": 1e-7,
+                          "ipopt.acceptable_tol": 1e-4, "ipopt.acceptable_iter": 5})
+
+
+@dataclass(frozen=True)
+class _Solution:
+    u: np.ndarray  # (n,) knot torques
+    x: np.ndarray  # (4, n + 1) the optimiser's states at the knots
+    bound: float  # max |e1| on the window at the substeps (over all substeps without one)
+    status: str
+    iterations: int
+
+
+def _solve(spec: Spec, n: int, reference: Signal, window: Window | None,
+           u_max: float) -> _Solution:
+    """The stages of the module docstring over n knots from rest at t = 0."""
+    sub = (np.arange(n * SUBSTEPS) + 1) * (KNOT_DT / SUBSTEPS)  # substep ends
+    y_sub, _ = reference(sub)
+    in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
+    knot = _knot(_smooth_rhs(spec)).map(n)
+    opti = ca.Opti()
+    x = opti.variable(len(X), n + 1)
+    u = opti.variable(1, n)
+    x_next, x1 = knot(x[:, :-1], u)
+    opti.subject_to(x[:, 1:] == x_next)
+    opti.subject_to(x[:, 0] == 0)
+    if np.isfinite(u_max):
+        opti.subject_to(opti.bounded(-u_max, u, u_max))
+    e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
+    ise = ca.sumsqr(e) * (KNOT_DT / SUBSTEPS)
+    y_knots, yd_knots = reference(np.arange(n + 1) * KNOT_DT)
+    for row, guess in enumerate((y_knots, yd_knots, spec.values["N0"] * y_knots,
+                                 spec.values["N0"] * yd_knots)):
+        opti.set_initial(x[row, :], guess)
+    _ipopt(opti)
+    opti.minimize(ise)
+    sol = opti.solve_limited()
+    iterations = int(sol.stats()["iter_count"])
+    if in_window.any():
+        bound = opti.variable()
+        opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
+        opti.set_initial(x, sol.value(x))
+        opti.set_initial(u, sol.value(u))
+        opti.set_initial(bound, float(np.abs(sol.value(e))[in_window].max()))
+        opti.minimize(bound)
+        sol = opti.solve_limited()
+        iterations += int(sol.stats()["iter_count"])
+        best = float(sol.value(bound))
+        opti.subject_to(bound <= best * (1 + SLACK))
+        opti.set_initial(x, sol.value(x))
+        opti.set_initial(u, sol.value(u))
+        opti.set_initial(bound, best)
+        opti.minimize(ise)
+        sol = opti.solve_limited()
+        iterations += int(sol.stats()["iter_count"])
+    errors = np.abs(np.asarray(sol.value(e)).ravel())
+    return _Solution(np.atleast_1d(np.asarray(sol.value(u)).ravel()),
+                     np.asarray(sol.value(x)).reshape(len(X), n + 1),
+                     float(errors[in_window].max() if in_window.any() else errors.max()),
+                     str(sol.stats()["return_status"]), iterations)
+
+
+def _window(experiment: Experiment) -> Window | None:
+    key = WINDOW.get(experiment.name)
+    return paper.WINDOWS[key][1] if key else None
+
+
+def optimise(spec: Spec, experiment: Experiment, u_max: float) -> _Solution:
+    """The best torque history with the whole reference known in advance."""
+    n = round(experiment.duration / KNOT_DT)
+    return _solve(spec, n, experiment.reference, _window(experiment), u_max)
+
+
+def held(u_knots: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The knot torque in force at each time t (held over each knot)."""
+    return u_knots[np.minimum((t / KNOT_DT + 1e-9).astype(int), len(u_knots) - 1)]
+
+
+def replay(spec: Spec, experiment: Experiment, u_knots: np.ndarray, dt: float) -> np.ndarray:
+    """x at t_k = k dt (N+1 rows) of the true plant driven open loop by the knot torques."""
+    t, _, _ = experiment.samples(dt)
+    u = held(u_knots, t[:-1])
+    step = plant_step(spec.plant, "replay").mapaccum("replay_run", len(u))
+    # the knot torques respect their own limit: the replay plant clips nothing
+    p_p = [np.inf if p.name == "u_max" else spec.values[p.name] for p in spec.plant.params]
+    x = np.asarray(step(np.zeros(len(X)), u.reshape(1, -1), p_p, dt))
+    return np.hstack([np.zeros((len(X), 1)), x]).T
+
+
+def _replayed(spec: Spec, experiment: Experiment, u: np.ndarray) -> tuple[float, float]:
+    """(max |e1| over the window, RMS e1) of knot torques replayed on the true plant."""
+    dt = spec.values["dt"]
+    x = replay(spec, experiment, u, dt)
+    t = np.arange(len(x)) * dt
+    y_r, _ = experiment.reference(t)
+    e1 = x[:, 0] - y_r
+    window = _window(experiment)
+    mask = window(t, y_r) if window else np.ones(len(t), bool)
+    return float(np.abs(e1[mask]).max()), float(np.sqrt(np.mean(e1 ** 2)))
+
+
+def benchmark(spec: Spec, experiment: Experiment, u_max: float) -> Benchmark:
+    """Optimise, then replay on the true plant at the model's dt (what is reported)."""
+    start = time.perf_counter()
+    best = optimise(spec, experiment, u_max)
+    max_e1, rms_e1 = _replayed(spec, experiment, best.u)
+    return Benchmark(experiment.name, float(u_max), WINDOW.get(experiment.name), KNOT_DT,
+                     best.u, max_e1, rms_e1, best.bound, best.status, best.iterations,
+                     time.perf_counter() - start)
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A benchmark's replay at the model's dt: what figures and recordings draw."""
+
+    t: np.ndarray  # (N+1,)
+    x1: np.ndarray  # (N+1,)
+    e1: np.ndarray  # (N+1,)
+    u: np.ndarray  # (N,) the knot torque held at each step
+
+
+def trace(spec: Spec, experiment: Experiment, bench: Benchmark) -> Trace:
+    dt = spec.values["dt"]
+    x = replay(spec, experiment, bench.u, dt)
+    t = np.arange(len(x)) * dt
+    return Trace(t, x[:, 0], x[:, 0] - experiment.reference(t)[0], held(bench.u, t[:-1]))

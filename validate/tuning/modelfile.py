@@ -1,0 +1,54 @@
+"""Writing tuned constants back into a model file, keeping everything else of it.
+
+The ``[controller]`` table is rewritten with the new values (exactly, as the
+shortest decimal that reads back as the same double) and a
+``[provenance]`` table records where they came from; every other line of the
+source file (the plant, the dead zone, the step and the reasons written beside
+them) stays as it was.  The result must load as a model file.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from collections.abc import Mapping
+
+from ehbfta.derivation.model import CONTROLLER_SCALARS, CONTROLLER_VECTORS, parse_model
+
+_TABLE = re.compile(r"^\[(?P<name>[A-Za-z_]+)\][^\n]*\n(?P<body>.*?)(?=^\[|\Z)", re.M | re.S)
+
+
+def _value(v: object) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return repr(float(v)) if isinstance(v, float) else repr(v)
+
+
+def _vector_names(key: str, n: int) -> list[str]:
+    first = 2 if key == "eps" else 1
+    return [f"{key}{i}" for i in range(first, first + n)]
+
+
+def controller_table(values: Mapping[str, float], comment: str) -> str:
+    lines = ["[controller]", *(f"# {line}" for line in comment.splitlines())]
+    for key, n in CONTROLLER_VECTORS.items():
+        vector = ", ".join(repr(float(values[name])) for name in _vector_names(key, n))
+        lines.append(f"{key} = [{vector}]")
+    lines += [f"{key} = {float(values[key])!r}" for key in CONTROLLER_SCALARS]
+    return "\n".join(lines) + "\n"
+
+
+def rewrite(source: str, values: Mapping[str, float], comment: str,
+            provenance: Mapping[str, object], name: str = "tuned") -> str:
+    """``source`` with a new ``[controller]`` and ``[provenance]``; checked to load."""
+    tables = {m.group("name"): m for m in _TABLE.finditer(source)}
+    if "controller" not in tables:
+        raise ValueError("the source model file has no [controller] table")
+    new = controller_table(values, comment)
+    c = tables["controller"]
+    text = source[:c.start()] + new + "\n" + source[c.end():].lstrip("\n")
+    text = _TABLE.sub(lambda m: "" if m.group("name") == "provenance" else m.group(0), text)
+    text = text.rstrip("\n") + "\n\n[provenance]\n" + "".join(
+        f"{k} = {_value(v)}\n" for k, v in provenance.items())
+    parse_model(tomllib.loads(text), source=name)  # the file must load as it is
+    return text

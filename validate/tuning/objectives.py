@@ -1,0 +1,115 @@
+"""What the gain search minimises, evaluated on the true compiled controller.
+
+* ``claims`` — the paper's conditions (the model's torque limit, none for the
+  paper preset): first the number of the paper's simulation claims that do not
+  reproduce by the rules of :mod:`ehbfta.validate.paper`, then the peak |u|
+  they need.  Score = Σ over failing claims of (10 + 5 · shortfall), shortfall
+  in [0, 1] (how far the claim is from its rule), + 0.1 · log10(peak |u|): a
+  claim gained always outweighs any torque saved.
+* ``tracking`` — a real actuator: the error after the transient, each
+  experiment in units of its physical benchmark (the best open-loop
+  trajectory with full preview under the same limit, :mod:`..optimal`):
+  Σ_{Exp. 1, 2} max |e1|(t >= 0.5 s) / benchmark + 0.2 Σ_{Exp. 1-3} RMS e1 /
+  benchmark RMS, for one strategy.
+
+A run that blows up or loses the reference scores as the worst case.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ehbfta.codegen.binding import Library
+from ehbfta.derivation.spec import Spec
+
+from .. import paper
+from ..experiments import EXPERIMENTS
+from ..metrics import SETTLE_SHARE, tail_error
+from ..runner import Result, SimulationError, run
+
+CLAIM_WEIGHT = 10.0
+RMS_WEIGHT = 0.2
+LOST = 1e3  # score of a run that blew up or lost the reference, per experiment
+
+
+@dataclass(frozen=True)
+class Score:
+    value: float  # what the search minimises
+    reproduced: int  # simulation claims reproduced (claims objective)
+    peak_u: float
+    detail: dict[str, float]  # per-experiment numbers behind the score
+
+
+def _runs(lib: Library, spec: Spec, values: Mapping[str, float], strategies: tuple[str, ...]
+          ) -> dict[str, dict[str, Result | None]]:
+    out: dict[str, dict[str, Result | None]] = {}
+    for e in EXPERIMENTS:
+        out[e.name] = {}
+        for s in strategies:
+            try:
+                out[e.name][s] = run(lib, spec, e, s, values=values)
+            except SimulationError:
+                out[e.name][s] = None
+    return out
+
+
+def shortfall(verdict: paper.Verdict, runs: Mapping[str, Result | None]) -> float:
+    """How far a failing claim is from its rule, in [0, 1] (0 when it reproduces)."""
+    c, v = verdict.claim, verdict.value
+    if verdict.reproduced:
+        return 0.0
+    if verdict.verdict == paper.DIVERGED:
+        return 1.0
+    if c.kind == "faster" and not math.isfinite(v):
+        # a run that never settles: how far its error stays from the settling band
+        r = runs["finite_time"]
+        band = SETTLE_SHARE * float(np.ptp(r.y_r))
+        return 0.5 + 0.5 * min(1.0, max(0.0, math.log10(tail_error(r) / band)) / 2)
+    if not math.isfinite(v):
+        return 1.0
+    if c.kind == "band":
+        return min(1.0, max(0.0, abs(math.log2(v)) - 1) / 4)
+    if c.kind == "reduction":
+        return min(1.0, max(0.0, c.reduction - 0.1 - v))
+    return min(1.0, max(0.0, v - 1))
+
+
+def claims(lib: Library, spec: Spec, values: Mapping[str, float]) -> Score:
+    """The ``claims`` objective (see the module docstring)."""
+    runs = _runs(lib, spec, values, paper.PAPER_STRATEGIES)
+    verdicts = [paper.judge(c, runs[c.experiment]) for c in paper.SIMULATION_CLAIMS]
+    failing = [shortfall(v, runs[v.claim.experiment]) for v in verdicts if not v.reproduced]
+    peaks = [float(np.abs(r.u).max()) for e in runs.values() for r in e.values() if r]
+    peak = max(peaks) if len(peaks) == len(EXPERIMENTS) * len(paper.PAPER_STRATEGIES) else math.inf
+    value = sum(CLAIM_WEIGHT + 5 * f for f in failing) + 0.1 * math.log10(min(peak, 1e30))
+    return Score(value, len(verdicts) - len(failing), peak,
+                 {f"{v.claim.experiment} {v.claim.kind} {v.claim.strategy}": v.value
+                  for v in verdicts})
+
+
+def tracking(lib: Library, spec: Spec, values: Mapping[str, float], strategy: str,
+             benchmarks: Mapping[str, tuple[float, float]]) -> Score:
+    """The ``tracking`` objective; ``benchmarks``: experiment -> (max |e1|, RMS e1)."""
+    runs = _runs(lib, spec, values, (strategy,))
+    value, detail, peak = 0.0, {}, 0.0
+    for name, by_strategy in runs.items():
+        r = by_strategy[strategy]
+        best_max, best_rms = benchmarks[name]
+        if r is None or r.lost:
+            value += LOST
+            detail[name] = math.inf
+            continue
+        after = r.t >= 0.5
+        rms = float(np.sqrt(np.mean(r.e1 ** 2)))
+        if name in ("exp1", "exp2"):
+            ratio = float(np.abs(r.e1[after]).max()) / best_max
+            value += ratio
+            detail[f"{name} max|e1| / benchmark"] = ratio
+        value += RMS_WEIGHT * rms / best_rms
+        detail[f"{name} RMS / benchmark"] = rms / best_rms
+        peak = max(peak, float(np.abs(r.u).max()))
+    return Score(value, 0, peak, detail)

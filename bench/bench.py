@@ -11,6 +11,7 @@ import collections
 import json
 import os
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
@@ -30,7 +31,6 @@ from ehbfta.derivation.files import write_files
 from ehbfta.derivation.model import load_model
 from ehbfta.derivation.numeric import simulate
 from ehbfta.derivation.spec import build_spec
-from ehbfta.pipeline import audit_along_ramp
 from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.runner import build, parameter_vectors
 
@@ -46,11 +46,19 @@ def median_time(func: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
-def cli_time(args: list[str], repeats: int, cwd: Path) -> float:
+def cli_time(args: list[str], repeats: int, cwd: Path, fresh: Path | None = None) -> float:
+    """Median wall time of an ehbfta command; ``fresh`` is deleted before each run."""
     def once() -> None:
+        if fresh is not None:
+            shutil.rmtree(fresh, ignore_errors=True)
         subprocess.run([sys.executable, "-m", "ehbfta", *args], cwd=cwd, check=True,
                        capture_output=True)
-    return median_time(once, repeats)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        once()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
 
 
 def op_counts(f: ca.Function) -> dict[str, int]:
@@ -135,6 +143,8 @@ def main() -> int:
         ("finite-time `closed_loop_step` in a C loop", c["ft_closed_loop_step"] * 1e9, "ns",
          "<= 150 ns"),
         ("\"*\" `closed_loop_step` in a C loop", c["star_closed_loop_step"] * 1e9, "ns", ""),
+        ("saturation-aware `closed_loop_step` in a C loop, / finite-time step",
+         c["sat_closed_loop_step"] / c["ft_closed_loop_step"], "×", "<= 1.3 ×"),
         ("5-s experiment (5e5 steps) in one `simulate` call, C", c["ft_simulate_5s"] * 1e3,
          "ms", "<= 100 ms"),
         ("same through the Python binding (ctypes)", binding_sim * 1e3, "ms", ""),
@@ -143,18 +153,19 @@ def main() -> int:
          py_time * 5e5 * 1e3, "ms", ""),
         ("one `controller_update` call from Python (ctypes)", per_call * 1e6, "µs", ""),
     ]
-    say("audit")
-    rows.append(("`run_audit` with the along-trajectory checks",
-                 median_time(lambda: audit_along_ramp(deriv, model.dt), 3), "s", "< 60 s"))
     with tempfile.TemporaryDirectory() as tmp:
-        say("pipeline (3 runs)")
-        rows.append(("`ehbfta pipeline` (make run)",
+        say("audit (3 runs)")
+        rows.append(("`ehbfta audit` (with the along-run checks)",
+                     cli_time(["audit", "--out", f"{tmp}/a", "--build", f"{tmp}/b"], 3, root),
+                     "s", "< 20 s"))
+        say("pipeline, cold (2 runs, empty cache each)")
+        rows.append(("`ehbfta pipeline` (make run), cold: empty cache",
+                     cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/cold"], 2,
+                              root, fresh=Path(tmp) / "cold"), "s", "< 90 s"))
+        say("pipeline, warm (3 runs)")
+        rows.append(("`ehbfta pipeline` (make run), warm: cached studies",
                      cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/b"], 3,
-                              root), "s", "< 60 s"))
-        say("tune (1 run)")
-        rows.append(("`ehbfta tune` on the defaults",
-                     cli_time(["tune", "--out", f"{tmp}/t/tuned.toml", "--build", f"{tmp}/b"],
-                              1, root), "s", "< 300 s"))
+                              root), "s", "< 35 s"))
     ns_c = c["ft_closed_loop_step"] * 1e9
     bound = counts["ops"] / (4 * ghz)
     notes = [

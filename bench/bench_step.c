@@ -1,5 +1,5 @@
-/* Benchmark driver for `make bench`: closed_loop_step in a tight C loop, and a
- * whole experiment in one simulate call.  Prints "name median_seconds" lines. */
+/* Benchmark driver for `make bench`: each strategy's closed_loop_step in a tight C loop,
+ * and a whole experiment in one simulate call.  Prints "name median_seconds" lines. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
@@ -68,6 +68,9 @@ int main(void)
   for (r = 0; r < REPEATS; ++r) times[r] = step_loop(ehb_star_closed_loop_step, p_c, p_p);
   qsort(times, REPEATS, sizeof *times, compare);
   printf("star_closed_loop_step %.9e\n", times[REPEATS / 2]);
+  for (r = 0; r < REPEATS; ++r) times[r] = step_loop(ehb_sat_closed_loop_step, p_c, p_p);
+  qsort(times, REPEATS, sizeof *times, compare);
+  printf("sat_closed_loop_step %.9e\n", times[REPEATS / 2]);
   for (r = 0; r < REPEATS; ++r) {
     t0 = now();
     if (ehb_ft_simulate(s0, y, yd, p_c, p_p, 1e-5, n, s, u, 0) != 0) return 2;

@@ -51,6 +51,9 @@ def _entry(label: str, target: str, expr: sp.Expr, expanded: sp.Expr | None = No
 
 
 LAW_EQS = {2: "(19)", 3: "(29)", 4: "(40)", 5: "(49)"}
+TITLES = {"finite_time": "finite-time design", "star": '"*" design (no power terms)',
+          "saturated": "saturation-aware finite-time design (not in the paper: u = sat(u_c), "
+                       "ξ̇4 absorbs b4 (u − u_c))"}
 XI_EQS = {1: "(13)", 2: "(23)", 3: "(34)", 4: "(44)"}
 V_EQS = {1: "(17)", 2: "(27)", 3: "(38)", 4: "(47)"}
 
@@ -68,6 +71,9 @@ def controller_entries(ctrl: Controller) -> dict:
     laws = [_entry(f"eq. {LAW_EQS.get(i, '')}".strip(),
                    ctrl.virtual[i].name, ctrl.laws[i], ctrl.expand(ctrl.laws[i]))
             for i in range(2, n + 2)]
+    if ctrl.saturation:
+        laws.append(_entry("not in the paper: the applied torque", ctrl.system.u.name,
+                           ctrl.applied))
     rates = [_entry(_rate_label(q.name), f"d{q.name}/dt", ctrl.rates[q]) for q in ctrl.states]
     lyap = [_entry(f"eq. {V_EQS.get(i, '')}".strip(), f"V{i}", ctrl.V[i]) for i in ctrl.V]
     chi = [_entry("closed loop", f"dchi{i}/dt", e) for i, e in chi_dynamics(ctrl).items()]
@@ -129,7 +135,7 @@ def markdown(report: dict) -> str:
            "(tree, and after common-subexpression elimination).", "", "## Plant", ""]
     out += _entries_md(report["plant"])
     for name, ctrl in report["controllers"].items():
-        title = "finite-time design" if name == "finite_time" else '"*" design (no power terms)'
+        title = TITLES.get(name, name)
         out += ["", f"## Controller: {title}", "", "### Virtual and actual controls", ""]
         out += _entries_md(ctrl["laws"])
         out += ["", "### Command filters, compensation signals, adaptive laws", ""]

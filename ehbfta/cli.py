@@ -78,21 +78,25 @@ def cmd_audit(args: argparse.Namespace) -> int:
     from ehbfta.derivation.audit.report import report_files, summary
     from ehbfta.derivation.derive import derive
 
-    from .pipeline import audit_along_ramp
+    from .pipeline import audit
 
     model = load_model(args.model)
     start = time.perf_counter()
-    audit = audit_along_ramp(derive(model), model.dt)
-    paths = write_files(args.out or Path("out"), report_files(audit, model.source))
-    say(f"audited in {time.perf_counter() - start:.1f} s: {summary(audit)}")
+    result = audit(derive(model), args.build, say)
+    paths = write_files(args.out or Path("out"), report_files(result, model.source))
+    say(f"audited in {time.perf_counter() - start:.1f} s: {summary(result)}")
     for path in paths:
         print(f"wrote {path}")
-    return 1 if args.strict and audit.unproven else 0
+    return 1 if args.strict and result.unproven else 0
 
 
 def _audit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--strict", action="store_true",
-                   help="exit 1 if any step is refuted or not checkable")
+                   help="exit 1 if any step is refuted, rests on a refuted step or is not "
+                        "checkable")
+    p.add_argument("--build", type=Path, default=Path("build"),
+                   help="folder for the compiled library the along-run checks use "
+                        "(default: build)")
 
 
 MULTI_MODEL = {"validate", "pipeline", "limits"}

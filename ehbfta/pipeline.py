@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -25,12 +26,13 @@ from pathlib import Path
 
 from ehbfta.cache import Cache
 from ehbfta.codegen.binding import Library
-from ehbfta.derivation.audit import REFUTED, Audit, run_audit
+from ehbfta.derivation.audit import REFUTED, Audit, LimitedRun, run_audit
 from ehbfta.derivation.audit.report import report_files as audit_files
 from ehbfta.derivation.audit.report import summary as audit_summary
 from ehbfta.derivation.derive import Derivation, derive
 from ehbfta.derivation.files import StagedFolder
 from ehbfta.derivation.model import Model, load_model, preset_path
+from ehbfta.derivation.numeric import Trajectory
 from ehbfta.derivation.report import build_report, ehb_complexity, report_files
 from ehbfta.derivation.spec import Spec, build_spec, to_json
 from ehbfta.derivation.stepsize import check_step
@@ -138,21 +140,33 @@ class Jobs:
         return self.cache.get(lambda: future.result() if future else func(*args), kind, *parts)
 
 
-def audit_along_ramp(deriv: Derivation, dt: float) -> Audit:
-    """The proof audit, with its trajectory checks along Exp. 1 (the ramp) at step dt."""
+def audit(deriv: Derivation, build_dir: Path, say: Callable[[str], None] = _quiet) -> Audit:
+    """The proof audit with its along-run checks on the compiled C: Exp. 1 without a torque
+    limit (what the proof assumes), and the saturation-aware strategy under a limit (the
+    model's, or the actuator preset's where the model has none)."""
     exp = BY_NAME["exp1"]
-    t, _, _ = exp.samples(dt)
-    return run_audit(deriv, (t, *exp.reference(t)))
+    spec = build_spec(deriv)
+    lib = build(spec, build_dir / structure_key(spec))
+    r = run(lib, spec, exp, "finite_time", values=spec.values | {"u_max": math.inf})
+    limited = deriv.model if deriv.model.plant.limited else load_model(preset_path("actuator"))
+    lspec = build_spec(derive(limited))
+    llib = lib if structure_key(lspec) == structure_key(spec) else build(
+        lspec, build_dir / structure_key(lspec))
+    s = run(llib, lspec, exp, "saturated")
+    return run_audit(deriv, (Trajectory(r.t, r.x, r.c, r.u, r.alpha), r.y_r),
+                     LimitedRun(Trajectory(s.t, s.x, s.c, s.u, s.alpha), limited.plant.u_max,
+                                limited.gain_values()), say=say)
 
 
-def audit_stage(deriv: Derivation, dt: float, staging: Path) -> list[str]:
-    """Audit the proof; write audit.md/.json into ``staging``; return the report's section."""
-    audit = audit_along_ramp(deriv, dt)
-    for name, text in audit_files(audit, deriv.model.source).items():
+def audit_stage(deriv: Derivation, build_dir: Path, staging: Path,
+                say: Callable[[str], None]) -> list[str]:
+    """Audit the proof; write audit.md/.json and errata.md; return the report's section."""
+    result = audit(deriv, build_dir, say)
+    for name, text in audit_files(result, deriv.model.source).items():
         (staging / name).write_text(text)
-    refuted = [f"{i.eq}" for i in audit.items if i.verdict == REFUTED]
-    return ["## Proof audit", "", f"{audit_summary(audit)} (see `audit.md`).  Refuted: "
-            f"{'; '.join(refuted) or 'nothing'}.", ""]
+    refuted = [f"{i.eq}" for i in result.items if i.verdict == REFUTED]
+    return ["## Proof audit", "", f"{audit_summary(result)} (see `audit.md` and `errata.md`).  "
+            f"Refuted: {'; '.join(refuted) or 'nothing'}.", ""]
 
 
 def _runs(lib: Library, spec: Spec, model: Model, experiment: str
@@ -253,7 +267,7 @@ def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Path:
                                                   str(lib_of[m.name].path), e, s))
             if options.audit:
                 start = time.perf_counter()
-                findings.extra += audit_stage(deriv, specs[primary.name].values["dt"], staging)
+                findings.extra += audit_stage(deriv, options.build, staging, say)
                 say(f"audit: audit.md, audit.json in {time.perf_counter() - start:.1f} s")
             for m in models:
                 findings.presets.append(validate_preset(

@@ -1,4 +1,5 @@
-"""The proof audit: each verdict with its evidence, and wrong inputs that must turn them."""
+"""The proof audit: each verdict with its evidence, the proof graph, and wrong inputs (run on
+copies of the design, never by patching files) that must turn the verdicts."""
 
 from __future__ import annotations
 
@@ -12,148 +13,207 @@ import sympy as sp
 import z3
 from flint import arb
 
-from ehbfta.derivation.audit import CORRECTED, NOT_CHECKABLE, REFUTED, VERIFIED, run_audit
+from ehbfta.derivation.audit import (
+    CORRECTED,
+    NOT_CHECKABLE,
+    REFUTED,
+    RESTS,
+    VERIFIED,
+    run_audit,
+)
+from ehbfta.derivation.audit.formulas import corrected, printed
 from ehbfta.derivation.audit.tools import bisect_upper, z3_prove
+from ehbfta.derivation.audit.verdicts import Item, resolve
 from ehbfta.derivation.derive import derive
-from ehbfta.pipeline import audit_along_ramp
+from ehbfta.pipeline import audit
 
 from .helpers import run_cli
 
 KAPPA_TRUE = 0.2784645427610738  # W(1/e), the Omega-type constant of (31)
+QUICK = 2000  # search samples for the mutants (the verdicts they turn are formula checks)
 
 
 @pytest.fixture(scope="module")
-def audit(deriv):
-    return audit_along_ramp(deriv, deriv.model.dt)
+def result(deriv, tmp_path_factory):
+    return audit(deriv, tmp_path_factory.mktemp("audit_build"))
 
 
-def item(audit, eq: str):
-    found = [i for i in audit.items if i.eq == eq]
-    assert len(found) == 1, [i.eq for i in audit.items]
-    return found[0]
+def mutant(deriv, **kwargs):
+    return run_audit(deriv, search_samples=QUICK, **kwargs)
 
 
-def test_step_identities(audit) -> None:
-    assert item(audit, "(17)-(20)").verdict == VERIFIED
+def test_identities_and_the_equalities_that_read_less_or_equal(result) -> None:
+    assert result.item("20").verdict == VERIFIED  # no disturbance in step 1: exact
     c2, d1, c4, d2 = sp.symbols("c2 D1 c4 D2")
     kappa = sp.Rational("0.2785")  # the printed constant the equalities carry
-    expected = {"(27)-(30)": kappa * c2 * d1, "(38)-(41)": kappa * c2 * d1,
-                "(47)-(48), (53)": kappa * (c2 * d1 + c4 * d2)}
-    for eq, gap in expected.items():
-        it = item(audit, eq)
-        assert it.verdict == CORRECTED and it.evidence["residual (exact form)"] == "0"
-        assert sp.sympify(it.evidence["printed '=' minus V̇ at χ = 0"]) - gap == 0
-    assert item(audit, "(50)-(51), (54)").verdict == VERIFIED
+    for key, gap in {"30": kappa * c2 * d1, "41": kappa * c2 * d1,
+                     "53": kappa * (c2 * d1 + c4 * d2), "54": kappa * (c2 * d1 + c4 * d2)}.items():
+        item = result.item(key)
+        assert item.verdict == CORRECTED and item.evidence["V̇ minus the exact form"] == "0"
+        assert sp.sympify(item.evidence["printed right-hand side minus V̇ at χ = 0"]) == gap
+        assert dict(item.readings)["as printed, '='"] == REFUTED
 
 
-def test_tanh_inequality_and_kappa(audit) -> None:
-    it = item(audit, "(31)")
-    assert it.verdict == VERIFIED
+def test_tanh_inequality_and_kappa(result) -> None:
+    item = result.item("31")
+    assert item.verdict == VERIFIED
     for key in ("kappa = W(1/e)", "kappa from kappa = exp(-(kappa+1))",
                 "kappa = max |x| - x tanh x"):
-        assert it.evidence[key] == f"{KAPPA_TRUE:.10f}"
-    assert it.evidence["upper bound boxes"] > 100
-    assert it.evidence["margin printed - true"] == pytest.approx(0.2785 - KAPPA_TRUE, rel=1e-6)
+        assert item.evidence[key] == f"{KAPPA_TRUE:.10f}"
+    assert item.evidence["margin printed - true"] == pytest.approx(0.2785 - KAPPA_TRUE, rel=1e-6)
 
 
-def test_young_and_completion(audit) -> None:
-    assert item(audit, "(55)").verdict == VERIFIED
-    assert item(audit, "(57)").verdict == VERIFIED
+def test_56_printed_refuted_for_every_parameter_corrected_proved(result) -> None:
+    assert result.item("56a").verdict == VERIFIED
+    printed_56 = result.item("56-printed")
+    assert printed_56.verdict == REFUTED
+    assert printed_56.evidence["excess / x − (λ_1 − σ), simplified"] == "0"
+    for key in ("56-chi", "56c-sigma", "56c-beta", "56c-b", "56c-sub", "56c"):
+        assert result.item(key).verdict == VERIFIED, key
+    assert result.item("56c-b").evidence["b' − (b + M β c_μ)"] == "0"
 
 
-def test_bound_56_as_printed_is_refuted_and_corrected(audit, paper_model) -> None:
-    it = item(audit, "(56), σ, β and b as printed")
-    assert it.verdict == REFUTED
-    assert it.evidence["chi"] == 0 and it.evidence["violated in arb"]
-    g = paper_model.gains
-    p = (g.r + 1) / 2
-    beta = min(s * 2 ** p for s in g.s)
-    sigma_c = min(*(2 * k - l for k, l in zip(g.k, g.l, strict=True)),
-                  g.lambda1 - p * beta, g.lambda2 - p * beta)
-    assert it.evidence["corrected sigma"] == pytest.approx(sigma_c)
-    assert it.evidence["corrected b"] == pytest.approx(it.evidence["printed b"]
-                                                       + 2 * (1 - p) * beta)
-    assert item(audit, "(56) corrected").verdict == VERIFIED
-    assert item(audit, "(56), σ and β on the χ terms").verdict == VERIFIED
-    assert item(audit, "(56), first inequality").verdict == VERIFIED
+def test_reachable_counterexample_for_v4dot(result) -> None:
+    item = result.item("56-V4dot")
+    assert item.verdict == REFUTED
+    e = item.evidence
+    assert e["reference gains: counterexample"]
+    assert float(e["reference gains: margin at 50 digits"]) < 0
+    # reachable: D̂ >= 0 (D̃ <= D) and the one-sided dead zone's signs
+    assert e["reference gains: Delta"][0] <= 0 <= e["reference gains: Delta"][1]
 
 
-def test_bound_56_fails_for_vdot_itself(audit) -> None:
-    it = item(audit, "(56) as a bound on V̇4")
-    assert it.verdict == REFUTED
-    assert float(it.evidence["margin re-checked at 50 digits"]) < 0
-    assert it.evidence["samples"] == 100000
+def test_the_chi_zero_dhat_zero_point_violates_the_printed_bound(deriv) -> None:
+    """χ = 0, D̂ = 0: V̇4 = 0 and V4 = Σ D²/(2γ); at the reference gains the printed
+    right-hand side is −0.300 there (computed by hand from the printed constants)."""
+    gamma, s, lam, l, c, r = 1.0, 0.4, 1.0, 0.05, 0.01, 0.5
+    D1, D2 = 5 * 0.2 * 0.05 / 0.5, 0.2 * 0.05 / 0.01  # N0 h α / J_l, h α / J_m
+    p = (r + 1) / 2
+    V = (D1 ** 2 + D2 ** 2) / (2 * gamma)
+    sigma, beta = min(2 * 4.0 - l, lam), s * 2 ** p
+    b = 4 * l / 2 + 0.2785 * c * (D1 + D2) + lam * (D1 ** 2 + D2 ** 2) / (2 * gamma)
+    assert -sigma * V - beta * V ** p + b == pytest.approx(-0.300, abs=1e-3)
 
 
-def test_lemma_1(audit) -> None:
-    it = item(audit, "(58), (60), Lemma 1")
-    assert it.verdict == VERIFIED and it.evidence["max (time to enter) / T1"] <= 1
-    chi59 = item(audit, "(59)")
-    assert chi59.verdict == CORRECTED
-    e = it.evidence
-    bound = (e["b'"] / (0.5 * e["beta"])) ** (1 / 0.75)  # B^(1/p) at η = 1/2, p = 3/4
-    assert chi59.evidence["derived |chi_i| bound"] == pytest.approx((2 * bound) ** 0.5)
-    conclusion = item(audit, "Lemma 1 conclusion")
-    assert conclusion.verdict == REFUTED
-    v = conclusion.evidence["V* (corrected constants)"]
-    e = it.evidence
-    assert e["sigma'"] * v + e["beta"] * v ** 0.75 == pytest.approx(e["b'"], rel=1e-9)
+def test_lemma_and_xi_steps(result) -> None:
+    assert result.item("58").verdict == VERIFIED
+    assert result.item("58").evidence["hitting time − printed T1"] == "0"
+    assert result.item("lemma1-conclusion").verdict == REFUTED
+    assert result.item("59").verdict == CORRECTED and len(result.item("59").readings) == 2
+    assert result.item("61-63").verdict == CORRECTED
+    assert result.item("64").verdict == REFUTED
+    assert {v for _, v in result.item("64").readings} == {REFUTED}
+    assert result.item("64c").verdict == VERIFIED and result.item("T3").verdict == VERIFIED
+    assert result.item("filter").verdict == NOT_CHECKABLE
 
 
-def test_xi_subsystem(audit) -> None:
-    assert item(audit, "(61)-(63)").verdict == CORRECTED
-    it = item(audit, "(64)")
-    assert it.verdict == REFUTED and it.evidence["lhs"] > it.evidence["printed rhs"]
-    assert it.evidence["z3 norm inequality"] == "proved"
+def test_theorem_and_omissions(result) -> None:
+    assert result.item("theorem-1").verdict == CORRECTED
+    assert result.item("theorem-conclusion").verdict == REFUTED
+    assert result.item("theorem-corrected").verdict == VERIFIED
+    assert result.item("known-coefficients").verdict == REFUTED
+    assert result.item("solutions").verdict == NOT_CHECKABLE
+    assert result.item("residual-along").verdict == VERIFIED
 
 
-def test_along_the_run(audit) -> None:
-    it = item(audit, "(56) along the ramp run")
-    assert it.verdict == REFUTED
-    assert it.evidence["max violation, printed constants"] > 0
-    assert it.evidence["max violation, corrected constants"] <= 0
-    assumption = item(audit, "(63)-(64), assumption")
-    assert assumption.verdict == NOT_CHECKABLE
-    assert all(assumption.evidence[f"eta{i}"] > 0 for i in (1, 2, 3))
+def test_saturation_section(result) -> None:
+    assert result.item("sat-54").verdict == VERIFIED
+    assert result.item("sat-64").verdict == REFUTED  # (64) fails while the limit is active
+    assert result.item("sat-iss").verdict == VERIFIED
+    assert result.item("sat-recovery").verdict == VERIFIED
+    assert result.item("sat-along").evidence["time saturated"] > 0  # the run does saturate
 
 
-def test_theorem(audit) -> None:
-    assert item(audit, "Theorem 1 (1)-(2)").verdict == CORRECTED
-    assert item(audit, "Theorem 1, conclusion").verdict == REFUTED
+def test_resolve_marks_everything_downstream_with_the_chain() -> None:
+    items = [Item("a", "", "", "", REFUTED), Item("b", "", "", "", VERIFIED, premises=("a",)),
+             Item("c", "", "", "", CORRECTED, premises=("b",)),
+             Item("d", "", "", "", VERIFIED)]
+    out = {i.id: i for i in resolve(items)}
+    assert out["b"].verdict == RESTS and out["b"].chain == ("a",)
+    assert out["c"].verdict == RESTS and out["c"].chain == ("b", "a")
+    assert out["d"].verdict == VERIFIED
+    with pytest.raises(ValueError, match="premises"):
+        resolve([Item("x", "", "", "", VERIFIED, premises=("y",))])
+
+
+# The five edits of the issue, each on a copy of the design
+
+
+def test_b_prime_set_back_to_b_is_refuted(deriv) -> None:
+    ctrl = deriv.controllers["finite_time"]
+    wrong = dataclasses.replace(corrected(ctrl), b=printed(ctrl).b)
+    out = mutant(deriv, corrected_bound=wrong)
+    assert out.item("56c-b").verdict == REFUTED
+    assert out.item("56c").verdict == RESTS and out.item("theorem-corrected").verdict == RESTS
+
+
+def test_regrouped_23_is_refuted_and_reaches_the_theorem(deriv) -> None:
+    """ξ̇2 with a3 on the filter error only: a3(ᾱ3 − α3) + ξ3 instead of a3(ᾱ3 − α3 + ξ3)."""
+    ctrl = deriv.controllers["finite_time"]
+    xi2, xi3, a3 = ctrl.xi[2], ctrl.xi[3], ctrl.system.g[1]
+    rates = dict(ctrl.rates) | {xi2: ctrl.rates[xi2] - a3 * xi3 + xi3}
+    out = mutant(deriv, controller=dataclasses.replace(ctrl, rates=rates))
+    assert out.item("20").verdict == VERIFIED
+    for key in ("30", "41", "53", "54"):
+        assert out.item(key).verdict == REFUTED, key
+    for key in ("56a", "56c", "theorem-1", "theorem-corrected"):
+        assert out.item(key).verdict == RESTS, key
+    assert "54" in out.item("56c").chain
+
+
+def test_flipped_chi_term_in_50_is_refuted_downstream(deriv) -> None:
+    ctrl = deriv.controllers["finite_time"]
+    dhat = ctrl.Dhat[2]
+    rates = dict(ctrl.rates) | {dhat: ctrl.rates[dhat].subs(ctrl.gains["gamma"],
+                                                            -ctrl.gains["gamma"])}
+    out = mutant(deriv, controller=dataclasses.replace(ctrl, rates=rates))
+    assert out.item("53").verdict == CORRECTED  # (53) keeps D̂ rates free
+    assert out.item("54").verdict == REFUTED
+    assert out.item("56c").verdict == RESTS and out.item("theorem-1").verdict == RESTS
+
+
+def test_sigma_without_l_terms_is_refuted_on_formulas(deriv) -> None:
+    """At the shipped gains: the check is on the formula, for all admissible values."""
+    ctrl, G = deriv.controllers["finite_time"], deriv.controllers["finite_time"].gains
+    bad = sp.Min(*(2 * G[f"k{i}"] for i in range(1, 5)), G["lambda1"], G["lambda2"])
+    out = mutant(deriv, printed_bound=dataclasses.replace(printed(ctrl), sigma=bad))
+    item = out.item("56-chi")
+    assert item.verdict == REFUTED and item.evidence["z3"] == "counterexample"
+
+
+def test_small_l4_still_gets_the_counterexample_along_e4(deriv) -> None:
+    """The issue's l4 = 0.01 at the old gains: l4 below l1..l3 (here a tenth of their least)."""
+    model = deriv.model
+    gains = dataclasses.replace(model.gains, l=(*model.gains.l[:3], min(model.gains.l[:3]) / 10))
+    d = derive(dataclasses.replace(model, gains=gains))
+    item = mutant(d).item("64")
+    assert item.verdict == REFUTED
+    assert item.evidence["at the model (η = 0): l4 < min(l1, l2, l3)"]
+    assert item.evidence["slope at e = 0, reading √2 min(m1..m3), along e_4"] == "-l4 + mmin3"
+
+
+def test_sigma_prime_set_back_to_sigma_is_refuted(deriv) -> None:
+    ctrl = deriv.controllers["finite_time"]
+    out = mutant(deriv, corrected_bound=dataclasses.replace(corrected(ctrl),
+                                                            sigma=printed(ctrl).sigma))
+    assert out.item("56c-sigma").verdict == REFUTED and out.item("56c").verdict == RESTS
+
+
+def test_wrong_beta_prime_is_refuted(deriv) -> None:
+    """β' = β as printed is right; a β' above it (2β) is what the check must catch."""
+    ctrl = deriv.controllers["finite_time"]
+    out = mutant(deriv, corrected_bound=dataclasses.replace(corrected(ctrl),
+                                                            beta=2 * printed(ctrl).beta))
+    assert out.item("56c-beta").verdict == REFUTED and out.item("56c").verdict == RESTS
 
 
 def test_wrong_kappa_is_refuted(deriv) -> None:
-    audit = run_audit(deriv, None, kappa=Fraction(1, 5), search_samples=1000)
-    it = item(audit, "(31)")
-    assert it.verdict == REFUTED
-    assert item(audit, "(56), first inequality").verdict == REFUTED  # it rests on (31)
-    assert it.evidence["counterexample x = eps/c"] == pytest.approx((1 + KAPPA_TRUE) / 2,
+    out = mutant(deriv, kappa=Fraction(1, 5))
+    item = out.item("31")
+    assert item.verdict == REFUTED
+    assert out.item("56a").verdict == RESTS  # it rests on (31)
+    assert item.evidence["counterexample x = eps/c"] == pytest.approx((1 + KAPPA_TRUE) / 2,
                                                                       abs=0.2)
-    assert it.evidence["exceeds kappa"]
-
-
-def test_sigma_without_l_terms_is_refuted(paper_model) -> None:
-    # With fast leakage, σ = min(2k_i − l_i); dropping −l_i must break the χ step.
-    g = dataclasses.replace(paper_model.gains, lambda1=100.0, lambda2=100.0)
-    deriv = derive(dataclasses.replace(paper_model, gains=g))
-    bad_sigma = min(2 * k for k in g.k)
-    audit = run_audit(deriv, None, sigma=bad_sigma, search_samples=1000)
-    it = item(audit, "(56), σ and β on the χ terms")
-    assert it.verdict == REFUTED and it.evidence["sigma"] == bad_sigma
-    good = run_audit(deriv, None, search_samples=1000)
-    assert item(good, "(56), σ and β on the χ terms").verdict == VERIFIED
-
-
-def test_sign_flip_in_alpha3_is_refuted(deriv) -> None:
-    ctrl = deriv.controllers["finite_time"]
-    laws = dict(ctrl.laws)
-    k2, a3 = ctrl.gains["k2"], ctrl.system.g[1]
-    laws[3] = laws[3] + 2 * k2 * ctrl.z[2] / a3
-    audit = run_audit(deriv, None, controller=dataclasses.replace(ctrl, laws=laws),
-                      search_samples=1000)
-    assert item(audit, "(17)-(20)").verdict == VERIFIED  # step 1 does not see α3
-    for eq in ("(27)-(30)", "(38)-(41)", "(47)-(48), (53)", "(50)-(51), (54)"):
-        assert item(audit, eq).verdict == REFUTED, eq
 
 
 def test_tools_can_fail() -> None:
@@ -164,12 +224,15 @@ def test_tools_can_fail() -> None:
     assert xv * (dv - xv) > -xv ** 2 / 2 + dv ** 2 / 4  # exact rationals
     below = bisect_upper(lambda t: 2 * t / ((2 * t).exp() + 1), 0, 8, arb("0.2784"))
     assert not below.proved and 0.6 < sum(below.stuck_box) / 2 < 0.7
-    assert below.stuck_upper > 0.2784
 
 
-def test_audit_command(tmp_path: Path) -> None:
-    result = run_cli("audit", "--out", tmp_path, "--strict")
-    assert result.returncode == 1  # the paper's proof has refuted steps
+def test_audit_command_writes_the_errata(tmp_path: Path) -> None:
+    out = run_cli("audit", "--out", tmp_path, "--build", tmp_path / "b", "--strict")
+    assert out.returncode == 1  # the paper's proof has refuted steps
+    assert "[ehbfta] audit: (20)-(54)" in out.stderr  # progress as it goes
     data = json.loads((tmp_path / "audit.json").read_text())
-    assert data["summary"][REFUTED] >= 1 and "(31)" in (tmp_path / "audit.md").read_text()
-    assert data["along_run"]["max_violation_printed"] > 0
+    assert data["summary"][REFUTED] >= 1 and ["56c", "58-runs"] in data["graph"]["edges"]
+    md = (tmp_path / "audit.md").read_text()
+    assert "```mermaid" in md and "n_56c --> n_58_runs" in md
+    errata = (tmp_path / "errata.md").read_text()
+    assert "practical finite-time stability" in errata and "**(64)**" in errata

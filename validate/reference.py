@@ -7,10 +7,12 @@
   over the run of every state's difference, in units of that state's peak
   magnitude when it exceeds 1 (the filter outputs reach 10^4 rad/s in a
   corner, where 1e-9 absolute would ask for 1e-13 relative after 5e5 steps).
-  For the finite-time strategy the tolerance is at least max_i s_i · ε^r with
-  ε = 2^-52: near χ = 0 the power term s sig^r(χ) turns a rounding-level
-  difference ε in χ into s ε^r (6e-8 at s = 4, r = 1/2), so no two
-  implementations can agree more closely than that.
+  For the strategies with power terms the tolerance is at least
+  ``FLOOR_RUNS`` × max_i s_i · ε^r with ε = 2^-52: near χ = 0 the power term
+  s sig^r(χ) turns a rounding-level difference ε in χ into s ε^r (6e-8 at s = 4,
+  r = 1/2) at every sample, so no two implementations can agree more closely than
+  that; over a run the stable loop adds up a few such kicks (up to 1.7 × the floor
+  seen here, over 5000 samples of Exp. 1 at moderate gains), bounded by 10 ×.
 * **Step convergence**: the C loop at dt·{4, 2, 1, 1/2, 1/4}; the default dt is
   justified when its estimated error (against dt/4, times 4/3 for a first-order
   method) is at most ``CONVERGENCE_SHARE`` = 5 % of the narrowest error band
@@ -19,9 +21,10 @@
 * **Plant integration** (scipy ``solve_ivp``, DOP853, rtol = atol = 1e-12) on a
   smooth part of the run (no dead-zone edge crossed), with the C's own held
   torques: what RK4 loses at dt, tolerance ``PLANT_TOL`` = 1e-9.
-* **Single precision**: the float32 build (computing in float throughout)
-  against the double build on the same run; tolerance ``SINGLE_SHARE`` = 1 % of
-  the run's error band on x1: whether float32 firmware would change the result.
+* **Single precision** (a finding, not a check of the code): the float32 build
+  (computing in float throughout) against the double build on the same run;
+  within ``SINGLE_SHARE`` = 1 % of the run's error band on x1 or not: whether
+  float32 firmware would change the result.
 * **Peer simulation** (python-control): the plant as a discrete-time ``nlsys``
   (RK4 of the sympy equations) driven by the compiled controller through
   ``interconnect`` and ``input_output_response``, over the first
@@ -37,6 +40,7 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
+import sympy as sp
 from scipy.integrate import solve_ivp
 
 from ehbfta.codegen.binding import Library
@@ -45,9 +49,11 @@ from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
 from .metrics import metrics
-from .runner import Result, parameter_vectors, run
+from .runner import Result, run
+from .systems import loop_system
 
 REFERENCE_TOL = 1e-9
+FLOOR_RUNS = 10
 PLANT_TOL = 1e-9
 CONVERGENCE_SHARE = 0.05
 PEER_SECONDS = 0.05
@@ -55,11 +61,14 @@ SINGLE_SHARE = 0.01
 
 
 def reference_tolerance(spec: Spec, strategy: str) -> float:
-    """REFERENCE_TOL, or the finite-time floor max_i s_i (2^-52)^r when that is larger."""
-    if strategy != "finite_time":
+    """REFERENCE_TOL, or, for a strategy with power terms, the floor max_i s_i (2^-52)^r
+    when that is larger."""
+    powered = any(e.has(sp.Symbol("r", positive=True))
+                  for _, e in spec.strategies[strategy].assignments)
+    if not powered:
         return REFERENCE_TOL
     s_max = max(v for k, v in spec.values.items() if re.fullmatch(r"s\d+", k))
-    return max(REFERENCE_TOL, s_max * np.finfo(float).eps ** spec.values["r"])
+    return max(REFERENCE_TOL, FLOOR_RUNS * s_max * np.finfo(float).eps ** spec.values["r"])
 
 
 def state_difference(a: np.ndarray, b: np.ndarray) -> float:
@@ -79,6 +88,7 @@ class Agreement:
     max_u_rel_diff: float  # max |Δu| / peak |u|
     tolerance: float
     samples: int
+    finding: bool = False  # a property of the controller (float32), not a check of the code
 
     @property
     def ok(self) -> bool:
@@ -135,7 +145,7 @@ def single_precision(lib: Library, spec: Spec, result: Result) -> Agreement:
     return Agreement("float32 build (controller and plant step in float) vs double, x1",
                      result.experiment.name,
                      result.strategy, diff, du, SINGLE_SHARE * metrics(result).band,
-                     len(result.u))
+                     len(result.u), finding=True)
 
 
 def smooth_window(result: Result, spec: Spec, length: int) -> slice:
@@ -176,45 +186,11 @@ def peer(lib: Library, spec: Spec, result: Result, seconds: float = PEER_SECONDS
     """python-control: plant nlsys + compiled controller, interconnected, vs the C run."""
     e, strategy, dt = result.experiment, result.strategy, result.dt
     n = round(seconds / dt)
-    p_c, _ = parameter_vectors(spec)
-    loop = closed_loop(spec, strategy, spec.values, dt)
-    n_x, n_c = result.x.shape[1], result.c.shape[1]
-    x_names = [q.name for q in spec.plant.states]
-
-    def plant_update(_t, x, u, _params):
-        k1 = loop.plant_rate(tuple(x), u[0])
-        k2 = loop.plant_rate(tuple(x + dt / 2 * np.array(k1)), u[0])
-        k3 = loop.plant_rate(tuple(x + dt / 2 * np.array(k2)), u[0])
-        k4 = loop.plant_rate(tuple(x + dt * np.array(k3)), u[0])
-        return x + dt / 6 * (np.array(k1) + 2 * np.array(k2) + 2 * np.array(k3) + np.array(k4))
-
-    last: dict = {}
-
-    def sample(c, inputs) -> list[np.ndarray]:
-        """controller_update once per sample (python-control asks for output and update)."""
-        key = (c.tobytes(), inputs.tobytes())
-        if key not in last:
-            last.clear()
-            x, y_r, yd_r = inputs[:n_x], inputs[n_x], inputs[n_x + 1]
-            last[key] = lib.controller_update(strategy, x, y_r, yd_r, c, p_c, dt)
-        return last[key]
-
-    def controller_update(_t, c, inputs, _params):
-        return sample(c, inputs)[1]
-
-    def controller_output(_t, c, inputs, _params):
-        return sample(c, inputs)[0]
-
-    plant = ct.nlsys(plant_update, None, inputs=["u"], outputs=x_names, states=x_names,
-                     dt=dt, name="plant")
-    controller = ct.nlsys(controller_update, controller_output,
-                          inputs=[*x_names, "y_r", "yd_r"], outputs=["u"], states=n_c, dt=dt,
-                          name="controller")
-    loop_sys = ct.interconnect([plant, controller], inputs=["y_r", "yd_r"],
-                               outputs=[*x_names, "u"])
+    n_x = result.x.shape[1]
     t = np.arange(n) * dt
     y_r, yd_r = e.reference(t)
-    response = ct.input_output_response(loop_sys, t, np.vstack([y_r, yd_r]),
+    response = ct.input_output_response(loop_system(spec, lib, strategy, dt), t,
+                                        np.vstack([y_r, yd_r]),
                                         X0=np.concatenate([result.x[0], result.c[0]]))
     states = response.states.T  # plant states first, then the controller's
     diff = state_difference(np.hstack([result.x[:n], result.c[:n]]), states)

@@ -54,7 +54,8 @@ class Findings:
 
     @property
     def checks_pass(self) -> bool:
-        return all(a.ok for a in self.agreements) and all(c.ok for c in self.convergence)
+        return all(a.ok for a in self.agreements if not a.finding) and \
+            all(c.ok for c in self.convergence)
 
 
 def _fmt(v: float) -> str:
@@ -164,8 +165,14 @@ def agreement_table(f: Findings) -> list[str]:
              "abs(u) | tolerance | pass |", "|---|---|---|---|---|---|---|---|"]
     lines += [f"| {a.what} | {a.experiment} | {LABELS[a.strategy]} | {a.samples} | "
               f"{a.max_state_diff:.2e} | {a.max_u_rel_diff:.2e} | {a.tolerance:g} | "
-              f"{'yes' if a.ok else '**no**'} |" for a in f.agreements]
+              f"{_passed(a)} |" for a in f.agreements]
     return lines
+
+
+def _passed(a: Agreement) -> str:
+    if a.finding:
+        return "within" if a.ok else "**beyond** (a finding: float32 changes the result)"
+    return "yes" if a.ok else "**no**"
 
 
 def convergence_table(f: Findings) -> list[str]:

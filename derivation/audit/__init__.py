@@ -1,87 +1,214 @@
 """Audit of the paper's stability proof (Section 3.2): which steps hold, which need a
-correction, which fail, with evidence that can be re-run.
+correction, which fail, as a graph of steps whose verdicts propagate.
 
-:func:`run_audit` checks every step; :mod:`.report` writes ``audit.md`` and
-``audit.json``.  Arguments let a deliberately wrong κ, σ or controller be
-audited instead of the paper's, which must turn the verdicts.
+:func:`run_audit` checks every step (on formulas, for every admissible value of
+the design constants, wherever the step allows it), then resolves the graph:
+a refuted step marks everything resting on it.  :mod:`.report` writes
+``audit.md``, ``audit.json`` and ``errata.md``.  Arguments let a deliberately
+wrong controller or wrong constants be audited instead of the paper's, which
+must turn the verdicts.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
+import sympy as sp
 
 from ..backstepping import Controller
 from ..derive import Derivation
-from . import steps
-from .constants import KAPPA_PRINTED, constants, with_kappa
+from ..numeric import Trajectory
+from . import identities, inequalities, lemma, saturation, theorem
+from .formulas import MU, Bound, best_mu, corrected, p_of, printed
 from .trajectory import Along, along_run, v4dot_function
-from .verdicts import CORRECTED, NOT_CHECKABLE, REFUTED, VERIFIED, Item
+from .verdicts import (
+    CORRECTED,
+    NOT_CHECKABLE,
+    REFUTED,
+    RESTS,
+    SAMPLED,
+    VERIFIED,
+    Item,
+    resolve,
+)
 
-__all__ = ["CORRECTED", "NOT_CHECKABLE", "REFUTED", "VERIFIED", "Audit", "Item", "run_audit"]
+__all__ = ["CORRECTED", "NOT_CHECKABLE", "REFUTED", "RESTS", "VERIFIED", "Audit", "Item",
+           "run_audit"]
+
+KAPPA_PRINTED = Fraction("0.2785")
+REFERENCE_GAINS = {"k1": 4.0, "k2": 4.0, "k3": 40.0, "k4": 40.0, "l1": 0.05, "l2": 0.05,
+                   "l3": 0.05, "l4": 0.05, "s1": 0.4, "s2": 0.4, "s3": 4.0, "s4": 4.0, "r": 0.5,
+                   "c2": 0.01, "c4": 0.01, "gamma": 1.0, "lambda1": 1.0, "lambda2": 1.0,
+                   "eps2": 0.02, "eps3": 0.008, "eps4": 0.008}
+"""A second admissible point (moderate gains) where the reachable-set search also looks:
+a counterexample at any admissible point refutes a claim made for all of them."""
+
+
+@dataclass(frozen=True)
+class LimitedRun:
+    """A run of the saturation-aware strategy under a torque limit, and its gains."""
+
+    trajectory: Trajectory
+    u_max: float
+    gains: dict[str, float]
 
 
 @dataclass(frozen=True)
 class Audit:
     items: list[Item]
     along: Along | None
+    mu: float
+    printed: Bound
+    corrected: Bound
 
     def count(self, verdict: str) -> int:
         return sum(i.verdict == verdict for i in self.items)
 
+    def item(self, key: str) -> Item:
+        return next(i for i in self.items if i.id == key)
+
     @property
     def unproven(self) -> bool:
-        """Anything refuted or not checkable (what ``--strict`` fails on)."""
-        return any(i.verdict in (REFUTED, NOT_CHECKABLE) for i in self.items)
+        """Anything refuted, resting on a refutation, or not checkable (--strict fails)."""
+        return any(i.verdict in (REFUTED, RESTS, NOT_CHECKABLE) for i in self.items)
 
 
-def run_audit(deriv: Derivation, reference: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+def _quiet(_message: str) -> None:
+    pass
+
+
+def model_values(deriv: Derivation, ctrl: Controller, gains: dict[str, float]
+                 ) -> dict[sp.Symbol, float]:
+    """Every symbol the audit's formulas use, at the model's values (D_m from eqs. 7-8)."""
+    plant = deriv.model.plant_values()
+    values = {g: gains[name] for name, g in ctrl.gains.items()}
+    subs = {p: plant[p.name] for p in deriv.plant.params if p.name in plant}
+    values |= {ctrl.D[i]: float(deriv.plant.bounds[i].subs(subs)) for i in ctrl.Dhat}
+    values |= {p: v for p, v in subs.items() if np.isfinite(v)}
+    values |= {sp.Symbol(k, real=True): float(v.subs(subs))
+               for k, v in deriv.plant.coefficients.items()}
+    return values
+
+
+def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = None,
+              saturated_run: LimitedRun | None = None,
               kappa: Fraction = KAPPA_PRINTED, controller: Controller | None = None,
-              sigma: float | None = None, search_samples: int = 100000) -> Audit:
-    """Audit every step; ``reference`` = (t, y_r, ẏ_r) of the run to check along (or None)."""
+              printed_bound: Bound | None = None, corrected_bound: Bound | None = None,
+              say: Callable[[str], None] = _quiet, search_samples: int = 100000) -> Audit:
+    """Audit every step.
+
+    ``run``: (trajectory, y_r) of Exp. 1 without a torque limit, for the along-run checks;
+    ``saturated_run``: the saturation-aware strategy under a limit (Exp. 1).
+    """
     ctrl = controller or deriv.controllers["finite_time"]
-    c = with_kappa(constants(deriv), kappa)
-    values = deriv.model.plant_values() | deriv.model.gain_values()
-    items = steps.step_identities(ctrl, kappa)
-    items.append(steps.adaptive_identity(ctrl))
-    items.append(steps.tanh_inequality(kappa))
-    items += [steps.young(c), steps.completion(c)]
-    parts = [i for i in items if i.eq in ("(31)", "(50)-(51), (54)", "(55)", "(57)")]
-    bound = steps.bound_56(c, parts, sigma)
-    items += bound
-    items.append(steps.vdot_search(c, v4dot_function(deriv, values), samples=search_samples))
-    lemma = steps.lemma1(c)
-    items += lemma
-    items += steps.xi_subsystem(ctrl, c)
+    k = sp.Rational(kappa.numerator, kappa.denominator)
+    values = model_values(deriv, ctrl, deriv.model.gain_values())
+    pb = printed_bound or printed(ctrl, k)
+    mu, _ = best_mu(ctrl, values, k)
+    values[MU] = mu
+    cb = corrected_bound or corrected(ctrl, k)
+    p = float(p_of(ctrl).xreplace(values))
+    items: list[Item] = []
+
+    say("audit: (20)-(54), the Lyapunov identities")
+    items += identities.lyapunov_steps(ctrl)
+    say("audit: (31), (55), (57) and (56)")
+    items += [inequalities.tanh_inequality(kappa), inequalities.young(),
+              inequalities.completion(), inequalities.first_inequality(ctrl, pb, k),
+              inequalities.printed_56(ctrl, pb, values),
+              inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]
+    say("audit: (56) against V̇4 over the reachable states")
+    items.append(_reachable(deriv, ctrl, pb, values, k, search_samples))
+    say("audit: the corrected (56)")
+    items += [inequalities.corrected_sigma(ctrl, cb), inequalities.corrected_beta(ctrl, cb, pb),
+              inequalities.corrected_b(ctrl, cb, pb, values), inequalities.subadditivity(),
+              inequalities.corrected_56(ctrl, cb, values)]
+    say("audit: Lemma 1, (58)-(60), (61)-(64)")
+    items += [lemma.settling_T1(cb), lemma.comparison_runs(cb, values, p),
+              lemma.lemma_conclusion(cb, pb, values, p), lemma.chi_bound(cb, values, p),
+              identities.xi_rate(ctrl)]
     along = None
-    if reference is not None:
-        along = along_run(deriv, c, *reference)
-        items.append(steps.filter_assumption(along.filter_error, c.l, c.a3))
-        items.append(_along_item(along))
-    corrected = _corrected(bound[-1])
-    items.append(corrected)
-    items += steps.theorem1(corrected, lemma[0])
-    return Audit(items, along)
+    if run is not None:
+        say("audit: along the ramp run")
+        along = along_run(deriv, ctrl, run[0], run[1], pb, cb, values)
+    items += [theorem.filter_assumption(along.filter_error if along else None, values, ctrl),
+              lemma.xi_printed(ctrl, values), lemma.xi_corrected(ctrl), lemma.settling_T3()]
+    if along is not None:
+        items += _along_items(along)
+    chi_bound = items[[i.id for i in items].index("59")].evidence
+    residual = chi_bound["residual V (both sets of Lemma 1, η = 1/2)"]
+    items += [theorem.unknown_coefficients(ctrl), theorem.solutions(),
+              theorem.theorem_printed(("56c", "58", "64c", "filter")),
+              theorem.conclusion_printed(),
+              theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
+                                        ("56c", "58", "59", "64c", "T3", "filter")),
+              theorem.residual_along(along.max_chi_settled if along else None,
+                                     float(np.sqrt(2 * residual)))]
+    say("audit: the saturation-aware strategy")
+    items += _saturation_items(deriv, saturated_run, along)
+    return Audit(resolve(items), along, mu, pb, cb)
 
 
-def _corrected(printed_56: Item) -> Item:
-    """The corrected (56) as its own item: verified when its obligations all hold."""
-    ok = printed_56.evidence.get("corrected obligations hold", False)
-    return Item("(56) corrected", printed_56.correction, "term by term: exact coefficient "
-                "signs, sympy (concavity of x^p), arb bisection (subadditivity)",
-                VERIFIED if ok else REFUTED,
-                {k: v for k, v in printed_56.evidence.items()
-                 if k.startswith(("corrected", "AM-GM", "lambda", "subadditivity"))})
+def _reachable(deriv: Derivation, ctrl: Controller, pb: Bound, values: dict, k: sp.Expr,
+               samples: int) -> Item:
+    evidence: dict = {"reachable set": "χ_i in [−2, 2], sign ξ_i in {−1, 0, 1}, d in [−hα, 0] "
+                                       "(Δ_1 = N0 d/J_l, Δ_2 = −d/J_m), D̂_m in [0, 10 D_m]"}
+    found = False
+    for label, gains in (("model", deriv.model.gain_values()),
+                         ("reference gains", REFERENCE_GAINS)):
+        at = model_values(deriv, ctrl, gains)
+        v4dot = v4dot_function(deriv, ctrl, {s.name: v for s, v in at.items()})
+        result = inequalities.reachable_search(ctrl, v4dot, printed(ctrl, k), at, label,
+                                               samples=samples)
+        evidence |= result
+        found = found or result[f"{label}: counterexample"]
+    evidence["reference gains"] = ", ".join(f"{n} = {v:g}" for n, v in REFERENCE_GAINS.items())
+    return Item("56-V4dot", "(56) as a bound on V̇4", "V̇4 <= −σ V4 − β V4^((r+1)/2) + b with "
+                "the printed constants", "seeded random search + Nelder-Mead over the states "
+                "the closed loop can reach, on the exact (54), at the model's gains and at a "
+                "second admissible point; the worst point re-checked at 50 digits",
+                REFUTED if found else NOT_CHECKABLE, evidence, premises=("54",),
+                basis="counterexample, re-checked exactly" if found else SAMPLED)
 
 
-def _along_item(along: Along) -> Item:
-    printed, corrected = along.violation_printed, along.violation_corrected
-    return Item("(56) along the ramp run", "V̇4(t) <= −σ V4(t) − β V4(t)^p + b at every sample",
-                f"derivation's numeric evaluation of Exp. 1 without torque limit, "
-                f"{len(along.t)} samples; exact (54) with the dead zone's Δd1, Δd2",
-                REFUTED if printed > 0 else VERIFIED if corrected <= 0 else CORRECTED,
-                {"max violation, printed constants": printed,
-                 "max violation, corrected constants": corrected,
-                 "max V4": float(np.max(along.V4))})
+def _along_items(along: Along) -> list[Item]:
+    printed_v, corrected_v = along.violation_printed, along.violation_corrected
+    samples = {"samples": len(along.t), "max V4": float(np.max(along.V4))}
+    return [
+        Item("56-along", "(56) along the ramp run", "V̇4(t) <= −σ V4(t) − β V4(t)^p + b at every "
+             "sample", "the compiled C's Exp. 1 without torque limit; exact (54) with the dead "
+             "zone's Δd1, Δd2", REFUTED if printed_v > 0 else VERIFIED,
+             samples | {"max violation, printed constants": printed_v}, premises=("54",),
+             basis=SAMPLED),
+        Item("56c-along", "(56) corrected, along the ramp run", "V̇4(t) <= −σ' V4 − β' V4^p + b'",
+             "the same run", REFUTED if corrected_v > 0 else VERIFIED,
+             samples | {"max violation, corrected constants": corrected_v},
+             premises=("56c",), basis=SAMPLED),
+    ]
+
+
+def _saturation_items(deriv: Derivation, saturated_run: LimitedRun | None,
+                      along: Along | None) -> list[Item]:
+    sat = deriv.controllers["saturated"]
+    items = [saturation.identity(sat), saturation.xi_while_saturated(sat),
+             saturation.iss_bound(), saturation.recovery()]
+    if saturated_run is not None and along is not None:
+        run, u_max = saturated_run.trajectory, saturated_run.u_max
+        values = model_values(deriv, sat, saturated_run.gains)
+        xi = run.c[:, [i for i, q in enumerate(sat.states) if q.name.startswith("xi")]]
+        g = [float(sp.sympify(v).xreplace(values)) for v in sat.system.g]
+        G = {name: values[s] for name, s in sat.gains.items()}
+        n, dt = sat.n, float(run.t[1] - run.t[0])
+        # u − u_c from the Euler step of ξ̇_n = −k_n ξ_n − g_{n−1} ξ_{n−1} − l_n sign ξ_n
+        # + g_n (u − u_c), the law the generated code integrates
+        rate = np.diff(xi[:, -1]) / dt
+        excess = (rate + G[f"k{n}"] * xi[:-1, -1] + g[n - 2] * xi[:-1, -2]
+                  + G[f"l{n}"] * np.sign(xi[:-1, -1])) / g[-1]
+        excess[np.abs(excess) < 1e-6 * (1 + np.abs(run.u))] = 0.0  # rounding, not saturation
+        k_min = min(G[f"k{i}"] for i in range(1, n + 1))
+        items.append(saturation.along(sat, run.t, xi, excess, along.filter_error, g, k_min,
+                                      u_max))
+    return items

@@ -1,4 +1,5 @@
-"""``audit.md`` and ``audit.json``."""
+"""``audit.md`` (every step, the proof graph), ``audit.json`` and ``errata.md`` (the note a
+reviewer could send to the journal)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,21 @@ import json
 from dataclasses import asdict
 
 from . import Audit
-from .verdicts import VERDICTS
+from .theorem import CONDITIONS
+from .verdicts import CORRECTED, NOT_CHECKABLE, REFUTED, RESTS, VERDICTS, VERIFIED, Item
+
+_STYLE = {VERIFIED: "fill:#d4f4d4", CORRECTED: "fill:#fff2b3", REFUTED: "fill:#f8c8c8",
+          RESTS: "fill:#f4dede,stroke-dasharray: 4 2", NOT_CHECKABLE: "fill:#e0e0e0"}
+
+REFERENCES = (
+    "S. Yu, X. Yu, B. Shirinzadeh, Z. Man, \"Continuous finite-time control for robotic "
+    "manipulators with terminal sliding mode\", Automatica 41(11), 1957-1964, 2005.",
+    "Z. Zhu, Y. Xia, M. Fu, \"Attitude stabilization of rigid spacecraft with finite-time "
+    "convergence\", Int. J. Robust Nonlinear Control 21(6), 686-702, 2011.",
+    "J. A. Farrell, M. Polycarpou, M. Sharma, W. Dong, \"Command filtered backstepping\", "
+    "IEEE Trans. Automatic Control 54(6), 1391-1395, 2009.",
+    "A. F. Filippov, Differential Equations with Discontinuous Righthand Sides, Kluwer, 1988.",
+)
 
 
 def _plain(value: object) -> object:
@@ -31,7 +46,7 @@ def _evidence(evidence: dict) -> str:
             value = "[" + ", ".join(f"{v:.4g}" if isinstance(v, float) else str(v)
                                     for v in value) + "]"
         parts.append(f"{key}: {value}")
-    return "; ".join(parts).replace("|", "\\|")
+    return _cell("; ".join(parts))
 
 
 def _cell(text: str) -> str:
@@ -39,24 +54,59 @@ def _cell(text: str) -> str:
 
 
 def summary(audit: Audit) -> str:
-    return ", ".join(f"{audit.count(v)} {v}" for v in VERDICTS)
+    return ", ".join(f"{audit.count(v)} {v}" for v in VERDICTS if audit.count(v))
+
+
+def _verdict(item: Item) -> str:
+    text = f"**{item.verdict}**"
+    if item.chain:
+        text += " (via " + " ← ".join(item.chain) + ")"
+    return text
+
+
+def mermaid(audit: Audit) -> str:
+    """The proof graph: an arrow from each premise to the step resting on it."""
+    lines = ["```mermaid", "graph TD"]
+    for item in audit.items:
+        label = f"{item.id}<br/>{item.eq}".replace('"', "'")
+        lines.append(f'  {_node(item.id)}["{label}"]')
+        lines += [f"  {_node(p)} --> {_node(item.id)}" for p in item.premises]
+    for verdict, style in _STYLE.items():
+        ids = [_node(i.id) for i in audit.items if i.verdict == verdict]
+        if ids:
+            name = verdict.replace(" ", "_")
+            lines += [f"  classDef {name} {style}", f"  class {','.join(ids)} {name}"]
+    return "\n".join([*lines, "```"])
+
+
+def _node(key: str) -> str:
+    return "n_" + key.replace("-", "_").replace("'", "p")
 
 
 def markdown(audit: Audit, source: str) -> str:
     lines = ["# Audit of the stability proof (Section 3.2)", "",
-             f"Model `{source}`.  Verdicts: {summary(audit)}.  Every verdict is computed "
-             "by the method named in its row; the evidence is what that method returned.", "",
-             "| eq. | the paper claims | method | verdict | evidence | correction |",
-             "|---|---|---|---|---|---|"]
+             f"Model `{source}`.  Verdicts: {summary(audit)}.  Every verdict is computed by "
+             "the method named in its row; the evidence is what that method returned; "
+             "'basis' says how general the check is.  A step whose own check passed but which "
+             "rests on a refuted step is marked so, with the chain.  `errata.md` is the short "
+             "form.", "", "## The proof graph", "", mermaid(audit), "", "## Steps", "",
+             "| id | eq. | the paper claims | method | basis | verdict | evidence | correction "
+             "| under each reading of the extracted text |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for item in audit.items:
-        cells = [_cell(item.eq), _cell(item.claim), _cell(item.method), f"**{item.verdict}**",
-                 _evidence(item.evidence), _cell(item.correction)]
+        readings = "; ".join(f"{r}: {v}" for r, v in item.readings)
+        cells = [item.id, _cell(item.eq), _cell(item.claim), _cell(item.method), item.basis,
+                 _verdict(item), _evidence(item.evidence), _cell(item.correction),
+                 _cell(readings)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
 def to_json(audit: Audit, source: str) -> str:
     data = {"model": source, "summary": {v: audit.count(v) for v in VERDICTS},
+            "mu": audit.mu,
+            "graph": {"nodes": [i.id for i in audit.items],
+                      "edges": [[p, i.id] for i in audit.items for p in i.premises]},
             "items": [_plain(asdict(item)) for item in audit.items]}
     if audit.along is not None:
         data["along_run"] = {"samples": len(audit.along.t),
@@ -66,5 +116,40 @@ def to_json(audit: Audit, source: str) -> str:
     return json.dumps(data, indent=1) + "\n"
 
 
+def errata(audit: Audit) -> str:
+    """The errata note: the corrected statement, each erratum with its equation, one line of
+    evidence each, the conditions, what the proof leaves out."""
+    corrected = audit.item("theorem-corrected")
+    ev = corrected.evidence
+    mu = ev["mu (chosen to minimise the residual set)"]
+    level, bound = ev["residual V4 level V̄ (η = 1/2)"], ev["|chi_i| bound sqrt(2 V̄)"]
+    wrong = [i for i in audit.items if i.verdict in (REFUTED, CORRECTED)
+             and not i.id.startswith(("sat-", "56-along", "56c-along", "residual"))]
+    lines = ["# Errata: Cao et al., \"Finite-Time Adaptive Control for Electro-Hydraulic "
+             "Braking Gear Transmission Mechanism with Unilateral Dead Zone Nonlinearity\", "
+             "Machines 2024, 12, 698, Section 3.2", "",
+             "Every item below was checked by machine (see `audit.md` for the method and the "
+             "full evidence of each); equation numbers are the paper's.", "",
+             "## Theorem 1, as the proof supports it", "", corrected.claim, "",
+             "Conditions, all in one place:", "", *[f"- {c}" for c in CONDITIONS], "",
+             f"At the audited model: μ = {mu:.4g} (chosen to make the residual set "
+             f"smallest), residual level V̄ = {level:.4g}, |χ_i| <= {bound:.4g}.", "",
+             "## Errata", ""]
+    for n, item in enumerate(wrong, start=1):
+        fix = item.correction or "see audit.md"
+        readings = ("  Under each reading of the extracted text: " +
+                    "; ".join(f"{r}: {v}" for r, v in item.readings) + ".") if item.readings \
+            else ""
+        lines.append(f"{n}. **{item.eq}** ({item.verdict}).  Printed: {item.claim}.  "
+                     f"Correction: {fix}.  Evidence: {item.method} — {item.basis}.{readings}")
+    left = [i for i in audit.items if i.verdict == NOT_CHECKABLE]
+    lines += ["", "## What the proof leaves out", ""]
+    lines += [f"- **{i.eq}**: {i.claim}.  {i.correction or i.method}." for i in left]
+    lines += ["", "## References for the corrected statement", "",
+              *[f"- {r}" for r in REFERENCES], ""]
+    return "\n".join(lines)
+
+
 def report_files(audit: Audit, source: str) -> dict[str, str]:
-    return {"audit.md": markdown(audit, source), "audit.json": to_json(audit, source)}
+    return {"audit.md": markdown(audit, source), "audit.json": to_json(audit, source),
+            "errata.md": errata(audit)}

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 
+import sympy as sp
 import z3
 from flint import arb, ctx
 
@@ -116,3 +117,33 @@ def kappa_digits(digits: int = 10) -> tuple[str, str, str]:
     g_max = x_star - x_star * x_star.tanh()
     ctx.dps = 15
     return tuple(v.str(digits, radius=False) for v in (w, fixed, g_max))
+
+
+def to_z3(expr: sp.Expr, env: dict[sp.Symbol, z3.ArithRef]) -> z3.ArithRef:
+    """A polynomial sympy expression with Min/Max as a z3 real term (symbols from env)."""
+    if expr.is_Symbol:
+        return env[expr]
+    if expr.is_Number:
+        return z3.RealVal(str(sp.Rational(expr)))
+    args = [to_z3(a, env) for a in expr.args]
+    if isinstance(expr, sp.Add):
+        return z3.Sum(*args)
+    if isinstance(expr, sp.Mul):
+        out = args[0]
+        for a in args[1:]:
+            out = out * a
+        return out
+    if isinstance(expr, sp.Pow) and expr.exp.is_Integer:
+        base, n = args[0], int(expr.exp)
+        out = base
+        for _ in range(abs(n) - 1):
+            out = out * base
+        return out if n > 0 else 1 / out
+    if isinstance(expr, sp.Min | sp.Max):
+        pick = (lambda a, b: z3.If(a <= b, a, b)) if isinstance(expr, sp.Min) else \
+            (lambda a, b: z3.If(a >= b, a, b))
+        out = args[0]
+        for a in args[1:]:
+            out = pick(out, a)
+        return out
+    raise TypeError(f"not a polynomial with Min/Max: {type(expr).__name__} in {expr}")

@@ -1,11 +1,10 @@
-"""The proof's inequalities along a simulated run.
+"""The proof's inequalities along a simulated run (given by the caller: the compiled C).
 
-The run is the derivation's own numeric evaluation (:mod:`derivation.numeric`)
-of a reference the caller gives (the ramp of Exp. 1), at the model's gains and
-without the torque limit: the paper's proof assumes the plant receives u.
-Along it: V4(t), the exact V̇4(t) of eq. (54) with the actual disturbances
-Δd1, Δd2 of the dead zone, and the right-hand side of (56) with the printed
-and the corrected constants; and the command-filter errors |ᾱ_{i+1} − α_{i+1}|.
+Along the run: V4(t), the exact V̇4(t) of eq. (54) with the dead zone's actual
+disturbances Δd1, Δd2, the right-hand side of (56) with the printed and with the
+corrected constants, the command-filter errors |ᾱ_{i+1} − α_{i+1}| (the η_i of
+(63)), and |χ_i| after the transient.  The proof assumes the plant receives the
+commanded u, so the run must have no torque limit.
 """
 
 from __future__ import annotations
@@ -16,13 +15,16 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from ..backstepping import Controller
 from ..derive import Derivation
 from ..lyapunov import canonical_rate
-from ..numeric import simulate
-from ..spec import build_spec
-from .constants import Constants
+from ..numeric import Trajectory
+from .formulas import Bound, p_of
 
 TRANSIENT_S = 0.5
+"""The filter errors η_i are taken after this (the filters' start-up)."""
+SETTLED_S = 1.0
+"""|χ_i| is compared with the residual set after this."""
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,7 @@ class Along:
     rhs_printed: np.ndarray
     rhs_corrected: np.ndarray
     filter_error: dict[str, float]  # η_i measured: max |ᾱ_{i+1} − α_{i+1}| for t >= 0.5 s
+    max_chi_settled: float  # max over i of |χ_i| for t >= 1 s
 
     @property
     def violation_printed(self) -> float:
@@ -43,9 +46,9 @@ class Along:
         return float(np.max(self.V4dot - self.rhs_corrected))
 
 
-def v4dot_function(deriv: Derivation, values: dict[str, float]) -> Callable:
-    """V̇4 of (54) as f(χ[..., 4], sign ξ[..., 4], Δ[..., 2], D̃[..., 2]) over numpy arrays."""
-    ctrl = deriv.controllers["finite_time"]
+def v4dot_function(deriv: Derivation, ctrl: Controller, values: dict[str, float]) -> Callable:
+    """V̇4 of (54) as f(χ[..., 4], sign ξ[..., 4], Δ[..., 2], D̃[..., 2]) over numpy arrays,
+    with ``.exact(*point)`` evaluating it at 50 digits (the floats taken as rationals)."""
     expr = canonical_rate(ctrl, adaptive_law=True)
     signs = sp.symbols("S1:5", real=True)
     d_tilde = sp.symbols("Dt1:3", real=True)
@@ -56,20 +59,19 @@ def v4dot_function(deriv: Derivation, values: dict[str, float]) -> Callable:
     args = (*ctrl.chi_symbols.values(), *signs, *(ctrl.Delta[i] for i in steps), *d_tilde,
             *(ctrl.D[i] for i in steps))
     f = sp.lambdify(args, expr.xreplace(fixed), modules="numpy")
-    bounds = [float(deriv.plant.bounds[i].subs({p: values[p.name] for p in deriv.plant.params}))
-              for i in steps]
+    plant = {p: values[p.name] for p in deriv.plant.params if p.name in values}
+    bounds = [float(deriv.plant.bounds[i].subs(plant)) for i in steps]
 
     def v4dot(chi, sign_xi, delta, dtilde):
         chi, sign_xi, delta, dtilde = map(np.asarray, (chi, sign_xi, delta, dtilde))
         return f(*np.moveaxis(chi, -1, 0), *np.moveaxis(sign_xi, -1, 0),
                  *np.moveaxis(delta, -1, 0), *np.moveaxis(dtilde, -1, 0), *bounds)
 
-    exact_bounds = [deriv.plant.bounds[i].subs({p: sp.Rational(values[p.name])
-                                                for p in deriv.plant.params}) for i in steps]
+    exact_bounds = [deriv.plant.bounds[i].subs({p: sp.Rational(v) for p, v in plant.items()})
+                    for i in steps]
     exact_expr = expr.xreplace({g: sp.Rational(values[name]) for name, g in ctrl.gains.items()})
 
     def v4dot_exact(*point: float) -> sp.Float:
-        """The same V̇4 at a point of floats taken as exact rationals, to 50 digits."""
         subs = {a: sp.Rational(v) for a, v in zip(args, (*point, *exact_bounds), strict=True)}
         return sp.N(exact_expr.xreplace(subs), 50)
 
@@ -77,37 +79,34 @@ def v4dot_function(deriv: Derivation, values: dict[str, float]) -> Callable:
     return v4dot
 
 
-def along_run(deriv: Derivation, c: Constants, t: np.ndarray, y_r: np.ndarray,
-              yd_r: np.ndarray) -> Along:
-    """Simulate the reference (samples y_r[k] at t[k]) and evaluate the proof along it."""
-    spec = build_spec(deriv)
-    values = dict(spec.values) | {"u_max": float("inf")}
-    dt = float(t[1] - t[0])
-    run = simulate(spec, "finite_time", y_r[:-1], yd_r[:-1], dt, values=values)
-    ctrl = deriv.controllers["finite_time"]
+def along_run(deriv: Derivation, ctrl: Controller, run: Trajectory, y_r: np.ndarray,
+              printed: Bound, corrected: Bound, values: dict) -> Along:
+    """Evaluate the proof along ``run`` (y_r at every sample of run.t)."""
+    by_name = {s.name: v for s, v in values.items()}
     names = [q.name for q in ctrl.states]
     col = {n: run.c[:, i] for i, n in enumerate(names)}
-    x = run.x
+    x, t = run.x, run.t
+    n = ctrl.n
     chi = np.stack([x[:, 0] - y_r - col["xi1"]] +
-                   [x[:, i - 1] - col[f"abar{i}"] - col[f"xi{i}"] for i in range(2, 5)], axis=-1)
-    sign_xi = np.sign(np.stack([col[f"xi{i}"] for i in range(1, 5)], axis=-1))
-    p_values = {p: values[p.name] for p in deriv.plant.params}
-    x_syms = deriv.plant.x
+                   [x[:, i - 1] - col[f"abar{i}"] - col[f"xi{i}"] for i in range(2, n + 1)],
+                   axis=-1)
+    sign_xi = np.sign(np.stack([col[f"xi{i}"] for i in range(1, n + 1)], axis=-1))
+    p_values = {p: by_name[p.name] for p in deriv.plant.params if p.name in by_name}
     steps = list(ctrl.Dhat)
-    delta = np.stack([np.asarray(sp.lambdify(x_syms, deriv.plant.disturbances[i].xreplace(
-        {sp.Symbol("d", real=True): deriv.plant.d}).xreplace(p_values), "numpy")(*x.T),
-        dtype=float) * np.ones(len(t)) for i in steps], axis=-1)
-    D = np.array([float(d) for d in c.D])
+    d_signal = sp.Symbol("d", real=True)
+    delta = np.stack([np.asarray(sp.lambdify(deriv.plant.x, deriv.plant.disturbances[i].xreplace(
+        {d_signal: deriv.plant.d}).xreplace(p_values), "numpy")(*x.T), dtype=float)
+        * np.ones(len(t)) for i in steps], axis=-1)
+    D = np.array([float(ctrl.D[i].xreplace(values)) for i in steps])
     dhat = np.stack([col[f"Dhat{m}"] for m in range(1, len(steps) + 1)], axis=-1)
     dtilde = D - dhat
-    gamma, p = float(c.gamma), float(c.p)
+    gamma, p = by_name["gamma"], float(p_of(ctrl).xreplace(values))
     V4 = 0.5 * np.sum(chi ** 2, axis=-1) + np.sum(dtilde ** 2, axis=-1) / (2 * gamma)
-    V4dot = v4dot_function(deriv, values)(chi, sign_xi, delta, dtilde)
-    alpha = run.alpha
+    V4dot = v4dot_function(deriv, ctrl, by_name)(chi, sign_xi, delta, dtilde)
     after = t[:-1] >= TRANSIENT_S
-    eta = {f"eta{i - 1}": float(np.max(np.abs(run.c[:-1, i - 2] - alpha[:, i - 2])[after]))
-           for i in range(2, 5)}
-    return Along(t=t, V4=V4, V4dot=V4dot,
-                 rhs_printed=-c.sigma * V4 - c.beta * V4 ** p + c.b,
-                 rhs_corrected=-c.sigma_corrected * V4 - c.beta * V4 ** p + c.b_corrected,
-                 filter_error=eta)
+    eta = {f"eta{i - 1}": float(np.max(np.abs(run.c[:-1, i - 2] - run.alpha[:, i - 2])[after]))
+           for i in range(2, n + 1)}
+    (s_p, b_p, c_p), (s_c, b_c, c_c) = printed.at(values), corrected.at(values)
+    return Along(t=t, V4=V4, V4dot=V4dot, rhs_printed=-s_p * V4 - b_p * V4 ** p + c_p,
+                 rhs_corrected=-s_c * V4 - b_c * V4 ** p + c_c, filter_error=eta,
+                 max_chi_settled=float(np.abs(chi[t >= SETTLED_S]).max()))

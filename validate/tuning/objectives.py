@@ -10,7 +10,11 @@
   experiment in units of its physical benchmark (the best open-loop
   trajectory with full preview under the same limit, :mod:`..optimal`):
   Σ_{Exp. 1, 2} max |e1|(t >= 0.5 s) / benchmark + 0.2 Σ_{Exp. 1-3} RMS e1 /
-  benchmark RMS, for one strategy.
+  benchmark RMS, for one strategy, + 10 Σ_{Exp. 1-3} (share of the samples at
+  ±u_max).  The last term keeps the search away from gains that track by
+  chattering between the limits (a limit cycle of the mesh that no drive's
+  current loop follows and no motor stands for long): 10 % of the time at the
+  limit costs as much as a bound one benchmark wide.
 
 A run that blows up or loses the reference scores as the worst case.
 """
@@ -33,6 +37,7 @@ from ..runner import Result, SimulationError, run
 
 CLAIM_WEIGHT = 10.0
 RMS_WEIGHT = 0.2
+SATURATION_WEIGHT = 10.0
 LOST = 1e3  # score of a run that blew up or lost the reference, per experiment
 
 
@@ -111,5 +116,8 @@ def tracking(lib: Library, spec: Spec, values: Mapping[str, float], strategy: st
             detail[f"{name} max|e1| / benchmark"] = ratio
         value += RMS_WEIGHT * rms / best_rms
         detail[f"{name} RMS / benchmark"] = rms / best_rms
+        at_limit = float(np.mean(np.abs(r.u) >= r.u_max))
+        value += SATURATION_WEIGHT * at_limit
+        detail[f"{name} share of time at the limit"] = at_limit
         peak = max(peak, float(np.abs(r.u).max()))
     return Score(value, 0, peak, detail)

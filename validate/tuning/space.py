@@ -1,7 +1,13 @@
 """The search space of the gain search: which constants, their bounds, their coordinates.
 
 Every design constant of the model file is searched (k_i, l_i, s_i, r, c_i, γ,
-λ_m, ε_i).  Coordinates are logarithms (r is searched linearly), with one
+λ_m, ε_i).  r is kept at 1/2 or above: near χ = 0 the power term s|χ|^r turns a
+rounding difference ε into s ε^r, and below r = 1/2 the closed loop amplifies that
+until two correct implementations of the same controller part by O(1) over a run
+(seen at r = 0.15, s = 20: the C and the sympy reference 0.48 apart, each state in
+units of its peak): such gains give results no independent check can confirm.
+
+Coordinates are logarithms (r is searched linearly), with one
 change: l_i is searched as q_i = l_i / (2 k_i), so that every point satisfies
 2k_i > l_i (σ > 0 in eq. 56), the condition the model file enforces.
 """
@@ -18,7 +24,7 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "k": (0.1, 500.0),
     "q": (1e-5, 0.9),  # l_i / (2 k_i)
     "s": (1e-3, 500.0),
-    "r": (0.1, 0.9),
+    "r": (0.5, 0.9),  # below 1/2 the loop amplifies rounding (see the docstring)
     "c": (1e-4, 1.0),
     "gamma": (1e-2, 100.0),
     "lambda": (1e-3, 100.0),

@@ -1,0 +1,346 @@
+"""The inequalities of the proof, (31) to (57), checked on formulas for every admissible
+value of the design constants (k_i, l_i, s_i, c_i, γ, λ_m > 0, 2k_i > l_i, 0 < r < 1).
+
+Tools: z3 (nonlinear real arithmetic) where a claim is polynomial once 2^p is a
+positive variable q; sympy for identities and explicit witnesses; python-flint
+arb interval bisection for (31).  A refutation comes with a witness: a formula
+for a violating point valid for every admissible parameter, or a concrete
+point re-checked in exact arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from fractions import Fraction
+
+import mpmath
+import numpy as np
+import sympy as sp
+import z3
+from flint import arb
+from scipy.optimize import minimize
+
+from ..backstepping import Controller
+from ..lyapunov import canonical_rate
+from .formulas import KAPPA, MU, Bound, c_mu, p_of
+from .tools import bisect_upper, kappa_digits, to_z3, z3_prove
+from .verdicts import (
+    COUNTEREXAMPLE,
+    EXACT,
+    NOT_CHECKABLE,
+    PROVED,
+    REFUTED,
+    SAMPLED,
+    VERIFIED,
+    WITNESS,
+    Item,
+)
+
+
+def tanh_inequality(kappa: Fraction) -> Item:
+    """(31): 0 <= |ε| − ε tanh(ε/c) <= κ c for all real ε, c > 0."""
+    w, fixed, g_max = (f"{float(v):.10f}" for v in kappa_digits(20))
+    margin = float(Fraction(kappa) - Fraction(kappa_digits(20)[2]))
+    # With x = ε/c the claim is 0 <= g(x) <= κ, g(x) = |x| − x tanh x, even in x.
+    # g(x) = 2x / (e^{2x} + 1) for x >= 0 (tighter enclosure); beyond X = 8,
+    # g(x) <= 2x e^{−2x}, decreasing for x > 1/2, so g <= 16 e^{−16} there.
+    bound = arb(f"{kappa.numerator}") / kappa.denominator
+    tail = 16 * math.exp(-16)
+    upper = bisect_upper(lambda x: 2 * x / ((2 * x).exp() + 1), 0, 8, bound)
+    lower = bisect_upper(lambda x: -(1 - x.tanh()), 0, 8, arb(0))  # 1 − tanh x > 0
+    claim = f"0 <= |ε| − ε tanh(ε/c) <= {float(kappa):g} c"
+    evidence = {"kappa = W(1/e)": w, "kappa from kappa = exp(-(kappa+1))": fixed,
+                "kappa = max |x| - x tanh x": g_max, "printed kappa": float(kappa),
+                "margin printed - true": margin, "upper bound boxes": upper.boxes,
+                "lower bound boxes": lower.boxes, "tail bound x >= 8": tail,
+                "box": "x = ε/c in [0, 8] by bisection, x > 8 analytic, x < 0 by symmetry"}
+    if upper.proved and tail < float(kappa) and lower.proved:
+        return Item("31", "(31)", claim, "interval bisection (python-flint arb) of "
+                    "g(x) = 2x/(e^{2x}+1) on [0, 8], analytic tail and symmetry; κ recomputed "
+                    "three ways", VERIFIED, evidence)
+    grid = [i / 1000 for i in range(1, 8001)]  # the proof got stuck: the largest g is the witness
+    x = max(grid, key=lambda v: float(2 * arb(v) / ((2 * arb(v)).exp() + 1)))
+    value = 2 * arb(x) / ((2 * arb(x)).exp() + 1)
+    evidence |= {"stuck box": upper.stuck_box, "counterexample x = eps/c": x,
+                 "g(x) enclosure": value.str(12), "exceeds kappa": bool(value > bound)}
+    return Item("31", "(31)", claim, "interval bisection (python-flint arb); the stuck box "
+                "evaluated in arb", REFUTED, evidence, basis=COUNTEREXAMPLE,
+                correction=f"κ = W(1/e) = {w}: the printed 0.2785 is this rounded up")
+
+
+def young() -> Item:
+    """(55): χ l sign(ξ) <= (l/2) χ² + (l/2) sign(ξ)² <= (l/2) χ² + l/2."""
+    chi, l, s = z3.Reals("chi l s")
+    hyp = (l > 0, z3.Or(s == -1, s == 0, s == 1))
+    first = z3_prove(chi * l * s <= l / 2 * chi ** 2 + l / 2 * s ** 2, hyp)
+    second = z3_prove(l / 2 * s ** 2 <= l / 2, hyp)
+    return Item("55", "(55)", "χ_i l_i sign(ξ_i) <= (l_i/2) χ_i² + l_i/2 (printed with v_i "
+                "for χ_i)", "z3, nonlinear real arithmetic, sign(ξ) in {−1, 0, 1}",
+                VERIFIED if first.proved and second.proved else REFUTED,
+                {"first": first.status, "second": second.status, **first.model})
+
+
+def completion() -> Item:
+    """(57): D̃ D̂ = D̃ (D − D̃) <= −D̃²/2 + D²/2."""
+    dt, d = z3.Reals("Dtilde D")
+    result = z3_prove(dt * (d - dt) <= -dt ** 2 / 2 + d ** 2 / 2)
+    return Item("57", "(57)", "D̃ D̂ <= −D̃²/2 + D²/2", "z3, nonlinear real arithmetic",
+                VERIFIED if result.proved else REFUTED, {"z3": result.status, **result.model})
+
+
+def _dtilde(ctrl: Controller) -> dict[int, sp.Symbol]:
+    return {i: sp.Symbol(f"Dtilde{m}", real=True) for m, i in enumerate(ctrl.Dhat, start=1)}
+
+
+def first_bound(ctrl: Controller, kappa: sp.Expr, b: sp.Expr) -> sp.Expr:
+    """−Σ(k_i − l_i/2)χ_i² − Σ s_i|χ_i|^(r+1) − Σ λ_m D̃_m²/(2γ) + b: (56)'s middle term."""
+    G, chi, dt = ctrl.gains, ctrl.chi_symbols, _dtilde(ctrl)
+    out = b
+    for i in range(1, ctrl.n + 1):
+        out += -(G[f"k{i}"] - G[f"l{i}"] / 2) * chi[i] ** 2 - G[f"s{i}"] * sp.Abs(
+            chi[i]) ** (G["r"] + 1)
+    for m, i in enumerate(ctrl.Dhat, start=1):
+        out -= G[f"lambda{m}"] * dt[i] ** 2 / (2 * G["gamma"])
+    return out
+
+
+def first_inequality(ctrl: Controller, printed: Bound, kappa: sp.Expr = KAPPA) -> Item:
+    """(56), first inequality: exactly (54) minus three gaps, each <= 0 by (31), (55), (57)."""
+    G, chi, xi, dt = ctrl.gains, ctrl.chi_symbols, ctrl.xi, _dtilde(ctrl)
+    exact = canonical_rate(ctrl, adaptive_law=True).xreplace(
+        {ctrl.Dhat[i]: ctrl.D[i] - dt[i] for i in ctrl.Dhat})
+    gaps = 0
+    for i in range(1, ctrl.n + 1):
+        gaps += chi[i] * G[f"l{i}"] * sp.sign(xi[i]) - G[f"l{i}"] / 2 * chi[i] ** 2 \
+            - G[f"l{i}"] / 2  # <= 0 by (55)
+    for m, i in enumerate(ctrl.Dhat, start=1):
+        c = G[f"c{i}"]
+        gaps += chi[i] * ctrl.Delta[i] - chi[i] * sp.tanh(chi[i] / c) * ctrl.D[i] \
+            - kappa * c * ctrl.D[i]  # <= 0 by (31) and |Δ| <= D
+        gaps += G[f"lambda{m}"] / G["gamma"] * (dt[i] * (ctrl.D[i] - dt[i]) + dt[i] ** 2 / 2
+                                                 - ctrl.D[i] ** 2 / 2)  # <= 0 by (57)
+    residual = sp.expand(exact - first_bound(ctrl, kappa, printed.b) - gaps)
+    return Item("56a", "(56), first inequality", "V̇4 <= −Σ(k_i − l_i/2)χ_i² − Σ s_i |χ_i|^(r+1)"
+                " − Σ λ_m D̃_m²/(2γ) + b", "sympy: the exact (54) equals this bound plus one "
+                "gap per use of (31), (55), (57), each gap <= 0 by that step",
+                VERIFIED if residual == 0 else REFUTED, {"(54) − bound − Σ gaps": str(residual)},
+                premises=("54", "31", "55", "57"), basis=EXACT)
+
+
+def printed_56(ctrl: Controller, printed: Bound, values: dict) -> Item:
+    """(56) as printed: the middle term <= −σ V4 − β V4^p + b fails near D̃ = 0, χ = 0.
+
+    Witness for every admissible parameter set: χ = 0, D̃_2.. = 0 and
+    x = D̃_1²/(2γ) = (β / (2(λ_1 − σ)))^(1/(1−p)) (any x > 0 if λ_1 = σ), where the
+    difference is x (λ_1 − σ) > 0 (σ <= λ_1 by its definition as a minimum).
+    """
+    S, P, D, w = sp.symbols("sigma p Delta w", positive=True)  # λ = σ + Δ
+    # x = (β/(2Δ))^(1/(1−p)) is w with β = 2Δ w^(1−p)
+    x, beta_w = w, 2 * D * w ** (1 - P)
+    excess = (S - (S + D)) * x + beta_w * x ** P  # (lhs − rhs) at the witness
+    identity = sp.simplify(sp.powsimp(excess / x - D, force=True))
+    sigma, beta, _ = printed.at(values)
+    lam = values[ctrl.gains["lambda1"]]
+    p = float(p_of(ctrl).xreplace(values))
+    xw = (beta / (2 * (lam - sigma))) ** (1 / (1 - p)) if lam > sigma else 1e-3
+    lhs = -arb(lam) * arb(xw)
+    rhs = -arb(sigma) * arb(xw) - arb(beta) * arb(xw) ** arb(p)
+    return Item("56-printed", "(56), σ, β, b as printed", "−Σ(k−l/2)χ² − Σ s|χ|^(r+1) − Σ λ D̃²/"
+                "(2γ) + b <= −σ V4 − β V4^((r+1)/2) + b", "explicit witness for every admissible "
+                "parameter (sympy: the excess equals x (λ_1 − σ) > 0), and at the model's "
+                "values in interval arithmetic", REFUTED if identity == 0 else NOT_CHECKABLE,
+                {"witness": "χ = 0, D̃_2 = 0, D̃_1²/(2γ) = (β/(2(λ_1 − σ)))^(1/(1−p))",
+                 "excess / x − (λ_1 − σ), simplified": str(identity),
+                 "at the model: x": xw, "lhs (arb)": lhs.str(8), "rhs (arb)": rhs.str(8),
+                 "violated in arb": bool(lhs > rhs)},
+                correction="the power terms cannot dominate −λ_m D̃_m²/(2γ) near D̃ = 0: use "
+                           "σ', β', b' of the corrected (56)", premises=("56a",),
+                basis=WITNESS)
+
+
+def _admissible(ctrl: Controller, env: dict) -> list:
+    G = ctrl.gains
+    hyps = [env[s] > 0 for s in env]
+    hyps += [2 * env[G[f"k{i}"]] > env[G[f"l{i}"]] for i in range(1, ctrl.n + 1)]
+    return hyps
+
+
+def _z3_env(ctrl: Controller, q: sp.Symbol) -> dict:
+    names = {s for s in ctrl.gains.values()} | {q, MU}
+    return {s: z3.Real(s.name) for s in names}
+
+
+def coefficients(ctrl: Controller, bound: Bound, key: str, name: str) -> Item:
+    """The χ terms: −(k_i − l_i/2)χ² − s_i|χ|^(2p) <= −(σ/2)χ² − β(χ²/2)^p for all χ ⟺
+    2k_i − l_i >= σ and s_i 2^p >= β for every i (y = χ²/2: (2k−l−σ)y + (s2^p−β)y^p >= 0
+    for all y >= 0; a negative coefficient fails at large y, resp. small y)."""
+    G, q = ctrl.gains, sp.Symbol("q", positive=True)  # q = 2^p
+    env = _z3_env(ctrl, q)
+    qsub = {2 ** p_of(ctrl): q}
+    sigma, beta = bound.sigma.xreplace(qsub), bound.beta.xreplace(qsub)
+    claims = [2 * G[f"k{i}"] - G[f"l{i}"] - sigma >= 0 for i in range(1, ctrl.n + 1)]
+    claims += [G[f"s{i}"] * q - beta >= 0 for i in range(1, ctrl.n + 1)]
+    result = z3_prove(z3.And(*[to_z3(c.lhs - c.rhs, env) >= 0 for c in claims]),
+                      tuple(_admissible(ctrl, env)))
+    return Item(key, "(56), σ and β on the χ terms", f"with {name} σ, β: −(k_i − l_i/2)χ² "
+                "− s_i|χ|^(r+1) <= −(σ/2)χ² − β(χ²/2)^((r+1)/2)", "z3 over all admissible "
+                "design constants (q = 2^p a positive variable): 2k_i − l_i >= σ and "
+                "s_i 2^p >= β", VERIFIED if result.proved else REFUTED,
+                {"sigma": str(bound.sigma), "beta": str(bound.beta), "z3": result.status,
+                 **({"counterexample (design constants)": result.model} if result.model else {})},
+                basis=PROVED if result.proved else COUNTEREXAMPLE)
+
+
+def corrected_sigma(ctrl: Controller, bound: Bound) -> Item:
+    """σ' <= 2k_i − l_i (χ terms) and σ' <= λ_m − μβ (D̃ terms), for all admissible values."""
+    G, q = ctrl.gains, sp.Symbol("q", positive=True)
+    env = _z3_env(ctrl, q)
+    qsub = {2 ** p_of(ctrl): q}
+    sigma, beta = bound.sigma.xreplace(qsub), bound.beta.xreplace(qsub)
+    claims = [2 * G[f"k{i}"] - G[f"l{i}"] - sigma for i in range(1, ctrl.n + 1)]
+    claims += [G[f"lambda{m}"] - MU * beta - sigma for m in range(1, len(ctrl.Dhat) + 1)]
+    result = z3_prove(z3.And(*[to_z3(c, env) >= 0 for c in claims]),
+                      tuple(_admissible(ctrl, env)))
+    return Item("56c-sigma", "(56) corrected: σ'", "σ' <= 2k_i − l_i and σ' <= λ_m − μβ "
+                "(what the χ and the D̃ terms need)", "z3 over all admissible design "
+                "constants and μ > 0", VERIFIED if result.proved else REFUTED,
+                {"sigma'": str(bound.sigma), "z3": result.status,
+                 **({"counterexample": result.model} if result.model else {})},
+                basis=PROVED if result.proved else COUNTEREXAMPLE)
+
+
+def corrected_beta(ctrl: Controller, bound: Bound, printed: Bound) -> Item:
+    """β' <= s_i 2^p (χ terms) and β' <= β, the power coefficient the D̃ split gives."""
+    G, q = ctrl.gains, sp.Symbol("q", positive=True)
+    env = _z3_env(ctrl, q)
+    qsub = {2 ** p_of(ctrl): q}
+    beta, given = bound.beta.xreplace(qsub), printed.beta.xreplace(qsub)
+    claims = [G[f"s{i}"] * q - beta for i in range(1, ctrl.n + 1)] + [given - beta]
+    result = z3_prove(z3.And(*[to_z3(c, env) >= 0 for c in claims]),
+                      tuple(_admissible(ctrl, env)))
+    return Item("56c-beta", "(56) corrected: β'", "β' <= s_i 2^((r+1)/2) and β' <= β (the "
+                "coefficient of x_m^p that the split of −λ_m x_m provides)", "z3 over all "
+                "admissible design constants", VERIFIED if result.proved else REFUTED,
+                {"beta'": str(bound.beta), "z3": result.status,
+                 **({"counterexample": result.model} if result.model else {})},
+                correction="β' = β: the printed β is right", basis=PROVED if result.proved
+                else COUNTEREXAMPLE)
+
+
+def tangent_lemma() -> tuple[bool, dict]:
+    """x^p <= μ x + c_μ for x >= 0: f = μx + c_μ − x^p is convex with f = f' = 0 at
+    x* = (p/μ)^(1/(1−p)) (sympy, exact in p, μ)."""
+    x, p, w = sp.symbols("x p w", positive=True)
+    # x* = (p/μ)^(1/(1−p)) is w with μ = p w^(p−1); then c_μ = (1 − p) w^p
+    mu = p * w ** (p - 1)
+    f = mu * x + c_mu(p, mu) - x ** p
+    at = sp.simplify(sp.powdenest(f.subs(x, w), force=True))
+    slope = sp.simplify(sp.powdenest(sp.diff(f, x).subs(x, w), force=True))
+    curvature = sp.simplify(sp.diff(f, x, 2) - p * (1 - p) * x ** (p - 2))
+    ok = at == 0 and slope == 0 and curvature == 0
+    return ok, {"f(x*)": str(at), "f'(x*)": str(slope), "f'' − p(1−p)x^(p−2)": str(curvature)}
+
+
+def corrected_b(ctrl: Controller, bound: Bound, printed: Bound, values: dict) -> Item:
+    """b' >= b + M β c_μ: what the D̃ split costs (exact difference; its sign for all
+    admissible values, or a witness state where the bound fails)."""
+    p = p_of(ctrl)
+    M = len(ctrl.Dhat)
+    lemma, lemma_evidence = tangent_lemma()
+    need = printed.b + M * printed.beta * c_mu(p)
+    diff = sp.simplify(bound.b - need)
+    evidence = {"b' − (b + M β c_μ)": str(diff), **lemma_evidence}
+    # its sign for every admissible value: 0 < r < 1 written r = 1/(1 + τ), τ > 0
+    tau = sp.Symbol("tau", positive=True)
+    signed = sp.simplify(diff.xreplace({ctrl.gains["r"]: 1 / (1 + tau)}))
+    if diff == 0 or signed.is_nonnegative:
+        verdict, basis = VERIFIED if lemma else REFUTED, PROVED
+    elif signed.is_negative:
+        # witness: χ = 0, every x_m at the tangent point, where the split is exact
+        mu = values[MU]
+        xs = float(((p / MU) ** (1 / (1 - p))).xreplace(values | {MU: mu}))
+        evidence |= {"witness": "χ = 0, x_m = D̃_m²/(2γ) = (p/μ)^(1/(1−p)) for every m",
+                     "x*": xs, "shortfall at the model": float(diff.xreplace(values))}
+        verdict, basis = REFUTED, WITNESS
+    else:
+        verdict, basis = NOT_CHECKABLE, SAMPLED
+    return Item("56c-b", "(56) corrected: b'", "b' = b + M β c_μ, c_μ = (1 − p)(p/μ)^(p/(1−p))",
+                "sympy: the exact difference b' − (b + M β c_μ) and the tangent lemma "
+                "x^p <= μ x + c_μ (convexity, f(x*) = f'(x*) = 0)", verdict, evidence,
+                basis=basis)
+
+
+def subadditivity(samples: int = 100000, seed: int = 0) -> Item:
+    """Σ_j y_j^p >= (Σ_j y_j)^p, y >= 0, 0 < p <= 1 (each (y_j/Σy)^p >= y_j/Σy)."""
+    rng = np.random.default_rng(seed)
+    y = rng.exponential(size=(samples, 6)) * rng.choice([1e-6, 1, 1e6], size=(samples, 1))
+    p = rng.uniform(0.5, 1.0, size=(samples, 1))
+    worst = float(np.min((y ** p).sum(axis=1) / y.sum(axis=1) ** p[:, 0]))
+    return Item("56c-sub", "(56) corrected: Σ y_j^p >= (Σ y_j)^p", "the six power terms of V4 "
+                "combine into β'V4^p", "analytic: t^p >= t on [0, 1] for p <= 1, applied to "
+                "t = y_j/Σy; a seeded sample as a check", VERIFIED if worst >= 1 - 1e-12 else
+                REFUTED, {"samples": samples, "seed": seed, "min Σy^p / (Σy)^p": worst,
+                          "p range": "[0.5, 1)"}, basis=PROVED)
+
+
+def corrected_56(ctrl: Controller, bound: Bound, values: dict) -> Item:
+    """The corrected (56) from its obligations; the numbers at the model's values."""
+    sigma, beta, b = bound.at(values)
+    mu = values[MU]
+    lam_ok = all(values[ctrl.gains[f"lambda{m}"]] > mu * beta
+                 for m in range(1, len(ctrl.Dhat) + 1))
+    return Item("56c", "(56) corrected", "V̇4 <= −σ' V4 − β' V4^((r+1)/2) + b'",
+                "term by term from the first inequality and the three constants' checks",
+                VERIFIED, {"mu": mu, "sigma'": sigma, "beta'": beta, "b'": b,
+                           "lambda_m > mu beta at the model": lam_ok},
+                correction=f"σ' = min(2k_i − l_i, λ_m − μβ) = {sigma:.6g}, β' = β = {beta:.6g}, "
+                           f"b' = b + 2β(1 − p)(p/μ)^(p/(1−p)) = {b:.6g} at μ = {mu:.4g}",
+                premises=("56a", "56c-sigma", "56c-beta", "56c-b", "56c-sub"))
+
+
+def reachable_search(ctrl: Controller, v4dot: Callable, printed: Bound, values: dict,
+                     label: str, seed: int = 0, samples: int = 100000) -> dict:
+    """The printed (56) against the exact V̇4 of (54) over states the closed loop can reach.
+
+    Reachable: D̂_m >= 0 (dD̂/dt >= −λ D̂ from D̂(0) = 0), so D̃_m <= D_m; the one-sided
+    dead zone's d in [−hα, 0] fixes both disturbances, Δ_1 = N0 d/J_l in [−D_1, 0] and
+    Δ_2 = −d/J_m in [0, D_2] with Δ_1/D_1 = −Δ_2/D_2; χ, sign ξ free.
+    """
+    rng = np.random.default_rng(seed)
+    D = np.array([float(ctrl.D[i].xreplace(values)) for i in ctrl.Dhat])
+    sigma, beta, b = printed.at(values)
+    p, gamma = float(p_of(ctrl).xreplace(values)), values[ctrl.gains["gamma"]]
+
+    def split(z: np.ndarray) -> tuple:
+        chi, sig = z[..., :4], np.round(np.clip(z[..., 4:8], -1, 1))
+        d = np.clip(z[..., 8], 0, 1)  # −d / (hα) in [0, 1]
+        delta = np.stack([-d * D[0], d * D[1]], axis=-1)
+        dhat = np.maximum(z[..., 9:11], 0) * D  # D̂_m >= 0
+        return chi, sig, delta, D - dhat
+
+    def margin(z: np.ndarray) -> np.ndarray:
+        chi, sig, delta, dtilde = split(z)
+        V = 0.5 * np.sum(chi ** 2, axis=-1) + np.sum(dtilde ** 2, axis=-1) / (2 * gamma)
+        return (-sigma * V - beta * V ** p + b) - v4dot(chi, sig, delta, dtilde)
+
+    box = np.array([2.0] * 4 + [1.0] * 4 + [1.0] + [10.0] * 2)
+    z = rng.uniform(-box, box, size=(samples, 11))
+    z = np.vstack([z, np.r_[np.zeros(8), 0.0, 0.0, 0.0]])  # χ = 0, D̂ = 0
+    m = margin(z)
+    for start in z[np.argsort(m)[:10]]:
+        res = minimize(lambda v: float(margin(v)), start, method="Nelder-Mead",
+                       options={"maxiter": 2000, "xatol": 1e-10, "fatol": 1e-12})
+        m, z = np.append(m, res.fun), np.vstack([z, res.x])
+    worst = int(np.argmin(m))
+    chi, sig, delta, dtilde = (a.tolist() for a in split(z[worst]))
+    with mpmath.workdps(50):
+        lhs = mpmath.mpf(str(v4dot.exact(*chi, *sig, *delta, *dtilde)))
+        V = sum(mpmath.mpf(v) ** 2 for v in chi) / 2 + \
+            sum(mpmath.mpf(v) ** 2 for v in dtilde) / (2 * mpmath.mpf(gamma))
+        exact = -mpmath.mpf(sigma) * V - mpmath.mpf(beta) * V ** mpmath.mpf(p) + \
+            mpmath.mpf(b) - lhs
+    return {f"{label}: worst margin": float(m[worst]),
+            f"{label}: margin at 50 digits": mpmath.nstr(exact, 12),
+            f"{label}: chi": chi, f"{label}: sign xi": sig, f"{label}: Delta": delta,
+            f"{label}: Dtilde": dtilde, f"{label}: counterexample": bool(exact < 0)}

@@ -1,0 +1,118 @@
+"""Theorem 1 as printed, what the proof leaves out, and the theorem the proof supports."""
+
+from __future__ import annotations
+
+from ..backstepping import Controller
+from .verdicts import (
+    CORRECTED,
+    EXACT,
+    EXTERNAL,
+    NOT_CHECKABLE,
+    PROVED,
+    REFUTED,
+    SAMPLED,
+    VERIFIED,
+    WITNESS,
+    Item,
+)
+
+CONDITIONS = (
+    "2 k_i > l_i (i = 1..4)",
+    "λ_m > μ β for the μ of the corrected (56) (any μ > 0 does; a smaller μ costs a larger b')",
+    "l1 > η1, l2 > a3 η2, l3 > η3, l4 > 0, with η_i the command-filter errors of [43]",
+    "the filter lemma [43] holds: |ᾱ_{i+1} − α_{i+1}| < η_i after a finite T2 — a semi-global "
+    "statement that needs the virtual controls' derivatives bounded on a compact set, i.e. the "
+    "boundedness the theorem is to prove (circular unless the initial state and reference lie "
+    "in that set)",
+)
+
+
+def filter_assumption(eta: dict[str, float] | None, values: dict, ctrl: Controller) -> Item:
+    """|ᾱ_{i+1} − α_{i+1}| < η_i after T2, with l_i > g_i η_i: rests on [43]."""
+    G, g = ctrl.gains, ctrl.system.g
+    evidence: dict = {"reference": "[43] of the paper (command-filter error lemma), not "
+                                   "reproduced"}
+    if eta is not None:
+        a3 = float(g[1].xreplace(values)) if g[1].free_symbols else float(g[1])
+        evidence |= eta | {
+            "l1 > eta1": values[G["l1"]] > eta["eta1"],
+            "l2 > a3 eta2": values[G["l2"]] > a3 * eta["eta2"],
+            "l3 > eta3": values[G["l3"]] > eta["eta3"]}
+    return Item("filter", "(63)-(64), assumption", "|ᾱ_{i+1} − α_{i+1}| < η_i in finite time "
+                "T2, with l_i > η_i", "external lemma; the η_i measured along the audit run "
+                "(max over t >= 0.5 s)", NOT_CHECKABLE, evidence, basis=EXTERNAL)
+
+
+def unknown_coefficients(ctrl: Controller) -> Item:
+    """Section 2 calls a1..a3, b1..b4 (and J, C, h, α) unknown; α3 and u use them."""
+    used = sorted({s.name for i in (3, ctrl.n + 1) for s in ctrl.laws[i].free_symbols
+                   if s.name[0] in "ab" and s.name[1:].isdigit()})
+    return Item("known-coefficients", "(6), (29), (49)", "a1..a3, b1..b4 are unknown (Section "
+                "2, after eq. 6)", "sympy: the free symbols of the derived α3 and u",
+                REFUTED if used else VERIFIED, {"coefficients used by α3 and u": used},
+                correction="the controller needs a1..a3, b1..b4 (so J_l, J_m, C_l, C_m, N0, h) "
+                           "as known values; only the bounds D1, D2 are estimated",
+                basis=EXACT)
+
+
+def solutions() -> Item:
+    """sign(ξ) in (13)-(44) and sig^r(χ) (r < 1) make the closed loop discontinuous and
+    non-Lipschitz: V̇ along it needs Filippov solutions and a non-smooth Lyapunov argument."""
+    return Item("solutions", "(13)-(49)", "(implicit) the closed loop has classical solutions "
+                "along which V̇ is computed", "reading of the design: l_i sign(ξ_i) is "
+                "discontinuous at ξ_i = 0 and |χ|^r (r < 1) not Lipschitz at χ = 0",
+                NOT_CHECKABLE, {"discontinuous terms": "l_i sign(ξ_i), i = 1..4",
+                                "non-Lipschitz terms": "s_i |χ_i|^r sign(χ_i)"},
+                correction="state the solution concept (Filippov) and use the set-valued "
+                           "derivative of V; the bounds then hold almost everywhere",
+                basis=EXTERNAL)
+
+
+def theorem_printed(premises: tuple[str, ...]) -> Item:
+    return Item("theorem-1", "Theorem 1 (1)-(2)", "all signals bounded; χ_i converges to a "
+                "compact set", "from the corrected (56), Lemma 1's time bound, the corrected "
+                "(64) and the filter assumption (their verdicts propagate here)", CORRECTED,
+                correction="holds with σ', β', b' in place of σ, β, b, under the conditions "
+                           "listed with the corrected theorem", premises=premises)
+
+
+def conclusion_printed() -> Item:
+    return Item("theorem-conclusion", "Theorem 1, conclusion", "global finite-time "
+                "convergence of the tracking errors (end of Section 3.2, Conclusions)",
+                "it rests on Lemma 1's \"converges\", refuted above", REFUTED,
+                correction="practical finite-time stability: the errors reach a residual set "
+                           "in finite time", premises=("lemma1-conclusion",), basis=WITNESS)
+
+
+def theorem_corrected(values: dict, mu: float, residual: float, chi_bound: float,
+                      premises: tuple[str, ...]) -> Item:
+    """The statement the proof supports, with its constants at the model's values."""
+    statement = (
+        "Under the conditions below, for initial states and references in the set where the "
+        "filter lemma holds: (i) all closed-loop signals are bounded; (ii) V4 enters "
+        "{V4^p <= b'/((1−η)β')} ∩ {V4 <= b'/((1−η)σ')} within T1 <= ln((σ'V4(0)^(1−p) + "
+        "ηβ')/(ηβ'))/(σ'(1−p)), so |χ_i| <= √(2 V̄) there (practical finite-time stability, "
+        "not convergence to 0); (iii) after T2 (filter lemma) ξ reaches 0 within T3 <= "
+        "(2/K_m) ln(1 + K_m V5^(1/2)(T2)/d'), d' = √2 min(l1 − η1, l2 − a3η2, l3 − η3, l4); "
+        "(iv) so z = χ + ξ reaches χ's residual set (not 0) by T = T1 + T2 + T3.")
+    return Item("theorem-corrected", "Theorem 1, corrected", statement,
+                "composed from the steps it rests on; the constants at the model's values",
+                VERIFIED, {"mu (chosen to minimise the residual set)": mu,
+                           "residual V4 level V̄ (η = 1/2)": residual,
+                           "|chi_i| bound sqrt(2 V̄)": chi_bound,
+                           "conditions": "; ".join(CONDITIONS)},
+                premises=premises, basis=PROVED)
+
+
+def residual_along(max_chi_after: float | None, chi_bound: float) -> Item:
+    """The corrected residual set against the simulated run (after its transient)."""
+    if max_chi_after is None:
+        return Item("residual-along", "Theorem 1, corrected, along the run", "|χ_i| within "
+                    "the residual bound", "no run given", NOT_CHECKABLE, basis=SAMPLED,
+                    premises=("theorem-corrected",))
+    return Item("residual-along", "Theorem 1, corrected, along the run", "|χ_i| <= √(2 V̄) "
+                "once V4 has entered its set", "the audit run: max over i and t >= 1 s of "
+                "|χ_i|", VERIFIED if max_chi_after <= chi_bound else REFUTED,
+                {"max |chi_i|, t >= 1 s": max_chi_after, "bound": chi_bound},
+                premises=("theorem-corrected",), basis=SAMPLED)
+

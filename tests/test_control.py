@@ -64,6 +64,8 @@ def test_margins_agree_with_the_direct_evaluation(moderate) -> None:
     assert margin == pytest.approx(pm, abs=0.1) and w == pytest.approx(wgc, rel=1e-3)
     if np.isfinite(gm):
         w_pc, g = min(direct["phase crossovers (rad/s, gain margin)"], key=lambda c: c[1])
-        assert g == pytest.approx(gm, rel=1e-2)
+        assert g == pytest.approx(gm, rel=1e-2) and w_pc == pytest.approx(wpc, rel=1e-3)
+    else:
+        assert not direct["phase crossovers (rad/s, gain margin)"]
     # the loop has a pole at z = 1 (the rigid mode): |L| unbounded as ω -> 0
     assert np.min(np.abs(np.linalg.eigvals(np.asarray(L.A)) - 1)) < 1e-9

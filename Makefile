@@ -1,20 +1,29 @@
 # Every target sets up .venv itself on first use (python3, gcc and make are all it needs).
+# `make test` also installs the Debian packages its tests drive when they are missing
+# (chromium for the web-viewer test); it needs root (or sudo) and Debian's apt for that.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
-.PHONY: run test bench regen lint clean
+.PHONY: run test bench regen lint clean tools
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
 	@touch $(STAMP)
 
-run: $(STAMP)   ## the main job on the paper defaults
+tools:          ## Debian packages the tests drive (headless chromium)
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "installing chromium (Debian package) for the web-viewer test"; \
+	  $(APT) update -qq && DEBIAN_FRONTEND=noninteractive $(APT) install -y -qq chromium \
+	    >/dev/null || { echo "could not install chromium: install it (apt-get install chromium)"; exit 1; }; }
+
+run: $(STAMP)   ## the main job on both presets (paper, actuator)
 	$(BIN)/ehbfta pipeline
 
-test: $(STAMP)  ## the whole test suite
+test: $(STAMP) tools  ## the whole test suite
 	$(BIN)/python -m pytest
 
 bench: $(STAMP) ## speed targets; writes bench/results.md

@@ -12,8 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ehbfta.derivation.errors import UserError
+
 from .emit import PRECISIONS
 from .functions import SHORT
+
+
+class BindingError(UserError, ValueError):
+    """An array of the wrong length or type for a generated function; names the argument."""
 
 _INT = ctypes.c_longlong  # casadi_int
 _TYPES = {"double": (ctypes.c_double, np.float64, 8), "float": (ctypes.c_float, np.float32, 4)}
@@ -37,6 +43,7 @@ class Library:
         self.prefix, stem = PRECISIONS[precision]
         self.real, self.dtype, size = _TYPES[precision]
         self._lib = ctypes.CDLL(str(self.path.resolve()))
+        self._functions: dict[str, tuple] = {}
         real_size = getattr(self._lib, f"{stem}_casadi_real_size")
         real_size.restype = ctypes.c_int
         if real_size() != size:
@@ -44,30 +51,54 @@ class Library:
                             f"not {precision}")
 
     def _function(self, name: str) -> tuple:
+        """(function, [(input name, size)], output sizes, work sizes), looked up once."""
+        if name in self._functions:
+            return self._functions[name]
         full = f"{self.prefix}_{name}"
         lib = self._lib
         f = getattr(lib, full)
         n_in, n_out = (getattr(lib, f"{full}_n_{k}") for k in ("in", "out"))
         n_in.restype = n_out.restype = _INT
-        sparsity = getattr(lib, f"{full}_sparsity_out")
-        sparsity.restype = ctypes.POINTER(_INT)
-        sizes = []
-        for j in range(n_out()):
-            sp = sparsity(j)
-            if sp[2] != 1:  # casadi's compact form {nrow, ncol, 1} marks a dense output
-                raise TypeError(f"{full}: output {j} is not dense")
-            sizes.append(sp[0] * sp[1])
+        name_in = getattr(lib, f"{full}_name_in")
+        name_in.restype = ctypes.c_char_p
+
+        def dense(kind: str, count: int) -> list[int]:
+            sparsity = getattr(lib, f"{full}_sparsity_{kind}")
+            sparsity.restype = ctypes.POINTER(_INT)
+            sizes = []
+            for j in range(count):
+                sp = sparsity(j)
+                if sp[2] != 1:  # casadi's compact form {nrow, ncol, 1} marks a dense vector
+                    raise TypeError(f"{full}: {kind}put {j} is not dense")
+                sizes.append(sp[0] * sp[1])
+            return sizes
+
+        inputs = list(zip((name_in(i).decode() for i in range(n_in())), dense("in", n_in()),
+                          strict=True))
         work = getattr(lib, f"{full}_work")
         sz = [_INT() for _ in range(4)]
         work(*(ctypes.byref(v) for v in sz))
-        return f, n_in(), sizes, [max(v.value, 1) for v in sz]
+        self._functions[name] = (f, inputs, dense("out", n_out()), [max(v.value, 1) for v in sz])
+        return self._functions[name]
+
+    def _array(self, function: str, name: str, value: object, size: int) -> np.ndarray:
+        """``value`` as a contiguous vector of this precision, exactly ``size`` long."""
+        try:
+            array = np.ascontiguousarray(np.atleast_1d(value), dtype=self.dtype).ravel()
+        except (TypeError, ValueError):
+            raise BindingError(f"{function}: {name} is not an array of numbers") from None
+        if array.size != size:
+            raise BindingError(f"{function}: {name} has {array.size} values; allowed {size}")
+        return array
 
     def call(self, name: str, *inputs: object) -> list[np.ndarray]:
         """Call ``<prefix>_<name>`` with the inputs; returns each output as an array."""
-        f, n_in, out_sizes, (sz_arg, sz_res, sz_iw, sz_w) = self._function(name)
-        if len(inputs) != n_in:
-            raise TypeError(f"{name} takes {n_in} inputs, got {len(inputs)}")
-        arrays = [np.ascontiguousarray(np.atleast_1d(v), dtype=self.dtype) for v in inputs]
+        f, names, out_sizes, (sz_arg, sz_res, sz_iw, sz_w) = self._function(name)
+        if len(inputs) != len(names):
+            raise BindingError(f"{name} takes {len(names)} inputs "
+                               f"({', '.join(n for n, _ in names)}), got {len(inputs)}")
+        arrays = [self._array(name, n, v, size) for (n, size), v in zip(names, inputs,
+                                                                          strict=True)]
         outputs = [np.zeros(n, dtype=self.dtype) for n in out_sizes]
         ptr = ctypes.POINTER(self.real)
         arg = (ptr * sz_arg)(*(a.ctypes.data_as(ptr) for a in arrays))
@@ -94,11 +125,14 @@ class Library:
         """len(y_r) closed-loop steps in one C call (y_r[k], yd_r[k] sampled at k dt)."""
         f = getattr(self._lib, f"{self.prefix}_{SHORT[strategy]}_simulate")
         f.restype = ctypes.c_long
-        s0 = np.ascontiguousarray(s0, dtype=self.dtype)
-        y_r, yd_r, p_c, p_p = (np.ascontiguousarray(v, dtype=self.dtype)
-                               for v in (y_r, yd_r, p_c, p_p))
-        n = len(y_r)
-        _, _, sizes, _ = self._function(f"{SHORT[strategy]}_controller_update")
+        _, update_in, sizes, _ = self._function(f"{SHORT[strategy]}_controller_update")
+        _, plant_in, _, _ = self._function("plant_step")
+        size = dict(update_in)
+        n = np.atleast_1d(y_r).size
+        s0 = self._array("simulate", "s0", s0, size["x"] + size["c"])
+        y_r, yd_r = (self._array("simulate", k, v, n) for k, v in (("y_r", y_r), ("yd_r", yd_r)))
+        p_c = self._array("simulate", "p_c", p_c, size["p_c"])
+        p_p = self._array("simulate", "p_p", p_p, dict(plant_in)["p_p"])
         states = np.empty((n + 1, len(s0)), dtype=self.dtype)
         u = np.empty(n, dtype=self.dtype)
         alpha = np.empty((n, sizes[2]), dtype=self.dtype)

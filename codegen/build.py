@@ -38,10 +38,13 @@ def compile_library(source_dir: str | Path, build_dir: str | Path | None = None,
     build_dir = Path(build_dir) if build_dir is not None else source_dir
     build_dir.mkdir(parents=True, exist_ok=True)
     target = build_dir / LIBRARY
+    partial = build_dir / f".{LIBRARY}.{os.getpid()}"  # renamed into place when complete
     command = [*shlex.split(compiler()), *shlex.split(cflags), "-fPIC", "-shared",
-               "-o", str(target), *(str(source_dir / s) for s in SOURCES), "-lm"]
+               "-o", str(partial), *(str(source_dir / s) for s in SOURCES), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
-    if result.returncode != 0:
-        first = (result.stderr.strip().splitlines() or ["(no output)"])[0]
+    if result.returncode != 0 or not partial.is_file():
+        partial.unlink(missing_ok=True)
+        first = (result.stderr.strip().splitlines() or ["(no output, no library)"])[0]
         raise CompilerError(f"compiling {source_dir} failed: {first}")
+    os.replace(partial, target)
     return target

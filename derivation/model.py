@@ -166,6 +166,10 @@ PLANT_FIELDS = {
     "u_max": "peak motor torque, N m (the plant receives u clipped to ±u_max)",
 }
 OPTIONAL_PLANT_FIELDS = {"u_max"}
+MAGNITUDE = (1e-12, 1e12)
+"""Every number of a model file lies in this range (or is 0, where 0 is allowed)."""
+DT_RANGE = (1e-7, 1e-2)
+"""simulation.dt: below 1e-7 s a 5-s run is over 5e7 steps; above 1e-2 no filter is stable."""
 DEAD_ZONE_FIELDS = {
     "unilateral": {"alpha": "backlash width, rad"},
     "asymmetric": {"alpha_l": "gap below zero, rad", "alpha_r": "gap above zero, rad"},
@@ -183,9 +187,12 @@ def load_model(path: str | Path | None = None) -> Model:
     """Read and validate a model file (default: the paper preset)."""
     path = Path(path) if path is not None else preset_path()
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_bytes().decode("utf-8"))
     except OSError as exc:
         raise ModelError(f"{path}: cannot read model file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"{path}: not UTF-8 text (byte {exc.start}); allowed: a TOML "
+                         "file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{path}: malformed TOML ({exc})") from None
     return parse_model(data, source=str(path))
@@ -202,7 +209,7 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
 
     dz_t = reader.section(data, "dead_zone")
     kind = dz_t.get("model", "unilateral")
-    if kind not in DEAD_ZONE_FIELDS:
+    if not isinstance(kind, str) or kind not in DEAD_ZONE_FIELDS:
         raise reader.error("dead_zone.model", kind, '"unilateral" or "asymmetric"')
     reader.keys("dead_zone", dz_t, {"model", *DEAD_ZONE_FIELDS[kind]})
     if kind == "unilateral":
@@ -226,6 +233,8 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
     sim = reader.section(data, "simulation")
     reader.keys("simulation", sim, {"dt"})
     dt = reader.positive(sim, "simulation", "dt")
+    if not DT_RANGE[0] <= dt <= DT_RANGE[1]:
+        raise reader.error("simulation.dt", dt, f"{DT_RANGE[0]:g} <= dt <= {DT_RANGE[1]:g} s")
     if not dt < min(gains.eps):
         raise reader.error("simulation.dt", dt,
                            f"0 < dt < min(eps) = {min(gains.eps):g} (filter step)")
@@ -244,7 +253,9 @@ class _Reader:
         self.source = source
 
     def error(self, field: str, value: object, allowed: str) -> ModelError:
-        return ModelError(f"{self.source}: {field} = {value!r}: allowed {allowed}")
+        shown = repr(value)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        return ModelError(f"{self.source}: {field} = {shown}: allowed {allowed}")
 
     def keys(self, where: str, table: dict, allowed: set[str]) -> None:
         unknown = sorted(set(table) - allowed)
@@ -263,10 +274,16 @@ class _Reader:
         if key not in table:
             raise ModelError(f"{self.source}: missing key {where}.{key}")
         value = table[key]
-        if isinstance(value, bool) or not isinstance(value, int | float) \
-                or not math.isfinite(value):
+        finite = (isinstance(value, float) and math.isfinite(value)) or (
+            isinstance(value, int) and not isinstance(value, bool) and abs(value) <= 1e300)
+        if not finite:
             raise self.error(f"{where}.{key}", value, "a finite number")
-        return float(value)
+        value = float(value)
+        if value != 0 and not MAGNITUDE[0] <= abs(value) <= MAGNITUDE[1]:
+            raise self.error(f"{where}.{key}", value, f"{MAGNITUDE[0]:g} <= |value| <= "
+                             f"{MAGNITUDE[1]:g} (physical sizes in SI units; beyond that "
+                             "the double-precision simulation has no digits left)")
+        return value
 
     def positive(self, table: dict, where: str, key: str) -> float:
         value = self.number(table, where, key)

@@ -8,19 +8,35 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import replace as dataclass_replace
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from ehbfta.derivation.errors import UserError
-from ehbfta.derivation.files import write_files
-from ehbfta.derivation.model import load_model
+from ehbfta.derivation.files import check_output, write_files
+from ehbfta.derivation.model import Model, load_model
+from ehbfta.options import Options, model_paths
 
-if TYPE_CHECKING:
-    from .pipeline import Options
+
+def checked_model(path: Path | None) -> Model:
+    """A model file that loads and whose gains and step the linearised loop accepts: the
+    checks every command that reads a model makes before any work."""
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.derivation.stepsize import check_step
+
+    model = load_model(path)
+    check_step(build_spec(derive(model)))
+    return model
+
+
+def checked_out(out: Path, replace: bool = False) -> Path:
+    """An output folder that can take this command's files: checked before any work."""
+    check_output(out, replace)
+    return out
 
 
 def say(message: str) -> None:
@@ -38,13 +54,14 @@ def cmd_derive(args: argparse.Namespace) -> int:
         report_files,
     )
 
-    model = load_model(args.model)
+    model = checked_model(args.model)
+    out = checked_out(args.out or Path("out"))
     start = time.perf_counter()
     deriv = derive(model)
     say(f"derived the EHB instance in {time.perf_counter() - start:.2f} s")
     table = ehb_complexity(deriv, budget_s=args.classic_budget)
     report = build_report(deriv, table)
-    paths = write_files(args.out or Path("out"), report_files(report))
+    paths = write_files(out, report_files(report))
     print(complexity_markdown(table))
     for path in paths:
         print(f"wrote {path}")
@@ -63,10 +80,10 @@ def cmd_codegen(args: argparse.Namespace) -> int:
     from ehbfta.derivation.derive import derive
     from ehbfta.derivation.spec import build_spec
 
-    model = load_model(args.model)
+    model = checked_model(args.model)
+    out = checked_out(args.out if args.out is not None else Path("build/generated"))
     start = time.perf_counter()
     files = generate(build_spec(derive(model)))
-    out = args.out if args.out is not None else Path("build/generated")
     write_files(out, files)
     say(f"generated {len(files)} files in {time.perf_counter() - start:.2f} s")
     print(f"wrote {out}/ ({', '.join(sorted(files))})")
@@ -80,10 +97,11 @@ def cmd_audit(args: argparse.Namespace) -> int:
 
     from .pipeline import audit
 
-    model = load_model(args.model)
+    model = checked_model(args.model)
+    out = checked_out(args.out or Path("out"))
     start = time.perf_counter()
     result = audit(derive(model), args.build, say)
-    paths = write_files(args.out or Path("out"), report_files(result, model.source))
+    paths = write_files(out, report_files(result, model.source))
     say(f"audited in {time.perf_counter() - start:.1f} s: {summary(result)}")
     for path in paths:
         print(f"wrote {path}")
@@ -114,15 +132,18 @@ def _run_options(p: argparse.ArgumentParser) -> None:
                    help="worker processes for the cached studies (0: none)")
 
 
-def _options(args: argparse.Namespace, audit: bool) -> Options:
-    from .pipeline import Options, model_paths
-
+def _options(args: argparse.Namespace, audit: bool, replace_out: bool = True) -> Options:
+    """The run's options, every one checked (and the models loaded) before any work."""
+    if not (math.isfinite(args.record_dt) and 0 < args.record_dt <= 1):
+        raise UserError(f"--record-dt = {args.record_dt!r}: allowed 0 < spacing <= 1 s")
+    if args.jobs < 0:
+        raise UserError(f"--jobs = {args.jobs}: allowed >= 0")
     options = Options(models=tuple(args.model or ()), out=args.out or Path("out"),
-                      build=args.build, stride=1, jobs=max(0, args.jobs), audit=audit)
-    dt = min(load_model(p).dt for p in model_paths(options))
-    if not (math.isfinite(args.record_dt) and args.record_dt > 0):
-        raise UserError(f"--record-dt = {args.record_dt!r}: allowed a spacing > 0 s")
-    return replace(options, stride=max(1, round(args.record_dt / dt)))
+                      build=args.build, stride=1, jobs=args.jobs, audit=audit)
+    dt = min(checked_model(p).dt for p in model_paths(options))
+    check_output(options.out, replace=replace_out)
+    check_output(options.build / "cache")
+    return dataclass_replace(options, stride=max(1, round(args.record_dt / dt)))
 
 
 def _finish(report: Path) -> int:
@@ -130,29 +151,33 @@ def _finish(report: Path) -> int:
     print(f"report: {report}")
     for rrd in sorted(report.parent.glob("*/*.rrd")):
         print(f"view:   {rerun} {rrd}")
+    print(f"        (or: {Path(sys.executable).with_name('ehbfta')} view exp1 --web)")
     return 0
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
     """Generate, compile and validate every preset against references, the paper and the
     physical benchmark; record to Rerun."""
+    options = _options(args, audit=False)
     from .pipeline import pipeline
 
-    return _finish(pipeline(_options(args, audit=False), say=say))
+    return _finish(pipeline(options, say=say))
 
 
 def cmd_pipeline(args: argparse.Namespace) -> int:
     """The main job: derive, audit, codegen, compile, validate both presets, report."""
+    options = _options(args, audit=True)
     from .pipeline import pipeline
 
-    return _finish(pipeline(_options(args, audit=True), say=say))
+    return _finish(pipeline(options, say=say))
 
 
 def cmd_limits(args: argparse.Namespace) -> int:
     """Sweep the torque limit: which claims reproduce, and the benchmark, against u_max."""
+    options = _options(args, audit=False, replace_out=False)
     from .limits import limits_command
 
-    paths = limits_command(_options(args, audit=False), say)
+    paths = limits_command(options, say)
     for path in paths:
         print(f"wrote {path}")
     return 0
@@ -173,6 +198,10 @@ def cmd_tune(args: argparse.Namespace) -> int:
     if args.evaluations < 1:
         raise UserError(f"--evaluations = {args.evaluations}: allowed >= 1")
     out = args.out or Path("out/tuned.toml")
+    if out.is_dir() or out.suffix != ".toml":
+        raise UserError(f"--out {out}: allowed a model file name ending in .toml (the tuned "
+                        "gains), not a folder")
+    check_output(out.parent, replace=False)
     start = time.perf_counter()
     setup = Setup(objective=args.objective, strategy=args.strategy,
                   evaluations=args.evaluations, seed=args.seed, workers=max(1, args.jobs))
@@ -185,20 +214,51 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _tune_options(p: argparse.ArgumentParser) -> None:
-    from ehbfta.derivation.derive import STRATEGIES
-    from ehbfta.validate.tuning.search import OBJECTIVES
+    from ehbfta.validate.tuning import OBJECTIVES, STRATEGY_NAMES
 
     p.add_argument("--build", type=Path, default=Path("build"),
                    help="folder for the generated C, the library and the cache (default: build)")
     p.add_argument("--objective", choices=OBJECTIVES, default="tracking",
                    help="claims: the paper's claims, then the least torque; tracking: the "
                         "error against the physical benchmark under the limit (default)")
-    p.add_argument("--strategy", choices=tuple(STRATEGIES), default="saturated",
+    p.add_argument("--strategy", choices=STRATEGY_NAMES, default="saturated",
                    help="the strategy the tracking objective tunes (default: saturated)")
     p.add_argument("--evaluations", type=int, default=400,
                    help="candidate gain sets to simulate (default 400)")
     p.add_argument("--seed", type=int, default=1, help="seed of the search (default 1)")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """Open a run's Rerun recording in the viewer of this installation (--web: the web viewer)."""
+    out = args.out or Path("out")
+    path = out / args.preset / f"{args.experiment}.rrd"
+    if not path.is_file():
+        raise UserError(f"{path}: no such recording; allowed: the experiments of an "
+                        f"`ehbfta pipeline` run in {out} (exp1, exp2, exp3; --preset paper or "
+                        "actuator)")
+    rerun = Path(sys.executable).with_name("rerun")
+    command = [str(rerun), str(path)]
+    if args.web:
+        command += ["--web-viewer", "--web-viewer-port", str(args.web_port),
+                    "--port", str(args.grpc_port)]
+        print(f"web viewer: http://localhost:{args.web_port}/?url=rerun%2Bhttp%3A%2F%2F"
+              f"localhost%3A{args.grpc_port}%2Fproxy", flush=True)
+    elif not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise UserError("no display for the native viewer: use --web (and open the printed "
+                        "address in a browser)")
+    sys.stdout.flush()
+    os.execv(command[0], command)  # the viewer replaces this process: a signal reaches it
+
+
+def _view_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("experiment", choices=("exp1", "exp2", "exp3"))
+    p.add_argument("--preset", default="paper",
+                   help="the preset subfolder of the pipeline's output (default: paper)")
+    p.add_argument("--web", action="store_true", help="serve the web viewer instead")
+    p.add_argument("--web-port", type=int, default=9090, help="web viewer port (default 9090)")
+    p.add_argument("--grpc-port", type=int, default=9876,
+                   help="port of the recording's gRPC server (default 9876)")
 
 
 COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
@@ -209,12 +269,22 @@ COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "pipeline": (cmd_pipeline, _run_options),
     "tune": (cmd_tune, _tune_options),
     "limits": (cmd_limits, _run_options),
+    "view": (cmd_view, _view_options),
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad option reported in one line (exit 2) like every other error."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        print(f"ehbfta: error: {self.prog}: {message} (see {self.prog} --help)",
+              file=sys.stderr)
+        sys.exit(2)
+
+
 def parser() -> argparse.ArgumentParser:
-    top = argparse.ArgumentParser(prog="ehbfta", description=__doc__.splitlines()[0])
-    sub = top.add_subparsers(dest="command", required=True)
+    top = _Parser(prog="ehbfta", description=__doc__.splitlines()[0])
+    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, (func, options) in COMMANDS.items():
         p = sub.add_parser(name, help=func.__doc__.splitlines()[0],
                            description=func.__doc__)
@@ -234,13 +304,27 @@ def parser() -> argparse.ArgumentParser:
     return top
 
 
+EXIT_USER, EXIT_INTERNAL, EXIT_INTERRUPTED = 2, 3, 130
+"""Exit codes: 0 success, 1 a finding the command was asked to fail on (audit --strict),
+2 bad input or an unusable environment, 3 a bug of ehbfta, 130 interrupted."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.func(args)
     except UserError as exc:
         print(f"ehbfta: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_USER
+    except KeyboardInterrupt:
+        print("ehbfta: interrupted; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # a bug: still one line, and a code of its own
+        if os.environ.get("EHBFTA_DEBUG"):
+            raise
+        print(f"ehbfta: internal error: {type(exc).__name__}: {str(exc)[:300]} (a bug; "
+              "please report it with the command)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

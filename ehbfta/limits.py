@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from importlib import resources
 from pathlib import Path
 
 from ehbfta.cache import Cache
+from ehbfta.derivation import processes
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.files import write_files
 from ehbfta.derivation.model import load_model
@@ -27,7 +27,7 @@ def limits_command(options: Options, say: Callable[[str], None]) -> list[Path]:
     grid = [u for u in limits.GRID if u <= limits.BENCHMARK_UP_TO]
     out = options.out if options.out != Path("out") else Path(
         str(resources.files("ehbfta.validate").joinpath(limits.RESULTS))).parent
-    with ProcessPoolExecutor(max(1, options.jobs)) as pool:
+    with processes.pool(max(1, options.jobs)) as pool:
         jobs = Jobs(Cache(options.build / "cache"), pool)
         plants = {m.plant_digest(): m for m in models}
         handles = {(digest, e.name, u): jobs.submit("benchmark", (digest, e.name, u),

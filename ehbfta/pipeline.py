@@ -21,11 +21,12 @@ import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 from ehbfta.cache import Cache
 from ehbfta.codegen.binding import Library
+from ehbfta.derivation import processes
 from ehbfta.derivation.audit import REFUTED, Audit, LimitedRun, run_audit
 from ehbfta.derivation.audit.report import report_files as audit_files
 from ehbfta.derivation.audit.report import summary as audit_summary
@@ -36,6 +37,7 @@ from ehbfta.derivation.numeric import Trajectory
 from ehbfta.derivation.report import build_report, ehb_complexity, report_files
 from ehbfta.derivation.spec import Spec, build_spec, to_json
 from ehbfta.derivation.stepsize import check_step
+from ehbfta.options import Options, model_paths
 from ehbfta.validate import optimal, paper
 from ehbfta.validate.experiments import BY_NAME, EXPERIMENTS
 from ehbfta.validate.limits import load_sweep
@@ -55,7 +57,6 @@ from ehbfta.validate.report import Findings, PresetFindings, markdown
 from ehbfta.validate.robustness import Robustness, robustness
 from ehbfta.validate.runner import Result, SimulationError, build, run
 
-PRESETS = ("paper", "actuator")
 REFERENCE_RUNS = (("exp1", "finite_time"), ("exp1", "star"), ("exp2", "finite_time"),
                   ("exp1", "saturated"))
 """(experiment, strategy) recomputed from the derivation, on the first preset where the
@@ -67,20 +68,6 @@ ROBUSTNESS = (("exp1", "saturated"), ("exp2", "saturated"))
 
 def _quiet(_message: str) -> None:
     """Library callers get no progress output; the CLI passes its own reporter."""
-
-
-@dataclass(frozen=True)
-class Options:
-    models: tuple[Path, ...]  # model files; empty: the presets of PRESETS
-    out: Path
-    build: Path
-    stride: int  # record every stride-th sample
-    jobs: int  # worker processes (0: compute everything in this process)
-    audit: bool = True  # derivation and audit stages (ehbfta pipeline) or not (validate)
-
-
-def model_paths(options: Options) -> tuple[Path, ...]:
-    return options.models or tuple(preset_path(name) for name in PRESETS)
 
 
 def structure_key(spec: Spec) -> str:
@@ -185,6 +172,27 @@ def _info(title: str, model: Model, spec: Spec) -> str:
     return f"# {title}\n\nModel `{model.name}` (sha256 `{spec.model_digest}`).\n\n{gains}\n"
 
 
+STEP_FACTORS = (0.5, 0.25)
+"""The claims are judged again at these fractions of the model's dt: a verdict the step
+changes is not a finding about the controller."""
+
+
+def claims_at(lib: Library, spec: Spec, factor: float) -> dict[str, str]:
+    """Verdict of every simulation claim at dt · factor (claim key -> verdict)."""
+    dt = spec.values["dt"] * factor
+    out = {}
+    for exp in EXPERIMENTS:
+        runs: dict[str, Result | None] = {}
+        for s in paper.PAPER_STRATEGIES:
+            try:
+                runs[s] = run(lib, spec, exp, s, dt=dt)
+            except SimulationError:
+                runs[s] = None
+        out |= {c.key: paper.judge(c, runs).verdict for c in paper.SIMULATION_CLAIMS
+                if c.experiment == exp.name}
+    return out
+
+
 def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
                     bench: dict[str, tuple], robust: list[tuple], folder: Path,
                     options: Options, say: Callable[[str], None]) -> PresetFindings:
@@ -218,6 +226,8 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
         say(f"{model.name} {exp.name}: simulated, recorded and plotted in "
             f"{time.perf_counter() - start:.1f} s")
     found.robustness = [Robustness(**jobs.result(h)) for h in robust]
+    found.step_verdicts = {f: jobs.cache.get(lambda f=f: claims_at(lib, spec, f), "claims-at",
+                                             model.digest(), f) for f in STEP_FACTORS}
     return found
 
 
@@ -247,7 +257,7 @@ def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Path:
                 say(f"codegen + compile: {libs[key].path} in "
                     f"{time.perf_counter() - start:.1f} s")
         lib_of = {m.name: libs[structure_key(specs[m.name])] for m in models}
-        pool = ProcessPoolExecutor(options.jobs) if options.jobs > 0 else None
+        pool = processes.pool(options.jobs) if options.jobs > 0 else None
         try:
             jobs = Jobs(cache, pool)
             bench = {m.name: {e.name: jobs.submit(

@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).
 # Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
-# Source model: sha256 fd5971b0e4ae24c88ec912d2e487b395061b8b08db1409e0d7f1f047cf6e7125.
+# Source model: sha256 08c40e69065d77509e59a4144b6c2f27c475b5ead57d54e50801524ece0beb5a.
 # Builds the static and shared library and the example from the sources here.
 CC ?= cc
 CFLAGS ?= -std=c99 -pedantic -Wall -Wextra -Werror -O2 -fno-math-errno

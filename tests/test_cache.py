@@ -19,10 +19,11 @@ def test_a_changed_source_file_changes_the_digest(tmp_path: Path) -> None:
     before = source_digest({"ehbfta.validate": copy})
     assert source_digest({"ehbfta.validate": copy}) == before  # deterministic
     target = copy / "optimal.py"
-    target.write_text(target.read_text().replace("SLACK = 0.01", "SLACK = 0.02"))
-    assert source_digest({"ehbfta.validate": copy}) != before
+    source = target.read_text()
+    target.write_text(source.replace("KNOT_DT = 1e-2", "KNOT_DT = 5e-3"))
+    assert target.read_text() != source and source_digest({"ehbfta.validate": copy}) != before
     (copy / "notes.md").write_text("not source\n")  # documentation does not count
-    target.write_text(target.read_text().replace("SLACK = 0.02", "SLACK = 0.01"))
+    target.write_text(source)
     assert source_digest({"ehbfta.validate": copy}) == before
 
 

@@ -87,3 +87,9 @@ def test_tune_refuses_bad_options(tmp_path: Path) -> None:
     result = run_cli("tune", "--objective", "tracking", "--out", out, "--build", tmp_path / "b")
     assert result.returncode == 2 and "plant.u_max is absent" in result.stderr
     assert not out.exists() and load_model().provenance["objective"] == "claims"
+
+
+def test_the_command_line_lists_the_derived_strategies() -> None:
+    from ehbfta.derivation.derive import STRATEGIES
+    from ehbfta.validate.tuning import STRATEGY_NAMES
+    assert STRATEGY_NAMES == tuple(STRATEGIES)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ehbfta.derivation.spec import build_spec
-from ehbfta.pipeline import PRESETS
+from ehbfta.options import PRESETS
 from ehbfta.validate import paper
 from ehbfta.validate.experiments import BY_NAME, EXPERIMENTS, Experiment
 from ehbfta.validate.metrics import corners, metrics, settling_time
@@ -21,14 +21,6 @@ from ehbfta.validate.runner import Result, SimulationError, build, run
 from .helpers import preset_with, run_cli
 
 RERUN = Path(sys.executable).with_name("rerun")
-
-
-@pytest.fixture(scope="module")
-def pipeline_out(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
-    root = tmp_path_factory.mktemp("pipeline")
-    result = run_cli("pipeline", "--out", root / "out", "--build", root / "build")
-    assert result.returncode == 0, result.stderr[-3000:]
-    return root, result
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +49,9 @@ def test_report_checks_all_pass(pipeline_out) -> None:
     assert len(rows) >= 2 * len(EXPERIMENTS) + 1
     checks = [line for line in rows[1:] if not line.startswith("| float32")]
     assert checks and all(line.rstrip().endswith("yes |") for line in checks), table
-    assert "**not justified**" not in report
+    claims = report.split("## The paper's claims under each preset")[1].split("###")[0]
+    verdict_rows = [line for line in claims.splitlines() if line.startswith("| exp")]
+    assert len(verdict_rows) == 6 and all("paper: yes" in line for line in verdict_rows)
     for claim in paper.CLAIMS:
         assert claim.text in report
 
@@ -137,7 +131,8 @@ def test_failed_run_leaves_out_as_it_was(tmp_path: Path) -> None:
     out.mkdir()
     (out / "keep.txt").write_text("earlier results\n")
     model = preset_with(tmp_path, controller__k="[80.0, 80.0, 80.0, 80.0]",
-                        controller__eps="[0.02, 0.008, 0.008]")
+                        controller__eps="[0.02, 0.008, 0.008]",
+                        controller__l="[0.05, 0.05, 0.05, 0.05]")
     result = run_cli("validate", "--model", model, "--out", out, "--build", tmp_path / "b")
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()

@@ -24,9 +24,10 @@ Method (casadi + IPOPT, direct multiple shooting):
   (:func:`ehbfta.derivation.plant.smoothed_torque`) so that IPOPT has
   derivatives; the plant starts at rest, as every run does;
 * stage 1 minimises ∫ e1² (a start); stage 2, warm-started from it, minimises
-  the bound E with −E <= e1 <= E on the window; stage 3 keeps the bound within
-  ``SLACK`` = 1 % of E and minimises ∫ e1² (the second objective: among the
-  trajectories that nearly reach the best bound, the one that tracks best).
+  the bound E with −E <= e1 <= E on the window, plus ``TIE_BREAK`` = 1e-3 times
+  the mean e1²: the second objective, which only chooses among the torque
+  histories that reach (nearly) the same bound (at Exp. 1, 60 N m it is 1e-7 of
+  the bound).
 
 The optimal u is then **replayed on the true plant** (sharp dead zone, the
 generated RK4 step at the model's dt, u held over each knot) and what is
@@ -60,7 +61,7 @@ from .paper import Window
 KNOT_DT = 1e-2
 SUBSTEPS = 2
 DELTA = 1e-4
-SLACK = 0.01
+TIE_BREAK = 1e-3
 WINDOW = {"exp1": "after", "exp2": "after"}
 """Experiment -> the window (key of paper.WINDOWS) of the bound; others: ∫ e1² only."""
 MAX_ITER = 3000
@@ -152,25 +153,22 @@ def _solve(spec: Spec, n: int, reference: Signal, window: Window | None,
     for row, guess in enumerate((y_knots, yd_knots, spec.values["N0"] * y_knots,
                                  spec.values["N0"] * yd_knots)):
         opti.set_initial(x[row, :], guess)
+    # one NLP for both stages (built and expanded once): stage = 1 minimises ∫ e1²;
+    # stage = 0 the bound, with ∫ e1² as the tie-break among the histories that reach it
+    stage = opti.parameter()
+    bound = opti.variable()
+    if in_window.any():
+        opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
+    opti.minimize(stage * ise + (1 - stage) * (bound + TIE_BREAK * ise / (n * KNOT_DT)))
     _ipopt(opti)
-    opti.minimize(ise)
+    opti.set_value(stage, 1)
+    opti.set_initial(bound, 10.0)
     sol = opti.solve_limited()
     iterations = int(sol.stats()["iter_count"])
     if in_window.any():
-        bound = opti.variable()
-        opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
-        opti.set_initial(x, sol.value(x))
-        opti.set_initial(u, sol.value(u))
+        opti.set_initial(sol.value_variables())
         opti.set_initial(bound, float(np.abs(sol.value(e))[in_window].max()))
-        opti.minimize(bound)
-        sol = opti.solve_limited()
-        iterations += int(sol.stats()["iter_count"])
-        best = float(sol.value(bound))
-        opti.subject_to(bound <= best * (1 + SLACK))
-        opti.set_initial(x, sol.value(x))
-        opti.set_initial(u, sol.value(u))
-        opti.set_initial(bound, best)
-        opti.minimize(ise)
+        opti.set_value(stage, 0)
         sol = opti.solve_limited()
         iterations += int(sol.stats()["iter_count"])
     errors = np.abs(np.asarray(sol.value(e)).ravel())

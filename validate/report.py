@@ -29,6 +29,8 @@ class PresetFindings:
     verdicts: list[Verdict] = field(default_factory=list)
     benchmarks: dict[str, optimal.Benchmark] = field(default_factory=dict)
     robustness: list[Robustness] = field(default_factory=list)
+    # dt factor -> claim key -> verdict, the claims judged again at a finer step
+    step_verdicts: dict[float, dict[str, str]] = field(default_factory=dict)
     figures: dict[str, str] = field(default_factory=dict)  # experiment -> file name
     recordings: dict[str, str] = field(default_factory=dict)
 
@@ -73,8 +75,8 @@ def _sweep_of(f: Findings, p: PresetFindings) -> dict | None:
 def claims_table(f: Findings) -> list[str]:
     head = "| claim | the paper reports | window | " + " | ".join(
         f"{p.name} ({p.limit}): we measure | verdict" for p in f.presets)
-    head += " | smallest limit at which it reproduces |"
-    lines = [head, "|---|---|---|" + "---|---|" * len(f.presets) + "---|"]
+    head += " | the same at dt/2, dt/4 | smallest limit at which it reproduces |"
+    lines = [head, "|---|---|---|" + "---|---|" * len(f.presets) + "---|---|"]
     for claim in paper.CLAIMS:
         cells = [claim.key, claim.text,
                  "—" if claim.hardware else paper.WINDOWS[claim.window][0]]
@@ -82,6 +84,13 @@ def claims_table(f: Findings) -> list[str]:
             v = next((v for v in p.verdicts if v.claim == claim), None)
             cells += (["—", f"*{paper.HARDWARE}*"] if claim.hardware else
                       [v.measured, f"**{v.verdict}**"] if v else ["—", "—"])
+        same = []
+        for p in f.presets:
+            v = next((v for v in p.verdicts if v.claim == claim), None)
+            if v is not None and p.step_verdicts:
+                agree = all(s.get(claim.key) == v.verdict for s in p.step_verdicts.values())
+                same.append(f"{p.name}: {'yes' if agree else '**no**'}")
+        cells.append("; ".join(same) or "—")
         limits = []
         for p in f.presets:
             sweep = _sweep_of(f, p)

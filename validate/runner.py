@@ -17,7 +17,7 @@ from ehbfta.codegen.binding import Library
 from ehbfta.codegen.build import compile_library
 from ehbfta.codegen.emit import generate
 from ehbfta.derivation.errors import UserError
-from ehbfta.derivation.files import write_files
+from ehbfta.derivation.files import Lock, write_files
 from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
@@ -28,10 +28,16 @@ class SimulationError(UserError):
 
 
 def build(spec: Spec, folder: str | Path) -> Library:
-    """Generate and compile the C for ``spec`` in ``folder``; load the double build."""
+    """Generate and compile the C for ``spec`` in ``folder``; load the double build.
+
+    The folder is locked while it is written and the library is compiled under a
+    temporary name and renamed into place, so two processes never load a library
+    half written or mixed from two models; a failed compile leaves the last good one."""
     folder = Path(folder)
-    write_files(folder / "generated", generate(spec))
-    return Library(compile_library(folder / "generated", folder), "double")
+    folder.mkdir(parents=True, exist_ok=True)
+    with Lock(folder / "library", wait=True):
+        write_files(folder / "generated", generate(spec))
+        return Library(compile_library(folder / "generated", folder), "double")
 
 
 @dataclass(frozen=True)

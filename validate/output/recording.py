@@ -71,7 +71,10 @@ def blueprint(strategies: Sequence[str]) -> rrb.Blueprint:
             contents.append(f"/reference/{extra}")
         if name in ("x1", "u"):
             contents.append(f"/benchmark/{name}")
-        views.append(rrb.TimeSeriesView(name=title, origin="/", contents=contents))
+        # the legend in the right-hand corner: the transients the paper zooms into are at
+        # 0-1 s, on the left
+        views.append(rrb.TimeSeriesView(name=title, origin="/", contents=contents,
+                                        plot_legend=rrb.PlotLegend(rrb.components.Corner2D.RightBottom)))
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Grid(*views, grid_columns=2, name="signals"),
@@ -89,20 +92,34 @@ def _series(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarra
                      columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values)))
 
 
+def mesh_position(theta: np.ndarray, gap: tuple[float, float]) -> np.ndarray:
+    """Where the mesh view draws the driving tooth: θ itself inside the gap; beyond a flank
+    the mesh compression on a log scale, so that θ of ±4-30 rad (a soft mesh wound up)
+    moves the tooth visibly instead of pinning it at the flank."""
+    lower, upper = gap
+    width = max(upper - lower, 1e-3)
+    center, half = (lower + upper) / 2, (upper - lower) / 2
+    d = theta - center
+    beyond = np.maximum(np.abs(d) - half, 0.0)
+    return center + np.sign(d) * (np.minimum(np.abs(d), half) + width * np.log1p(beyond / width))
+
+
 def _mesh(rec: rr.RecordingStream, runs: dict[str, Result], gap: tuple[float, float],
           n0: float, frames: int = 500) -> None:
-    """The driving tooth at θ between the driven gear's flanks at −α_l and α_r."""
+    """The driving tooth at θ between the driven gear's flanks at −α_l and α_r
+    (:func:`mesh_position`)."""
     lower, upper = gap
     width = max(upper - lower, 1e-3)
     for row, (strategy, r) in enumerate(runs.items()):
         y = -1.5 * row
-        rec.log(f"/mesh/{strategy}/driven", rr.Boxes2D(
-            mins=[[lower - width, y - 0.5], [upper, y - 0.5]], sizes=[[width, 1.0]] * 2,
-            colors=COLORS["gap"], labels=["driven", "driven"]), static=True)
         index = np.linspace(0, len(r.t) - 1, frames).astype(int)
         theta = r.x[index, 2] - n0 * r.x[index, 0]
-        # contact compresses the mesh: show the tooth stopped at the flank it presses
-        shown = np.clip(theta, lower - 0.5 * width, upper + 0.5 * width)
+        shown = mesh_position(theta, gap)
+        reach = max(float(np.max(np.abs(shown - (lower + upper) / 2))), width)
+        rec.log(f"/mesh/{strategy}/driven", rr.Boxes2D(
+            mins=[[lower - reach - width, y - 0.5], [upper, y - 0.5]],
+            sizes=[[reach + width, 1.0]] * 2, colors=COLORS["gap"],
+            labels=["driven (beyond the flank: log scale)", "driven"]), static=True)
         centers = np.stack([shown - 0.25 * width, np.full(frames, y)], axis=1)
         rec.log(f"/mesh/{strategy}/driving", rr.Boxes2D.from_fields(
             colors=COLORS[strategy], labels=[LABELS[strategy]]), static=True)

@@ -14,21 +14,19 @@ import functools
 import math
 import time
 from collections.abc import Callable, Mapping
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import cma
 import numpy as np
 
 from ehbfta.codegen.binding import Library
+from ehbfta.derivation import processes
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.model import load_model
 from ehbfta.derivation.spec import Spec, build_spec
 
 from . import objectives
 from .space import Space, space
-
-OBJECTIVES = ("claims", "tracking")
 
 
 @dataclass(frozen=True)
@@ -86,8 +84,7 @@ def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[s
         "maxfevals": setup.evaluations, "verbose": -9, "CMA_stds": np.maximum(
             (sp.upper - sp.lower) / 8, 0.05) / setup.sigma0})
     history: list[float] = []
-    with ProcessPoolExecutor(setup.workers, initializer=_init,
-                             initargs=(model_path, library)) as pool:
+    with processes.pool(setup.workers, _init, (model_path, library)) as pool:
         evaluate = functools.partial(_evaluate, setup)
         start = pool.submit(evaluate, base | sp.decode(x0)).result()
         best_z, best = x0, start

@@ -1,0 +1,226 @@
+"""Bad input and hostile folders: one line naming the field and the allowed range, exit 2,
+nothing written outside --out, nothing lost — through every command that reads the input."""
+
+from __future__ import annotations
+
+import random
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ehbfta.derivation.errors import UserError
+from ehbfta.derivation.files import MARKER, Lock
+from ehbfta.derivation.model import ModelError, parse_model, preset_path
+
+from .helpers import preset_with, run_cli
+
+COMMANDS = {  # command -> extra arguments that keep it short
+    "derive": ["--classic-budget", "0.1"],
+    "codegen": [],
+    "audit": [],
+    "validate": ["--jobs", "0"],
+    "pipeline": ["--jobs", "0"],
+    "tune": ["--evaluations", "1"],
+    "limits": ["--jobs", "0"],
+}
+
+
+def one_line_error(result: subprocess.CompletedProcess, *needles: str) -> str:
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("ehbfta: error:"), result.stderr[-2000:]
+    assert "Traceback" not in result.stderr
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+def _bad_models(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    text = preset_path().read_text()
+    cases = {}
+
+    def write(name: str, content: bytes | str) -> Path:
+        path = tmp_path / f"{name}.toml"
+        path.write_bytes(content if isinstance(content, bytes) else content.encode())
+        return path
+
+    cases["not utf-8"] = (write("latin1", text.encode() + b"\n# \xe9\xff\n"), "not UTF-8")
+    cases["huge integer"] = (write("huge", text.replace("J_l = 0.5", "J_l = 1" + "0" * 400)),
+                             "plant.J_l")
+    cases["tiny float"] = (write("tiny", text.replace("J_m = 0.01", "J_m = 5e-324")),
+                           "plant.J_m = 5e-324: allowed 1e-12 <= |value| <= 1e+12")
+    cases["list for a name"] = (write("list", text.replace('model = "unilateral"',
+                                                           'model = ["unilateral"]')),
+                                "dead_zone.model")
+    cases["step too small"] = (write("dt", text.replace("dt = 1e-5", "dt = 5e-324")),
+                               "simulation.dt")
+    cases["unstable gains"] = (preset_with(tmp_path, "unstable.toml",
+                                           controller__k="[80.0, 80.0, 80.0, 80.0]",
+                                           controller__eps="[0.02, 0.008, 0.008]",
+                        controller__l="[0.05, 0.05, 0.05, 0.05]"),
+                               "the linearised closed loop is unstable")
+    return cases
+
+
+def run_main(capsys, *args: str | Path) -> subprocess.CompletedProcess:
+    """The command line in this process (the same code path as the ``ehbfta`` script)."""
+    from ehbfta.cli import main
+
+    code = main([str(a) for a in args])
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(args, code, captured.out, captured.err)
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_refuses_every_bad_model(command: str, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "out"
+    for case, (path, needle) in _bad_models(tmp_path).items():
+        target = out / "tuned.toml" if command == "tune" else out
+        build = () if command in ("derive", "codegen") else ("--build", tmp_path / "b")
+        result = run_main(capsys, command, "--model", path, "--out", target, *build,
+                          *COMMANDS[command])
+        one_line_error(result, needle)
+        assert not out.exists() and not (tmp_path / "b").exists(), case
+        assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out-")], case
+
+
+@pytest.mark.parametrize("command", ["derive", "pipeline", "codegen", "audit"])
+def test_an_existing_file_as_out_is_refused_and_kept(command: str, tmp_path: Path) -> None:
+    notes = tmp_path / "f"
+    notes.write_text("notes\n")
+    build = () if command in ("derive", "codegen") else ("--build", tmp_path / "b")
+    one_line_error(run_cli(command, "--out", notes, *build), "is a file")
+    assert notes.read_text() == "notes\n"
+
+
+def test_a_folder_of_other_files_is_not_replaced(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "thesis.tex").write_text("years of work\n")
+    one_line_error(run_cli("pipeline", "--out", out, "--build", tmp_path / "b"),
+                   "holds files ehbfta did not write")
+    assert (out / "thesis.tex").read_text() == "years of work\n"
+    (out / MARKER).write_text("")  # an earlier ehbfta output may be replaced
+    assert not (tmp_path / "b").exists()
+
+
+def test_an_immutable_folder_is_found_before_the_work(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / MARKER).write_text("")
+    assert subprocess.run(["chattr", "+i", str(out)], capture_output=True).returncode == 0, \
+        "chattr +i failed: the test needs a file system with immutable folders (ext4)"
+    try:
+        one_line_error(run_cli("pipeline", "--out", out, "--build", tmp_path / "b"),
+                       "cannot write there")
+        assert not (tmp_path / "b").exists()  # refused before any work
+    finally:
+        subprocess.run(["chattr", "-i", str(out)], check=True)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out-")]
+
+
+def test_a_second_run_into_the_same_folder_fails_at_once(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    with Lock(out):  # a run in progress
+        line = one_line_error(run_cli("derive", "--out", out), "another ehbfta run")
+    assert ".out.lock" in line and not out.exists()
+
+
+def test_a_stale_staging_folder_of_a_dead_run_is_removed(tmp_path: Path) -> None:
+    stale = tmp_path / ".out-new-abc123"
+    stale.mkdir()
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    (stale / ".pid").write_text(dead)
+    foreign = tmp_path / ".out-new-notours"
+    foreign.mkdir()  # no .pid: not ehbfta's, left alone
+    assert run_cli("derive", "--out", tmp_path / "out", "--classic-budget", "0.1").returncode == 0
+    assert not stale.exists() and foreign.exists()
+
+
+def test_options_are_checked_before_the_work(tmp_path: Path) -> None:
+    for value in ("nan", "inf", "0", "-1"):
+        one_line_error(run_cli("validate", "--record-dt", value, "--out", tmp_path / "o",
+                               "--build", tmp_path / "b"), "--record-dt")
+    one_line_error(run_cli("tune", "--out", tmp_path, "--build", tmp_path / "b"),
+                   "allowed a model file name ending in .toml")
+    assert not (tmp_path / "b").exists() and not (tmp_path / "o").exists()
+
+
+def test_an_internal_error_is_one_line_with_its_own_code(tmp_path: Path) -> None:
+    code = ("import sys, ehbfta.cli as c\n"
+            "def boom(_args):\n"
+            "    \"\"\"Broken.\"\"\"\n"
+            "    raise RuntimeError('deliberately broken')\n"
+            "c.COMMANDS['derive'] = (boom, c.COMMANDS['derive'][1])\n"
+            "sys.exit(c.main(['derive', '--out', sys.argv[1]]))\n")
+    result = subprocess.run([sys.executable, "-c", code, str(tmp_path / "o")],
+                            capture_output=True, text=True)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 3 and len(lines) == 1 and "internal error" in lines[0]
+    assert "RuntimeError: deliberately broken" in lines[0]
+
+
+def _mutations(text: str, rng: random.Random) -> str:
+    """One random mutation of a model file: a value, a key, a type, a byte."""
+    lines = text.splitlines()
+    value_lines = [i for i, line in enumerate(lines) if "=" in line and not line.startswith("#")]
+    i = rng.choice(value_lines)
+    key, _, _ = lines[i].partition("=")
+    kind = rng.randrange(6)
+    if kind == 0:
+        lines[i] = f"{key}= {rng.choice(['0', '-1', '1e400', '1e-400', 'nan', 'inf', '1e13'])}"
+    elif kind == 1:
+        lines[i] = key + "= " + rng.choice(["true", '"x"', "[]", "{}", "[1, 2]", "[[1]]"])
+    elif kind == 2:
+        lines[i] = f"{key.strip()}_typo = 1.0"
+    elif kind == 3:
+        del lines[i]
+    elif kind == 4:
+        lines[i] = f"{key}= {rng.uniform(-10, 10) * 10 ** rng.randint(-15, 15)!r}"
+    else:
+        pos = rng.randrange(len(lines[i]) + 1)
+        lines[i] = lines[i][:pos] + rng.choice(["[", "]", "=", "\"", "\\", "é"]) + lines[i][pos:]
+    return "\n".join(lines) + "\n"
+
+
+FUZZ_CASES = 300
+
+
+def test_fuzzed_model_files_load_or_give_one_clear_error() -> None:
+    """A seeded fuzz: every mutant either loads or raises one ModelError line."""
+    rng = random.Random(0)
+    text = preset_path().read_text()
+    outcomes = {"loaded": 0, "refused": 0}
+    for _ in range(FUZZ_CASES):
+        mutant = _mutations(text, rng)
+        try:
+            parse_model(tomllib.loads(mutant))
+            outcomes["loaded"] += 1
+        except tomllib.TOMLDecodeError:
+            outcomes["refused"] += 1
+        except ModelError as exc:
+            assert "\n" not in str(exc) and len(str(exc)) < 400
+            outcomes["refused"] += 1
+    assert outcomes["refused"] > FUZZ_CASES / 2 and outcomes["loaded"] > 0
+
+
+def test_the_binding_checks_every_array(paper_model, tmp_path: Path) -> None:
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.validate.runner import build, parameter_vectors
+
+    spec = build_spec(derive(paper_model))
+    lib = build(spec, tmp_path)
+    p_c, p_p = parameter_vectors(spec)
+    with pytest.raises(UserError, match=r"plant_step: x has 1 values; allowed 4"):
+        lib.plant_step(np.zeros(1), 0.0, p_p, 1e-5)
+    s0 = np.zeros(13)
+    with pytest.raises(UserError, match=r"simulate: yd_r has 5 values; allowed 10"):
+        lib.simulate("star", s0, np.zeros(10), np.zeros(5), p_c, p_p, 1e-5)
+    with pytest.raises(UserError, match=r"simulate: p_c has 3 values"):
+        lib.simulate("star", s0, np.zeros(10), np.zeros(10), p_c[:3], p_p, 1e-5)

@@ -23,7 +23,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ehbfta.codegen.build import compiler
+from ehbfta.codegen.build import SOURCES, compiler
 from ehbfta.codegen.emit import CFLAGS, FAST_FLAGS, generate
 from ehbfta.codegen.functions import build_functions
 from ehbfta.derivation.derive import derive
@@ -86,8 +86,7 @@ def c_benchmarks(folder: Path) -> dict[str, float]:
     exe = folder / "bench_step"
     subprocess.run([compiler(), *CFLAGS.split(), FAST_FLAGS, "-o", str(exe),
                     str(folder / "bench_step.c"),
-                    *(str(folder / s) for s in ("ehb_controller.c", "ehb_controller_f32.c",
-                                                 "ehb_simulate.c")), "-lm"], check=True)
+                    *(str(folder / s) for s in SOURCES), "-lm"], check=True)
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
     return {name: float(value) for name, value in (line.split() for line in out.splitlines())}
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ehbfta.derivation.errors import UserError
 
-from .emit import PRECISIONS
+from .banner import PRECISIONS
 from .functions import SHORT
 
 

@@ -12,7 +12,8 @@ from ehbfta.derivation.errors import UserError
 
 from .emit import CFLAGS, FAST_FLAGS
 
-SOURCES = ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c")
+SOURCES = ("ehb_controller.c", "ehb_controller_f32.c", "ehb_api.c", "ehb_api_f32.c",
+           "ehb_simulate.c")
 LIBRARY = "libehb.so"
 
 
@@ -32,7 +33,8 @@ def compiler() -> str:
 
 
 def compile_library(source_dir: str | Path, build_dir: str | Path | None = None,
-                    cflags: str = f"{CFLAGS} {FAST_FLAGS}") -> Path:
+                    cflags: str = f"{CFLAGS} {FAST_FLAGS}",
+                    sources: tuple[str, ...] = SOURCES) -> Path:
     """Compile the generated sources in ``source_dir`` to ``build_dir/libehb.so``."""
     source_dir = Path(source_dir)
     build_dir = Path(build_dir) if build_dir is not None else source_dir
@@ -40,7 +42,7 @@ def compile_library(source_dir: str | Path, build_dir: str | Path | None = None,
     target = build_dir / LIBRARY
     partial = build_dir / f".{LIBRARY}.{os.getpid()}"  # renamed into place when complete
     command = [*shlex.split(compiler()), *shlex.split(cflags), "-fPIC", "-shared",
-               "-o", str(partial), *(str(source_dir / s) for s in SOURCES), "-lm"]
+               "-o", str(partial), *(str(source_dir / s) for s in sources), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0 or not partial.is_file():
         partial.unlink(missing_ok=True)

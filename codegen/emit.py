@@ -18,17 +18,18 @@ from __future__ import annotations
 
 import re
 import tempfile
-from importlib import resources
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
-import sympy as sp
 
 from ehbfta.derivation.spec import Spec
 from ehbfta.version import __version__
 
+from .api import api_sources, layout_version
+from .banner import PRECISIONS, c_header, fill, hash_header, header_lines, template
 from .functions import SHORT, build_functions, sizes
+from .manifest import manifest
 
 CFLAGS = "-std=c99 -pedantic -Wall -Wextra -Werror -O2"
 """The flags the generated C must compile cleanly with."""
@@ -37,46 +38,11 @@ FAST_FLAGS = "-fno-math-errno"
 """Added for speed where the C is built here: the code never reads errno, and without
 it tanh and pow need no errno bookkeeping (about 40 % of the finite-time step)."""
 
-PRECISIONS = {"double": ("ehb", "ehb_controller"), "float": ("ehb_f32", "ehb_controller_f32")}
-"""precision -> (function prefix, file stem)."""
-
 _LIBM = ("tanh", "pow", "fabs", "sqrt", "fmax", "fmin", "exp", "log", "floor", "ceil")
 _CALL = re.compile(r"(?<![\w.])(" + "|".join(_LIBM) + r")\(")
 _LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?)(?![\w.])")
 _KERNEL = re.compile(r"^(static int casadi_f\d+\(.*\) \{)$", re.M)
 _RELEASE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$", re.M)
-
-
-def _template(name: str) -> str:
-    return resources.files("ehbfta.codegen").joinpath("templates", name).read_text()
-
-
-def fill(template: str, **values: str) -> str:
-    """Replace every ``@KEY@``; a placeholder left over is a generator bug."""
-    for key, value in values.items():
-        template = template.replace(f"@{key}@", value)
-    left = re.findall(r"@[A-Z_]+@", template)
-    if left:
-        raise KeyError(f"unfilled template placeholders {left}")
-    return template
-
-
-def header_lines(spec: Spec) -> list[str]:
-    """The provenance every generated file starts with."""
-    return [
-        "GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).",
-        f"Generator: ehbfta {__version__}, casadi {ca.__version__}, sympy {sp.__version__}.",
-        f"Source model: sha256 {spec.model_digest}.",
-    ]
-
-
-def c_header(spec: Spec) -> str:
-    lines = header_lines(spec)
-    return "/* " + "\n * ".join(lines) + "\n */"
-
-
-def hash_header(spec: Spec) -> str:
-    return "\n".join(f"# {line}" for line in header_lines(spec))
 
 
 def strict_c99(src: str) -> str:
@@ -110,6 +76,8 @@ def casadi_sources(spec: Spec) -> dict[str, str]:
         c_src, h_src = _casadi_files(gen)
         c_src = strict_c99(c_src.replace("#include <math.h>",
                                          f'#include <math.h>\n#include "{stem}.h"', 1))
+        guard = f"{stem.upper()}_H"
+        h_src = f"#ifndef {guard}\n#define {guard}\n{h_src}\n#endif /* {guard} */\n"
         if precision == "float":
             c_src, h_src = single_precision(c_src), single_precision(h_src)
         files[f"{stem}.c"] = f"{c_header(spec)}\n{c_src}"
@@ -166,7 +134,9 @@ def params_header(spec: Spec) -> str:
               "EHB_PC_DEFAULT; */",
               f"#define EHB_PC_DEFAULT {_initializer(spec.vector(spec.controller_params))}",
               f"#define EHB_PP_DEFAULT {_initializer(spec.vector(spec.plant.params))}",
-              f"#define EHB_DT_DEFAULT {spec.values['dt']!r}", "",
+              f"#define EHB_DT_DEFAULT {spec.values['dt']!r}",
+              "/* the same as an ehb_params initializer (ehb_api.h): the fields are p_c's */",
+              "#define EHB_PARAMS_DEFAULT EHB_PC_DEFAULT", "",
               "#endif /* EHB_PARAMS_H */", ""]
     return "\n".join(lines)
 
@@ -177,15 +147,15 @@ def simulate_sources(spec: Spec) -> dict[str, str]:
         real = "casadi_real" if precision == "double" else "casadi_float"
         for strategy in spec.strategies:
             name = f"{prefix}_{SHORT[strategy]}"
-            block = fill(_template("simulate_function.c.in"), NAME=name, REAL=real,
+            block = fill(template("simulate_function.c.in"), NAME=name, REAL=real,
                          UPDATE=f"{name}_controller_update", PLANT=f"{prefix}_plant_step")
             functions.append(block)
             prototypes.append(block.split("\n{")[0].strip() + ";")
     head = c_header(spec)
     return {
-        "ehb_simulate.c": fill(_template("simulate.c.in"), HEADER=head,
+        "ehb_simulate.c": fill(template("simulate.c.in"), HEADER=head,
                                FUNCTIONS="".join(functions)),
-        "ehb_simulate.h": fill(_template("simulate.h.in"), HEADER=head,
+        "ehb_simulate.h": fill(template("simulate.h.in"), HEADER=head,
                                PROTOTYPES="\n".join(prototypes)),
     }
 
@@ -195,10 +165,19 @@ def generate(spec: Spec) -> dict[str, str]:
     files = casadi_sources(spec)
     files["ehb_params.h"] = params_header(spec)
     files |= simulate_sources(spec)
-    files["example_main.c"] = fill(_template("example_main.c.in"), HEADER=c_header(spec))
-    files["Makefile"] = fill(_template("Makefile.in"), HEADER=hash_header(spec),
+    files |= api_sources(spec)
+    files["ehb_manifest.json"] = manifest(spec)
+    files["example_main.c"] = fill(template("example_main.c.in"), HEADER=c_header(spec),
+                                   LAYOUT=str(layout_version(spec)))
+    files["Makefile"] = fill(template("Makefile.in"), HEADER=hash_header(spec),
                              CFLAGS=f"{CFLAGS} {FAST_FLAGS}")
-    files["CMakeLists.txt"] = fill(_template("CMakeLists.txt.in"), HEADER=hash_header(spec))
-    files["README.md"] = fill(_template("README.md.in"),
+    files["CMakeLists.txt"] = fill(template("CMakeLists.txt.in"), HEADER=hash_header(spec),
+                                   VERSION=__version__)
+    for name, library, what in (("ehb", "ehb_controller", "double precision"),
+                                ("ehb_f32", "ehb_controller_f32", "single precision")):
+        files[f"{name}.pc.in"] = fill(template("pc.in"), HEADER=hash_header(spec), NAME=name,
+                                      LIBRARY=library, VERSION=__version__,
+                                      DESCRIPTION=f"EHB gear-train controller, {what}")
+    files["README.md"] = fill(template("README.md.in"),
                               HEADER="<!-- " + " ".join(header_lines(spec)) + " -->")
     return files

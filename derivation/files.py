@@ -21,6 +21,7 @@ import fcntl
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
 from .errors import UserError
@@ -110,7 +111,7 @@ def _staging(target: Path, kind: str) -> Path:
     return staging
 
 
-def write_files(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Path]:
+def write_files(out_dir: str | Path, files: Mapping[str, str | bytes]) -> list[Path]:
     """Write ``files`` (relative name -> content) into ``out_dir`` atomically per file.
 
     Everything is first written to a temporary folder beside ``out_dir``; only

@@ -221,9 +221,10 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
     ctl = reader.section(data, "controller")
     reader.keys("controller", ctl, set(CONTROLLER_VECTORS) | set(CONTROLLER_SCALARS))
     vectors = {key: reader.vector(ctl, key, n) for key, n in CONTROLLER_VECTORS.items()}
+    r = reader.number(ctl, "controller", "r")
+    if not 0 < r < 1:
+        raise reader.error("controller.r", r, "0 < r < 1 (finite-time power)")
     scalars = {key: reader.positive(ctl, "controller", key) for key in CONTROLLER_SCALARS}
-    if not scalars["r"] < 1:
-        raise reader.error("controller.r", scalars["r"], "0 < r < 1 (finite-time power)")
     gains = Gains(**{key: tuple(v) for key, v in vectors.items()}, **scalars)
     for i, (k, l) in enumerate(zip(gains.k, gains.l, strict=True), start=1):
         if not 2 * k > l:

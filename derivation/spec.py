@@ -10,6 +10,7 @@ stored as ``sympy.srepr`` strings, which round-trip exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import sympy as sp
 
@@ -49,6 +50,7 @@ class Spec:
     """The derivation's output for one model."""
 
     model_digest: str
+    model_source: str  # the model file, relative to the project (else its name)
     model_values: dict  # the model file's canonical values
     values: dict[str, float]  # every parameter by symbol name, and "dt"
     plant: PlantSpec
@@ -90,8 +92,23 @@ def build_spec(deriv: Derivation) -> Spec:
                       dead_zone_model=deriv.model.dead_zone.model)
     model = deriv.model
     values = model.plant_values() | model.gain_values() | {"dt": model.dt}
-    return Spec(model_digest=model.digest(), model_values=model.canonical(), values=values,
-                plant=plant, strategies=strategies)
+    return Spec(model_digest=model.digest(), model_source=project_path(model.source),
+                model_values=model.canonical(), values=values, plant=plant,
+                strategies=strategies)
+
+
+PROJECT = Path(__file__).resolve().parent.parent
+"""The folder holding derivation/ (the project's root in a checkout)."""
+
+
+def project_path(source: str) -> str:
+    """A model file's path relative to the project, or its name when it lies elsewhere: the
+    same text from any working directory, so generated banners stay reproducible."""
+    path = Path(source).resolve()
+    try:
+        return path.relative_to(PROJECT).as_posix()
+    except ValueError:
+        return path.name
 
 
 def _sreprs(symbols: tuple[sp.Symbol, ...]) -> list[str]:
@@ -103,6 +120,7 @@ def to_json(spec: Spec) -> dict:
     return {
         "format": FORMAT,
         "model_digest": spec.model_digest,
+        "model_source": spec.model_source,
         "model": spec.model_values,
         "values": spec.values,
         "plant": {
@@ -150,5 +168,6 @@ def from_json(data: dict) -> Spec:
         )
         for name, s in data["strategies"].items()
     }
-    return Spec(model_digest=data["model_digest"], model_values=data["model"],
+    return Spec(model_digest=data["model_digest"], model_source=data["model_source"],
+                model_values=data["model"],
                 values=data["values"], plant=plant, strategies=strategies)

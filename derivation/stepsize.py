@@ -97,7 +97,8 @@ def check_step(spec: Spec, dt: float | None = None) -> None:
         raise ModelError("controller.k, controller.eps: the linearised closed loop is unstable "
                          f"at any step (an eigenvalue has real part {abscissa:+.3g} 1/s); "
                          "allowed: gains whose eigenvalues all have negative real parts "
-                         "(faster command filters, smaller eps, or smaller k)")
+                         "(the loops' k_i and the filters' eps_i must give a stable loop: "
+                         "each filter faster than the loop it feeds)")
     raise ModelError(f"simulation.dt = {dt!r}: unstable for these gains (spectral radius "
                      f"{radius:.6g} of the linearised sampled loop); allowed 0 < dt < "
                      f"{max_stable_step(loop, dt):.3g}")

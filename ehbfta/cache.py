@@ -31,7 +31,8 @@ SUFFIXES = (".py", ".in", ".toml")
 def source_digest(roots: dict[str, Path]) -> str:
     """SHA-256 over every source file under the roots (name -> folder), and the generator
     versions."""
-    h = hashlib.sha256(f"casadi {ca.__version__} sympy {sp.__version__}".encode())
+    versions = f"casadi {ca.__version__} sympy {sp.__version__}"  # type: ignore[attr-defined]
+    h = hashlib.sha256(versions.encode())
     for name, root in sorted(roots.items()):
         files = sorted(p for p in root.rglob("*")
                        if p.suffix in SUFFIXES and "__pycache__" not in p.parts)

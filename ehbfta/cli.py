@@ -7,6 +7,7 @@ Every subcommand takes ``--model FILE`` (default: the paper preset) and
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -14,11 +15,15 @@ import time
 from collections.abc import Callable
 from dataclasses import replace as dataclass_replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ehbfta.derivation.errors import UserError
 from ehbfta.derivation.files import check_output, write_files
 from ehbfta.derivation.model import Model, load_model
 from ehbfta.options import Options, model_paths
+
+if TYPE_CHECKING:
+    from ehbfta.validate.report import Findings
 
 
 def checked_model(path: Path | None) -> Model:
@@ -77,6 +82,7 @@ def _derive_options(p: argparse.ArgumentParser) -> None:
 def cmd_codegen(args: argparse.Namespace) -> int:
     """Generate the controller and integrator C code (default folder: build/generated)."""
     from ehbfta.codegen.emit import generate
+    from ehbfta.codegen.manifest import changes
     from ehbfta.derivation.derive import derive
     from ehbfta.derivation.spec import build_spec
 
@@ -84,6 +90,15 @@ def cmd_codegen(args: argparse.Namespace) -> int:
     out = checked_out(args.out if args.out is not None else Path("build/generated"))
     start = time.perf_counter()
     files = generate(build_spec(derive(model)))
+    old = out / "ehb_manifest.json"
+    if old.is_file():
+        try:
+            before = json.loads(old.read_text())
+        except ValueError:
+            before = {}
+        summary = changes(before, json.loads(files["ehb_manifest.json"]))
+        for line in summary or ["no change to any function or layout"]:
+            say(f"codegen: {line}")
     write_files(out, files)
     say(f"generated {len(files)} files in {time.perf_counter() - start:.2f} s")
     print(f"wrote {out}/ ({', '.join(sorted(files))})")
@@ -146,12 +161,18 @@ def _options(args: argparse.Namespace, audit: bool, replace_out: bool = True) ->
     return dataclass_replace(options, stride=max(1, round(args.record_dt / dt)))
 
 
-def _finish(report: Path) -> int:
+def _finish(findings: Findings) -> int:
+    """Where the outputs are; exit 1 if a reference check of the generated code failed."""
+    report = findings.report
     rerun = Path(sys.executable).with_name("rerun")
     print(f"report: {report}")
     for rrd in sorted(report.parent.glob("*/*.rrd")):
         print(f"view:   {rerun} {rrd}")
     print(f"        (or: {Path(sys.executable).with_name('ehbfta')} view exp1 --web)")
+    if not findings.checks_pass:
+        say("a reference check failed: the generated code and the derivation disagree (see "
+            "the report's reference section)")
+        return 1
     return 0
 
 
@@ -237,7 +258,12 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise UserError(f"{path}: no such recording; allowed: the experiments of an "
                         f"`ehbfta pipeline` run in {out} (exp1, exp2, exp3; --preset paper or "
                         "actuator)")
-    rerun = Path(sys.executable).with_name("rerun")
+    import rerun_cli
+
+    # the viewer binary itself (the `rerun` script would run it as a child that a signal
+    # to this process does not reach)
+    binary = Path(rerun_cli.__file__).with_name("rerun")
+    rerun = binary if binary.is_file() else Path(sys.executable).with_name("rerun")
     command = [str(rerun), str(path)]
     if args.web:
         command += ["--web-viewer", "--web-viewer-port", str(args.web_port),

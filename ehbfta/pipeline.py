@@ -145,15 +145,21 @@ def audit(deriv: Derivation, build_dir: Path, say: Callable[[str], None] = _quie
                                 limited.gain_values()), say=say)
 
 
-def audit_stage(deriv: Derivation, build_dir: Path, staging: Path,
+def audit_stage(deriv: Derivation, build_dir: Path, staging: Path, cache: Cache,
                 say: Callable[[str], None]) -> list[str]:
-    """Audit the proof; write audit.md/.json and errata.md; return the report's section."""
-    result = audit(deriv, build_dir, say)
-    for name, text in audit_files(result, deriv.model.source).items():
+    """Audit the proof (cached: a pure function of the model and the code); write
+    audit.md/.json and errata.md; return the report's section."""
+    def compute() -> dict:
+        result = audit(deriv, build_dir, say)
+        refuted = [f"{i.eq}" for i in result.items if i.verdict == REFUTED]
+        section = [f"{audit_summary(result)} (see `audit.md` and `errata.md`).  Refuted: "
+                   f"{'; '.join(refuted) or 'nothing'}."]
+        return {"files": audit_files(result, deriv.model.source), "section": section}
+
+    done = cache.get(compute, "audit", deriv.model.digest(), deriv.model.source)
+    for name, text in done["files"].items():
         (staging / name).write_text(text)
-    refuted = [f"{i.eq}" for i in result.items if i.verdict == REFUTED]
-    return ["## Proof audit", "", f"{audit_summary(result)} (see `audit.md` and `errata.md`).  "
-            f"Refuted: {'; '.join(refuted) or 'nothing'}.", ""]
+    return ["## Proof audit", "", *done["section"], ""]
 
 
 def _runs(lib: Library, spec: Spec, model: Model, experiment: str
@@ -231,7 +237,11 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
     return found
 
 
-def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Path:
+SATURATED_WARNING = 0.5
+"""A run at its torque limit more than this share of the time earns a warning line."""
+
+
+def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Findings:
     """``ehbfta pipeline`` (and ``validate``): outputs replacing ``options.out`` at the end."""
     models = [load_model(p) for p in model_paths(options)]
     specs = {m.name: build_spec(derive(m)) for m in models}
@@ -244,8 +254,9 @@ def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Path:
         deriv = derive(primary)
         if options.audit:
             start = time.perf_counter()
-            report = build_report(deriv, ehb_complexity(deriv, 1.0))
-            for name, text in report_files(report).items():
+            files = cache.get(lambda: report_files(build_report(deriv, ehb_complexity(deriv, 1.0))),
+                              "derivation", primary.digest(), primary.source)
+            for name, text in files.items():
                 (staging / name).write_text(text)
             say(f"derive: derivation.md, derivation.json in {time.perf_counter() - start:.1f} s")
         libs: dict[str, Library] = {}
@@ -277,7 +288,7 @@ def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Path:
                                                   str(lib_of[m.name].path), e, s))
             if options.audit:
                 start = time.perf_counter()
-                findings.extra += audit_stage(deriv, options.build, staging, say)
+                findings.extra += audit_stage(deriv, options.build, staging, cache, say)
                 say(f"audit: audit.md, audit.json in {time.perf_counter() - start:.1f} s")
             for m in models:
                 findings.presets.append(validate_preset(
@@ -295,7 +306,13 @@ def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Path:
             if pool is not None:
                 pool.shutdown(cancel_futures=True)
         (staging / "report.md").write_text(markdown(findings))
-    return options.out / "report.md"
+    for p in findings.presets:
+        for (e, s), m in p.metrics.items():
+            if m.saturated > SATURATED_WARNING:
+                say(f"warning: {p.name} {e} ({s}) is at its torque limit "
+                    f"{100 * m.saturated:.0f} % of the time")
+    findings.report = options.out / "report.md"
+    return findings
 
 
 def _checks(model: Model, spec: Spec, lib: Library, cache: Cache) -> list[Agreement]:

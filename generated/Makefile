@@ -1,10 +1,10 @@
-# GENERATED FILE - DO NOT EDIT. Regenerate with `make regen` (ehbfta codegen).
+# GENERATED FILE - DO NOT EDIT. Regenerate with `make regen (ehbfta codegen --model derivation/presets/paper.toml --out generated)`.
 # Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
-# Source model: sha256 08c40e69065d77509e59a4144b6c2f27c475b5ead57d54e50801524ece0beb5a.
+# Source model: derivation/presets/paper.toml, sha256 08c40e69065d77509e59a4144b6c2f27c475b5ead57d54e50801524ece0beb5a.
 # Builds the static and shared library and the example from the sources here.
 CC ?= cc
 CFLAGS ?= -std=c99 -pedantic -Wall -Wextra -Werror -O2 -fno-math-errno
-SOURCES = ehb_controller.c ehb_controller_f32.c ehb_simulate.c
+SOURCES = ehb_controller.c ehb_controller_f32.c ehb_api.c ehb_api_f32.c ehb_simulate.c
 OBJECTS = $(SOURCES:.c=.o)
 HEADERS = $(wildcard *.h)
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ehbfta.codegen.binding import Library
-from ehbfta.codegen.build import CompilerError, compile_library, compiler
+from ehbfta.codegen.build import SOURCES, CompilerError, compile_library, compiler
 from ehbfta.codegen.emit import CFLAGS, generate
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.files import write_files
@@ -90,10 +90,11 @@ def test_headers_state_provenance(built: Built) -> None:
     import casadi
     import sympy
     for name, text in built.files.items():
-        head = "\n".join(text.splitlines()[:4])
+        head = "\n".join(text.splitlines()[:4])  # the JSON manifest: its first key
         assert "GENERATED FILE - DO NOT EDIT" in head, name
         assert f"casadi {casadi.__version__}" in head and f"sympy {sympy.__version__}" in head
         assert built.spec.model_digest in head, name
+        assert "derivation/presets/paper.toml" in head and "make regen" in head, name
     assert "generated/** linguist-generated=true" in (ROOT / ".gitattributes").read_text()
 
 
@@ -107,7 +108,7 @@ def writable_symbols(source: Path, tmp_path: Path) -> list[str]:
 
 
 def test_no_heap_and_no_mutable_static_state(built: Built, tmp_path: Path) -> None:
-    for name in ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c"):
+    for name in SOURCES:
         text = built.files[name]
         assert not any(f in text for f in ("malloc(", "calloc(", "realloc(", "free(")), name
         assert writable_symbols(built.folder / name, tmp_path) == [], name
@@ -135,7 +136,8 @@ def test_loader_refuses_a_float_build_read_as_double(built: Built, tmp_path: Pat
     """Building the double sources with -Dcasadi_real=float is caught at load time."""
     import ehbfta.codegen.binding as binding
 
-    lib = compile_library(built.folder, tmp_path, cflags=CFLAGS + " -Dcasadi_real=float")
+    lib = compile_library(built.folder, tmp_path, cflags=CFLAGS + " -Dcasadi_real=float",
+                          sources=("ehb_controller.c", "ehb_controller_f32.c"))
     with pytest.raises(TypeError, match="4-byte reals, not double"):
         Library(lib, "double")
     monkeypatch.setitem(binding.PRECISIONS, "float", binding.PRECISIONS["double"])
@@ -157,21 +159,15 @@ def test_makefile_builds_and_example_is_clean_under_sanitizers(built: Built,
     build = subprocess.run(
         [compiler(), *CFLAGS.split(), "-g", "-fsanitize=address,undefined",
          "-fno-sanitize-recover=all", "-o", str(sanitized), str(folder / "example_main.c"),
-         *(str(folder / s) for s in ("ehb_controller.c", "ehb_controller_f32.c",
-                                     "ehb_simulate.c")), "-lm"], capture_output=True)
-    if build.returncode == 0:
-        run = subprocess.run([str(sanitized)], capture_output=True, text=True)
-    elif shutil.which("valgrind"):
-        run = subprocess.run(["valgrind", "--error-exitcode=3", "-q",
-                              str(folder / "example_main")], capture_output=True, text=True)
-    else:
-        pytest.skip("neither the sanitizers nor valgrind are available")
+         *(str(folder / s) for s in SOURCES), "-lm"], capture_output=True, text=True)
+    assert build.returncode == 0, "the C compiler must support -fsanitize=address,undefined " \
+        f"(gcc does): {build.stderr[-500:]}"
+    run = subprocess.run([str(sanitized)], capture_output=True, text=True)
     assert run.returncode == 0 and run.stderr == "", run.stderr[-2000:]
 
 
 def test_cmake_build(built: Built, tmp_path: Path) -> None:
-    if not shutil.which("cmake"):
-        pytest.skip("cmake is not installed")
+    assert shutil.which("cmake"), "cmake is missing: install it (apt-get install cmake)"
     subprocess.run(["cmake", "-S", str(built.folder), "-B", str(tmp_path)], check=True,
                    capture_output=True)
     subprocess.run(["cmake", "--build", str(tmp_path)], check=True, capture_output=True)
@@ -252,7 +248,7 @@ def test_asymmetric_backlash_gives_different_code_that_passes(built: Built,
     assert built_asymmetric.files["ehb_controller.c"] != built.files["ehb_controller.c"]
     assert "EHB_PP_ALPHA_L" in built_asymmetric.files["ehb_params.h"]
     _agreement(built_asymmetric)
-    for name in ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c"):
+    for name in SOURCES:
         assert "malloc(" not in built_asymmetric.files[name]
         assert writable_symbols(built_asymmetric.folder / name, tmp_path) == [], name
     # the agreement check is not vacuous: the unilateral plant differs from the asymmetric one
@@ -390,7 +386,7 @@ def test_missing_compiler_from_the_command_line(tmp_path: Path) -> None:
 
 
 def test_compile_error_is_reported(tmp_path: Path) -> None:
-    for name in ("ehb_controller.c", "ehb_controller_f32.c", "ehb_simulate.c"):
+    for name in SOURCES:
         (tmp_path / name).write_text("int broken(void) { return }\n")
     with pytest.raises(CompilerError, match="failed"):
         compile_library(tmp_path)

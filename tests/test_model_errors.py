@@ -19,7 +19,7 @@ BAD = {
     "zero filter constant": ({"controller__eps": "[0.005, 0.0, 0.005]"},
                              "controller.eps[3] = 0.0: allowed > 0"),
     "r too large": ({"controller__r": "1.0"}, "controller.r = 1.0: allowed 0 < r < 1"),
-    "r zero": ({"controller__r": "0.0"}, "controller.r = 0.0: allowed > 0"),
+    "r zero": ({"controller__r": "0.0"}, "controller.r = 0.0: allowed 0 < r < 1"),
     "2k <= l": ({"controller__l": "[0.1, 450.0, 0.1, 0.1]"},
                 "controller.l[2] = 450.0: allowed l_2 < 2 k_2"),
     "text for a number": ({"plant__N0": '"five"'}, "plant.N0 = 'five': allowed a finite number"),

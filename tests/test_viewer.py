@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import base64
 import json
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -91,7 +93,7 @@ def test_web_viewer_renders_a_recording(pipeline_out, tmp_path: Path) -> None:
     viewer = subprocess.Popen([sys.executable, "-m", "ehbfta", "view", "exp1", "--web",
                                "--out", str(out), "--web-port", str(web), "--grpc-port",
                                str(grpc)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                              text=True)
+                              text=True, start_new_session=True)
     try:
         url = viewer.stdout.readline().split("web viewer: ")[1].strip()
         assert url.startswith(f"http://localhost:{web}/")
@@ -117,7 +119,7 @@ def test_web_viewer_renders_a_recording(pipeline_out, tmp_path: Path) -> None:
         finally:
             browser.close()
     finally:
-        viewer.terminate()
+        os.killpg(viewer.pid, signal.SIGTERM)  # the viewer and anything it started
         viewer.wait(timeout=10)
     assert spread > 0.1 and red > RED_PIXELS, (spread, red)  # panels, text and the red curves
     # the same check on a page with no viewer behind it (chromium's error page) fails

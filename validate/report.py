@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from . import optimal, paper
 from .experiments import EXPERIMENTS
@@ -53,11 +54,13 @@ class Findings:
     agreements: list[Agreement] = field(default_factory=list)
     convergence: list[Convergence] = field(default_factory=list)
     extra: list[str] = field(default_factory=list)  # sections other stages add
+    report: Path | None = None  # where report.md was written
 
     @property
     def checks_pass(self) -> bool:
-        return all(a.ok for a in self.agreements if not a.finding) and \
-            all(c.ok for c in self.convergence)
+        """The generated code agrees with every independent computation (the float32 and
+        the step studies are findings about a model, not checks of the code)."""
+        return all(a.ok for a in self.agreements if not a.finding)
 
 
 def _fmt(v: float) -> str:

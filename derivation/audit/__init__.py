@@ -171,6 +171,7 @@ def _reachable(deriv: Derivation, ctrl: Controller, pb: Bound, values: dict, k: 
                 "the closed loop can reach, on the exact (54), at the model's gains and at a "
                 "second admissible point; the worst point re-checked at 50 digits",
                 REFUTED if found else NOT_CHECKABLE, evidence, premises=("54",),
+                correction="V̇4 <= −σ' V4 − β' V4^p + b' (the corrected (56)) holds instead",
                 basis="counterexample, re-checked exactly" if found else SAMPLED)
 
 

@@ -1,0 +1,79 @@
+"""``ehb_manifest.json``: what a build system or a firmware check needs to know about the
+generated code without parsing C — versions, the source model, every vector's layout by
+name, the layout version, and per function its work-array sizes and operation count."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import casadi as ca
+import sympy as sp
+
+from ehbfta.derivation.spec import Spec
+from ehbfta.version import __version__
+
+from .api import layout_version
+from .banner import header_lines
+from .functions import build_functions
+
+
+def manifest(spec: Spec) -> str:
+    strategy = next(iter(spec.strategies.values()))
+    functions = {}
+    for precision, prefix in (("double", "ehb"), ("float", "ehb_f32")):
+        for f in build_functions(spec, prefix):
+            functions[f.name()] = {
+                "precision": precision,
+                "inputs": {f.name_in(i): f.numel_in(i) for i in range(f.n_in())},
+                "outputs": {f.name_out(i): f.numel_out(i) for i in range(f.n_out())},
+                "work": {"arg": f.sz_arg(), "res": f.sz_res(), "iw": f.sz_iw(),
+                         "w": f.sz_w()},
+                "instructions": f.n_instructions(),
+                # the math: a change of this is a change of what the function computes
+                "digest": hashlib.sha256(f.serialize().encode()).hexdigest()[:16]}
+    data = {
+        "__generated__": " ".join(header_lines(spec)),
+        "format": "ehbfta-manifest/1",
+        "generator": {"ehbfta": __version__, "casadi": ca.__version__, "sympy": sp.__version__},
+        "model": {"source": spec.model_source, "sha256": spec.model_digest,
+                  "dead_zone": spec.plant.dead_zone_model},
+        "layout_version": layout_version(spec),
+        "layouts": {"x": [q.name for q in spec.plant.states],
+                    "c": [q.name for q in strategy.states],
+                    "p_c": [p.name for p in spec.controller_params],
+                    "p_p": [p.name for p in spec.plant.params],
+                    "alpha": [a.name for a in strategy.virtual]},
+        "strategies": {name: {"states": [q.name for q in s.states]}
+                       for name, s in spec.strategies.items()},
+        "functions": functions,
+    }
+    return json.dumps(data, indent=1, sort_keys=True) + "\n"
+
+
+def changes(old: dict, new: dict) -> list[str]:
+    """What a regeneration changes, one line each: functions whose math changed, vector
+    entries added, removed or moved (moved or removed ones break code written against
+    the old index macros: they are marked BREAKING)."""
+    lines = []
+    for name, f in new["functions"].items():
+        before = old.get("functions", {}).get(name)
+        if before is None:
+            lines.append(f"function added: {name}")
+        elif before.get("digest") != f["digest"]:
+            lines.append(f"function changed: {name}")
+    lines += [f"function removed: {name}" for name in old.get("functions", {})
+              if name not in new["functions"]]
+    for vector, names in new["layouts"].items():
+        was = old.get("layouts", {}).get(vector, [])
+        for i, n in enumerate(names):
+            if n not in was:
+                lines.append(f"{vector}: {n} added at index {i}")
+            elif was.index(n) != i:
+                lines.append(f"BREAKING: {vector}: {n} moved from index {was.index(n)} to {i}")
+        lines += [f"BREAKING: {vector}: {n} removed (was index {was.index(n)})"
+                  for n in was if n not in names]
+    if old.get("layout_version") not in (None, new["layout_version"]):
+        lines.append(f"BREAKING: EHB_LAYOUT_VERSION {old['layout_version']} -> "
+                     f"{new['layout_version']}")
+    return lines

@@ -1,0 +1,103 @@
+"""The generated C as a package: consumed four ways (add_subdirectory, find_package after
+an install, pkg-config, the plain Makefile), from C and C++, through the typed API; and
+what a model change reports."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from ehbfta.codegen.banner import header_lines
+from ehbfta.codegen.emit import generate
+from ehbfta.codegen.manifest import changes
+from ehbfta.derivation.derive import derive
+from ehbfta.derivation.files import write_files
+from ehbfta.derivation.model import DeadZone
+from ehbfta.derivation.spec import build_spec
+
+CONSUMER = Path(__file__).with_name("consumer")
+
+
+def sh(*args: str | Path, cwd: Path | None = None, env: dict | None = None) -> str:
+    result = subprocess.run([str(a) for a in args], cwd=cwd, env=env, capture_output=True,
+                            text=True)
+    assert result.returncode == 0, (args, result.stdout[-2000:], result.stderr[-2000:])
+    return result.stdout
+
+
+@pytest.fixture(scope="module")
+def folder(deriv, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("package") / "generated"
+    write_files(out, generate(build_spec(deriv)))
+    return out
+
+
+def _runs_within_the_limit(exe: Path) -> None:
+    assert sh(exe).strip() == "u = 20"  # the sat strategy's first step, at its limit
+
+
+def test_add_subdirectory(folder: Path, tmp_path: Path) -> None:
+    sh("cmake", "-S", CONSUMER, "-B", tmp_path, f"-DEHB_SOURCE={folder}")
+    sh("cmake", "--build", tmp_path, "-j2")
+    _runs_within_the_limit(tmp_path / "consumer_c")
+    _runs_within_the_limit(tmp_path / "consumer_cpp")
+
+
+@pytest.fixture(scope="module")
+def installed(folder: Path, tmp_path_factory) -> Path:
+    build, prefix = (tmp_path_factory.mktemp(n) for n in ("pkg_build", "prefix"))
+    sh("cmake", "-S", folder, "-B", build, f"-DCMAKE_INSTALL_PREFIX={prefix}")
+    sh("cmake", "--build", build, "-j2")
+    sh("cmake", "--install", build)
+    return prefix
+
+
+def test_find_package_after_install(installed: Path, tmp_path: Path) -> None:
+    assert (installed / "include" / "ehb" / "ehb_api.h").is_file()
+    sh("cmake", "-S", CONSUMER, "-B", tmp_path, f"-DCMAKE_PREFIX_PATH={installed}")
+    sh("cmake", "--build", tmp_path, "-j2")
+    _runs_within_the_limit(tmp_path / "consumer_c")
+    _runs_within_the_limit(tmp_path / "consumer_cpp")
+
+
+def test_pkg_config(installed: Path, tmp_path: Path) -> None:
+    env = {"PKG_CONFIG_PATH": str(installed / "lib" / "pkgconfig"), "PATH": "/usr/bin:/bin"}
+    flags = sh("pkg-config", "--cflags", "--libs", "--static", "ehb", env=env).split()
+    assert f"-I{installed}/include/ehb" in flags and "-lehb_controller" in flags
+    exe = tmp_path / "consumer"
+    sh("cc", "-std=c99", "-Wall", "-Werror", CONSUMER / "main.c", "-o", exe, *flags)
+    _runs_within_the_limit(exe)
+
+
+def test_plain_makefile(folder: Path, tmp_path: Path) -> None:
+    sh("make", "-s", "-C", folder, "libehb.a")
+    exe = tmp_path / "consumer"
+    sh("cc", "-std=c99", "-Wall", "-Werror", f"-I{folder}", CONSUMER / "main.c",
+       folder / "libehb.a", "-lm", "-o", exe)
+    _runs_within_the_limit(exe)
+
+
+def test_headers_have_include_guards(folder: Path) -> None:
+    for header in folder.glob("*.h"):
+        text = header.read_text()
+        guard = header.stem.upper() + "_H"
+        assert f"#ifndef {guard}" in text and f"#define {guard}" in text, header.name
+        if header.name != "ehb_params.h":  # the others declare functions: for C++ too
+            assert 'extern "C"' in text, header.name
+
+
+def test_a_model_change_reports_what_changed_and_what_breaks(deriv, paper_model) -> None:
+    import dataclasses
+    old = json.loads(generate(build_spec(deriv))["ehb_manifest.json"])
+    asym = dataclasses.replace(paper_model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
+    new = json.loads(generate(build_spec(derive(asym)))["ehb_manifest.json"])
+    lines = changes(old, new)
+    changed = {line.split(": ")[1] for line in lines if line.startswith("function changed")}
+    assert "ehb_plant_step" in changed and "ehb_ft_controller_update" not in changed
+    assert "BREAKING: p_p: u_max moved from index 7 to 8" in lines
+    assert any(line.startswith("BREAKING: EHB_LAYOUT_VERSION") for line in lines)
+    assert changes(old, old) == []
+    assert header_lines(build_spec(deriv))[0].endswith("--out generated)`.")

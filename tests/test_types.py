@@ -1,0 +1,45 @@
+"""The public API's type hints hold: mypy on the installed package (the source tree maps
+``derivation/`` to ``ehbfta.derivation``, which only an installed copy shows to mypy)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+TYPED = ("ehbfta.api", "ehbfta.control", "ehbfta.options", "ehbfta.cache")
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory) -> Path:
+    wheels, target = tmp_path_factory.mktemp("wheel"), tmp_path_factory.mktemp("site")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", str(ROOT),
+                    "-w", str(wheels)], check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target",
+                    str(target), str(next(wheels.glob("*.whl")))], check=True,
+                   capture_output=True)
+    return target
+
+
+def mypy(installed: Path, *args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MYPYPATH=str(installed))
+    return subprocess.run([sys.executable, "-m", "mypy", "--ignore-missing-imports",
+                           "--follow-imports=silent", "--no-error-summary",
+                           "--cache-dir", str(installed / ".mypy_cache"), *args],
+                          capture_output=True, text=True, env=env, cwd=installed)
+
+
+def test_mypy_passes_on_the_public_api(installed: Path) -> None:
+    result = mypy(installed, *(a for m in TYPED for a in ("-m", m)))
+    assert result.returncode == 0, result.stdout[-3000:]
+
+
+def test_mypy_catches_a_wrong_type(installed: Path) -> None:
+    bad = installed / "bad.py"
+    bad.write_text("import ehbfta\nmodel: int = ehbfta.load_model()\n")
+    result = mypy(installed, str(bad))
+    assert result.returncode == 1 and "Incompatible types" in result.stdout, result.stdout

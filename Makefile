@@ -7,7 +7,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
-.PHONY: run test bench regen lint clean tools
+.PHONY: run test quick bench regen lint clean tools
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -23,8 +23,11 @@ tools:          ## Debian packages the tests drive (headless chromium)
 run: $(STAMP)   ## the main job on both presets (paper, actuator)
 	$(BIN)/ehbfta pipeline
 
-test: $(STAMP) tools  ## the whole test suite
-	$(BIN)/python -m pytest
+test: $(STAMP) tools  ## the whole test suite, one worker per core (a test file stays on one worker)
+	$(BIN)/python -m pytest -n auto --dist loadfile
+
+quick: $(STAMP) tools ## the suite without the tests marked slow (the full pipeline, packaging, viewer)
+	$(BIN)/python -m pytest -n auto --dist loadfile -m "not slow"
 
 bench: $(STAMP) ## speed targets; writes bench/results.md
 	$(BIN)/python bench/bench.py

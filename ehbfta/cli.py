@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 from ehbfta.derivation.errors import UserError
 from ehbfta.derivation.files import check_output, write_files
 from ehbfta.derivation.model import Model, load_model
+from ehbfta.derivation.progress import Terminal
 from ehbfta.options import Options, model_paths
 
 if TYPE_CHECKING:
@@ -44,9 +45,8 @@ def checked_out(out: Path, replace: bool = False) -> Path:
     return out
 
 
-def say(message: str) -> None:
-    """Progress on the terminal (stderr, so stdout carries only results)."""
-    print(f"[ehbfta] {message}", file=sys.stderr, flush=True)
+say = Terminal()
+"""Progress on the terminal (stderr, so stdout carries only results)."""
 
 
 def cmd_derive(args: argparse.Namespace) -> int:

@@ -4,7 +4,6 @@ benchmarks computed in worker processes (and cached), written where the report r
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 
@@ -13,6 +12,7 @@ from ehbfta.derivation import processes
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.files import write_files
 from ehbfta.derivation.model import load_model
+from ehbfta.derivation.progress import Say
 from ehbfta.derivation.spec import build_spec
 from ehbfta.validate import limits, optimal
 from ehbfta.validate.experiments import EXPERIMENTS
@@ -21,7 +21,7 @@ from ehbfta.validate.runner import build
 from .pipeline import Jobs, Options, benchmark_job, model_paths, structure_key
 
 
-def limits_command(options: Options, say: Callable[[str], None]) -> list[Path]:
+def limits_command(options: Options, say: Say) -> list[Path]:
     """Run the sweep for every model; write ``limits.json`` and ``limits.md``."""
     models = [load_model(p) for p in model_paths(options)]
     grid = [u for u in limits.GRID if u <= limits.BENCHMARK_UP_TO]

@@ -34,6 +34,7 @@ from ehbfta.derivation.derive import Derivation, derive
 from ehbfta.derivation.files import StagedFolder
 from ehbfta.derivation.model import Model, load_model, preset_path
 from ehbfta.derivation.numeric import Trajectory
+from ehbfta.derivation.progress import Say, counter, quiet
 from ehbfta.derivation.report import build_report, ehb_complexity, report_files
 from ehbfta.derivation.spec import Spec, build_spec, to_json
 from ehbfta.derivation.stepsize import check_step
@@ -64,10 +65,6 @@ strategy runs under a limit it would hit (saturated) or on the first preset (oth
 CONVERGENCE_RUNS = ("exp1", "exp2")  # a smooth reference and the one with the sharpest corners
 PEER_RUNS = ("exp1",)
 ROBUSTNESS = (("exp1", "saturated"), ("exp2", "saturated"))
-
-
-def _quiet(_message: str) -> None:
-    """Library callers get no progress output; the CLI passes its own reporter."""
 
 
 def structure_key(spec: Spec) -> str:
@@ -127,7 +124,7 @@ class Jobs:
         return self.cache.get(lambda: future.result() if future else func(*args), kind, *parts)
 
 
-def audit(deriv: Derivation, build_dir: Path, say: Callable[[str], None] = _quiet) -> Audit:
+def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:
     """The proof audit with its along-run checks on the compiled C: Exp. 1 without a torque
     limit (what the proof assumes), and the saturation-aware strategy under a limit (the
     model's, or the actuator preset's where the model has none)."""
@@ -146,7 +143,7 @@ def audit(deriv: Derivation, build_dir: Path, say: Callable[[str], None] = _quie
 
 
 def audit_stage(deriv: Derivation, build_dir: Path, staging: Path, cache: Cache,
-                say: Callable[[str], None]) -> list[str]:
+                say: Say) -> list[str]:
     """Audit the proof (cached: a pure function of the model and the code); write
     audit.md/.json and errata.md; return the report's section."""
     def compute() -> dict:
@@ -201,13 +198,14 @@ def claims_at(lib: Library, spec: Spec, factor: float) -> dict[str, str]:
 
 def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
                     bench: dict[str, tuple], robust: list[tuple], folder: Path,
-                    options: Options, say: Callable[[str], None]) -> PresetFindings:
+                    options: Options, say: Say) -> PresetFindings:
     """Every experiment with every strategy of one model: metrics, verdicts, files."""
     values = spec.values
     gap = (-values.get("alpha_l", 0.0), values.get("alpha", values.get("alpha_r")))
     found = PresetFindings(name=model.name, source=model.source, digest=spec.model_digest,
                            u_max=model.plant.u_max, provenance=model.provenance)
     folder.mkdir(parents=True, exist_ok=True)
+    step = counter(say, model.name, len(EXPERIMENTS))
     for exp in EXPERIMENTS:
         start = time.perf_counter()
         runs = _runs(lib, spec, model, exp.name)
@@ -231,6 +229,7 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
         found.figures[exp.name] = f"{model.name}/{png}"
         say(f"{model.name} {exp.name}: simulated, recorded and plotted in "
             f"{time.perf_counter() - start:.1f} s")
+        step()
     found.robustness = [Robustness(**jobs.result(h)) for h in robust]
     found.step_verdicts = {f: jobs.cache.get(lambda f=f: claims_at(lib, spec, f), "claims-at",
                                              model.digest(), f) for f in STEP_FACTORS}
@@ -241,7 +240,7 @@ SATURATED_WARNING = 0.5
 """A run at its torque limit more than this share of the time earns a warning line."""
 
 
-def pipeline(options: Options, say: Callable[[str], None] = _quiet) -> Findings:
+def pipeline(options: Options, say: Say = quiet) -> Findings:
     """``ehbfta pipeline`` (and ``validate``): outputs replacing ``options.out`` at the end."""
     models = [load_model(p) for p in model_paths(options)]
     specs = {m.name: build_spec(derive(m)) for m in models}

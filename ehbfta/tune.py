@@ -19,13 +19,13 @@ from __future__ import annotations
 import shlex
 import subprocess
 import sys
-from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
 from ehbfta.cache import Cache
 from ehbfta.derivation.errors import UserError
 from ehbfta.derivation.model import Model
+from ehbfta.derivation.progress import Say
 from ehbfta.derivation.spec import Spec
 from ehbfta.validate import optimal
 from ehbfta.validate.experiments import EXPERIMENTS
@@ -44,7 +44,7 @@ def code_date() -> str:
         return "unknown (not a git checkout)"
 
 
-def benchmarks(spec: Spec, model: Model, cache: Cache, say: Callable[[str], None]
+def benchmarks(spec: Spec, model: Model, cache: Cache, say: Say
                ) -> dict[str, optimal.Benchmark]:
     """The physical benchmark of every experiment at the model's limit (cached)."""
     out = {}
@@ -80,7 +80,7 @@ def report(model: Model, setup: Setup, result: Result, provenance: dict) -> str:
 
 
 def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: Path,
-                 say: Callable[[str], None]) -> dict[str, str]:
+                 say: Say) -> dict[str, str]:
     """Everything ``ehbfta tune`` writes, by file name (relative to out's folder)."""
     if setup.objective == "tracking":
         if not model.plant.limited:

@@ -226,6 +226,7 @@ def test_tools_can_fail() -> None:
     assert not below.proved and 0.6 < sum(below.stuck_box) / 2 < 0.7
 
 
+@pytest.mark.slow
 def test_audit_command_writes_the_errata(tmp_path: Path) -> None:
     out = run_cli("audit", "--out", tmp_path, "--build", tmp_path / "b", "--strict")
     assert out.returncode == 1  # the paper's proof has refuted steps

@@ -145,6 +145,7 @@ def test_loader_refuses_a_float_build_read_as_double(built: Built, tmp_path: Pat
         Library(built.double.path, "float")
 
 
+@pytest.mark.slow
 def test_makefile_builds_and_example_is_clean_under_sanitizers(built: Built,
                                                                tmp_path: Path) -> None:
     folder = tmp_path / "src"

@@ -8,6 +8,10 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
+
 ROOT = Path(__file__).resolve().parent.parent
 
 

@@ -18,6 +18,8 @@ from ehbfta.derivation.files import write_files
 from ehbfta.derivation.model import DeadZone
 from ehbfta.derivation.spec import build_spec
 
+pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
+
 CONSUMER = Path(__file__).with_name("consumer")
 
 

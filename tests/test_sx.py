@@ -96,6 +96,7 @@ def _check(expr: sp.Expr, spec, rng) -> tuple[float, int]:
     return worst, len(points)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["unilateral", "asymmetric"])
 def test_converter_matches_sympy(model: str, paper_model, request) -> None:
     from ehbfta.derivation.derive import derive

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
+
 ROOT = Path(__file__).resolve().parent.parent
 TYPED = ("ehbfta.api", "ehbfta.control", "ehbfta.options", "ehbfta.cache")
 

@@ -20,6 +20,8 @@ from ehbfta.validate.runner import Result, SimulationError, build, run
 
 from .helpers import preset_with, run_cli
 
+pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
+
 RERUN = Path(sys.executable).with_name("rerun")
 
 

@@ -22,6 +22,8 @@ import websocket
 
 from ehbfta.validate.output.recording import COLORS, mesh_position
 
+pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 
@@ -23,6 +22,7 @@ import numpy as np
 
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation.model import Model
+from ehbfta.derivation.progress import Say, counter
 from ehbfta.derivation.spec import Spec
 
 from . import paper
@@ -36,9 +36,10 @@ RESULTS = "results/limits.json"
 
 
 def sweep_model(model: Model, spec: Spec, lib: Library, grid: tuple[float, ...],
-                say: Callable[[str], None]) -> dict:
+                say: Say) -> dict:
     """One model's rows of the sweep (no benchmarks)."""
     rows = []
+    step = counter(say, f"limits {model.name}", len(grid))
     for u_max in grid:
         values = dict(spec.values) | {"u_max": u_max}
         verdicts, bounds, peaks = [], {}, {}
@@ -59,6 +60,7 @@ def sweep_model(model: Model, spec: Spec, lib: Library, grid: tuple[float, ...],
                      "max_e1": bounds, "commanded_peak_u": peaks})
         say(f"limits: {model.name} at ±{u_max:g} N m: {paper.count(verdicts)} of "
             f"{len(paper.SIMULATION_CLAIMS)} claims")
+        step()
     return {"model": model.name, "digest": model.digest(), "plant": model.plant_digest(),
             "rows": rows}
 

@@ -21,6 +21,7 @@ import sympy as sp
 from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
+from ..progress import Say, counter, quiet
 from . import identities, inequalities, lemma, saturation, theorem
 from .formulas import MU, Bound, best_mu, corrected, p_of, printed
 from .trajectory import Along, along_run, v4dot_function
@@ -76,8 +77,20 @@ class Audit:
         return any(i.verdict in (REFUTED, RESTS, NOT_CHECKABLE) for i in self.items)
 
 
-def _quiet(_message: str) -> None:
-    pass
+def _groups(say: Say, total: int) -> Callable[[str | None], None]:
+    """Announce each group of checks; the bar counts the groups finished (None: the last)."""
+    step = counter(say, "audit", total)
+    started = False
+
+    def begin(name: str | None) -> None:
+        nonlocal started
+        if started:
+            step()
+        started = True
+        if name is not None:
+            say(f"audit: {name}")
+
+    return begin
 
 
 def model_values(deriv: Derivation, ctrl: Controller, gains: dict[str, float]
@@ -97,7 +110,7 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
               saturated_run: LimitedRun | None = None,
               kappa: Fraction = KAPPA_PRINTED, controller: Controller | None = None,
               printed_bound: Bound | None = None, corrected_bound: Bound | None = None,
-              say: Callable[[str], None] = _quiet, search_samples: int = 100000) -> Audit:
+              say: Say = quiet, search_samples: int = 100000) -> Audit:
     """Audit every step.
 
     ``run``: (trajectory, y_r) of Exp. 1 without a torque limit, for the along-run checks;
@@ -112,27 +125,27 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
     cb = corrected_bound or corrected(ctrl, k)
     p = float(p_of(ctrl).xreplace(values))
     items: list[Item] = []
-
-    say("audit: (20)-(54), the Lyapunov identities")
+    group = _groups(say, 7 if run is not None else 6)
+    group("(20)-(54), the Lyapunov identities")
     items += identities.lyapunov_steps(ctrl)
-    say("audit: (31), (55), (57) and (56)")
+    group("(31), (55), (57) and (56)")
     items += [inequalities.tanh_inequality(kappa), inequalities.young(),
               inequalities.completion(), inequalities.first_inequality(ctrl, pb, k),
               inequalities.printed_56(ctrl, pb, values),
               inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]
-    say("audit: (56) against V̇4 over the reachable states")
+    group("(56) against V̇4 over the reachable states")
     items.append(_reachable(deriv, ctrl, pb, values, k, search_samples))
-    say("audit: the corrected (56)")
+    group("the corrected (56)")
     items += [inequalities.corrected_sigma(ctrl, cb), inequalities.corrected_beta(ctrl, cb, pb),
               inequalities.corrected_b(ctrl, cb, pb, values), inequalities.subadditivity(),
               inequalities.corrected_56(ctrl, cb, values)]
-    say("audit: Lemma 1, (58)-(60), (61)-(64)")
+    group("Lemma 1, (58)-(60), (61)-(64)")
     items += [lemma.settling_T1(cb), lemma.comparison_runs(cb, values, p),
               lemma.lemma_conclusion(cb, pb, values, p), lemma.chi_bound(cb, values, p),
               identities.xi_rate(ctrl)]
     along = None
     if run is not None:
-        say("audit: along the ramp run")
+        group("along the ramp run")
         along = along_run(deriv, ctrl, run[0], run[1], pb, cb, values)
     items += [theorem.filter_assumption(along.filter_error if along else None, values, ctrl),
               lemma.xi_printed(ctrl, values), lemma.xi_corrected(ctrl), lemma.settling_T3()]
@@ -147,8 +160,9 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                                         ("56c", "58", "59", "64c", "T3", "filter")),
               theorem.residual_along(along.max_chi_settled if along else None,
                                      float(np.sqrt(2 * residual)))]
-    say("audit: the saturation-aware strategy")
+    group("the saturation-aware strategy")
     items += _saturation_items(deriv, saturated_run, along)
+    group(None)
     return Audit(resolve(items), along, mu, pb, cb)
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import cma
@@ -23,6 +23,7 @@ from ehbfta.codegen.binding import Library
 from ehbfta.derivation import processes
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.model import load_model
+from ehbfta.derivation.progress import Say, counter
 from ehbfta.derivation.spec import Spec, build_spec
 
 from . import objectives
@@ -73,7 +74,7 @@ def search_space(spec: Spec, gain_names: tuple[str, ...]) -> Space:
 
 
 def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[str, ...],
-           setup: Setup, say: Callable[[str], None]) -> Result:
+           setup: Setup, say: Say) -> Result:
     """Minimise the objective from the model's gains; returns the best point found."""
     begin = time.perf_counter()
     sp = search_space(spec, gain_names)
@@ -88,6 +89,7 @@ def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[s
         evaluate = functools.partial(_evaluate, setup)
         start = pool.submit(evaluate, base | sp.decode(x0)).result()
         best_z, best = x0, start
+        step = counter(say, f"tune {setup.objective}", -(-setup.evaluations // es.popsize))
         while not es.stop():
             zs = es.ask()
             scores = list(pool.map(evaluate, [base | sp.decode(z) for z in zs]))
@@ -96,6 +98,7 @@ def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[s
                 if s.value < best.value:
                     best_z, best = z, s
             history.append(best.value)
+            step()
             say(f"tune: {es.countevals}/{setup.evaluations} evaluations, best score "
                 f"{best.value:.4g} (claims reproduced {best.reproduced}, peak abs(u) "
                 f"{best.peak_u:.3g} N m)" if setup.objective == "claims" else

@@ -128,10 +128,10 @@ def main() -> int:
     step = next(f for f in build_functions(spec) if f.name() == "ehb_ft_closed_loop_step")
     star = next(f for f in build_functions(spec) if f.name() == "ehb_star_closed_loop_step")
     counts, counts_star = op_counts(step), op_counts(star)
-    say("casadi VM")
-    n_vm = 50000
+    say("casadi VM (the whole 5e5 steps)")
+    n_vm = len(y)
     vm = step.mapaccum("vm", n_vm)
-    vm_time = median_time(lambda: vm(s0, y[:n_vm].reshape(1, -1), yd[:n_vm].reshape(1, -1),
+    vm_time = median_time(lambda: vm(s0, y.reshape(1, -1), yd.reshape(1, -1),
                                      p_c, p_p, spec.values["dt"]), 3) / n_vm
     say("Python reference")
     n_py = 50000
@@ -147,7 +147,7 @@ def main() -> int:
         ("5-s experiment (5e5 steps) in one `simulate` call, C", c["ft_simulate_5s"] * 1e3,
          "ms", "<= 100 ms"),
         ("same through the Python binding (ctypes)", binding_sim * 1e3, "ms", ""),
-        ("same in the casadi VM (mapaccum, per step x 5e5)", vm_time * 5e5 * 1e3, "ms", ""),
+        ("same in the casadi VM (mapaccum over the 5e5 steps)", vm_time * n_vm * 1e3, "ms", ""),
         ("same in the Python reference (derivation.numeric, per step x 5e5)",
          py_time * 5e5 * 1e3, "ms", ""),
         ("one `controller_update` call from Python (ctypes)", per_call * 1e6, "µs", ""),
@@ -172,10 +172,10 @@ def main() -> int:
         f"elementary operations, {counts['pow']} pow and {counts['tanh']} tanh calls; "
         f"\"*\": {counts_star['ops']} operations, {counts_star['pow']} pow, "
         f"{counts_star['tanh']} tanh.",
-        f"At {ghz:.2f} GHz and at most 4 operations per cycle the finite-time step cannot "
-        f"take less than {bound:.0f} ns; it takes {ns_c:.0f} ns ({ns_c / bound:.1f}x the "
-        "bound), the rest being the dependent chain of divisions and the libm calls.",
-        f"Ratios in this run: C simulate vs casadi VM {vm_time * 5e5 / c['ft_simulate_5s']:.0f}x, "
+        f"Throughput alone (at {ghz:.2f} GHz, 4 operations per cycle) would allow {bound:.0f} ns; "
+        f"the step takes {ns_c:.0f} ns ({ns_c / bound:.1f}x): what binds is its dependent chain "
+        "of divisions and libm calls (pow, tanh), not the operation count.",
+        f"Ratios in this run: C simulate vs casadi VM {vm_time * n_vm / c['ft_simulate_5s']:.0f}x, "
         f"vs Python reference {py_time * 5e5 / c['ft_simulate_5s']:.0f}x; Python binding "
         f"overhead on the 5-s run {binding_sim / c['ft_simulate_5s']:.2f}x.",
     ]

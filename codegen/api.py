@@ -42,6 +42,14 @@ def _struct(name: str, real: str, fields: list[str], what: str) -> list[str]:
             f"}} {name};", ""]
 
 
+DIGEST_FUNCTION = """
+const char* ehb_model_digest(void)
+{
+  return EHB_MODEL_DIGEST;
+}
+"""
+
+
 def api_sources(spec: Spec) -> dict[str, str]:
     params = [p.name for p in spec.controller_params]
     states = [q.name for q in next(iter(spec.strategies.values())).states]
@@ -69,10 +77,11 @@ def api_sources(spec: Spec) -> dict[str, str]:
             bodies.setdefault((real, stem), []).append(fill(template("api_function.c.in"),
                                                             **values))
     head = c_header(spec)
-    files = {"ehb_api.h": fill(template("api.h.in"), HEADER=head,
+    files = {"ehb_api.h": fill(template("api.h.in"), HEADER=head, DIGEST=spec.model_digest,
                                LAYOUT=str(layout_version(spec)), DECLARATIONS="\n".join(decls))}
     for (real, stem), functions in bodies.items():
         name = stem.replace("controller", "api")  # ehb_api.c, ehb_api_f32.c
+        digest = (DIGEST_FUNCTION if real == "double" else "")  # defined once per library
         files[f"{name}.c"] = fill(template("api.c.in"), HEADER=head, REAL=real, STEM=stem,
-                                  FUNCTIONS="".join(functions))
+                                  DIGEST_FUNCTION=digest, FUNCTIONS="".join(functions))
     return files

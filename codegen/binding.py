@@ -38,7 +38,9 @@ class Run:
 class Library:
     """The generated functions of one precision in a compiled shared library."""
 
-    def __init__(self, path: str | Path, precision: str = "double") -> None:
+    def __init__(self, path: str | Path, precision: str = "double",
+                 digest: str | None = None) -> None:
+        """``digest``: the sha256 of the model the library must hold (checked when given)."""
         self.path = Path(path)
         self.prefix, stem = PRECISIONS[precision]
         self.real, self.dtype, size = _TYPES[precision]
@@ -49,6 +51,16 @@ class Library:
         if real_size() != size:
             raise TypeError(f"{self.path}: {stem} computes with {real_size()}-byte reals, "
                             f"not {precision}")
+        if digest is not None and self.model_digest() != digest:
+            raise BindingError(f"{self.path} holds the code of model sha256 "
+                               f"{self.model_digest()[:12]}, not {digest[:12]}: a stale or "
+                               "foreign build (delete it, or build into a new folder)")
+
+    def model_digest(self) -> str:
+        """The sha256 of the model the library was generated from (EHB_MODEL_DIGEST)."""
+        f = self._lib.ehb_model_digest
+        f.restype = ctypes.c_char_p
+        return f().decode()
 
     def _function(self, name: str) -> tuple:
         """(function, [(input name, size)], output sizes, work sizes), looked up once."""

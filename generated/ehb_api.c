@@ -20,6 +20,11 @@ static int all_finite_double(const double* v, int n)
   return 1;
 }
 
+const char* ehb_model_digest(void)
+{
+  return EHB_MODEL_DIGEST;
+}
+
 int ehb_ft_init(const ehb_params* p, const double x[EHB_NX], double y_r, double yd_r,
     ehb_state* c)
 {

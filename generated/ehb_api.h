@@ -29,9 +29,14 @@ extern "C" {
 #endif
 
 #define EHB_LAYOUT_VERSION 67949344 /* changes with the order or names of any vector */
+#define EHB_MODEL_DIGEST "08c40e69065d77509e59a4144b6c2f27c475b5ead57d54e50801524ece0beb5a" /* sha256 of the source model */
 #define EHB_OK 0
 #define EHB_ERR_NONFINITE 1
 #define EHB_ERR_INTERNAL 2
+
+/* EHB_MODEL_DIGEST as compiled into ehb_api.c (the double build): tells a loader which
+ * model a shared library holds. */
+const char* ehb_model_digest(void);
 
 /* controller parameters p_c: the plant model, the gains, the torque limit (INFINITY: none) */
 typedef struct {

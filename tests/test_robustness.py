@@ -224,3 +224,30 @@ def test_the_binding_checks_every_array(paper_model, tmp_path: Path) -> None:
         lib.simulate("star", s0, np.zeros(10), np.zeros(5), p_c, p_p, 1e-5)
     with pytest.raises(UserError, match=r"simulate: p_c has 3 values"):
         lib.simulate("star", s0, np.zeros(10), np.zeros(10), p_c[:3], p_p, 1e-5)
+
+
+def test_a_failed_compile_leaves_the_last_good_build(paper_model, tmp_path: Path,
+                                                      monkeypatch) -> None:
+    from ehbfta.codegen.binding import BindingError, Library
+    from ehbfta.codegen.build import CompilerError
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.model import load_model
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.validate.runner import build
+
+    paper = build_spec(derive(paper_model))
+    lib = build(paper, tmp_path)
+    assert lib.model_digest() == paper.model_digest
+    before = {p.name: p.read_bytes() for p in (tmp_path / "generated").iterdir()}
+    library = lib.path.read_bytes()
+    other = build_spec(derive(load_model(preset_path("actuator"))))
+    assert other.model_digest != paper.model_digest
+    monkeypatch.setenv("CC", "false")  # a compiler that fails
+    with pytest.raises(CompilerError, match="failed"):
+        build(other, tmp_path)
+    assert {p.name: p.read_bytes() for p in (tmp_path / "generated").iterdir()} == before
+    assert lib.path.read_bytes() == library
+    assert not list(tmp_path.glob(".generated.*"))
+    # the library says which model it holds: a loader expecting another refuses it
+    with pytest.raises(BindingError, match="stale or foreign build"):
+        Library(lib.path, "double", digest=other.model_digest)

@@ -7,6 +7,8 @@ one experiment with one strategy through ``<strategy>_simulate``.
 
 from __future__ import annotations
 
+import os
+import shutil
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,7 +19,7 @@ from ehbfta.codegen.binding import Library
 from ehbfta.codegen.build import compile_library
 from ehbfta.codegen.emit import generate
 from ehbfta.derivation.errors import UserError
-from ehbfta.derivation.files import Lock, write_files
+from ehbfta.derivation.files import Lock
 from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
@@ -30,14 +32,26 @@ class SimulationError(UserError):
 def build(spec: Spec, folder: str | Path) -> Library:
     """Generate and compile the C for ``spec`` in ``folder``; load the double build.
 
-    The folder is locked while it is written and the library is compiled under a
-    temporary name and renamed into place, so two processes never load a library
-    half written or mixed from two models; a failed compile leaves the last good one."""
+    The folder is locked while it is written; the sources are written to a staging folder
+    and the library compiled under a temporary name, both renamed into place only when the
+    compile succeeds, so two processes never load a library half written or mixed from two
+    models, and a failed compile leaves the last good sources and library as they were.
+    The loaded library must say it holds ``spec``'s model (its embedded digest)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     with Lock(folder / "library", wait=True):
-        write_files(folder / "generated", generate(spec))
-        return Library(compile_library(folder / "generated", folder), "double")
+        staging = folder / f".generated.{os.getpid()}"
+        shutil.rmtree(staging, ignore_errors=True)
+        try:
+            staging.mkdir()
+            for name, text in generate(spec).items():
+                (staging / name).write_text(text)
+            library = compile_library(staging, folder)
+            shutil.rmtree(folder / "generated", ignore_errors=True)
+            os.replace(staging, folder / "generated")
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+        return Library(library, "double", digest=spec.model_digest)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 # Every target sets up .venv itself on first use (python3, gcc and make are all it needs).
 # `make test` also installs the Debian packages its tests drive when they are missing
-# (chromium for the web-viewer test); it needs root (or sudo) and Debian's apt for that.
+# (see TOOLS); it needs root (or sudo) and Debian's apt for that.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -14,11 +14,17 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
 	@touch $(STAMP)
 
-tools:          ## Debian packages the tests drive (headless chromium)
-	@command -v chromium >/dev/null 2>&1 || { \
-	  echo "installing chromium (Debian package) for the web-viewer test"; \
-	  $(APT) update -qq && DEBIAN_FRONTEND=noninteractive $(APT) install -y -qq chromium \
-	    >/dev/null || { echo "could not install chromium: install it (apt-get install chromium)"; exit 1; }; }
+TOOLS := chromium:chromium cmake:cmake pkg-config:pkg-config g++:g++
+# command:Debian package, for what the tests drive: the web viewer (chromium), the
+# generated CMake package, its pkg-config file and its C++ consumer.
+
+tools:          ## Debian packages the tests drive, installed when missing
+	@missing=$$(for t in $(TOOLS); do command -v $${t%%:*} >/dev/null 2>&1 || echo $${t#*:}; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages the tests need: $$missing"; \
+	  $(APT) update -qq && DEBIAN_FRONTEND=noninteractive $(APT) install -y -qq $$missing \
+	    >/dev/null || { echo "could not install $$missing: install them (apt-get install $$missing)"; exit 1; }; \
+	fi
 
 run: $(STAMP)   ## the main job on both presets (paper, actuator)
 	$(BIN)/ehbfta pipeline

@@ -165,6 +165,15 @@ def main() -> int:
         rows.append(("`ehbfta pipeline` (make run), warm: cached studies",
                      cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/b"], 3,
                               root), "s", "< 35 s"))
+    say("fuzz: 2,000 mutated model files through `ehbfta codegen`")
+    sys.path.insert(0, str(root))
+    from tests.fuzz import fuzz_cli
+
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        fuzz = fuzz_cli(2000, seed=2, folder=Path(tmp))
+        rows.append(("fuzz: 2,000 mutated model files through `ehbfta codegen` (one run)",
+                     time.perf_counter() - start, "s", ""))
     ns_c = c["ft_closed_loop_step"] * 1e9
     bound = counts["ops"] / (4 * ghz)
     notes = [
@@ -179,6 +188,9 @@ def main() -> int:
         f"vs Python reference {py_time * 5e5 / c['ft_simulate_5s']:.0f}x; Python binding "
         f"overhead on the 5-s run {binding_sim / c['ft_simulate_5s']:.2f}x.",
     ]
+    notes.append(f"Fuzz: of 2,000 mutants of the paper preset, {fuzz['generated']} generated "
+                 f"the C (exit 0) and {fuzz['refused']} were refused with one line and exit 2; "
+                 "none wrote outside its --out.")
     write(rows, notes)
     return 0
 

@@ -80,7 +80,11 @@ def _clean_stale(target: Path) -> None:
 
 class Lock:
     """An exclusive lock on ``.<name>.lock`` beside a folder: failing at once when another
-    run holds it (an output folder), or waiting for it (``wait=True``: a build folder)."""
+    run holds it (an output folder), or waiting for it (``wait=True``: a build folder).
+
+    The lock file exists only while the lock is held: it is unlinked before it is
+    released, and a process that locked a file since unlinked tries again on the new one
+    (so nothing is left beside the folder, and no two holders ever overlap)."""
 
     def __init__(self, target: Path, wait: bool = False) -> None:
         self.path = target.parent / f".{target.name}.lock"
@@ -88,19 +92,31 @@ class Lock:
 
     def __enter__(self) -> Lock:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.fd = os.open(self.path, os.O_CREAT | os.O_RDWR, 0o644)
-        try:
-            fcntl.flock(self.fd, fcntl.LOCK_EX | (0 if self.wait else fcntl.LOCK_NB))
-        except OSError as exc:
-            os.close(self.fd)
-            if exc.errno in (errno.EAGAIN, errno.EACCES):
-                raise OutputError(f"--out {self.path.parent / self.path.name[1:-5]}: another "
-                                  f"ehbfta run is writing it (lock {self.path}); allowed: one "
-                                  "run per output folder at a time") from None
-            raise
-        return self
+        while True:
+            self.fd = os.open(self.path, os.O_CREAT | os.O_RDWR, 0o644)
+            try:
+                fcntl.flock(self.fd, fcntl.LOCK_EX | (0 if self.wait else fcntl.LOCK_NB))
+            except OSError as exc:
+                os.close(self.fd)
+                if exc.errno in (errno.EAGAIN, errno.EACCES):
+                    raise OutputError(f"--out {self.path.parent / self.path.name[1:-5]}: "
+                                      f"another ehbfta run is writing it (lock {self.path}); "
+                                      "allowed: one run per output folder at a time") from None
+                raise
+            held = os.fstat(self.fd)
+            try:
+                now = os.stat(self.path)
+            except FileNotFoundError:
+                now = None
+            if now is not None and (now.st_dev, now.st_ino) == (held.st_dev, held.st_ino):
+                return self
+            os.close(self.fd)  # the holder before us unlinked it: lock the new file
 
     def __exit__(self, *exc: object) -> None:
+        try:
+            os.unlink(self.path)
+        except FileNotFoundError:
+            pass
         fcntl.flock(self.fd, fcntl.LOCK_UN)
         os.close(self.fd)
 

@@ -16,6 +16,7 @@ from ehbfta.derivation.errors import UserError
 from ehbfta.derivation.files import MARKER, Lock
 from ehbfta.derivation.model import ModelError, parse_model, preset_path
 
+from .fuzz import fuzz_cli, mutate
 from .helpers import preset_with, run_cli
 
 COMMANDS = {  # command -> extra arguments that keep it short
@@ -165,29 +166,6 @@ def test_an_internal_error_is_one_line_with_its_own_code(tmp_path: Path) -> None
     assert "RuntimeError: deliberately broken" in lines[0]
 
 
-def _mutations(text: str, rng: random.Random) -> str:
-    """One random mutation of a model file: a value, a key, a type, a byte."""
-    lines = text.splitlines()
-    value_lines = [i for i, line in enumerate(lines) if "=" in line and not line.startswith("#")]
-    i = rng.choice(value_lines)
-    key, _, _ = lines[i].partition("=")
-    kind = rng.randrange(6)
-    if kind == 0:
-        lines[i] = f"{key}= {rng.choice(['0', '-1', '1e400', '1e-400', 'nan', 'inf', '1e13'])}"
-    elif kind == 1:
-        lines[i] = key + "= " + rng.choice(["true", '"x"', "[]", "{}", "[1, 2]", "[[1]]"])
-    elif kind == 2:
-        lines[i] = f"{key.strip()}_typo = 1.0"
-    elif kind == 3:
-        del lines[i]
-    elif kind == 4:
-        lines[i] = f"{key}= {rng.uniform(-10, 10) * 10 ** rng.randint(-15, 15)!r}"
-    else:
-        pos = rng.randrange(len(lines[i]) + 1)
-        lines[i] = lines[i][:pos] + rng.choice(["[", "]", "=", "\"", "\\", "é"]) + lines[i][pos:]
-    return "\n".join(lines) + "\n"
-
-
 FUZZ_CASES = 300
 
 
@@ -197,7 +175,7 @@ def test_fuzzed_model_files_load_or_give_one_clear_error() -> None:
     text = preset_path().read_text()
     outcomes = {"loaded": 0, "refused": 0}
     for _ in range(FUZZ_CASES):
-        mutant = _mutations(text, rng)
+        mutant = mutate(text, rng)
         try:
             parse_model(tomllib.loads(mutant))
             outcomes["loaded"] += 1
@@ -207,6 +185,13 @@ def test_fuzzed_model_files_load_or_give_one_clear_error() -> None:
             assert "\n" not in str(exc) and len(str(exc)) < 400
             outcomes["refused"] += 1
     assert outcomes["refused"] > FUZZ_CASES / 2 and outcomes["loaded"] > 0
+
+
+def test_fuzzed_model_files_through_the_command_line(tmp_path: Path) -> None:
+    """Fewer cases than the parse-level fuzz: each loaded one generates the C (`make bench`
+    runs 2,000)."""
+    outcomes = fuzz_cli(60, seed=1, folder=tmp_path)
+    assert outcomes["refused"] > 0 and outcomes["generated"] > 0
 
 
 def test_the_binding_checks_every_array(paper_model, tmp_path: Path) -> None:
@@ -251,3 +236,31 @@ def test_a_failed_compile_leaves_the_last_good_build(paper_model, tmp_path: Path
     # the library says which model it holds: a loader expecting another refuses it
     with pytest.raises(BindingError, match="stale or foreign build"):
         Library(lib.path, "double", digest=other.model_digest)
+
+
+def _count_under_lock(folder: str, times: int) -> None:
+    counter = Path(folder) / "count"
+    for _ in range(times):
+        with Lock(Path(folder) / "build", wait=True):
+            n = int(counter.read_text()) if counter.exists() else 0
+            counter.write_text(str(n + 1))
+
+
+def test_the_lock_excludes_and_leaves_nothing_behind(tmp_path: Path) -> None:
+    import multiprocessing
+
+    with Lock(tmp_path / "out"):
+        assert (tmp_path / ".out.lock").exists()
+    assert not (tmp_path / ".out.lock").exists()
+    # four processes, read-modify-write under the lock: no update may be lost although
+    # every release unlinks the file the others are waiting on
+    ctx = multiprocessing.get_context("spawn")
+    workers = [ctx.Process(target=_count_under_lock, args=(str(tmp_path), 100))
+               for _ in range(4)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(60)
+    assert [w.exitcode for w in workers] == [0] * 4
+    assert (tmp_path / "count").read_text() == "400"
+    assert not (tmp_path / ".build.lock").exists()

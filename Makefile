@@ -7,19 +7,23 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
-.PHONY: run test quick bench regen lint clean tools
+.PHONY: run test quick bench regen lint clean tools firmware-check
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
 	@touch $(STAMP)
 
-TOOLS := chromium:chromium cmake:cmake pkg-config:pkg-config g++:g++
+TOOLS := chromium:chromium cmake:cmake pkg-config:pkg-config g++:g++ \
+         arm-none-eabi-gcc:gcc-arm-none-eabi qemu-system-arm:qemu-system-arm
 # command:Debian package, for what the tests drive: the web viewer (chromium), the
-# generated CMake package, its pkg-config file and its C++ consumer.
+# generated CMake package, its pkg-config file and its C++ consumer, the Cortex-M4 run
+# (and newlib for it, found by its rdimon.specs).
 
 tools:          ## Debian packages the tests drive, installed when missing
-	@missing=$$(for t in $(TOOLS); do command -v $${t%%:*} >/dev/null 2>&1 || echo $${t#*:}; done); \
+	@missing=$$(for t in $(TOOLS); do command -v $${t%%:*} >/dev/null 2>&1 || echo $${t#*:}; done; \
+	  command -v arm-none-eabi-gcc >/dev/null 2>&1 && \
+	  [ -f "$$(arm-none-eabi-gcc -print-file-name=rdimon.specs)" ] || echo libnewlib-arm-none-eabi); \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages the tests need: $$missing"; \
 	  $(APT) update -qq && DEBIAN_FRONTEND=noninteractive $(APT) install -y -qq $$missing \
@@ -37,6 +41,9 @@ quick: $(STAMP) tools ## the suite without the tests marked slow (the full pipel
 
 bench: $(STAMP) ## speed targets; writes bench/results.md
 	$(BIN)/python bench/bench.py
+
+firmware-check: $(STAMP) tools ## the float32 controller on an emulated Cortex-M4F vs the host
+	$(BIN)/ehbfta firmware
 
 regen: $(STAMP) ## rewrite generated/ from the paper model
 	$(BIN)/ehbfta codegen --out generated

@@ -287,6 +287,42 @@ def _view_options(p: argparse.ArgumentParser) -> None:
                    help="port of the recording's gRPC server (default 9876)")
 
 
+def cmd_firmware(args: argparse.Namespace) -> int:
+    """Run the float32 controller on an emulated Cortex-M4F (QEMU) through Exp. 1 and
+    compare it with the host's float32 build (default model: the actuator preset); write
+    firmware.md and firmware.json (default folder: out/firmware); exit 1 if they do not
+    match."""
+    from dataclasses import asdict
+
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.model import preset_path
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.validate.firmware import firmware_check, markdown
+
+    model = checked_model(args.model or preset_path("actuator"))
+    out = checked_out(args.out or Path("out/firmware"))
+    start = time.perf_counter()
+    say("firmware: building for the host and the Cortex-M4, running both (QEMU)")
+    check = firmware_check(build_spec(derive(model)), args.build / "firmware", args.strategy)
+    paths = write_files(out, {"firmware.md": markdown(check), "firmware.json": json.dumps(
+        asdict(check) | {"matches": check.matches}, indent=1) + "\n"})
+    say(f"firmware: {'matches' if check.matches else 'DOES NOT MATCH'} the host's float32 "
+        f"build; {check.insn_ft} instructions per finite-time update on the M4 "
+        f"({time.perf_counter() - start:.1f} s)")
+    for path in paths:
+        print(f"wrote {path}")
+    return 0 if check.matches else 1
+
+
+def _firmware_options(p: argparse.ArgumentParser) -> None:
+    from ehbfta.validate.firmware import STRATEGIES
+
+    p.add_argument("--strategy", choices=tuple(STRATEGIES), default="saturated",
+                   help="the controller on the M4 (default: saturated)")
+    p.add_argument("--build", type=Path, default=Path("build"),
+                   help="folder for the builds (default: build)")
+
+
 COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "derive": (cmd_derive, _derive_options),
     "audit": (cmd_audit, _audit_options),
@@ -296,6 +332,7 @@ COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "tune": (cmd_tune, _tune_options),
     "limits": (cmd_limits, _run_options),
     "view": (cmd_view, _view_options),
+    "firmware": (cmd_firmware, _firmware_options),
 }
 
 

@@ -1,0 +1,215 @@
+"""The float32 controller on a Cortex-M4F, emulated: ``ehbfta firmware`` (``make firmware-check``).
+
+The generated sources and one harness (``exp1_f32.c``: Exp. 1 through the float32 typed
+API and plant step) are built twice: for the host (cc) and for QEMU's MPS2-AN386
+Cortex-M4F (arm-none-eabi-gcc, newlib, semihosting).  Both print u and x every 1000
+samples as the bits of the floats.
+
+What "matches" means, and why not bit for bit: the first sample is bit-identical, but
+newlib's ``powf`` and glibc's differ by one ulp for about one argument in ten, and the
+closed loop amplifies such differences.  A third host build measures by how much: every
+``powf`` rounded one ulp up (``ulp_powf.c``, linked with ``--wrap``).  The check is that
+the M4 run stays, in every state over the whole run, within twice that response of the
+host's float32 run (one ulp either way).  A firmware with k1 off by 1 % lands hundreds of
+times outside (tested); the distance of float32 from double is reported beside it.
+
+The cycle estimate counts executed instructions: QEMU runs with ``-icount shift=0`` (one
+instruction per virtual nanosecond), SysTick is read around 1000 calls of the update and
+calibrated against a block of 100 nops.  A Cortex-M4 takes at least one cycle per
+instruction (loads, divisions and taken branches take more), so the count is a lower
+bound on the cycles.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ehbfta.codegen.build import compiler
+from ehbfta.codegen.emit import CFLAGS, generate
+from ehbfta.derivation.errors import UserError
+from ehbfta.derivation.spec import Spec
+from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.runner import build, run
+
+TOOLS = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
+"""Command -> Debian package (newlib, for rdimon.specs: libnewlib-arm-none-eabi)."""
+M4_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16")
+QEMU = ("qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial",
+        "none", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0")
+SOURCES = ("ehb_controller_f32.c", "ehb_api_f32.c")
+EVERY = 1000
+ULP_FACTOR = 2.0
+"""The M4 may differ from the host by this many times the response to one ulp in powf."""
+STRATEGIES = {"saturated": ["-DEHB_SAT"], "finite_time": []}
+"""The strategies the harness runs, with the flag that selects each."""
+
+
+class FirmwareError(UserError):
+    """A cross tool is missing, or a firmware build or run failed."""
+
+
+@dataclass(frozen=True)
+class FirmwareCheck:
+    """The M4 run against the host's float32 and double runs of Exp. 1."""
+
+    model: str
+    strategy: str
+    samples: int  # compared samples (every EVERY-th step and the last)
+    first_identical: bool  # u and x after the first step, bit for bit
+    identical: int  # samples whose u and x agree bit for bit
+    m4_vs_host: list[float]  # max |x_i (M4) − x_i (host float32)| per state
+    ulp_response: list[float]  # max |x_i (host, powf one ulp up) − x_i (host)| per state
+    f32_vs_double: list[float]  # max |x_i (host float32) − x_i (double)| per state
+    u_m4_vs_host: float  # max |u (M4) − u (host float32)| at the samples
+    insn_ft: int  # instructions per finite-time update on the M4
+    insn_sat: int  # and per saturation-aware update
+    text_bytes: int  # .text of the controller objects (three strategies, plant, typed API)
+    seconds: float
+
+    @property
+    def matches(self) -> bool:
+        """The verdict: the whole run, every state within the float32 rounding noise."""
+        return self.first_identical and all(
+            a <= ULP_FACTOR * b for a, b in zip(self.m4_vs_host, self.ulp_response, strict=True))
+
+
+def _tools() -> None:
+    missing = [pkg for cmd, pkg in TOOLS.items() if shutil.which(cmd) is None]
+    if not missing and not _specs().is_file():
+        missing.append("libnewlib-arm-none-eabi")
+    if missing:
+        raise FirmwareError(f"the Cortex-M4 check needs {', '.join(missing)}: install them "
+                            f"(apt-get install {' '.join(missing)}, or `make tools`)")
+
+
+def _specs() -> Path:
+    out = subprocess.run(["arm-none-eabi-gcc", "-print-file-name=rdimon.specs"],
+                         capture_output=True, text=True, check=False).stdout.strip()
+    return Path(out or "rdimon.specs")
+
+
+def _sh(*command: str | Path, cwd: Path | None = None) -> str:
+    result = subprocess.run([str(c) for c in command], capture_output=True, text=True,
+                            cwd=cwd, check=False, timeout=600)
+    if result.returncode != 0:
+        first = (result.stderr.strip().splitlines() or [f"exit {result.returncode}"])[0]
+        raise FirmwareError(f"{Path(str(command[0])).name} failed: {first}")
+    return result.stdout
+
+
+def _harness(name: str) -> Path:
+    return Path(str(resources.files(__package__) / name))
+
+
+def _parse(text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, int]]:
+    """(step index, raw bits (n, 5), floats (n, 5), instruction counts) of a harness run."""
+    rows, insn = [], {}
+    for line in text.splitlines():
+        parts = line.split()
+        if parts[:1] == ["insn"]:
+            insn[parts[1]] = int(parts[2])
+        elif len(parts) == 6:
+            rows.append([int(parts[0])] + [int(p, 16) for p in parts[1:]])
+    table = np.array(rows, dtype=np.int64)
+    raw = table[:, 1:].astype(np.uint32)
+    return table[:, 0], raw, raw.view(np.float32).astype(float), insn
+
+
+def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
+                   k1_factor: float = 1.0) -> FirmwareCheck:
+    """Build and run both with ``strategy`` ("finite_time" or "saturated"), compare.
+    ``k1_factor`` != 1 scales k1 in the M4 build only: a deliberately wrong firmware that
+    the check must reject."""
+    if strategy not in STRATEGIES:
+        raise FirmwareError(f"--strategy {strategy}: allowed {', '.join(STRATEGIES)}")
+    _tools()
+    start = time.perf_counter()
+    src = work / "src"
+    src.mkdir(parents=True, exist_ok=True)
+    for name, text in generate(spec).items():
+        (src / name).write_text(text)
+    harness, startup, script, ulp = (_harness(n) for n in ("exp1_f32.c", "startup_m4.c",
+                                                             "m4.ld", "ulp_powf.c"))
+    sources = [src / s for s in SOURCES]
+    flags = [*CFLAGS.split(), f"-I{src}", *STRATEGIES[strategy]]
+    host = work / "exp1_host"
+    _sh(*compiler().split(), *flags, harness, *sources, "-lm", "-o", host)
+    perturbed = work / "exp1_host_ulp"
+    _sh(*compiler().split(), *flags, harness, *sources, ulp, "-Wl,--wrap=powf", "-lm", "-o",
+        perturbed)
+    elf = work / "exp1_m4.elf"
+    broken = [] if k1_factor == 1.0 else [f"-DEHB_K1_FACTOR={k1_factor!r}f"]
+    m4 = ["arm-none-eabi-gcc", *M4_FLAGS, *flags, "-Wdouble-promotion"]
+    _sh(*m4, "-DEHB_M4", *broken, "-ffunction-sections", "-fdata-sections", harness, startup,
+        *sources, f"--specs={_specs()}", "-nostartfiles", "-T", script, "-Wl,--gc-sections",
+        "-lm", "-o", elf)
+    objects = []
+    for s in sources:
+        obj = work / f"{s.stem}.o"
+        _sh(*m4, "-c", s, "-o", obj)
+        objects.append(obj)
+    text_bytes = sum(int(line.split()[0]) for line in
+                     _sh("arm-none-eabi-size", *objects).splitlines()[1:])
+    k_h, raw_h, f_h, _ = _parse(_sh(host))
+    _, _, f_u, _ = _parse(_sh(perturbed))
+    k_m, raw_m, f_m, insn = _parse(_sh(*QEMU, "-kernel", elf))
+    if len(k_m) != len(k_h) or not np.array_equal(k_m, k_h):
+        raise FirmwareError(f"the M4 run stopped after {len(k_m)} of {len(k_h)} samples")
+    lib = build(spec, work / "double")
+    ref = run(lib, spec, BY_NAME["exp1"], strategy)
+    x_double = ref.x[k_h + 1]  # the harness prints x after the plant step of sample k
+    same = np.all(raw_h == raw_m, axis=1)
+    return FirmwareCheck(
+        model=spec.model_source, strategy=strategy, samples=len(k_h),
+        first_identical=bool(same[0]), identical=int(same.sum()),
+        m4_vs_host=np.abs(f_m[:, 1:] - f_h[:, 1:]).max(axis=0).tolist(),
+        ulp_response=np.abs(f_u[:, 1:] - f_h[:, 1:]).max(axis=0).tolist(),
+        f32_vs_double=np.abs(f_h[:, 1:] - x_double).max(axis=0).tolist(),
+        u_m4_vs_host=float(np.abs(f_m[:, 0] - f_h[:, 0]).max()),
+        insn_ft=insn.get("ft_update", -1), insn_sat=insn.get("sat_update", -1),
+        text_bytes=text_bytes, seconds=time.perf_counter() - start)
+
+
+def markdown(check: FirmwareCheck, clock_mhz: float = 168.0) -> str:
+    """The check as a report section."""
+    names = ("x1", "x2", "x3", "x4")
+    rows = "\n".join(f"| {n} | {a:.3g} | {b:.3g} | {'yes' if a <= ULP_FACTOR * b else '**no**'} "
+                     f"| {d:.3g} |" for n, a, b, d in zip(names, check.m4_vs_host,
+                                                         check.ulp_response,
+                                                         check.f32_vs_double, strict=True))
+    us = check.insn_ft / clock_mhz
+    return f"""# The float32 controller on a Cortex-M4F (QEMU MPS2-AN386)
+
+Model {check.model}, strategy {check.strategy}: Exp. 1 through the generated float32 typed
+API and plant step, 5 s at the model's dt; {check.samples} samples compared (every
+{EVERY}th step and the last).
+
+**Verdict: {'matches' if check.matches else 'DOES NOT MATCH'}** the host's float32 build.
+First sample bit-identical: {'yes' if check.first_identical else 'no'}; samples identical
+bit for bit: {check.identical} of {check.samples}.  Not bit for bit, because newlib's
+`powf` differs from glibc's by one ulp for about one argument in ten; the rule: the M4
+run stays within {ULP_FACTOR:g}× the response of the host run to every `powf` rounded one
+ulp up.
+
+| state | abs(M4 − host) | response to 1 ulp in powf | within {ULP_FACTOR:g}× | f32 − double |
+|---|---|---|---|---|
+{rows}
+
+u (which the loop amplifies from ulps): max abs(M4 − host float32) =
+{check.u_m4_vs_host:.3g} N m.
+
+**Cost on the M4** (instructions counted by QEMU with -icount, through SysTick):
+finite-time update {check.insn_ft} instructions, saturation-aware {check.insn_sat}.  A
+Cortex-M4 takes at least a cycle per instruction, so at {clock_mhz:.0f} MHz the finite-time
+update takes at least {us:.1f} µs: at the paper's dt = 10 µs (100 kHz) the controller
+alone would take {us / 10:.0%} of the core; at 10 kHz it takes {us / 100:.0%} of the
+period, at 1 kHz {us / 1000:.1%}.  Code: {check.text_bytes} bytes of .text for the
+controller objects (three strategies, the plant step and the typed API, -O2, Thumb-2).
+"""

@@ -1,0 +1,127 @@
+/* Exp. 1 (ramp to 1 rad in 1 s, held; 5 s) through a float32 controller and the plant.
+ *
+ * One file, built twice by `make firmware-check` (ehbfta.validate.firmware): for the host
+ * (cc) and for an MPS2-AN386 Cortex-M4F under QEMU (arm-none-eabi-gcc, newlib, semihosting
+ * for output).  Both print every EVERY-th sample's u and x as the bits of the floats, so
+ * the two runs can be compared exactly.  On the M4 it then times the controller update
+ * with SysTick, which under QEMU's -icount counts executed instructions. */
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "ehb_api.h"
+#include "ehb_controller_f32.h"
+
+/* The strategy under test: -DEHB_SAT for the saturation-aware one, else finite-time. */
+#ifdef EHB_SAT
+#define INIT ehb_f32_sat_init
+#define UPDATE ehb_f32_sat_update
+#else
+#define INIT ehb_f32_ft_init
+#define UPDATE ehb_f32_ft_update
+#endif
+
+#define EVERY 1000L
+#define TIMED 1000L /* controller updates per timing */
+
+static unsigned long bits(float v)
+{
+  uint32_t b;
+  memcpy(&b, &v, sizeof b);
+  return (unsigned long)b;
+}
+
+static int plant(float x[EHB_NX], float u, const float p_p[EHB_NPP], float dt)
+{
+  const float* arg[ehb_f32_plant_step_SZ_ARG];
+  float* res[ehb_f32_plant_step_SZ_RES];
+  casadi_int iw[ehb_f32_plant_step_SZ_IW + 1];
+  float w[ehb_f32_plant_step_SZ_W + 1], next[EHB_NX];
+  int i;
+  arg[0] = x; arg[1] = &u; arg[2] = p_p; arg[3] = &dt;
+  res[0] = next;
+  if (ehb_f32_plant_step(arg, res, iw, w, 0)) return 1;
+  for (i = 0; i < EHB_NX; ++i) x[i] = next[i];
+  return 0;
+}
+
+static void ramp(float t, float* y, float* yd)
+{
+  *y = t < 1.0f ? t : 1.0f;
+  *yd = t < 1.0f ? 1.0f : 0.0f;
+}
+
+#ifdef EHB_M4
+#define SYST_CSR (*(volatile uint32_t*)0xE000E010u)
+#define SYST_RVR (*(volatile uint32_t*)0xE000E014u)
+#define SYST_CVR (*(volatile uint32_t*)0xE000E018u)
+
+/* SysTick ticks (24 bits, counting down) over `count` calls of `body`. */
+static uint32_t ticks(void (*body)(void), long count)
+{
+  uint32_t start, end;
+  long k;
+  SYST_RVR = 0xFFFFFFu;
+  SYST_CVR = 0u;
+  SYST_CSR = 5u; /* enabled, processor clock */
+  start = SYST_CVR;
+  for (k = 0; k < count; ++k) body();
+  end = SYST_CVR;
+  SYST_CSR = 0u;
+  return (start - end) & 0xFFFFFFu;
+}
+
+static void nops(void) /* a known count of instructions: 100 nops, then the return */
+{
+  __asm volatile(".rept 100\n nop\n .endr");
+}
+
+static ehb_f32_params tp;
+static ehb_f32_state tc;
+static float tx[EHB_NX] = {0.1f, 0.2f, 0.5f, 1.0f}, tu;
+static void ft_update(void) { ehb_f32_ft_update(&tp, tx, 0.3f, 1.0f, 1e-5f, &tc, &tu); }
+static void sat_update(void) { ehb_f32_sat_update(&tp, tx, 0.3f, 1.0f, 1e-5f, &tc, &tu); }
+static void empty(void) {}
+
+static void timing(const ehb_f32_params* p)
+{
+  const double per_nop = (double)(ticks(nops, TIMED) - ticks(empty, TIMED)) / (100.0 * TIMED);
+  tp = *p;
+  ehb_f32_ft_init(&tp, tx, 0.3f, 1.0f, &tc);
+  printf("insn ft_update %.0f\n",
+         (double)(ticks(ft_update, TIMED) - ticks(empty, TIMED)) / per_nop / TIMED);
+  ehb_f32_sat_init(&tp, tx, 0.3f, 1.0f, &tc);
+  printf("insn sat_update %.0f\n",
+         (double)(ticks(sat_update, TIMED) - ticks(empty, TIMED)) / per_nop / TIMED);
+}
+#endif
+
+int main(void)
+{
+  ehb_f32_params p = EHB_PC_DEFAULT;
+  const float p_p[EHB_NPP] = EHB_PP_DEFAULT;
+  const float dt = (float)EHB_DT_DEFAULT;
+  const long n_steps = (long)(5.0 / EHB_DT_DEFAULT + 0.5);
+  float x[EHB_NX] = {0}, u = 0, y, yd;
+  ehb_f32_state c;
+  long k;
+
+#ifdef EHB_K1_FACTOR /* a deliberately wrong firmware, for the check's own test */
+  p.k1 *= EHB_K1_FACTOR;
+#endif
+  ramp(0.0f, &y, &yd);
+  if (INIT(&p, x, y, yd, &c) != EHB_OK) return 1;
+  for (k = 0; k < n_steps; ++k) {
+    ramp((float)k * dt, &y, &yd);
+    if (UPDATE(&p, x, y, yd, dt, &c, &u) != EHB_OK) return 2;
+    if (plant(x, u, p_p, dt)) return 3;
+    if (k % EVERY == 0 || k == n_steps - 1) {
+      printf("%ld %08lx %08lx %08lx %08lx %08lx\n", k, bits(u), bits(x[0]), bits(x[1]),
+             bits(x[2]), bits(x[3]));
+    }
+  }
+#ifdef EHB_M4
+  timing(&p);
+#endif
+  return 0;
+}

@@ -16,6 +16,7 @@ inputs give the same bytes.
 
 from __future__ import annotations
 
+import hashlib
 import re
 import tempfile
 from pathlib import Path
@@ -66,6 +67,24 @@ def single_precision(src: str) -> str:
     return banner + _LITERAL.sub(_float_literal, body)
 
 
+_SPARSITY = re.compile(r"static const casadi_int casadi_s(\d+)\[\d+\] = \{([^}]*)\};")
+
+
+def stable_names(src: str) -> str:
+    """Name casadi's sparsity tables by their content (casadi_s_8_1_1: a dense 8-vector),
+    not by the order they were first used in, so that a model change that adds or removes
+    one pattern leaves every function that does not use it unchanged, byte for byte."""
+    names = {}
+    for number, content in _SPARSITY.findall(src):
+        values = [v.strip() for v in content.split(",")]
+        tag = "_".join(values) if len(values) <= 8 else hashlib.sha256(
+            ",".join(values).encode()).hexdigest()[:12]
+        names[number] = f"s_{tag}"
+    src = re.sub(r"\bcasadi_s(\d+)\b", lambda m: f"casadi_{names[m.group(1)]}", src)
+    return re.sub(r"CASADI_PREFIX\(s(\d+)\)", lambda m: f"CASADI_PREFIX({names[m.group(1)]})",
+                  src)
+
+
 def casadi_sources(spec: Spec) -> dict[str, str]:
     """``ehb_controller[_f32].c/.h`` from casadi, post-processed."""
     files = {}
@@ -74,8 +93,8 @@ def casadi_sources(spec: Spec) -> dict[str, str]:
         for f in build_functions(spec, prefix):
             gen.add(f)
         c_src, h_src = _casadi_files(gen)
-        c_src = strict_c99(c_src.replace("#include <math.h>",
-                                         f'#include <math.h>\n#include "{stem}.h"', 1))
+        c_src = stable_names(strict_c99(c_src.replace("#include <math.h>",
+                                         f'#include <math.h>\n#include "{stem}.h"', 1)))
         guard = f"{stem.upper()}_H"
         h_src = f"#ifndef {guard}\n#define {guard}\n{h_src}\n#endif /* {guard} */\n"
         if precision == "float":

@@ -45,13 +45,13 @@ extern "C" {
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_s0 CASADI_PREFIX(s0)
-#define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s2 CASADI_PREFIX(s2)
-#define casadi_s3 CASADI_PREFIX(s3)
-#define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
-#define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s_4_1_1 CASADI_PREFIX(s_4_1_1)
+#define casadi_s_1_1_1 CASADI_PREFIX(s_1_1_1)
+#define casadi_s_8_1_1 CASADI_PREFIX(s_8_1_1)
+#define casadi_s_9_1_1 CASADI_PREFIX(s_9_1_1)
+#define casadi_s_28_1_1 CASADI_PREFIX(s_28_1_1)
+#define casadi_s_3_1_1 CASADI_PREFIX(s_3_1_1)
+#define casadi_s_13_1_1 CASADI_PREFIX(s_13_1_1)
 #define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
@@ -92,13 +92,13 @@ CASADI_SYMBOL_EXPORT void ehb_controller_f32_casadi_version(int* major, int* min
 CASADI_SYMBOL_EXPORT int ehb_controller_f32_casadi_int_size(void) { return (int) sizeof(casadi_int); }
 CASADI_SYMBOL_EXPORT int ehb_controller_f32_casadi_real_size(void) { return (int) sizeof(casadi_float); }
 
-static const casadi_int casadi_s0[3] = {4, 1, 1};
-static const casadi_int casadi_s1[3] = {1, 1, 1};
-static const casadi_int casadi_s2[3] = {8, 1, 1};
-static const casadi_int casadi_s3[3] = {9, 1, 1};
-static const casadi_int casadi_s4[3] = {28, 1, 1};
-static const casadi_int casadi_s5[3] = {3, 1, 1};
-static const casadi_int casadi_s6[3] = {13, 1, 1};
+static const casadi_int casadi_s_4_1_1[3] = {4, 1, 1};
+static const casadi_int casadi_s_1_1_1[3] = {1, 1, 1};
+static const casadi_int casadi_s_8_1_1[3] = {8, 1, 1};
+static const casadi_int casadi_s_9_1_1[3] = {9, 1, 1};
+static const casadi_int casadi_s_28_1_1[3] = {28, 1, 1};
+static const casadi_int casadi_s_3_1_1[3] = {3, 1, 1};
+static const casadi_int casadi_s_13_1_1[3] = {13, 1, 1};
 
 /* ehb_f32_plant_step:(x[4],u,p_p[8],dt)->(x_next[4]) */
 static int casadi_f0(const casadi_float** arg, casadi_float** res, casadi_int* iw, casadi_float* w, int mem) {
@@ -334,17 +334,17 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_plant_step_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_plant_step_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    case 3: return casadi_s1;
+    case 0: return casadi_s_4_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_8_1_1;
+    case 3: return casadi_s_1_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_plant_step_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
+    case 0: return casadi_s_4_1_1;
     default: return 0;
   }
 }
@@ -624,21 +624,21 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_ft_controller_update_name_out(casadi_in
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_ft_controller_update_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s3;
-    case 4: return casadi_s4;
-    case 5: return casadi_s1;
+    case 0: return casadi_s_4_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_9_1_1;
+    case 4: return casadi_s_28_1_1;
+    case 5: return casadi_s_1_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_ft_controller_update_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s1;
-    case 1: return casadi_s3;
-    case 2: return casadi_s5;
+    case 0: return casadi_s_1_1_1;
+    case 1: return casadi_s_9_1_1;
+    case 2: return casadi_s_3_1_1;
     default: return 0;
   }
 }
@@ -782,17 +782,17 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_ft_controller_init_name_out(casadi_int 
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_ft_controller_init_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s4;
+    case 0: return casadi_s_4_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_28_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_ft_controller_init_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s3;
+    case 0: return casadi_s_9_1_1;
     default: return 0;
   }
 }
@@ -1246,21 +1246,21 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_ft_closed_loop_step_name_out(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_ft_closed_loop_step_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s4;
-    case 4: return casadi_s2;
-    case 5: return casadi_s1;
+    case 0: return casadi_s_13_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_28_1_1;
+    case 4: return casadi_s_8_1_1;
+    case 5: return casadi_s_1_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_ft_closed_loop_step_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
-    case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 0: return casadi_s_13_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_3_1_1;
     default: return 0;
   }
 }
@@ -1503,21 +1503,21 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_star_controller_update_name_out(casadi_
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_star_controller_update_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s3;
-    case 4: return casadi_s4;
-    case 5: return casadi_s1;
+    case 0: return casadi_s_4_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_9_1_1;
+    case 4: return casadi_s_28_1_1;
+    case 5: return casadi_s_1_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_star_controller_update_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s1;
-    case 1: return casadi_s3;
-    case 2: return casadi_s5;
+    case 0: return casadi_s_1_1_1;
+    case 1: return casadi_s_9_1_1;
+    case 2: return casadi_s_3_1_1;
     default: return 0;
   }
 }
@@ -1637,17 +1637,17 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_star_controller_init_name_out(casadi_in
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_star_controller_init_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s4;
+    case 0: return casadi_s_4_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_28_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_star_controller_init_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s3;
+    case 0: return casadi_s_9_1_1;
     default: return 0;
   }
 }
@@ -2064,21 +2064,21 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_star_closed_loop_step_name_out(casadi_i
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_star_closed_loop_step_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s4;
-    case 4: return casadi_s2;
-    case 5: return casadi_s1;
+    case 0: return casadi_s_13_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_28_1_1;
+    case 4: return casadi_s_8_1_1;
+    case 5: return casadi_s_1_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_star_closed_loop_step_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
-    case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 0: return casadi_s_13_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_3_1_1;
     default: return 0;
   }
 }
@@ -2376,21 +2376,21 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_sat_controller_update_name_out(casadi_i
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_sat_controller_update_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s3;
-    case 4: return casadi_s4;
-    case 5: return casadi_s1;
+    case 0: return casadi_s_4_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_9_1_1;
+    case 4: return casadi_s_28_1_1;
+    case 5: return casadi_s_1_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_sat_controller_update_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s1;
-    case 1: return casadi_s3;
-    case 2: return casadi_s5;
+    case 0: return casadi_s_1_1_1;
+    case 1: return casadi_s_9_1_1;
+    case 2: return casadi_s_3_1_1;
     default: return 0;
   }
 }
@@ -2534,17 +2534,17 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_sat_controller_init_name_out(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_sat_controller_init_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s4;
+    case 0: return casadi_s_4_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_28_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_sat_controller_init_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s3;
+    case 0: return casadi_s_9_1_1;
     default: return 0;
   }
 }
@@ -3016,21 +3016,21 @@ CASADI_SYMBOL_EXPORT const char* ehb_f32_sat_closed_loop_step_name_out(casadi_in
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_sat_closed_loop_step_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
-    case 1: return casadi_s1;
-    case 2: return casadi_s1;
-    case 3: return casadi_s4;
-    case 4: return casadi_s2;
-    case 5: return casadi_s1;
+    case 0: return casadi_s_13_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_1_1_1;
+    case 3: return casadi_s_28_1_1;
+    case 4: return casadi_s_8_1_1;
+    case 5: return casadi_s_1_1_1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* ehb_f32_sat_closed_loop_step_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
-    case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 0: return casadi_s_13_1_1;
+    case 1: return casadi_s_1_1_1;
+    case 2: return casadi_s_3_1_1;
     default: return 0;
   }
 }

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -392,3 +394,37 @@ def test_compile_error_is_reported(tmp_path: Path) -> None:
     with pytest.raises(CompilerError, match="failed"):
         compile_library(tmp_path)
     assert os.environ.get("CC") != "/nonexistent/cc"
+
+
+def _sections(src: str, functions: list[str]) -> dict[str, str]:
+    """The C source cut into the parts that belong to each generated function (its body
+    and its exported wrappers), and "shared" for the rest (includes, helpers, tables)."""
+    parts: dict[str, list[str]] = {}
+    owner = "shared"
+    by_length = sorted(functions, key=len, reverse=True)
+    for line in src.splitlines()[1:]:  # the banner's first line names the model
+        name = re.match(r"/\* (\w+):\(", line) or re.match(
+            r"CASADI_SYMBOL_EXPORT [^(]*?\b(\w+)\(", line)
+        if name:
+            owner = next((f for f in by_length if name.group(1).startswith(f)), "shared")
+        parts.setdefault(owner, []).append(line)
+    return {k: "\n".join(v) for k, v in parts.items()}
+
+
+def test_a_model_change_touches_only_the_functions_whose_math_changed(
+        built: Built, built_asymmetric: Built) -> None:
+    old, new = (json.loads(b.files["ehb_manifest.json"])["functions"]
+                for b in (built, built_asymmetric))
+    changed = {f for f in new if new[f]["digest"] != old[f]["digest"]}
+    # the dead zone is in the plant: its step and the closed loops that embed it change
+    assert changed == {f"ehb{p}_{s}" for p in ("", "_f32")
+                       for s in ("plant_step", "ft_closed_loop_step", "star_closed_loop_step",
+                                 "sat_closed_loop_step")}
+    for name in ("ehb_controller.c", "ehb_controller_f32.c"):
+        a, b = (_sections(x.files[name], list(new)) for x in (built, built_asymmetric))
+        touched = {f for f in set(a) | set(b) if a.get(f) != b.get(f)}
+        assert touched - {"shared"} == changed & set(a), (name, touched)
+        shared = [line for line in difflib.unified_diff(a["shared"].splitlines(),
+                                                         b["shared"].splitlines(), n=0)
+                  if line[:1] in "+-" and line[:3] not in ("+++", "---")]
+        assert len(shared) <= 4, shared  # the banner hash and one sparsity table

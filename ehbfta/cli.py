@@ -241,7 +241,8 @@ def _tune_options(p: argparse.ArgumentParser) -> None:
                    help="folder for the generated C, the library and the cache (default: build)")
     p.add_argument("--objective", choices=OBJECTIVES, default="tracking",
                    help="claims: the paper's claims, then the least torque; tracking: the "
-                        "error against the physical benchmark under the limit (default)")
+                        "error against the physical benchmark under the limit (default); "
+                        "causal: Exp. 1 and 2 on both references against the causal bound")
     p.add_argument("--strategy", choices=STRATEGY_NAMES, default="saturated",
                    help="the strategy the tracking objective tunes (default: saturated)")
     p.add_argument("--evaluations", type=int, default=400,

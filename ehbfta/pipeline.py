@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import asdict
+from dataclasses import replace as dataclass_replace
 from pathlib import Path
 
 from ehbfta.cache import Cache
@@ -40,7 +41,7 @@ from ehbfta.derivation.spec import Spec, build_spec, to_json
 from ehbfta.derivation.stepsize import check_step
 from ehbfta.options import Options, model_paths
 from ehbfta.validate import optimal, paper
-from ehbfta.validate.experiments import BY_NAME, EXPERIMENTS
+from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS, Experiment
 from ehbfta.validate.limits import load_sweep
 from ehbfta.validate.metrics import metrics
 from ehbfta.validate.output.figures import figure
@@ -89,6 +90,10 @@ def _spec(model_path: str) -> Spec:
 
 def benchmark_job(model_path: str, experiment: str, u_max: float) -> dict:
     return optimal.benchmark(_spec(model_path), BY_NAME[experiment], u_max).to_json()
+
+
+def causal_job(model_path: str, experiment: str, u_max: float) -> dict:
+    return optimal.causal_bound(_spec(model_path), BY_NAME[experiment], u_max).to_json()
 
 
 def reference_job(model_path: str, library: str, experiment: str, strategy: str) -> dict:
@@ -159,15 +164,24 @@ def audit_stage(deriv: Derivation, build_dir: Path, staging: Path, cache: Cache,
     return ["## Proof audit", "", *done["section"], ""]
 
 
-def _runs(lib: Library, spec: Spec, model: Model, experiment: str
+def _runs(lib: Library, spec: Spec, model: Model, experiment: Experiment
           ) -> dict[str, Result | None]:
     out: dict[str, Result | None] = {}
     for s in strategies(model, spec):
         try:
-            out[s] = run(lib, spec, BY_NAME[experiment], s)
+            out[s] = run(lib, spec, experiment, s)
         except SimulationError:
             out[s] = None
     return out
+
+
+def _continued(lib: Library, spec: Spec, model: Model, experiment: Experiment
+               ) -> dict[str, float]:
+    """Each strategy's max |e1| after the transient on the experiment's alternative
+    reference (the causal bound's second scenario; inf: lost or blown up)."""
+    alternative = dataclass_replace(experiment, reference=ALTERNATIVES[experiment.name])
+    return {s: math.inf if r is None or r.lost else metrics(r).max_after
+            for s, r in _runs(lib, spec, model, alternative).items()}
 
 
 def _info(title: str, model: Model, spec: Spec) -> str:
@@ -197,8 +211,8 @@ def claims_at(lib: Library, spec: Spec, factor: float) -> dict[str, str]:
 
 
 def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
-                    bench: dict[str, tuple], robust: list[tuple], folder: Path,
-                    options: Options, say: Say) -> PresetFindings:
+                    bench: dict[str, tuple], causal: dict[str, tuple], robust: list[tuple],
+                    folder: Path, options: Options, say: Say) -> PresetFindings:
     """Every experiment with every strategy of one model: metrics, verdicts, files."""
     values = spec.values
     gap = (-values.get("alpha_l", 0.0), values.get("alpha", values.get("alpha_r")))
@@ -208,7 +222,7 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
     step = counter(say, model.name, len(EXPERIMENTS))
     for exp in EXPERIMENTS:
         start = time.perf_counter()
-        runs = _runs(lib, spec, model, exp.name)
+        runs = _runs(lib, spec, model, exp)
         for s, r in runs.items():
             if r is not None:
                 found.metrics[(exp.name, s)] = metrics(r)
@@ -218,6 +232,10 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
         if exp.name in bench:
             best = optimal.Benchmark.from_json(jobs.result(bench[exp.name]))
             found.benchmarks[exp.name] = best
+        if exp.name in causal:
+            found.causal[exp.name] = optimal.CausalBound.from_json(jobs.result(causal[exp.name]))
+            for s, value in _continued(lib, spec, model, exp).items():
+                found.continued[(exp.name, s)] = value
         finite = {s: r for s, r in runs.items() if r is not None}
         trace = optimal.trace(spec, exp, best) if best else None
         rrd = f"{model.name}/{exp.name}.rrd"
@@ -274,6 +292,9 @@ def pipeline(options: Options, say: Say = quiet) -> Findings:
                 "benchmark", (m.plant_digest(), e.name, m.plant.u_max), benchmark_job,
                 m.source, e.name, m.plant.u_max) for e in EXPERIMENTS}
                 for m in models if m.plant.limited}
+            causal = {m.name: {e: jobs.submit(
+                "causal", (m.plant_digest(), e, m.plant.u_max), causal_job, m.source, e,
+                m.plant.u_max) for e in ALTERNATIVES} for m in models if m.plant.limited}
             robust = {m.name: [jobs.submit("robustness", (m.digest(), e, s), robustness_job,
                                            m.source, str(lib_of[m.name].path), e, s)
                                for e, s in ROBUSTNESS if s in strategies(m, specs[m.name])]
@@ -292,7 +313,7 @@ def pipeline(options: Options, say: Say = quiet) -> Findings:
             for m in models:
                 findings.presets.append(validate_preset(
                     m, specs[m.name], lib_of[m.name], jobs, bench.get(m.name, {}),
-                    robust[m.name], staging / m.name, options, say))
+                    causal.get(m.name, {}), robust[m.name], staging / m.name, options, say))
             findings.agreements += _checks(primary, specs[primary.name], lib_of[primary.name],
                                            cache)
             findings.convergence += [Convergence(**cache.get(

@@ -28,7 +28,7 @@ from ehbfta.derivation.model import Model
 from ehbfta.derivation.progress import Say
 from ehbfta.derivation.spec import Spec
 from ehbfta.validate import optimal
-from ehbfta.validate.experiments import EXPERIMENTS
+from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS
 from ehbfta.validate.runner import build
 from ehbfta.validate.tuning import modelfile
 from ehbfta.validate.tuning.search import Result, Setup, search
@@ -57,11 +57,24 @@ def benchmarks(spec: Spec, model: Model, cache: Cache, say: Say
     return out
 
 
+def causal_bounds(spec: Spec, model: Model, cache: Cache, say: Say
+                  ) -> dict[str, optimal.CausalBound]:
+    """The causal bound of Exp. 1 and 2 at the model's limit (cached)."""
+    out = {}
+    for name in ALTERNATIVES:
+        def compute(name=name) -> dict:
+            say(f"causal bound: {name} at ±{model.plant.u_max:g} N m (optimal control)")
+            return optimal.causal_bound(spec, BY_NAME[name], model.plant.u_max).to_json()
+        out[name] = optimal.CausalBound.from_json(
+            cache.get(compute, "causal", model.plant_digest(), name, model.plant.u_max))
+    return out
+
+
 def report(model: Model, setup: Setup, result: Result, provenance: dict) -> str:
     lines = ["# Gain search", "",
              f"From `{model.source}` (sha256 `{model.digest()}`), objective "
              f"`{setup.objective}`" + (f", strategy `{setup.strategy}`"
-                                        if setup.objective == "tracking" else "") + ".", "",
+                                        if setup.objective != "claims" else "") + ".", "",
              f"- score {result.start.value:.6g} at the start → {result.best.value:.6g} "
              f"({result.evaluations} evaluations, {result.seconds:.0f} s, seed {setup.seed})"]
     if setup.objective == "claims":
@@ -82,12 +95,16 @@ def report(model: Model, setup: Setup, result: Result, provenance: dict) -> str:
 def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: Path,
                  say: Say) -> dict[str, str]:
     """Everything ``ehbfta tune`` writes, by file name (relative to out's folder)."""
-    if setup.objective == "tracking":
+    if setup.objective != "claims":
         if not model.plant.limited:
-            raise UserError(f"{model.source}: plant.u_max is absent: the tracking objective "
-                            "needs a torque limit (allowed: u_max > 0 N m)")
-        bench = benchmarks(spec, model, Cache(build_dir / "cache"), say)
-        setup = replace(setup, benchmarks={n: (b.max_e1, b.rms_e1) for n, b in bench.items()})
+            raise UserError(f"{model.source}: plant.u_max is absent: the {setup.objective} "
+                            "objective needs a torque limit (allowed: u_max > 0 N m)")
+        cache = Cache(build_dir / "cache")
+        bench = {n: (b.max_e1, b.rms_e1) for n, b in benchmarks(spec, model, cache, say).items()}
+        if setup.objective == "causal":
+            bench |= {n: (c.max_e1, bench[n][1])
+                      for n, c in causal_bounds(spec, model, cache, say).items()}
+        setup = replace(setup, benchmarks=bench)
     lib = build(spec, build_dir)
     model_path = model.source if Path(model.source).exists() else None
     result = search(spec, model_path, str(lib.path), tuple(model.gain_values()), setup, say)

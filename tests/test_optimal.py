@@ -10,8 +10,8 @@ import pytest
 
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.spec import build_spec
-from ehbfta.validate import optimal
-from ehbfta.validate.experiments import Experiment, ramp
+from ehbfta.validate import optimal, paper
+from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME, Experiment, ramp, ramp_continued
 from ehbfta.validate.runner import build, run
 
 SHORT = Experiment("short", "ramp to 1 rad in 1 s, 1.2 s long", "-", ramp, 1.2)
@@ -53,7 +53,30 @@ def test_replay_catches_a_wrong_plant_model(limited, best) -> None:
     wrong = dataclasses.replace(limited, values=limited.values | {"J_l": 2 * limited.values["J_l"]})
     sol = optimal.optimise(wrong, SHORT, U_MAX)
     predicted = sol.bound
-    x = optimal.replay(limited, SHORT, sol.u, limited.values["dt"])
+    x = optimal.replay(limited, SHORT, sol.u[0], limited.values["dt"])
     t = np.arange(len(x)) * limited.values["dt"]
     replayed = float(np.abs(x[:, 0] - SHORT.reference(t)[0]).max())
     assert replayed > 3 * predicted
+
+
+def test_the_references_part_where_the_controller_can_tell_them_apart() -> None:
+    n = 500
+    # Exp. 1: at t = 1 s the held ramp already reports ẏ_r = 0 (the right derivative)
+    assert optimal.shared_knots([ramp, ramp_continued], n) == 100
+    # Exp. 2: the first corner at 0.4π s = 1.2566 s lies inside the knot from 1.25 s
+    assert optimal.shared_knots([BY_NAME["exp2"].reference, ALTERNATIVES["exp2"]], n) == 126
+
+
+def test_not_seeing_the_corner_costs_what_the_causal_bound_says(limited) -> None:
+    """Over 1.6 s of Exp. 1 at 20 N m: one torque history per reference, equal until the
+    corner, cannot do as well as two that may differ from the start (the constraint
+    binds), nor as well as full preview of the experiment's reference alone."""
+    n, refs = 160, [ramp, ramp_continued]
+    window = paper.WINDOWS["after"][1]
+    causal = optimal._solve(limited, n, refs, window, U_MAX, shared=100)
+    free = optimal._solve(limited, n, refs, window, U_MAX, shared=0)
+    preview = optimal._solve(limited, n, refs[:1], window, U_MAX)
+    assert np.array_equal(causal.u[0][:100], causal.u[1][:100])
+    assert not np.allclose(causal.u[0][100:], causal.u[1][100:])
+    assert causal.bound > 2 * free.bound
+    assert free.bound >= preview.bound * (1 - 1e-3)

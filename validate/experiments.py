@@ -37,6 +37,16 @@ def abs_sine(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return 2 * np.sin(phase), 5 * np.cos(phase)
 
 
+def ramp_continued(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exp. 1's ramp without its corner: slope 1 rad/s throughout."""
+    return np.array(t, dtype=float), np.ones_like(t, dtype=float)
+
+
+def sine(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """2 sin 2.5t: Exp. 2's reference without its corners (below zero after t = 0.4π)."""
+    return 2 * np.sin(2.5 * t), 5 * np.cos(2.5 * t)
+
+
 def step_train(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """0 / 0.2 / 0.1 rad for 0.5 s each, period 1.5 s (Exp. 3); ẏ_r = 0 between the steps."""
     phase = np.mod(t, 1.5)
@@ -67,3 +77,7 @@ EXPERIMENTS = (
     Experiment("exp3", "Exp. 3: steps 0 / 0.2 / 0.1 rad, period 1.5 s", "8", step_train, 5.0),
 )
 BY_NAME = {e.name: e for e in EXPERIMENTS}
+ALTERNATIVES: dict[str, Signal] = {"exp1": ramp_continued, "exp2": sine}
+"""Experiment -> a reference that y_r(t), ẏ_r(t) cannot tell from the experiment's until
+its first corner (1 s; 0.4π s), smooth after it: the second scenario of the causal bound
+(:func:`ehbfta.validate.optimal.causal_bound`)."""

@@ -42,7 +42,8 @@ what the plant and the torque limit allow.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -55,7 +56,7 @@ from ehbfta.derivation.plant import U, X, motion, smoothed_torque
 from ehbfta.derivation.spec import Spec
 
 from . import paper
-from .experiments import Experiment, Signal
+from .experiments import ALTERNATIVES, Experiment, Signal
 from .paper import Window
 
 KNOT_DT = 1e-2
@@ -125,56 +126,78 @@ def _ipopt(opti: ca.Opti) -> None:
 
 @dataclass(frozen=True)
 class _Solution:
-    u: np.ndarray  # (n,) knot torques
-    x: np.ndarray  # (4, n + 1) the optimiser's states at the knots
+    u: list[np.ndarray]  # (n,) knot torques, one history per reference
     bound: float  # max |e1| on the window at the substeps (over all substeps without one)
     status: str
     iterations: int
 
 
-def _solve(spec: Spec, n: int, reference: Signal, window: Window | None,
-           u_max: float) -> _Solution:
-    """The stages of the module docstring over n knots from rest at t = 0."""
+def shared_knots(references: Sequence[Signal], n: int) -> int:
+    """How many knots from t = 0 start where every reference gives the same (y_r, ẏ_r): a
+    controller that sees only those cannot tell the references apart before then."""
+    t = np.arange(n) * KNOT_DT
+    first = references[0](t)
+    same = np.ones(n, bool)
+    for reference in references[1:]:
+        other = reference(t)
+        same &= np.isclose(first[0], other[0], rtol=0, atol=1e-12)
+        same &= np.isclose(first[1], other[1], rtol=0, atol=1e-12)
+    return int(np.argmin(same)) if not same.all() else n
+
+
+def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | None,
+           u_max: float, shared: int = 0) -> _Solution:
+    """The stages of the module docstring over n knots from rest at t = 0, for one torque
+    history per reference that agree over the first ``shared`` knots; the bound is the
+    largest error over all of them."""
     sub = (np.arange(n * SUBSTEPS) + 1) * (KNOT_DT / SUBSTEPS)  # substep ends
-    y_sub, _ = reference(sub)
-    in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
     knot = _knot(_smooth_rhs(spec)).map(n)
     opti = ca.Opti()
-    x = opti.variable(len(X), n + 1)
-    u = opti.variable(1, n)
-    x_next, x1 = knot(x[:, :-1], u)
-    opti.subject_to(x[:, 1:] == x_next)
-    opti.subject_to(x[:, 0] == 0)
-    if np.isfinite(u_max):
-        opti.subject_to(opti.bounded(-u_max, u, u_max))
-    e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
-    ise = ca.sumsqr(e) * (KNOT_DT / SUBSTEPS)
-    y_knots, yd_knots = reference(np.arange(n + 1) * KNOT_DT)
-    for row, guess in enumerate((y_knots, yd_knots, spec.values["N0"] * y_knots,
-                                 spec.values["N0"] * yd_knots)):
-        opti.set_initial(x[row, :], guess)
-    # one NLP for both stages (built and expanded once): stage = 1 minimises ∫ e1²;
-    # stage = 0 the bound, with ∫ e1² as the tie-break among the histories that reach it
     stage = opti.parameter()
     bound = opti.variable()
-    if in_window.any():
-        opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
-    opti.minimize(stage * ise + (1 - stage) * (bound + TIE_BREAK * ise / (n * KNOT_DT)))
+    us, es, masks, ise = [], [], [], 0
+    for reference in references:
+        y_sub, _ = reference(sub)
+        in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
+        x = opti.variable(len(X), n + 1)
+        u = opti.variable(1, n)
+        x_next, x1 = knot(x[:, :-1], u)
+        opti.subject_to(x[:, 1:] == x_next)
+        opti.subject_to(x[:, 0] == 0)
+        if np.isfinite(u_max):
+            opti.subject_to(opti.bounded(-u_max, u, u_max))
+        if us and shared:
+            opti.subject_to(u[:shared] == us[0][:shared])  # non-anticipative
+        e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
+        ise += ca.sumsqr(e) * (KNOT_DT / SUBSTEPS)
+        y_knots, yd_knots = reference(np.arange(n + 1) * KNOT_DT)
+        for row, guess in enumerate((y_knots, yd_knots, spec.values["N0"] * y_knots,
+                                     spec.values["N0"] * yd_knots)):
+            opti.set_initial(x[row, :], guess)
+        if in_window.any():
+            opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
+        us.append(u)
+        es.append(e)
+        masks.append(in_window)
+    mask, e = np.concatenate(masks), ca.vertcat(*es)
+    # one NLP for both stages (built and expanded once): stage = 1 minimises ∫ e1²;
+    # stage = 0 the bound, with ∫ e1² as the tie-break among the histories that reach it
+    mean_ise = ise / (len(references) * n * KNOT_DT)
+    opti.minimize(stage * ise + (1 - stage) * (bound + TIE_BREAK * mean_ise))
     _ipopt(opti)
     opti.set_value(stage, 1)
     opti.set_initial(bound, 10.0)
     sol = opti.solve_limited()
     iterations = int(sol.stats()["iter_count"])
-    if in_window.any():
+    if mask.any():
         opti.set_initial(sol.value_variables())
-        opti.set_initial(bound, float(np.abs(sol.value(e))[in_window].max()))
+        opti.set_initial(bound, float(np.abs(sol.value(e))[mask].max()))
         opti.set_value(stage, 0)
         sol = opti.solve_limited()
         iterations += int(sol.stats()["iter_count"])
     errors = np.abs(np.asarray(sol.value(e)).ravel())
-    return _Solution(np.atleast_1d(np.asarray(sol.value(u)).ravel()),
-                     np.asarray(sol.value(x)).reshape(len(X), n + 1),
-                     float(errors[in_window].max() if in_window.any() else errors.max()),
+    return _Solution([np.atleast_1d(np.asarray(sol.value(u)).ravel()) for u in us],
+                     float(errors[mask].max() if mask.any() else errors.max()),
                      str(sol.stats()["return_status"]), iterations)
 
 
@@ -186,7 +209,7 @@ def _window(experiment: Experiment) -> Window | None:
 def optimise(spec: Spec, experiment: Experiment, u_max: float) -> _Solution:
     """The best torque history with the whole reference known in advance."""
     n = round(experiment.duration / KNOT_DT)
-    return _solve(spec, n, experiment.reference, _window(experiment), u_max)
+    return _solve(spec, n, [experiment.reference], _window(experiment), u_max)
 
 
 def held(u_knots: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -221,10 +244,62 @@ def benchmark(spec: Spec, experiment: Experiment, u_max: float) -> Benchmark:
     """Optimise, then replay on the true plant at the model's dt (what is reported)."""
     start = time.perf_counter()
     best = optimise(spec, experiment, u_max)
-    max_e1, rms_e1 = _replayed(spec, experiment, best.u)
+    max_e1, rms_e1 = _replayed(spec, experiment, best.u[0])
     return Benchmark(experiment.name, float(u_max), WINDOW.get(experiment.name), KNOT_DT,
-                     best.u, max_e1, rms_e1, best.bound, best.status, best.iterations,
+                     best.u[0], max_e1, rms_e1, best.bound, best.status, best.iterations,
                      time.perf_counter() - start)
+
+
+CAUSAL_NOTE = """The full-preview benchmark knows every corner in advance.  A controller that
+sees only y_r(t) and ẏ_r(t) cannot tell the experiment's reference from one that goes on
+smoothly past its first corner (Exp. 1: the ramp continued; Exp. 2: 2 sin 2.5t), until the
+corner: whatever it does before, it does for both.  The causal bound is the same
+optimal-control problem for both references at once, with one torque history each,
+equal until the references differ, minimising the larger of the two bounds; each
+controller is scored on both references the same way.  It is a local optimum like the
+benchmark, and it uses the first corner only (later corners could only raise it)."""
+
+
+@dataclass(frozen=True)
+class CausalBound:
+    """The best any controller that sees only y_r(t), ẏ_r(t) can reach on two references
+    it cannot tell apart before the experiment's first corner (the experiment's and
+    :data:`~ehbfta.validate.experiments.ALTERNATIVES`'): one torque history per reference,
+    the same until the references differ, minimising the larger of the two bounds."""
+
+    experiment: str
+    u_max: float
+    knot_dt: float
+    shared_until: float  # s: the torque histories agree over [0, shared_until)
+    u: np.ndarray  # (2, n) the two knot torque histories
+    max_e1: float  # the larger of the two replayed bounds
+    per_reference: dict[str, float]  # replayed max |e1| on the window, per reference
+    optimiser_max_e1: float
+    status: str
+    iterations: int
+    seconds: float
+
+    def to_json(self) -> dict:
+        return asdict(self) | {"u": self.u.tolist()}
+
+    @classmethod
+    def from_json(cls, data: dict) -> CausalBound:
+        return cls(**(data | {"u": np.array(data["u"])}))
+
+
+def causal_bound(spec: Spec, experiment: Experiment, u_max: float) -> CausalBound:
+    """Optimise both references together (non-anticipative torques), replay each."""
+    start = time.perf_counter()
+    references = {experiment.name: experiment.reference,
+                  "continued": ALTERNATIVES[experiment.name]}
+    n = round(experiment.duration / KNOT_DT)
+    shared = shared_knots(list(references.values()), n)
+    best = _solve(spec, n, list(references.values()), _window(experiment), u_max, shared)
+    per = {name: _replayed(spec, replace(experiment, reference=ref), u)[0]
+           for (name, ref), u in zip(references.items(), best.u, strict=True)}
+    return CausalBound(experiment.name, float(u_max), KNOT_DT, shared * KNOT_DT,
+                       np.array(best.u), max(per.values()), per, best.bound, best.status,
+                       best.iterations, time.perf_counter() - start)
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,9 @@ class PresetFindings:
     metrics: dict[tuple[str, str], Metrics] = field(default_factory=dict)
     verdicts: list[Verdict] = field(default_factory=list)
     benchmarks: dict[str, optimal.Benchmark] = field(default_factory=dict)
+    causal: dict[str, optimal.CausalBound] = field(default_factory=dict)
+    # (experiment, strategy) -> max |e1| after 0.5 s on the alternative reference
+    continued: dict[tuple[str, str], float] = field(default_factory=dict)
     robustness: list[Robustness] = field(default_factory=list)
     # dt factor -> claim key -> verdict, the claims judged again at a finer step
     step_verdicts: dict[float, dict[str, str]] = field(default_factory=dict)
@@ -141,6 +144,30 @@ def benchmark_table(f: Findings) -> list[str]:
     return lines
 
 
+def causal_table(f: Findings) -> list[str]:
+    """Each strategy on both references against the causal bound (the larger error)."""
+    strategies = _strategies(f)
+    lines = ["| preset | experiment | limit | causal bound: max abs(e1), t ≥ 0.5 s, on both "
+             "references (per reference) | full-preview benchmark | " + " | ".join(
+                 f"{LABELS[s]}: on both (× causal bound)" for s in strategies) + " |",
+             "|---|---|---|---|---|" + "---|" * len(strategies)]
+    for p in f.presets:
+        for e, c in p.causal.items():
+            per = ", ".join(f"{k} {v:.3g}" for k, v in c.per_reference.items())
+            bench = p.benchmarks.get(e)
+            cells = [p.name, e, p.limit, f"{c.max_e1:.3g} ({per})",
+                     f"{bench.max_e1:.3g}" if bench else "—"]
+            for s in strategies:
+                m = p.metrics.get((e, s))
+                if m is None or (e, s) not in p.continued:
+                    cells.append("—")
+                    continue
+                both = max(m.max_after, p.continued[(e, s)])
+                cells.append(f"{both:.3g} ({both / c.max_e1:.2g}×)")
+            lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 def _strategies(f: Findings) -> list[str]:
     seen: list[str] = []
     for p in f.presets:
@@ -220,6 +247,14 @@ def summary(f: Findings) -> list[str]:
             lines.append(f"- {p.name}, {e}: the best open-loop torque history within "
                          f"{p.limit} reaches max abs(e1) = {b.max_e1:.3g} rad after 0.5 s; "
                          f"the controllers: {', '.join(ratios)} that.")
+            c = p.causal.get(e)
+            if c is not None:
+                both = [f"{LABELS[s]} {max(m.max_after, p.continued[(e, s)]) / c.max_e1:.2g}×"
+                        for (ee, s), m in p.metrics.items() if ee == e and (ee, s) in p.continued]
+                lines.append(f"- {p.name}, {e}, without preview: no controller that sees "
+                             f"only y_r(t), ẏ_r(t) can do better than {c.max_e1:.3g} rad on "
+                             f"both this reference and its continuation past the first "
+                             f"corner; on both, the controllers reach {', '.join(both)} that.")
     return lines
 
 
@@ -239,6 +274,7 @@ def markdown(f: Findings) -> str:
         "The windows the paper's words allow, beside the primary one:", "", *window_table(f), "",
         "## The physical benchmark", "", optimal.__doc__.strip().split("\n\n")[-1], "",
         *benchmark_table(f), "",
+        "### The causal bound", "", optimal.CAUSAL_NOTE, "", *causal_table(f), "",
         "## Robustness to plant mismatch (Remark 3)", "",
         f"True plant's {', '.join(MISMATCHED)} each ×(1 ± {MISMATCH:g}) against the "
         "controller's nominal model: every corner and a seeded sample.", "",

@@ -1,7 +1,7 @@
 """Design-time tuning: the gain search (``ehbfta tune``), its space, objectives and the
 model file it writes."""
 
-OBJECTIVES = ("claims", "tracking")
+OBJECTIVES = ("claims", "tracking", "causal")
 """What ``ehbfta tune`` can minimise (see :mod:`.objectives`)."""
 
 STRATEGY_NAMES = ("finite_time", "star", "saturated")

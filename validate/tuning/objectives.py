@@ -15,6 +15,12 @@
   chattering between the limits (a limit cycle of the mesh that no drive's
   current loop follows and no motor stands for long): 10 % of the time at the
   limit costs as much as a bound one benchmark wide.
+* ``causal`` — as ``tracking``, but Exp. 1 and 2 are each scored on two
+  references, the experiment's and its smooth continuation past the first
+  corner (:data:`..experiments.ALTERNATIVES`), by the larger bound, in units of
+  the causal bound (the best any controller without preview can reach on both,
+  :func:`..optimal.causal_bound`): gains that exploit one reference's corner at
+  the other's expense gain nothing.
 
 A run that blows up or loses the reference scores as the worst case.
 """
@@ -23,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -31,7 +37,7 @@ from ehbfta.codegen.binding import Library
 from ehbfta.derivation.spec import Spec
 
 from .. import paper
-from ..experiments import EXPERIMENTS
+from ..experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS
 from ..metrics import SETTLE_SHARE, tail_error
 from ..runner import Result, SimulationError, run
 
@@ -59,6 +65,20 @@ def _runs(lib: Library, spec: Spec, values: Mapping[str, float], strategies: tup
                 out[e.name][s] = run(lib, spec, e, s, values=values)
             except SimulationError:
                 out[e.name][s] = None
+    return out
+
+
+def _alternatives(lib: Library, spec: Spec, values: Mapping[str, float], strategy: str
+                  ) -> dict[str, float]:
+    """max |e1| after 0.5 s on each experiment's alternative reference (LOST: lost)."""
+    out = {}
+    for name, reference in ALTERNATIVES.items():
+        try:
+            r = run(lib, spec, replace(BY_NAME[name], reference=reference), strategy,
+                    values=values)
+            out[name] = LOST if r.lost else float(np.abs(r.e1[r.t >= 0.5]).max())
+        except SimulationError:
+            out[name] = LOST
     return out
 
 
@@ -97,9 +117,11 @@ def claims(lib: Library, spec: Spec, values: Mapping[str, float]) -> Score:
 
 
 def tracking(lib: Library, spec: Spec, values: Mapping[str, float], strategy: str,
-             benchmarks: Mapping[str, tuple[float, float]]) -> Score:
-    """The ``tracking`` objective; ``benchmarks``: experiment -> (max |e1|, RMS e1)."""
+             benchmarks: Mapping[str, tuple[float, float]], continued: bool = False) -> Score:
+    """The ``tracking`` objective (``continued``: the ``causal`` one); ``benchmarks``:
+    experiment -> (max |e1| of the benchmark or the causal bound, RMS e1)."""
     runs = _runs(lib, spec, values, (strategy,))
+    others = _alternatives(lib, spec, values, strategy) if continued else {}
     value, detail, peak = 0.0, {}, 0.0
     for name, by_strategy in runs.items():
         r = by_strategy[strategy]
@@ -111,9 +133,12 @@ def tracking(lib: Library, spec: Spec, values: Mapping[str, float], strategy: st
         after = r.t >= 0.5
         rms = float(np.sqrt(np.mean(r.e1 ** 2)))
         if name in ("exp1", "exp2"):
-            ratio = float(np.abs(r.e1[after]).max()) / best_max
+            bound = float(np.abs(r.e1[after]).max())
+            if name in others:
+                bound = max(bound, others[name])
+            ratio = bound / best_max
             value += ratio
-            detail[f"{name} max|e1| / benchmark"] = ratio
+            detail[f"{name} max|e1| / {'causal bound' if others else 'benchmark'}"] = ratio
         value += RMS_WEIGHT * rms / best_rms
         detail[f"{name} RMS / benchmark"] = rms / best_rms
         at_limit = float(np.mean(np.abs(r.u) >= r.u_max))

@@ -65,7 +65,8 @@ def _evaluate(setup: Setup, values: dict[str, float]) -> objectives.Score:
     spec, lib = _WORKER["spec"], _WORKER["lib"]
     if setup.objective == "claims":
         return objectives.claims(lib, spec, values)
-    return objectives.tracking(lib, spec, values, setup.strategy, setup.benchmarks)
+    return objectives.tracking(lib, spec, values, setup.strategy, setup.benchmarks,
+                               continued=setup.objective == "causal")
 
 
 def search_space(spec: Spec, gain_names: tuple[str, ...]) -> Space:

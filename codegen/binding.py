@@ -25,6 +25,12 @@ _INT = ctypes.c_longlong  # casadi_int
 _TYPES = {"double": (ctypes.c_double, np.float64, 8), "float": (ctypes.c_float, np.float32, 4)}
 
 
+SUMMARY = ("max_e1_after", "rms_e1", "peak_u", "share_at_limit", "max_e1", "status")
+"""What a sampled-data run reports (EHB_NSUMMARY values, in this order)."""
+CONFIG = ("every", "angle_quantum", "speed_noise", "torque_noise", "seed")
+"""Per-run settings of a sampled-data run (EHB_NCFG values, in this order)."""
+
+
 @dataclass(frozen=True)
 class Run:
     """Output of an N-step simulation: states (N+1, n_s), u (N,), alpha (N, n_alpha)."""
@@ -132,6 +138,58 @@ class Library:
 
     def closed_loop_step(self, strategy: str, s, y_r, yd_r, p_c, p_p, dt) -> list[np.ndarray]:
         return self.call(f"{SHORT[strategy]}_closed_loop_step", s, y_r, yd_r, p_c, p_p, dt)
+
+    def sampled(self, strategy: str, single: bool, p_c, p_p, y_r, yd_r, dt: float, cfg,
+                window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One sampled-data run from rest (see ehb_simulate.h): (summary, x (n+1, n_x),
+        u (n,)); ``single``: the float32 controller.  y_r, yd_r: n + 1 values."""
+        f, (p_c, p_p, y_r, yd_r, cfg), n = self._sampled(
+            strategy, single, "", p_c, p_p, y_r, yd_r, cfg, 1)
+        summary = np.zeros(len(SUMMARY))
+        x = np.empty((n + 1, dict(self._function("plant_step")[1])["x"]))
+        u = np.empty(n)
+        ptr = ctypes.POINTER(ctypes.c_double)
+        status = f(*(a.ctypes.data_as(ptr) for a in (p_c, p_p, y_r, yd_r)), ctypes.c_double(dt),
+                   ctypes.c_long(n), cfg.ctypes.data_as(ptr), ctypes.c_long(window),
+                   *(a.ctypes.data_as(ptr) for a in (summary, x, u)))
+        if status < 0:
+            raise RuntimeError(f"{strategy}_sampled failed")
+        return summary, x, u
+
+    def sampled_batch(self, strategy: str, single: bool, p_c, p_p, y_r, yd_r, dt: float, cfg,
+                      window: int) -> np.ndarray:
+        """Many sampled-data runs in one C call: p_c, p_p, cfg have one row per run;
+        returns the summaries (runs, EHB_NSUMMARY)."""
+        runs = np.atleast_2d(cfg).shape[0]
+        f, (p_c, p_p, y_r, yd_r, cfg), n = self._sampled(
+            strategy, single, "_batch", p_c, p_p, y_r, yd_r, cfg, runs)
+        summary = np.zeros((runs, len(SUMMARY)))
+        ptr = ctypes.POINTER(ctypes.c_double)
+        status = f(ctypes.c_long(runs), *(a.ctypes.data_as(ptr) for a in (p_c, p_p, y_r, yd_r)),
+                   ctypes.c_double(dt), ctypes.c_long(n), cfg.ctypes.data_as(ptr),
+                   ctypes.c_long(window), summary.ctypes.data_as(ptr))
+        if status < 0:
+            raise RuntimeError(f"{strategy}_sampled_batch failed")
+        return summary
+
+    def _sampled(self, strategy: str, single: bool, suffix: str, p_c, p_p, y_r, yd_r, cfg,
+                 runs: int) -> tuple:
+        """The C function and the checked double arrays of a sampled-data call."""
+        name = f"{'ehb_f32' if single else 'ehb'}_{SHORT[strategy]}_sampled{suffix}"
+        f = getattr(self._lib, name)
+        f.restype = ctypes.c_long
+        _, update_in, _, _ = self._function(f"{SHORT[strategy]}_controller_update")
+        _, plant_in, _, _ = self._function("plant_step")
+        n = np.atleast_1d(y_r).size - 1
+        checked = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in
+                   (p_c, p_p, y_r, yd_r, cfg)]
+        sizes = (runs * dict(update_in)["p_c"], runs * dict(plant_in)["p_p"], n + 1, n + 1,
+                 runs * len(CONFIG))
+        for label, a, size in zip(("p_c", "p_p", "y_r", "yd_r", "cfg"), checked, sizes,
+                                  strict=True):
+            if a.size != size or (label == "y_r" and n < 1):
+                raise BindingError(f"{name}: {label} has {a.size} values; allowed {size}")
+        return f, checked, n
 
     def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float) -> Run:
         """len(y_r) closed-loop steps in one C call (y_r[k], yd_r[k] sampled at k dt)."""

@@ -160,22 +160,32 @@ def params_header(spec: Spec) -> str:
     return "\n".join(lines)
 
 
+def _prototypes(block: str) -> list[str]:
+    """The declarations of the functions defined in a C block."""
+    return [m.strip() + ";" for m in re.findall(r"\n(long [^{;]*?\))\n\{", block)]
+
+
 def simulate_sources(spec: Spec) -> dict[str, str]:
-    functions, prototypes = [], []
+    functions, prototypes, sampled = [], [], []
     for precision, (prefix, _) in PRECISIONS.items():
         real = "casadi_real" if precision == "double" else "casadi_float"
         for strategy in spec.strategies:
             name = f"{prefix}_{SHORT[strategy]}"
             block = fill(template("simulate_function.c.in"), NAME=name, REAL=real,
                          UPDATE=f"{name}_controller_update", PLANT=f"{prefix}_plant_step")
-            functions.append(block)
-            prototypes.append(block.split("\n{")[0].strip() + ";")
+            # sampled-data runs: the controller in this precision, the plant in double
+            loop = fill(template("sampled_function.c.in"), NAME=name, REAL=real,
+                        UPDATE=f"{name}_controller_update", INIT=f"{name}_controller_init",
+                        PLANT="ehb_plant_step")
+            functions += [block, loop]
+            prototypes += _prototypes(block)
+            sampled += _prototypes(loop)
     head = c_header(spec)
     return {
         "ehb_simulate.c": fill(template("simulate.c.in"), HEADER=head,
                                FUNCTIONS="".join(functions)),
         "ehb_simulate.h": fill(template("simulate.h.in"), HEADER=head,
-                               PROTOTYPES="\n".join(prototypes)),
+                               PROTOTYPES="\n".join(prototypes), SAMPLED="\n".join(sampled)),
     }
 
 

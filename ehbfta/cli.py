@@ -324,6 +324,43 @@ def _firmware_options(p: argparse.ArgumentParser) -> None:
                    help="folder for the builds (default: build)")
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Monte Carlo over plant mismatch, sample period (zero-order hold), precision, sensor
+    quantisation and noise, on Dask (default model: the actuator preset; default sweep:
+    Remark 3's ±20 %); writes sweep.parquet, sweep.md/.json, plots and worst.rrd to
+    --out (default out/sweep)."""
+    from ehbfta.derivation.model import preset_path
+    from ehbfta.validate.sweep import load_sweep
+
+    from .sweep import default_spec, sweep_command
+
+    model = checked_model(args.model or preset_path("actuator"))
+    sweep = load_sweep(args.spec or default_spec(), model)
+    if args.workers is not None and not 1 <= args.workers <= 512:
+        raise UserError(f"--workers = {args.workers}: allowed 1 <= workers <= 512")
+    if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://")):
+        raise UserError(f"--scheduler {args.scheduler}: allowed a Dask scheduler address "
+                        "tcp://HOST:PORT (or tls://)")
+    out = checked_out(args.out or Path("out/sweep"))
+    start = time.perf_counter()
+    files = sweep_command(model, sweep, args.scheduler, args.workers, say)
+    paths = write_files(out, files)
+    say(f"swept {sweep.runs} runs in {time.perf_counter() - start:.0f} s")
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def _sweep_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--spec", type=Path, default=None,
+                   help="sweep file (TOML; default: the package's sweeps/default.toml)")
+    p.add_argument("--scheduler", default=None,
+                   help="an existing Dask scheduler, tcp://HOST:PORT (default: a local "
+                        "cluster on this machine's cores)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="workers of the local cluster (default: one per core)")
+
+
 COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "derive": (cmd_derive, _derive_options),
     "audit": (cmd_audit, _audit_options),
@@ -334,6 +371,7 @@ COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "limits": (cmd_limits, _run_options),
     "view": (cmd_view, _view_options),
     "firmware": (cmd_firmware, _firmware_options),
+    "sweep": (cmd_sweep, _sweep_options),
 }
 
 

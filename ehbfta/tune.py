@@ -19,6 +19,7 @@ from __future__ import annotations
 import shlex
 import subprocess
 import sys
+from collections.abc import Callable, Iterable
 from dataclasses import replace
 from pathlib import Path
 
@@ -28,7 +29,7 @@ from ehbfta.derivation.model import Model
 from ehbfta.derivation.progress import Say
 from ehbfta.derivation.spec import Spec
 from ehbfta.validate import optimal
-from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS
+from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME
 from ehbfta.validate.runner import build
 from ehbfta.validate.tuning import modelfile
 from ehbfta.validate.tuning.search import Result, Setup, search
@@ -44,30 +45,31 @@ def code_date() -> str:
         return "unknown (not a git checkout)"
 
 
+def _cached(model: Model, cache: Cache, say: Say, kind: str, names: Iterable[str],
+            compute: Callable[[str], dict]) -> dict[str, dict]:
+    """One optimal-control result per experiment at the model's limit (cached by the
+    plant's digest)."""
+    def job(name: str) -> dict:
+        say(f"{kind}: {name} at ±{model.plant.u_max:g} N m (optimal control)")
+        return compute(name)
+    return {n: cache.get(lambda n=n: job(n), kind, model.plant_digest(), n, model.plant.u_max)
+            for n in names}
+
+
 def benchmarks(spec: Spec, model: Model, cache: Cache, say: Say
                ) -> dict[str, optimal.Benchmark]:
     """The physical benchmark of every experiment at the model's limit (cached)."""
-    out = {}
-    for e in EXPERIMENTS:
-        def compute(e=e) -> dict:
-            say(f"benchmark: {e.name} at ±{model.plant.u_max:g} N m (optimal control)")
-            return optimal.benchmark(spec, e, model.plant.u_max).to_json()
-        out[e.name] = optimal.Benchmark.from_json(
-            cache.get(compute, "benchmark", model.plant_digest(), e.name, model.plant.u_max))
-    return out
+    found = _cached(model, cache, say, "benchmark", BY_NAME, lambda n: optimal.benchmark(
+        spec, BY_NAME[n], model.plant.u_max).to_json())
+    return {n: optimal.Benchmark.from_json(d) for n, d in found.items()}
 
 
 def causal_bounds(spec: Spec, model: Model, cache: Cache, say: Say
                   ) -> dict[str, optimal.CausalBound]:
     """The causal bound of Exp. 1 and 2 at the model's limit (cached)."""
-    out = {}
-    for name in ALTERNATIVES:
-        def compute(name=name) -> dict:
-            say(f"causal bound: {name} at ±{model.plant.u_max:g} N m (optimal control)")
-            return optimal.causal_bound(spec, BY_NAME[name], model.plant.u_max).to_json()
-        out[name] = optimal.CausalBound.from_json(
-            cache.get(compute, "causal", model.plant_digest(), name, model.plant.u_max))
-    return out
+    found = _cached(model, cache, say, "causal", ALTERNATIVES, lambda n: optimal.causal_bound(
+        spec, BY_NAME[n], model.plant.u_max).to_json())
+    return {n: optimal.CausalBound.from_json(d) for n, d in found.items()}
 
 
 def report(model: Model, setup: Setup, result: Result, provenance: dict) -> str:

@@ -40,6 +40,57 @@ long ehb_f32_sat_simulate(const casadi_float* s0, const casadi_float* y_r, const
     const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
     casadi_float* s, casadi_float* u, casadi_float* alpha);
 
+/* Sampled-data runs (what `ehbfta sweep` drives): the plant in double at dt, the
+ * controller (<strategy>_sampled: double; ehb_f32_<strategy>_sampled: float) every
+ * cfg[0] plant steps, its u held in between (zero-order hold) and clipped by the
+ * plant to p_p[EHB_PP_U_MAX].  From rest.  y_r, yd_r: n_steps + 1 values at t_k = k dt.
+ * cfg[EHB_NCFG] = {samples per controller period, angle quantum (rad; 0: none),
+ * speed noise sigma (rad/s), torque noise sigma (N m), noise seed}: the controller sees
+ * x1, x3 rounded to the quantum and x2, x4 plus Gaussian noise; the torque gets its
+ * own.  summary[EHB_NSUMMARY] = {max |e1| from step `window` on, RMS e1, peak |u|,
+ * share of steps at |u| >= u_max, max |e1|, status}.  x_out ((n_steps + 1) * EHB_NX)
+ * and u_out (n_steps) may be null.  Returns 0, k + 1 if the state became non-finite at
+ * step k, -1 if a generated function failed.  *_sampled_batch runs `runs` of them with
+ * p_c, p_p, cfg, summary laid out run after run. */
+#define EHB_NCFG 5
+#define EHB_NSUMMARY 6
+long ehb_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary, double* x_out, double* u_out);
+long ehb_ft_sampled_batch(long runs, const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary);
+long ehb_star_sampled(const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary, double* x_out, double* u_out);
+long ehb_star_sampled_batch(long runs, const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary);
+long ehb_sat_sampled(const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary, double* x_out, double* u_out);
+long ehb_sat_sampled_batch(long runs, const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary);
+long ehb_f32_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary, double* x_out, double* u_out);
+long ehb_f32_ft_sampled_batch(long runs, const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary);
+long ehb_f32_star_sampled(const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary, double* x_out, double* u_out);
+long ehb_f32_star_sampled_batch(long runs, const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary);
+long ehb_f32_sat_sampled(const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary, double* x_out, double* u_out);
+long ehb_f32_sat_sampled_batch(long runs, const double* p_c, const double* p_p, const double* y_r,
+    const double* yd_r, double dt, long n_steps, const double* cfg, long window,
+    double* summary);
+
 #ifdef __cplusplus
 }
 #endif

@@ -44,6 +44,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
+from typing import Self
 
 import casadi as ca
 import numpy as np
@@ -68,8 +69,21 @@ WINDOW = {"exp1": "after", "exp2": "after"}
 MAX_ITER = 3000
 
 
+class _Torques:
+    """JSON for a result that holds knot torques ``u`` as an array (the cache stores it)."""
+
+    u: np.ndarray
+
+    def to_json(self) -> dict:
+        return asdict(self) | {"u": self.u.tolist()}  # type: ignore[call-overload]
+
+    @classmethod
+    def from_json(cls, data: dict) -> Self:
+        return cls(**(data | {"u": np.array(data["u"])}))
+
+
 @dataclass(frozen=True)
-class Benchmark:
+class Benchmark(_Torques):
     """The best open-loop trajectory found for one experiment and torque limit."""
 
     experiment: str
@@ -83,13 +97,6 @@ class Benchmark:
     status: str
     iterations: int
     seconds: float
-
-    def to_json(self) -> dict:
-        return asdict(self) | {"u": self.u.tolist()}
-
-    @classmethod
-    def from_json(cls, data: dict) -> Benchmark:
-        return cls(**(data | {"u": np.array(data["u"])}))
 
 
 def _smooth_rhs(spec: Spec) -> ca.Function:
@@ -261,7 +268,7 @@ benchmark, and it uses the first corner only (later corners could only raise it)
 
 
 @dataclass(frozen=True)
-class CausalBound:
+class CausalBound(_Torques):
     """The best any controller that sees only y_r(t), ẏ_r(t) can reach on two references
     it cannot tell apart before the experiment's first corner (the experiment's and
     :data:`~ehbfta.validate.experiments.ALTERNATIVES`'): one torque history per reference,
@@ -278,13 +285,6 @@ class CausalBound:
     status: str
     iterations: int
     seconds: float
-
-    def to_json(self) -> dict:
-        return asdict(self) | {"u": self.u.tolist()}
-
-    @classmethod
-    def from_json(cls, data: dict) -> CausalBound:
-        return cls(**(data | {"u": np.array(data["u"])}))
 
 
 def causal_bound(spec: Spec, experiment: Experiment, u_max: float) -> CausalBound:

@@ -176,3 +176,28 @@ def read_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
     t, v = np.concatenate(times), np.concatenate(values)
     order = np.argsort(t, kind="stable")
     return t[order] / 1e9, v[order]
+
+
+def write_cases(path: str | Path, cases: list[tuple[str, np.ndarray, np.ndarray,
+                                                    np.ndarray, np.ndarray]],
+                info: str, stride: int) -> None:
+    """Replayed sweep runs, one entity each: (label, t, y_r, x (N+1, 4), u (N,))."""
+    rec = rr.RecordingStream("ehbfta_sweep", recording_id="ehbfta-sweep")
+    views = [rrb.TimeSeriesView(name=title, origin="/", contents=[
+        f"/{k}/{name}" for k in range(len(cases)) for name in names])
+             for title, names in (("load angle x1 and y_r, rad", ("x1", "y_r")),
+                                  ("tracking error e1, rad", ("e1",)),
+                                  ("applied torque u, N m", ("u",)))]
+    rec.save(str(path), default_blueprint=rrb.Blueprint(rrb.Horizontal(
+        rrb.Vertical(*views), rrb.TextDocumentView(name="runs", origin="/info"),
+        column_shares=[3, 1]), collapse_panels=True))
+    palette = [[214, 39, 40], [31, 119, 180], [44, 160, 44], [148, 103, 189], [255, 127, 14]]
+    for k, (label, t, y_r, x, u) in enumerate(cases):
+        color = palette[k % len(palette)]
+        ts = t[::stride]
+        _series(rec, f"/{k}/x1", ts, x[::stride, 0], f"x1 {label}", color)
+        _series(rec, f"/{k}/y_r", ts, y_r[::stride], f"y_r {label}", COLORS["reference"])
+        _series(rec, f"/{k}/e1", ts, (x[:, 0] - y_r)[::stride], f"e1 {label}", color)
+        _series(rec, f"/{k}/u", ts, np.append(u, u[-1])[::stride], f"u {label}", color)
+    rec.log("/info", rr.TextDocument(info, media_type=rr.MediaType.MARKDOWN), static=True)
+    rec.disconnect()

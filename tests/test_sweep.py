@@ -1,0 +1,122 @@
+"""``ehbfta sweep``: the sampled-data C, the seeded table (the same whatever the workers,
+and whole after a worker is killed), the files, and bad sweep files."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from ehbfta.derivation.derive import derive
+from ehbfta.derivation.model import load_model, preset_path
+from ehbfta.derivation.spec import build_spec
+from ehbfta.validate import sweep as sw
+from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.runner import build, parameter_vectors, run
+
+from .helpers import run_cli
+
+SMALL = sw.Sweep(plants=3, sample_periods=(1e-5, 1e-3), precisions=("double", "float32"),
+                 experiments=("exp1",), strategies=("saturated",), encoder_counts=4096,
+                 speed_noise=0.01, torque_noise=0.1, duration=1.0, chunk=2)
+
+
+@pytest.fixture(scope="module")
+def actuator():
+    model = load_model(preset_path("actuator"))
+    return model, build_spec(derive(model))
+
+
+def test_the_sampled_loop_at_every_step_is_the_simulation(actuator, tmp_path) -> None:
+    _, spec = actuator
+    lib = build(spec, tmp_path)
+    p_c, p_p = parameter_vectors(spec)
+    dt = spec.values["dt"]
+    exp = BY_NAME["exp1"]
+    t = np.arange(round(exp.duration / dt) + 1) * dt
+    y, yd = exp.reference(t)
+    summary, x, u = lib.sampled("saturated", False, p_c, p_p, y, yd, dt,
+                                [1, 0, 0, 0, 1], round(0.5 / dt))
+    r = run(lib, spec, exp, "saturated")
+    assert np.array_equal(x, r.x) and np.array_equal(u, r.u)  # the same loop, bit for bit
+    assert summary[0] == pytest.approx(float(np.abs(r.e1[r.t >= 0.5]).max()), rel=1e-12)
+    # a held u (every 2nd step), quantisation and noise each change the run
+    for cfg in ([2, 0, 0, 0, 1], [1, 1e-3, 0, 0, 1], [1, 0, 0.01, 0, 1], [1, 0, 0, 0.1, 1]):
+        _, other, _ = lib.sampled("saturated", False, p_c, p_p, y, yd, dt, cfg, 1)
+        assert not np.array_equal(other, x), cfg
+    # the seed fixes the noise
+    runs = [lib.sampled("saturated", False, p_c, p_p, y, yd, dt, [1, 0, 0.01, 0.1, s], 1)[1]
+            for s in (5, 5, 6)]
+    assert np.array_equal(runs[0], runs[1]) and not np.array_equal(runs[0], runs[2])
+
+
+@pytest.mark.slow
+def test_the_table_is_the_same_whatever_the_workers(actuator) -> None:
+    model, _ = actuator
+    one = sw.run_sweep(model, SMALL, workers=1)
+    two = sw.run_sweep(model, SMALL, workers=2)
+    assert one == two
+    assert [r["run"] for r in one] == list(range(SMALL.runs))
+    assert sum(r["stable"] for r in one) == SMALL.runs  # the preset's gains, ±20 %: stable
+    assert {r["plant"] for r in one if r["mismatch"] == 0} == {0}  # plant 0 is nominal
+
+
+@pytest.mark.slow
+def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator) -> None:
+    from dask.distributed import Client, LocalCluster
+
+    model, _ = actuator
+    expected = sw.run_sweep(model, SMALL, workers=1)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None, silence_logs=50) as cluster, \
+            Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+        killed: list[int] = []
+
+        def kill_one() -> None:  # after the first chunk, kill a worker process outright
+            if not killed:
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(pids[0])
+
+        rows = sw.run_sweep(model, SMALL, client=client, step=kill_one)
+    assert killed
+    assert rows == expected
+
+
+@pytest.mark.slow
+def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -> None:
+    spec = tmp_path / "small.toml"
+    spec.write_text('plants = 2\nsample_periods = [1e-5, 1e-2]\nprecisions = ["double"]\n'
+                    'experiments = ["exp1"]\nstrategies = ["saturated"]\nduration = 1.0\n')
+    result = run_cli("sweep", "--spec", spec, "--out", tmp_path / "o", "--workers", "2")
+    assert result.returncode == 0, result.stderr[-2000:]
+    out = tmp_path / "o"
+    rows = sw.read_table(out / "sweep.parquet")
+    assert len(rows) == 4 and {r["sample_period"] for r in rows} == {1e-5, 1e-2}
+    found = json.loads((out / "sweep.json").read_text())["findings"]
+    assert set(found["largest_period"]) == {"saturated double"}
+    assert "## Findings" in (out / "sweep.md").read_text()
+    assert (out / "worst.rrd").stat().st_size > 1000
+    assert (out / "sweep_stability.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize(("text", "needle"), [
+    ("sample_periods = [3e-6]", "sample_periods"),
+    ("sample_periods = [1.5e-5]", "whole multiples"),
+    ("plants = 0", "plants"),
+    ("precisions = [\"half\"]", "double, float32"),
+    ("[mismatch]\nJ_l = 2.0", "mismatch.J_l"),  # only the message: a valid key, bad range
+    ("[mismatch]\nmass = 0.1", "mismatch.mass"),
+    ("speed_noise = -1", "speed_noise"),
+    ("unknown = 1", "unknown key"),
+])
+def test_a_bad_sweep_file_is_one_line(tmp_path, text: str, needle: str) -> None:
+    spec = tmp_path / "bad.toml"
+    spec.write_text(text + "\n")
+    result = run_cli("sweep", "--spec", spec, "--out", tmp_path / "o")
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1, result.stderr[-2000:]
+    assert needle in lines[0] and not (tmp_path / "o").exists()

@@ -1,0 +1,406 @@
+"""Monte Carlo robustness and sampled-data realism at scale: ``ehbfta sweep``.
+
+A sweep file (TOML, :func:`load_sweep`) names the cases, a full grid of experiment ×
+strategy × controller precision × sample period, and the random part: ``plants`` plants
+per case, each parameter of the true plant drawn uniformly in nominal × (1 ± its
+mismatch) (Remark 3's ±20 % by default), and the measurement and torque noise seeds.
+Plant j has the same draw in every case (common random numbers), so cases compare on
+the same plants.  Each run is a sampled-data closed loop in the generated C
+(``*_sampled``): the plant at the model's dt, the controller every sample period on the
+quantised angles and the noisy speeds, u held in between, the torque limit and torque
+noise on the applied u.
+
+Run i is a pure function of (model, sweep file, seed, i): its random numbers come from
+``numpy.random.default_rng([seed, j])`` and a C generator seeded from them, so the table
+is the same whatever the number of workers or their order.  The runs go to Dask in chunks
+of ``chunk`` rows (a LocalCluster on this machine's cores, or ``--scheduler``); each
+worker generates and compiles the C once; a chunk lost with its worker is computed
+again, and the table keeps exactly one row per run index.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tempfile
+import tomllib
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ehbfta.codegen.binding import CONFIG, SUMMARY, Library
+from ehbfta.derivation.derive import derive
+from ehbfta.derivation.errors import UserError
+from ehbfta.derivation.model import Model, parse_model
+from ehbfta.derivation.spec import Spec, build_spec
+
+from .experiments import BY_NAME
+from .runner import build, parameter_vectors
+
+MISMATCHABLE = ("J_l", "J_m", "C_l", "C_m", "N0", "h", "alpha")
+PRECISIONS = ("double", "float32")
+WINDOW_S = 0.5  # the bands are taken after the initial transient, as everywhere
+
+
+class SweepError(UserError):
+    """A malformed sweep file: names the field and the allowed range."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """What a sweep file asks for (every field has a default)."""
+
+    plants: int = 32
+    seed: int = 1
+    mismatch: dict[str, float] = field(default_factory=lambda: dict.fromkeys(
+        MISMATCHABLE, 0.2))
+    sample_periods: tuple[float, ...] = (1e-5, 1e-4, 1e-3, 1e-2)
+    precisions: tuple[str, ...] = PRECISIONS
+    experiments: tuple[str, ...] = ("exp1", "exp2")
+    strategies: tuple[str, ...] = ("saturated", "finite_time")
+    encoder_counts: int = 0  # per revolution, 0: exact angles
+    speed_noise: float = 0.0  # rad/s, standard deviation
+    torque_noise: float = 0.0  # N m, standard deviation
+    u_max: float | None = None  # N m; None: the model's
+    duration: float | None = None  # s; None: each experiment's own
+    band: float = 0.1  # rad: what "within the band" means in the findings
+    chunk: int = 16  # runs per Dask task
+
+    @property
+    def cases(self) -> list[tuple[str, str, str, float]]:
+        """(experiment, strategy, precision, sample period), in table order."""
+        return list(itertools.product(self.experiments, self.strategies, self.precisions,
+                                      self.sample_periods))
+
+    @property
+    def runs(self) -> int:
+        return len(self.cases) * self.plants
+
+
+def _number(data: dict, key: str, low: float, high: float, kind: type = float,
+            label: str | None = None) -> object:
+    """data[key] if it is a number of ``kind`` in [low, high]; ``label`` names it."""
+    value, label = data[key], label or key
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (
+            kind is int and not isinstance(value, int)):
+        what = "an integer" if kind is int else "a number"
+        raise SweepError(f"{label} = {value!r}: allowed {what} in [{low:g}, {high:g}]")
+    if not (low <= value <= high) or not math.isfinite(value):
+        raise SweepError(f"{label} = {value!r}: allowed {low:g} <= {label} <= {high:g}")
+    return kind(value)
+
+
+def _choices(data: dict, key: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
+    value = data[key]
+    if not isinstance(value, list) or not value or any(v not in allowed for v in value):
+        raise SweepError(f"{key} = {value!r}: allowed a non-empty list of {', '.join(allowed)}")
+    return tuple(value)
+
+
+def load_sweep(path: Path, model: Model) -> Sweep:
+    """Read and check a sweep file; every error names the field and its allowed range."""
+    try:
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise SweepError(f"--spec {path}: {str(exc)[:200]}") from None
+    fields = set(Sweep.__dataclass_fields__)
+    unknown = sorted(set(data) - fields)
+    if unknown:
+        raise SweepError(f"{path}: unknown key {unknown[0]!r}; allowed {', '.join(sorted(fields))}")
+    kw: dict = {}
+    limits = {"plants": (1, 100000, int), "seed": (0, 2 ** 32 - 1, int),
+              "encoder_counts": (0, 2 ** 24, int), "speed_noise": (0, 1e3, float),
+              "torque_noise": (0, 1e3, float), "u_max": (1e-3, 1e12, float),
+              "duration": (0.6, 60.0, float), "band": (1e-9, 1e3, float),
+              "chunk": (1, 10000, int)}
+    for key, (low, high, kind) in limits.items():
+        if key in data:
+            kw[key] = _number(data, key, low, high, kind)
+    if "mismatch" in data:
+        table = data["mismatch"]
+        if not isinstance(table, dict):
+            raise SweepError(f"mismatch = {table!r}: allowed a table of {', '.join(MISMATCHABLE)}"
+                             " = relative half-range in [0, 0.9]")
+        bad = sorted(set(table) - set(MISMATCHABLE))
+        if bad or ("alpha" in table and model.dead_zone.model != "unilateral"):
+            raise SweepError(f"mismatch.{(bad or ['alpha'])[0]}: allowed "
+                             f"{', '.join(MISMATCHABLE)} (alpha: unilateral dead zone only)")
+        kw["mismatch"] = {k: float(_number(table, k, 0.0, 0.9, label=f"mismatch.{k}"))  # type: ignore[arg-type]
+                          for k in table}
+    elif model.dead_zone.model != "unilateral":
+        kw["mismatch"] = dict.fromkeys(MISMATCHABLE[:-1], 0.2)
+    if "sample_periods" in data:
+        periods = data["sample_periods"]
+        dt = model.dt
+        if not isinstance(periods, list) or not periods or any(
+                isinstance(p, bool) or not isinstance(p, (int, float)) or p < dt or p > 0.1
+                or abs(p / dt - round(p / dt)) > 1e-6 for p in periods):
+            raise SweepError(f"sample_periods = {periods!r}: allowed a non-empty list of whole "
+                             f"multiples of the model's dt = {dt:g} s, up to 0.1 s")
+        kw["sample_periods"] = tuple(float(p) for p in periods)
+    for key, allowed in (("precisions", PRECISIONS), ("experiments", tuple(BY_NAME)),
+                         ("strategies", ("finite_time", "star", "saturated"))):
+        if key in data:
+            kw[key] = _choices(data, key, allowed)
+    return Sweep(**kw)
+
+
+@dataclass(frozen=True)
+class Plant:
+    """One random plant and its noise seed (the same in every case)."""
+
+    factors: dict[str, float]  # parameter -> true / nominal
+    seed: int
+
+    @property
+    def mismatch(self) -> float:
+        """The largest relative deviation of any parameter (0: the nominal plant)."""
+        return max((abs(f - 1) for f in self.factors.values()), default=0.0)
+
+    @property
+    def mismatch_rms(self) -> float:
+        """The RMS of the parameters' relative deviations (the stability map's axis)."""
+        deviations = [(f - 1) ** 2 for f in self.factors.values()]
+        return math.sqrt(sum(deviations) / len(deviations)) if deviations else 0.0
+
+
+def plant(sweep: Sweep, j: int) -> Plant:
+    """Plant j of the sweep: a pure function of (seed, j); plant 0 is the nominal one."""
+    rng = np.random.default_rng([sweep.seed, j])
+    draws = {k: float(rng.uniform(1 - m, 1 + m)) for k, m in sorted(sweep.mismatch.items())}
+    seed = int(rng.integers(1, 2 ** 52))
+    return Plant(dict.fromkeys(draws, 1.0) if j == 0 else draws, seed)
+
+
+def run_row(sweep: Sweep, i: int) -> dict:
+    """What row i is (its case and its plant), before it runs."""
+    e, s, precision, period = sweep.cases[i // sweep.plants]
+    j = i % sweep.plants
+    p = plant(sweep, j)
+    return {"run": i, "experiment": e, "strategy": s, "precision": precision,
+            "sample_period": period, "plant": j, "mismatch": p.mismatch,
+            "mismatch_rms": p.mismatch_rms,
+            **{f"factor_{k}": v for k, v in p.factors.items()}}
+
+
+# --- the work, on a worker -------------------------------------------------------------
+
+_BUILT: dict[str, tuple[Spec, Library]] = {}
+
+
+def _library(model_text: str) -> tuple[Spec, Library]:
+    """The model's spec and compiled library, built once per worker process."""
+    if model_text not in _BUILT:
+        spec = build_spec(derive(parse_model(tomllib.loads(model_text))))
+        folder = Path(tempfile.gettempdir()) / f"ehbfta-sweep-{spec.model_digest[:16]}"
+        _BUILT[model_text] = (spec, build(spec, folder))
+    return _BUILT[model_text]
+
+
+def _values(spec: Spec, sweep: Sweep) -> dict[str, float]:
+    return dict(spec.values) | ({} if sweep.u_max is None else {"u_max": sweep.u_max})
+
+
+def _case_inputs(spec: Spec, sweep: Sweep, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Run i's true-plant parameters p_p and its C configuration cfg."""
+    values = _values(spec, sweep)
+    _, _, _, period = sweep.cases[i // sweep.plants]
+    pl = plant(sweep, i % sweep.plants)
+    _, p_p = parameter_vectors(spec, values, values | {
+        k: values[k] * f for k, f in pl.factors.items()})
+    quantum = 2 * math.pi / sweep.encoder_counts if sweep.encoder_counts else 0.0
+    cfg = np.array([round(period / spec.values["dt"]), quantum, sweep.speed_noise,
+                    sweep.torque_noise, pl.seed], dtype=float)
+    return p_p, cfg
+
+
+def _reference(spec: Spec, sweep: Sweep, experiment: str) -> tuple[np.ndarray, np.ndarray]:
+    """y_r, ẏ_r at t_k = k dt, k = 0..N (N + 1 values: the sampled runs' convention)."""
+    exp = BY_NAME[experiment]
+    dt = spec.values["dt"]
+    t = np.arange(round((sweep.duration or exp.duration) / dt) + 1) * dt
+    return exp.reference(t)
+
+
+def run_chunk(model_text: str, sweep: Sweep, rows: list[int]) -> list[dict]:
+    """Rows of the table for the given run indices (what one Dask task computes)."""
+    spec, lib = _library(model_text)
+    p_c, _ = parameter_vectors(spec, _values(spec, sweep))
+    dt = spec.values["dt"]
+    out = []
+    by_case: dict[tuple, list[int]] = {}
+    for i in rows:
+        by_case.setdefault(sweep.cases[i // sweep.plants], []).append(i)
+    for (e, s, precision, _), indices in by_case.items():
+        y, yd = _reference(spec, sweep, e)
+        inputs = [_case_inputs(spec, sweep, i) for i in indices]
+        summary = lib.sampled_batch(s, precision == "float32", np.tile(p_c, (len(indices), 1)),
+                                    np.array([p for p, _ in inputs]), y, yd, dt,
+                                    np.array([c for _, c in inputs]), round(WINDOW_S / dt))
+        span = float(np.ptp(y))
+        for i, values in zip(indices, summary, strict=True):
+            row = run_row(sweep, i) | dict(zip(SUMMARY, values.tolist(), strict=True))
+            row["status"] = int(row["status"])
+            row["stable"] = row["status"] == 0 and row["max_e1"] <= 2 * span
+            out.append(row)
+    return out
+
+
+def replay(model_text: str, sweep: Sweep, i: int
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Run i again with its trajectories: (t, y_r, x (N+1, 4), u (N,)); a run that blew up
+    stops where it did (its later samples are NaN)."""
+    spec, lib = _library(model_text)
+    e, s, precision, _ = sweep.cases[i // sweep.plants]
+    p_c, _ = parameter_vectors(spec, _values(spec, sweep))
+    p_p, cfg = _case_inputs(spec, sweep, i)
+    y, yd = _reference(spec, sweep, e)
+    dt = spec.values["dt"]
+    summary, x, u = lib.sampled(s, precision == "float32", p_c, p_p, y, yd, dt, cfg,
+                                round(WINDOW_S / dt))
+    if summary[5]:  # step summary[5] - 1 made the state non-finite: nothing after it
+        x[int(summary[5]):] = np.nan
+        u[int(summary[5]) - 1:] = np.nan
+    return np.arange(len(y)) * dt, y, x, u
+
+
+def chunks(sweep: Sweep) -> Iterator[list[int]]:
+    for start in range(0, sweep.runs, sweep.chunk):
+        yield list(range(start, min(start + sweep.chunk, sweep.runs)))
+
+
+def run_sweep(model: Model, sweep: Sweep, scheduler: str | None = None,
+              workers: int | None = None, step: Callable[[], None] | None = None,
+              client: object | None = None) -> list[dict]:
+    """Every row, in run order, computed on Dask (a LocalCluster unless ``scheduler`` or
+    ``client`` is given); ``step`` is called once per finished chunk."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    text = Path(model.source).read_text(encoding="utf-8")
+    own = None
+    if client is None:
+        if scheduler:
+            own = Client(scheduler, timeout="20s")
+        else:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=50)
+            own = Client(cluster)
+        client = own
+    try:
+        futures = [client.submit(run_chunk, text, sweep, rows, pure=False, retries=3,  # type: ignore[attr-defined]
+                                 key=f"ehbfta-sweep-{k}-{rows[0]}")
+                   for k, rows in enumerate(chunks(sweep))]
+        table: dict[int, dict] = {}
+        for future in as_completed(futures):
+            for row in future.result():
+                table[row["run"]] = row  # a chunk computed twice gives the same rows
+            if step is not None:
+                step()
+    finally:
+        if own is not None:
+            cluster = getattr(own, "cluster", None)
+            own.close()
+            if cluster is not None:
+                cluster.close()
+    missing = sorted(set(range(sweep.runs)) - set(table))
+    if missing:
+        raise RuntimeError(f"sweep: {len(missing)} runs missing (first {missing[0]})")
+    return [table[i] for i in range(sweep.runs)]
+
+
+def write_table(rows: list[dict], path: Path) -> None:
+    """The rows as a Parquet table (pyarrow)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.Table.from_pylist(rows), path)
+
+
+def read_table(path: Path) -> list[dict]:
+    import pyarrow.parquet as pq
+
+    return pq.read_table(path).to_pylist()
+
+
+def as_json(sweep: Sweep) -> dict:
+    return asdict(sweep) | {"cases": len(sweep.cases), "runs": sweep.runs,
+                            "config": list(CONFIG)}
+
+
+# --- what the table says -----------------------------------------------------------------
+
+def _group(rows: list[dict], *keys: str) -> dict[tuple, list[dict]]:
+    out: dict[tuple, list[dict]] = {}
+    for r in rows:
+        out.setdefault(tuple(r[k] for k in keys), []).append(r)
+    return out
+
+
+def _worst(rows: list[dict]) -> float:
+    return max((r["max_e1_after"] if r["stable"] else math.inf) for r in rows)
+
+
+def findings(rows: list[dict], sweep: Sweep) -> dict:
+    """Per strategy and precision: the largest sample period at which every run is stable
+    and within the band; per strategy: the share of mismatched plants that stay stable at
+    the finest sample period in double, and their worst band."""
+    out: dict = {"band": sweep.band, "largest_period": {}, "mismatch": {}, "cases": []}
+    for (e, s, precision, period), group in _group(
+            rows, "experiment", "strategy", "precision", "sample_period").items():
+        out["cases"].append({"experiment": e, "strategy": s, "precision": precision,
+                             "sample_period": period, "runs": len(group),
+                             "stable": sum(r["stable"] for r in group), "worst": _worst(group),
+                             "median": float(np.median([r["max_e1_after"] for r in group]))})
+    for (s, precision), group in _group(rows, "strategy", "precision").items():
+        good = [p for p in sorted(sweep.sample_periods)
+                if _worst([r for r in group if r["sample_period"] == p]) <= sweep.band]
+        ok = []  # the periods up to the first one that fails: "stays within" means all below
+        for p in sorted(sweep.sample_periods):
+            if p not in good:
+                break
+            ok.append(p)
+        out["largest_period"][f"{s} {precision}"] = ok[-1] if ok else None
+    finest = min(sweep.sample_periods)
+    precision = "double" if "double" in sweep.precisions else sweep.precisions[0]
+    for s, group in _group([r for r in rows if r["sample_period"] == finest and
+                            r["precision"] == precision and r["plant"] > 0], "strategy").items():
+        out["mismatch"][s[0]] = {"plants": len(group), "stable": sum(r["stable"] for r in group),
+                                 "worst": _worst(group), "precision": precision,
+                                 "sample_period": finest}
+    return out
+
+
+def markdown(found: dict, sweep: Sweep, model: Model, seconds: float, workers: str) -> str:
+    """The sweep's summary (``sweep.md``)."""
+    mm = ", ".join(f"{k} ±{v:.0%}" for k, v in sorted(sweep.mismatch.items())) or "none"
+    noise = (f"encoder {sweep.encoder_counts} counts/rev" if sweep.encoder_counts else
+             "exact angles") + (f", speed noise σ = {sweep.speed_noise:g} rad/s, torque noise "
+                                f"σ = {sweep.torque_noise:g} N m")
+    lines = [
+        "# Sweep: mismatch, sample period, precision", "",
+        f"Model `{model.source}` (sha256 `{model.digest()[:12]}`), torque limit "
+        f"{'±%g N m' % (sweep.u_max or model.plant.u_max)}; {sweep.runs} runs = "
+        f"{len(sweep.cases)} cases × {sweep.plants} plants (plant 0 nominal), seed "
+        f"{sweep.seed}; mismatch {mm}; {noise}.  {seconds:.0f} s on {workers}.", "",
+        f"A run is **stable** when it stays finite and |e1| ≤ 2 × the reference's range; its "
+        f"band is max abs(e1) for t ≥ {WINDOW_S} s.  Within the band: ≤ {sweep.band:g} rad.", "",
+        "## Findings", ""]
+    for key, period in found["largest_period"].items():
+        s, precision = key.split()
+        lines.append(f"- {s}, {precision}: " + (
+            f"every run stable and within {sweep.band:g} rad up to a sample period of "
+            f"**{period * 1e3:g} ms**" if period else
+            f"not within {sweep.band:g} rad even at {min(sweep.sample_periods) * 1e3:g} ms"))
+    for s, m in found["mismatch"].items():
+        lines.append(f"- {s}: {m['stable']} of {m['plants']} mismatched plants stable "
+                     f"({m['precision']}, {m['sample_period'] * 1e3:g} ms); worst band "
+                     f"{m['worst']:.3g} rad")
+    lines += ["", "## Every case", "",
+              "| experiment | strategy | precision | sample period | stable | median band | "
+              "worst band |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {c['experiment']} | {c['strategy']} | {c['precision']} | "
+              f"{c['sample_period'] * 1e3:g} ms | {c['stable']}/{c['runs']} | "
+              f"{c['median']:.3g} | {c['worst']:.3g} |" for c in found["cases"]]
+    return "\n".join(lines) + "\n"

@@ -139,6 +139,23 @@ class Library:
     def closed_loop_step(self, strategy: str, s, y_r, yd_r, p_c, p_p, dt) -> list[np.ndarray]:
         return self.call(f"{SHORT[strategy]}_closed_loop_step", s, y_r, yd_r, p_c, p_p, dt)
 
+    def plant_run(self, x0, u, p_p, dt: float) -> np.ndarray:
+        """The double plant alone under the torques u (one per step): x (len(u) + 1, n_x)."""
+        f = self._lib.ehb_plant_run
+        f.restype = ctypes.c_long
+        _, plant_in, _, _ = self._function("plant_step")
+        size = dict(plant_in)
+        x0 = self._array("plant_run", "x0", x0, size["x"]).astype(np.float64)
+        u = np.ascontiguousarray(u, dtype=np.float64).ravel()
+        p_p = self._array("plant_run", "p_p", p_p, size["p_p"]).astype(np.float64)
+        x = np.empty((u.size + 1, size["x"]))
+        ptr = ctypes.POINTER(ctypes.c_double)
+        status = f(x0.ctypes.data_as(ptr), u.ctypes.data_as(ptr), p_p.ctypes.data_as(ptr),
+                   ctypes.c_double(dt), ctypes.c_long(u.size), x.ctypes.data_as(ptr))
+        if status < 0:
+            raise RuntimeError("plant_run failed")
+        return x
+
     def sampled(self, strategy: str, single: bool, p_c, p_p, y_r, yd_r, dt: float, cfg,
                 window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One sampled-data run from rest (see ehb_simulate.h): (summary, x (n+1, n_x),

@@ -29,15 +29,16 @@ def limits_command(options: Options, say: Say) -> list[Path]:
         str(resources.files("ehbfta.validate").joinpath(limits.RESULTS))).parent
     with processes.pool(max(1, options.jobs)) as pool:
         jobs = Jobs(Cache(options.build / "cache"), pool)
+        specs = {m.name: build_spec(derive(m)) for m in models}
+        libs = {m.name: build(specs[m.name], options.build / structure_key(specs[m.name]))
+                for m in models}
         plants = {m.plant_digest(): m for m in models}
-        handles = {(digest, e.name, u): jobs.submit("benchmark", (digest, e.name, u),
-                                                    benchmark_job, m.source, e.name, u)
-                   for digest, m in plants.items() for e in EXPERIMENTS for u in grid}
-        sweeps = []
-        for m in models:
-            spec = build_spec(derive(m))
-            lib = build(spec, options.build / structure_key(spec))
-            sweeps.append(limits.sweep_model(m, spec, lib, limits.GRID, say))
+        handles = {(digest, e.name, u): jobs.submit(
+            "benchmark", (digest, e.name, u), benchmark_job, m.source,
+            str(libs[m.name].path), e.name, u)
+            for digest, m in plants.items() for e in EXPERIMENTS for u in grid}
+        sweeps = [limits.sweep_model(m, specs[m.name], libs[m.name], limits.GRID, say)
+                  for m in models]
         bench: dict[str, dict[str, float]] = {digest: {} for digest in plants}
         for (digest, e, u), handle in handles.items():
             b = optimal.Benchmark.from_json(jobs.result(handle))

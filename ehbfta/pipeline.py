@@ -88,12 +88,14 @@ def _spec(model_path: str) -> Spec:
     return build_spec(derive(load_model(model_path)))
 
 
-def benchmark_job(model_path: str, experiment: str, u_max: float) -> dict:
-    return optimal.benchmark(_spec(model_path), BY_NAME[experiment], u_max).to_json()
+def benchmark_job(model_path: str, library: str, experiment: str, u_max: float) -> dict:
+    return optimal.benchmark(Library(library), _spec(model_path), BY_NAME[experiment],
+                             u_max).to_json()
 
 
-def causal_job(model_path: str, experiment: str, u_max: float) -> dict:
-    return optimal.causal_bound(_spec(model_path), BY_NAME[experiment], u_max).to_json()
+def causal_job(model_path: str, library: str, experiment: str, u_max: float) -> dict:
+    return optimal.causal_bound(Library(library), _spec(model_path), BY_NAME[experiment],
+                                u_max).to_json()
 
 
 def reference_job(model_path: str, library: str, experiment: str, strategy: str) -> dict:
@@ -237,7 +239,7 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
             for s, value in _continued(lib, spec, model, exp).items():
                 found.continued[(exp.name, s)] = value
         finite = {s: r for s, r in runs.items() if r is not None}
-        trace = optimal.trace(spec, exp, best) if best else None
+        trace = optimal.trace(lib, spec, exp, best) if best else None
         rrd = f"{model.name}/{exp.name}.rrd"
         write_recording(folder / f"{exp.name}.rrd", finite, values["N0"], gap,
                         _info(exp.title, model, spec), options.stride, benchmark=trace)
@@ -290,11 +292,12 @@ def pipeline(options: Options, say: Say = quiet) -> Findings:
             jobs = Jobs(cache, pool)
             bench = {m.name: {e.name: jobs.submit(
                 "benchmark", (m.plant_digest(), e.name, m.plant.u_max), benchmark_job,
-                m.source, e.name, m.plant.u_max) for e in EXPERIMENTS}
+                m.source, str(lib_of[m.name].path), e.name, m.plant.u_max) for e in EXPERIMENTS}
                 for m in models if m.plant.limited}
             causal = {m.name: {e: jobs.submit(
-                "causal", (m.plant_digest(), e, m.plant.u_max), causal_job, m.source, e,
-                m.plant.u_max) for e in ALTERNATIVES} for m in models if m.plant.limited}
+                "causal", (m.plant_digest(), e, m.plant.u_max), causal_job, m.source,
+                str(lib_of[m.name].path), e, m.plant.u_max) for e in ALTERNATIVES}
+                for m in models if m.plant.limited}
             robust = {m.name: [jobs.submit("robustness", (m.digest(), e, s), robustness_job,
                                            m.source, str(lib_of[m.name].path), e, s)
                                for e, s in ROBUSTNESS if s in strategies(m, specs[m.name])]

@@ -8,6 +8,7 @@ import time
 from importlib import resources
 from pathlib import Path
 
+from ehbfta.cache import code_digest
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.progress import Say, counter
 from ehbfta.validate import sweep as sw
@@ -29,14 +30,15 @@ def sweep_command(model: Model, sweep: sw.Sweep, scheduler: str | None, workers:
     where = scheduler or f"a local Dask cluster ({workers or 'all'} workers)"
     say(f"sweep: {sweep.runs} runs in {-(-sweep.runs // sweep.chunk)} chunks on {where}")
     step = counter(say, "sweep", -(-sweep.runs // sweep.chunk))
-    rows = sw.run_sweep(model, sweep, scheduler, workers, step)
+    builds = str(Path(tempfile.gettempdir()) / f"ehbfta-sweep-{code_digest()[:12]}")
+    rows = sw.run_sweep(model, sweep, builds, scheduler, workers, step)
     seconds = time.perf_counter() - start
     found = sw.findings(rows, sweep)
     text = Path(model.source).read_text(encoding="utf-8")
     worst = sorted(rows, key=lambda r: (r["stable"], -r["max_e1_after"]))[:WORST]
     cases = [(f"run {r['run']}: {r['experiment']} {r['strategy']} {r['precision']} "
               f"{r['sample_period'] * 1e3:g} ms, mismatch {r['mismatch']:.0%}",
-              *sw.replay(text, sweep, r["run"])) for r in worst]
+              *sw.replay(text, sweep, r["run"], builds)) for r in worst]
     info = "# The worst runs of the sweep\n\n" + "\n".join(f"- {c[0]}" for c in cases)
     files: dict[str, str | bytes] = {
         "sweep.md": sw.markdown(found, sweep, model, seconds, where),

@@ -24,6 +24,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ehbfta.cache import Cache
+from ehbfta.codegen.binding import Library
 from ehbfta.derivation.errors import UserError
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.progress import Say
@@ -56,19 +57,19 @@ def _cached(model: Model, cache: Cache, say: Say, kind: str, names: Iterable[str
             for n in names}
 
 
-def benchmarks(spec: Spec, model: Model, cache: Cache, say: Say
+def benchmarks(lib: Library, spec: Spec, model: Model, cache: Cache, say: Say
                ) -> dict[str, optimal.Benchmark]:
     """The physical benchmark of every experiment at the model's limit (cached)."""
     found = _cached(model, cache, say, "benchmark", BY_NAME, lambda n: optimal.benchmark(
-        spec, BY_NAME[n], model.plant.u_max).to_json())
+        lib, spec, BY_NAME[n], model.plant.u_max).to_json())
     return {n: optimal.Benchmark.from_json(d) for n, d in found.items()}
 
 
-def causal_bounds(spec: Spec, model: Model, cache: Cache, say: Say
+def causal_bounds(lib: Library, spec: Spec, model: Model, cache: Cache, say: Say
                   ) -> dict[str, optimal.CausalBound]:
     """The causal bound of Exp. 1 and 2 at the model's limit (cached)."""
     found = _cached(model, cache, say, "causal", ALTERNATIVES, lambda n: optimal.causal_bound(
-        spec, BY_NAME[n], model.plant.u_max).to_json())
+        lib, spec, BY_NAME[n], model.plant.u_max).to_json())
     return {n: optimal.CausalBound.from_json(d) for n, d in found.items()}
 
 
@@ -97,17 +98,18 @@ def report(model: Model, setup: Setup, result: Result, provenance: dict) -> str:
 def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: Path,
                  say: Say) -> dict[str, str]:
     """Everything ``ehbfta tune`` writes, by file name (relative to out's folder)."""
+    if setup.objective != "claims" and not model.plant.limited:
+        raise UserError(f"{model.source}: plant.u_max is absent: the {setup.objective} "
+                        "objective needs a torque limit (allowed: u_max > 0 N m)")
+    lib = build(spec, build_dir)
     if setup.objective != "claims":
-        if not model.plant.limited:
-            raise UserError(f"{model.source}: plant.u_max is absent: the {setup.objective} "
-                            "objective needs a torque limit (allowed: u_max > 0 N m)")
         cache = Cache(build_dir / "cache")
-        bench = {n: (b.max_e1, b.rms_e1) for n, b in benchmarks(spec, model, cache, say).items()}
+        bench = {n: (b.max_e1, b.rms_e1)
+                 for n, b in benchmarks(lib, spec, model, cache, say).items()}
         if setup.objective == "causal":
             bench |= {n: (c.max_e1, bench[n][1])
-                      for n, c in causal_bounds(spec, model, cache, say).items()}
+                      for n, c in causal_bounds(lib, spec, model, cache, say).items()}
         setup = replace(setup, benchmarks=bench)
-    lib = build(spec, build_dir)
     model_path = model.source if Path(model.source).exists() else None
     result = search(spec, model_path, str(lib.path), tuple(model.gain_values()), setup, say)
     provenance = {

@@ -25,6 +25,27 @@ static uint64_t ehb_next(ehb_rng* r)
   return z ^ (z >> 31);
 }
 
+long ehb_plant_run(const double* x0, const double* u, const double* p_p, double dt,
+    long n_steps, double* x)
+{
+  const double* arg[ehb_plant_step_SZ_ARG];
+  double* res[ehb_plant_step_SZ_RES];
+  casadi_int iw[MAX2(ehb_plant_step_SZ_IW, 1)];
+  double w[MAX2(ehb_plant_step_SZ_W, 1)];
+  long k;
+  int i;
+  for (i = 0; i < EHB_NX; ++i) x[i] = x0[i];
+  for (k = 0; k < n_steps; ++k) {
+    arg[0] = x + k * EHB_NX; arg[1] = u + k; arg[2] = p_p; arg[3] = &dt;
+    res[0] = x + (k + 1) * EHB_NX;
+    if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NX; ++i) {
+      if (!isfinite(x[(k + 1) * EHB_NX + i])) return k + 1;
+    }
+  }
+  return 0;
+}
+
 /* A standard normal sample (Box-Muller on two uniforms in (0, 1)). */
 static double ehb_gauss(ehb_rng* r)
 {

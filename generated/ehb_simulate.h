@@ -52,6 +52,13 @@ long ehb_f32_sat_simulate(const casadi_float* s0, const casadi_float* y_r, const
  * and u_out (n_steps) may be null.  Returns 0, k + 1 if the state became non-finite at
  * step k, -1 if a generated function failed.  *_sampled_batch runs `runs` of them with
  * p_c, p_p, cfg, summary laid out run after run. */
+/* The plant alone, open loop: x[(n_steps + 1) * EHB_NX] from x0 under the torques u[k]
+ * held over [t_k, t_k+1) (clipped to p_p[EHB_PP_U_MAX]); returns 0, k + 1 if the state
+ * became non-finite at step k, -1 if plant_step failed.  (What replays the
+ * optimal-control benchmark.) */
+long ehb_plant_run(const double* x0, const double* u, const double* p_p, double dt,
+    long n_steps, double* x);
+
 #define EHB_NCFG 5
 #define EHB_NSUMMARY 6
 long ehb_ft_sampled(const double* p_c, const double* p_p, const double* y_r,

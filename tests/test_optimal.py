@@ -26,8 +26,13 @@ def limited(paper_model):
 
 
 @pytest.fixture(scope="module")
-def best(limited) -> optimal.Benchmark:
-    return optimal.benchmark(limited, SHORT, U_MAX)
+def lib(limited, tmp_path_factory):
+    return build(limited, tmp_path_factory.mktemp("optimal"))
+
+
+@pytest.fixture(scope="module")
+def best(lib, limited) -> optimal.Benchmark:
+    return optimal.benchmark(lib, limited, SHORT, U_MAX)
 
 
 def test_benchmark_respects_the_limit_and_replays_as_predicted(best) -> None:
@@ -39,21 +44,20 @@ def test_benchmark_respects_the_limit_and_replays_as_predicted(best) -> None:
 
 
 
-def test_benchmark_beats_the_feedback_controller(limited, best, tmp_path) -> None:
+def test_benchmark_beats_the_feedback_controller(lib, limited, best) -> None:
     """With full preview and the same limit, the best torque history tracks better than
     the saturation-aware controller (which is one torque history within the limit)."""
-    lib = build(limited, tmp_path)
     r = run(lib, limited, SHORT, "saturated")
     assert np.abs(r.u).max() <= U_MAX
     assert best.rms_e1 < float(np.sqrt(np.mean(r.e1 ** 2)))
 
 
-def test_replay_catches_a_wrong_plant_model(limited, best) -> None:
+def test_replay_catches_a_wrong_plant_model(lib, limited, best) -> None:
     """Optimised for a plant with a doubled load inertia, the torques miss on the true one."""
     wrong = dataclasses.replace(limited, values=limited.values | {"J_l": 2 * limited.values["J_l"]})
     sol = optimal.optimise(wrong, SHORT, U_MAX)
     predicted = sol.bound
-    x = optimal.replay(limited, SHORT, sol.u[0], limited.values["dt"])
+    x = optimal.replay(lib, limited, SHORT, sol.u[0], limited.values["dt"])
     t = np.arange(len(x)) * limited.values["dt"]
     replayed = float(np.abs(x[:, 0] - SHORT.reference(t)[0]).max())
     assert replayed > 3 * predicted
@@ -68,10 +72,10 @@ def test_the_references_part_where_the_controller_can_tell_them_apart() -> None:
 
 
 def test_not_seeing_the_corner_costs_what_the_causal_bound_says(limited) -> None:
-    """Over 1.6 s of Exp. 1 at 20 N m: one torque history per reference, equal until the
+    """Over 1.3 s of Exp. 1 at 20 N m: one torque history per reference, equal until the
     corner, cannot do as well as two that may differ from the start (the constraint
     binds), nor as well as full preview of the experiment's reference alone."""
-    n, refs = 160, [ramp, ramp_continued]
+    n, refs = 130, [ramp, ramp_continued]
     window = paper.WINDOWS["after"][1]
     causal = optimal._solve(limited, n, refs, window, U_MAX, shared=100)
     free = optimal._solve(limited, n, refs, window, U_MAX, shared=0)

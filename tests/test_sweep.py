@@ -25,6 +25,12 @@ SMALL = sw.Sweep(plants=3, sample_periods=(1e-5, 1e-3), precisions=("double", "f
 
 
 @pytest.fixture(scope="module")
+def builds(tmp_path_factory) -> str:
+    """The workers' build folder, shared by the tests of this module."""
+    return str(tmp_path_factory.mktemp("sweep_builds"))
+
+
+@pytest.fixture(scope="module")
 def actuator():
     model = load_model(preset_path("actuator"))
     return model, build_spec(derive(model))
@@ -54,10 +60,10 @@ def test_the_sampled_loop_at_every_step_is_the_simulation(actuator, tmp_path) ->
 
 
 @pytest.mark.slow
-def test_the_table_is_the_same_whatever_the_workers(actuator) -> None:
+def test_the_table_is_the_same_whatever_the_workers(actuator, builds) -> None:
     model, _ = actuator
-    one = sw.run_sweep(model, SMALL, workers=1)
-    two = sw.run_sweep(model, SMALL, workers=2)
+    one = sw.run_sweep(model, SMALL, builds, workers=1)
+    two = sw.run_sweep(model, SMALL, builds, workers=2)
     assert one == two
     assert [r["run"] for r in one] == list(range(SMALL.runs))
     assert sum(r["stable"] for r in one) == SMALL.runs  # the preset's gains, ±20 %: stable
@@ -65,11 +71,11 @@ def test_the_table_is_the_same_whatever_the_workers(actuator) -> None:
 
 
 @pytest.mark.slow
-def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator) -> None:
+def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds) -> None:
     from dask.distributed import Client, LocalCluster
 
     model, _ = actuator
-    expected = sw.run_sweep(model, SMALL, workers=1)
+    expected = sw.run_sweep(model, SMALL, builds, workers=1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None, silence_logs=50) as cluster, \
             Client(cluster) as client:
@@ -81,7 +87,7 @@ def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator) -> None:
                 os.kill(pids[0], signal.SIGKILL)
                 killed.append(pids[0])
 
-        rows = sw.run_sweep(model, SMALL, client=client, step=kill_one)
+        rows = sw.run_sweep(model, SMALL, builds, client=client, step=kill_one)
     assert killed
     assert rows == expected
 
@@ -120,3 +126,21 @@ def test_a_bad_sweep_file_is_one_line(tmp_path, text: str, needle: str) -> None:
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2 and len(lines) == 1, result.stderr[-2000:]
     assert needle in lines[0] and not (tmp_path / "o").exists()
+
+
+def test_remark3_robustness_sees_an_unstable_loop(actuator, tmp_path) -> None:
+    """The mismatch study through the sampled-data loop: the preset is stable on all 80
+    plants of a short run; with k4 of the wrong sign every plant is counted unstable."""
+    import dataclasses
+
+    from ehbfta.validate.experiments import Experiment, ramp
+    from ehbfta.validate.robustness import robustness
+
+    _, spec = actuator
+    lib = build(spec, tmp_path)
+    short = Experiment("short", "ramp, 1.5 s", "-", ramp, 1.5)
+    good = robustness(lib, spec, short, "saturated")
+    assert good.plants == 80 and good.unstable == 0 and good.worst_max_e1 >= good.nominal_max_e1
+    bad = dataclasses.replace(spec, values=spec.values | {"k4": -spec.values["k4"]})
+    broken = robustness(lib, bad, short, "saturated")
+    assert broken.unstable == 80 and broken.worst_max_e1 == float("inf")

@@ -89,8 +89,26 @@ def drawn(path: Path) -> tuple[float, int]:
     return float(image.std()), int(np.sum(reddish))
 
 
-def test_web_viewer_renders_a_recording(pipeline_out, tmp_path: Path) -> None:
-    out = pipeline_out[0] / "out"
+@pytest.fixture(scope="module")
+def recorded(deriv, tmp_path_factory) -> Path:
+    """An output folder holding paper/exp1.rrd as the pipeline writes it (both strategies)."""
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.validate.experiments import BY_NAME
+    from ehbfta.validate.output.recording import write_recording
+    from ehbfta.validate.runner import build, run
+
+    root = tmp_path_factory.mktemp("viewer")
+    spec = build_spec(deriv)
+    lib = build(spec, root / "build")
+    runs = {s: run(lib, spec, BY_NAME["exp1"], s) for s in ("finite_time", "star")}
+    (root / "out" / "paper").mkdir(parents=True)
+    write_recording(root / "out" / "paper" / "exp1.rrd", runs, spec.values["N0"],
+                    (0.0, spec.values["alpha"]), "# Exp. 1", stride=100)
+    return root / "out"
+
+
+def test_web_viewer_renders_a_recording(recorded: Path, tmp_path: Path) -> None:
+    out = recorded
     web, grpc = _free_port(), _free_port()
     viewer = subprocess.Popen([sys.executable, "-m", "ehbfta", "view", "exp1", "--web",
                                "--out", str(out), "--web-port", str(web), "--grpc-port",

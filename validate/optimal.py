@@ -50,7 +50,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from ehbfta.codegen.functions import plant_step
+from ehbfta.codegen.binding import Library
 from ehbfta.codegen.sx import to_sx
 from ehbfta.derivation.plant import THETA as PLANT_THETA
 from ehbfta.derivation.plant import U, X, motion, smoothed_torque
@@ -224,21 +224,21 @@ def held(u_knots: np.ndarray, t: np.ndarray) -> np.ndarray:
     return u_knots[np.minimum((t / KNOT_DT + 1e-9).astype(int), len(u_knots) - 1)]
 
 
-def replay(spec: Spec, experiment: Experiment, u_knots: np.ndarray, dt: float) -> np.ndarray:
-    """x at t_k = k dt (N+1 rows) of the true plant driven open loop by the knot torques."""
+def replay(lib: Library, spec: Spec, experiment: Experiment, u_knots: np.ndarray,
+           dt: float) -> np.ndarray:
+    """x at t_k = k dt (N+1 rows) of the true plant (the compiled C) driven open loop by
+    the knot torques."""
     t, _, _ = experiment.samples(dt)
-    u = held(u_knots, t[:-1])
-    step = plant_step(spec.plant, "replay").mapaccum("replay_run", len(u))
     # the knot torques respect their own limit: the replay plant clips nothing
     p_p = [np.inf if p.name == "u_max" else spec.values[p.name] for p in spec.plant.params]
-    x = np.asarray(step(np.zeros(len(X)), u.reshape(1, -1), p_p, dt))
-    return np.hstack([np.zeros((len(X), 1)), x]).T
+    return lib.plant_run(np.zeros(len(X)), held(u_knots, t[:-1]), p_p, dt)
 
 
-def _replayed(spec: Spec, experiment: Experiment, u: np.ndarray) -> tuple[float, float]:
+def _replayed(lib: Library, spec: Spec, experiment: Experiment, u: np.ndarray
+              ) -> tuple[float, float]:
     """(max |e1| over the window, RMS e1) of knot torques replayed on the true plant."""
     dt = spec.values["dt"]
-    x = replay(spec, experiment, u, dt)
+    x = replay(lib, spec, experiment, u, dt)
     t = np.arange(len(x)) * dt
     y_r, _ = experiment.reference(t)
     e1 = x[:, 0] - y_r
@@ -247,16 +247,19 @@ def _replayed(spec: Spec, experiment: Experiment, u: np.ndarray) -> tuple[float,
     return float(np.abs(e1[mask]).max()), float(np.sqrt(np.mean(e1 ** 2)))
 
 
-def benchmark(spec: Spec, experiment: Experiment, u_max: float) -> Benchmark:
-    """Optimise, then replay on the true plant at the model's dt (what is reported)."""
+def benchmark(lib: Library, spec: Spec, experiment: Experiment, u_max: float) -> Benchmark:
+    """Optimise, then replay on the true plant (``lib``, the compiled C of ``spec``) at the
+    model's dt (what is reported)."""
     start = time.perf_counter()
     best = optimise(spec, experiment, u_max)
-    max_e1, rms_e1 = _replayed(spec, experiment, best.u[0])
+    max_e1, rms_e1 = _replayed(lib, spec, experiment, best.u[0])
     return Benchmark(experiment.name, float(u_max), WINDOW.get(experiment.name), KNOT_DT,
                      best.u[0], max_e1, rms_e1, best.bound, best.status, best.iterations,
                      time.perf_counter() - start)
 
 
+CAUSAL_AFTER = 1.5
+"""s: the causal bound's problem ends this long after the references part."""
 CAUSAL_NOTE = """The full-preview benchmark knows every corner in advance.  A controller that
 sees only y_r(t) and ẏ_r(t) cannot tell the experiment's reference from one that goes on
 smoothly past its first corner (Exp. 1: the ramp continued; Exp. 2: 2 sin 2.5t), until the
@@ -264,7 +267,8 @@ corner: whatever it does before, it does for both.  The causal bound is the same
 optimal-control problem for both references at once, with one torque history each,
 equal until the references differ, minimising the larger of the two bounds; each
 controller is scored on both references the same way.  It is a local optimum like the
-benchmark, and it uses the first corner only (later corners could only raise it)."""
+benchmark; it uses the first corner only and the window up to 1.5 s after it (later
+corners and a longer window could only raise it)."""
 
 
 @dataclass(frozen=True)
@@ -287,15 +291,20 @@ class CausalBound(_Torques):
     seconds: float
 
 
-def causal_bound(spec: Spec, experiment: Experiment, u_max: float) -> CausalBound:
+def causal_bound(lib: Library, spec: Spec, experiment: Experiment, u_max: float
+                 ) -> CausalBound:
     """Optimise both references together (non-anticipative torques), replay each."""
     start = time.perf_counter()
     references = {experiment.name: experiment.reference,
                   "continued": ALTERNATIVES[experiment.name]}
     n = round(experiment.duration / KNOT_DT)
     shared = shared_knots(list(references.values()), n)
+    # only the window up to CAUSAL_AFTER past the corner: a bound over part of the window
+    # is still a lower bound on the whole window's, and the problem is half the size
+    n = min(n, shared + round(CAUSAL_AFTER / KNOT_DT))
+    short = replace(experiment, duration=n * KNOT_DT)
     best = _solve(spec, n, list(references.values()), _window(experiment), u_max, shared)
-    per = {name: _replayed(spec, replace(experiment, reference=ref), u)[0]
+    per = {name: _replayed(lib, spec, replace(short, reference=ref), u)[0]
            for (name, ref), u in zip(references.items(), best.u, strict=True)}
     return CausalBound(experiment.name, float(u_max), KNOT_DT, shared * KNOT_DT,
                        np.array(best.u), max(per.values()), per, best.bound, best.status,
@@ -312,8 +321,8 @@ class Trace:
     u: np.ndarray  # (N,) the knot torque held at each step
 
 
-def trace(spec: Spec, experiment: Experiment, bench: Benchmark) -> Trace:
+def trace(lib: Library, spec: Spec, experiment: Experiment, bench: Benchmark) -> Trace:
     dt = spec.values["dt"]
-    x = replay(spec, experiment, bench.u, dt)
+    x = replay(lib, spec, experiment, bench.u, dt)
     t = np.arange(len(x)) * dt
     return Trace(t, x[:, 0], x[:, 0] - experiment.reference(t)[0], held(bench.u, t[:-1]))

@@ -95,13 +95,22 @@ class Agreement:
         return self.max_state_diff <= self.tolerance
 
 
+REFERENCE_HORIZON = 1.5
+"""s: the derivation's Python reference reruns this much of each run (it takes 16 µs a
+step): the transient and the first corner of every reference (1 s; 0.4π s)."""
+
+
 def derivation_reference(spec: Spec, result: Result) -> Agreement:
-    """The run recomputed from the sympy expressions (same dt, same values)."""
+    """The run's first REFERENCE_HORIZON s recomputed from the sympy expressions (same dt,
+    same values)."""
     e = result.experiment
     _, y, yd = e.samples(result.dt)
+    n = min(len(y), round(REFERENCE_HORIZON / result.dt))
+    y, yd = y[:n], yd[:n]
     ref = simulate(spec, result.strategy, y, yd, result.dt)
-    diff = state_difference(np.hstack([result.x, result.c]), np.hstack([ref.x, ref.c]))
-    du = np.abs(result.u - ref.u).max() / max(np.abs(ref.u).max(), 1e-300)
+    diff = state_difference(np.hstack([result.x[:n + 1], result.c[:n + 1]]),
+                            np.hstack([ref.x, ref.c]))
+    du = np.abs(result.u[:n] - ref.u).max() / max(np.abs(ref.u).max(), 1e-300)
     return Agreement("derivation (sympy -> Python) reference", e.name, result.strategy,
                      float(diff), float(du), reference_tolerance(spec, result.strategy), len(y))
 

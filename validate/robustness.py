@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ehbfta.codegen.binding import Library
+from ehbfta.codegen.binding import SUMMARY, Library
 from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
-from .runner import SimulationError, run
+from .runner import parameter_vectors
 
 MISMATCHED = ("J_l", "J_m", "C_l", "C_m", "h", "alpha")
 MISMATCH = 0.2
@@ -56,18 +56,26 @@ class Robustness:
 
 
 def robustness(lib: Library, spec: Spec, experiment: Experiment, strategy: str) -> Robustness:
-    """Run the experiment on every mismatched plant with the nominal controller."""
-    def bound(values: dict[str, float] | None) -> tuple[float, float]:
-        try:
-            r = run(lib, spec, experiment, strategy, plant_values=values)
-        except SimulationError:
-            return math.inf, math.inf
-        if r.lost:
-            return math.inf, math.inf
-        return (float(np.abs(r.e1[r.t >= 0.5]).max()), float(np.sqrt(np.mean(r.e1 ** 2))))
-
-    results = [bound(p) for p in mismatched_plants(dict(spec.values))]
-    stable = [b for b in results if math.isfinite(b[0])]
-    return Robustness(experiment.name, strategy, len(results), len(results) - len(stable),
-                      max((b[0] for b in stable), default=math.inf),
-                      max((b[1] for b in stable), default=math.inf), bound(None)[0])
+    """Run the experiment on the nominal plant and every mismatched one with the nominal
+    controller, all in one call of the generated sampled-data loop (controller at every
+    step, no noise: the same run as ``simulate``)."""
+    dt = spec.values["dt"]
+    t = np.arange(round(experiment.duration / dt) + 1) * dt
+    y, yd = experiment.reference(t)
+    values = dict(spec.values)
+    p_c, _ = parameter_vectors(spec, values)
+    plants = [values, *mismatched_plants(values)]
+    p_p = np.array([parameter_vectors(spec, values, p)[1] for p in plants])
+    cfg = np.tile([1.0, 0.0, 0.0, 0.0, 1.0], (len(plants), 1))
+    summary = lib.sampled_batch(strategy, False, np.tile(p_c, (len(plants), 1)), p_p, y, yd,
+                                dt, cfg, round(0.5 / dt))
+    after, rms, max_all, status = (summary[:, SUMMARY.index(k)] for k in (
+        "max_e1_after", "rms_e1", "max_e1", "status"))
+    stable = (status == 0) & (max_all <= 2 * float(np.ptp(y)))  # not blown up, not lost
+    nominal, rest = slice(0, 1), slice(1, None)
+    return Robustness(experiment.name, strategy, len(plants) - 1,
+                      int((~stable[rest]).sum()),
+                      float(after[rest][stable[rest]].max())
+                      if stable[rest].any() else math.inf,
+                      float(rms[rest][stable[rest]].max()) if stable[rest].any() else math.inf,
+                      float(after[nominal][0]) if stable[0] else math.inf)

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import tempfile
 import tomllib
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
@@ -190,12 +189,18 @@ def run_row(sweep: Sweep, i: int) -> dict:
 _BUILT: dict[str, tuple[Spec, Library]] = {}
 
 
-def _library(model_text: str) -> tuple[Spec, Library]:
-    """The model's spec and compiled library, built once per worker process."""
+def _library(model_text: str, builds: str) -> tuple[Spec, Library]:
+    """The model's spec and compiled library, once per worker process: loaded from
+    ``builds`` (a folder of this code version's builds, on the worker's machine) when a
+    worker before it built the model there, else built there."""
     if model_text not in _BUILT:
         spec = build_spec(derive(parse_model(tomllib.loads(model_text))))
-        folder = Path(tempfile.gettempdir()) / f"ehbfta-sweep-{spec.model_digest[:16]}"
-        _BUILT[model_text] = (spec, build(spec, folder))
+        folder = Path(builds) / spec.model_digest[:16]
+        try:
+            lib = Library(folder / "libehb.so", "double", digest=spec.model_digest)
+        except (OSError, UserError, TypeError):
+            lib = build(spec, folder)
+        _BUILT[model_text] = (spec, lib)
     return _BUILT[model_text]
 
 
@@ -224,9 +229,9 @@ def _reference(spec: Spec, sweep: Sweep, experiment: str) -> tuple[np.ndarray, n
     return exp.reference(t)
 
 
-def run_chunk(model_text: str, sweep: Sweep, rows: list[int]) -> list[dict]:
+def run_chunk(model_text: str, sweep: Sweep, rows: list[int], builds: str) -> list[dict]:
     """Rows of the table for the given run indices (what one Dask task computes)."""
-    spec, lib = _library(model_text)
+    spec, lib = _library(model_text, builds)
     p_c, _ = parameter_vectors(spec, _values(spec, sweep))
     dt = spec.values["dt"]
     out = []
@@ -248,11 +253,11 @@ def run_chunk(model_text: str, sweep: Sweep, rows: list[int]) -> list[dict]:
     return out
 
 
-def replay(model_text: str, sweep: Sweep, i: int
+def replay(model_text: str, sweep: Sweep, i: int, builds: str
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Run i again with its trajectories: (t, y_r, x (N+1, 4), u (N,)); a run that blew up
     stops where it did (its later samples are NaN)."""
-    spec, lib = _library(model_text)
+    spec, lib = _library(model_text, builds)
     e, s, precision, _ = sweep.cases[i // sweep.plants]
     p_c, _ = parameter_vectors(spec, _values(spec, sweep))
     p_p, cfg = _case_inputs(spec, sweep, i)
@@ -271,11 +276,13 @@ def chunks(sweep: Sweep) -> Iterator[list[int]]:
         yield list(range(start, min(start + sweep.chunk, sweep.runs)))
 
 
-def run_sweep(model: Model, sweep: Sweep, scheduler: str | None = None,
+def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = None,
               workers: int | None = None, step: Callable[[], None] | None = None,
               client: object | None = None) -> list[dict]:
     """Every row, in run order, computed on Dask (a LocalCluster unless ``scheduler`` or
-    ``client`` is given); ``step`` is called once per finished chunk."""
+    ``client`` is given); ``builds``: where each worker keeps its build of the model (a
+    folder per code version: the workers' machines must be able to create it);
+    ``step`` is called once per finished chunk."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     text = Path(model.source).read_text(encoding="utf-8")
@@ -289,8 +296,8 @@ def run_sweep(model: Model, sweep: Sweep, scheduler: str | None = None,
             own = Client(cluster)
         client = own
     try:
-        futures = [client.submit(run_chunk, text, sweep, rows, pure=False, retries=3,  # type: ignore[attr-defined]
-                                 key=f"ehbfta-sweep-{k}-{rows[0]}")
+        futures = [client.submit(run_chunk, text, sweep, rows, builds, pure=False,  # type: ignore[attr-defined]
+                                 retries=3, key=f"ehbfta-sweep-{k}-{rows[0]}")
                    for k, rows in enumerate(chunks(sweep))]
         table: dict[int, dict] = {}
         for future in as_completed(futures):

@@ -58,6 +58,7 @@ from ehbfta.validate.reference import (
 from ehbfta.validate.report import Findings, PresetFindings, markdown
 from ehbfta.validate.robustness import Robustness, robustness
 from ehbfta.validate.runner import Result, SimulationError, build, run
+from ehbfta.validate.sweep import load_results as load_sweep_results
 
 REFERENCE_RUNS = (("exp1", "finite_time"), ("exp1", "star"), ("exp2", "finite_time"),
                   ("exp1", "saturated"))
@@ -268,7 +269,8 @@ def pipeline(options: Options, say: Say = quiet) -> Findings:
         check_step(spec)
     cache = Cache(options.build / "cache")
     with StagedFolder(options.out, replace=True) as staging:
-        findings = Findings(limits=load_sweep(), stride=options.stride)
+        findings = Findings(limits=load_sweep(), sweep=load_sweep_results(),
+                            stride=options.stride)
         primary = models[0]
         deriv = derive(primary)
         if options.audit:

@@ -42,8 +42,10 @@ def sweep_command(model: Model, sweep: sw.Sweep, scheduler: str | None, workers:
     info = "# The worst runs of the sweep\n\n" + "\n".join(f"- {c[0]}" for c in cases)
     files: dict[str, str | bytes] = {
         "sweep.md": sw.markdown(found, sweep, model, seconds, where),
-        "sweep.json": json.dumps({"sweep": sw.as_json(sweep), "findings": found,
-                                  "worst": [r["run"] for r in worst]}, indent=1) + "\n"}
+        "sweep.json": json.dumps({
+            "model": sw.shown(model.source), "digest": model.digest(), "sweep": sw.as_json(sweep),
+            "findings": found, "summary": sw.finding_lines(found, sweep),
+            "worst": [r["run"] for r in worst]}, indent=1, default=str) + "\n"}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         sw.write_table(rows, folder / "sweep.parquet")

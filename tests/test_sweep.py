@@ -103,7 +103,7 @@ def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -
     rows = sw.read_table(out / "sweep.parquet")
     assert len(rows) == 4 and {r["sample_period"] for r in rows} == {1e-5, 1e-2}
     found = json.loads((out / "sweep.json").read_text())["findings"]
-    assert set(found["largest_period"]) == {"saturated double"}
+    assert set(found["largest_period"]) == {"exp1 saturated double"}
     assert "## Findings" in (out / "sweep.md").read_text()
     assert (out / "worst.rrd").stat().st_size > 1000
     assert (out / "sweep_stability.png").read_bytes()[:4] == b"\x89PNG"

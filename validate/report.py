@@ -52,6 +52,7 @@ class Findings:
     """Everything the validation measured."""
 
     limits: dict | None = None  # the checked-in torque-limit sweep
+    sweep: dict | None = None  # the checked-in `ehbfta sweep` summary
     stride: int = 1
     presets: list[PresetFindings] = field(default_factory=list)
     agreements: list[Agreement] = field(default_factory=list)
@@ -168,6 +169,19 @@ def causal_table(f: Findings) -> list[str]:
     return lines
 
 
+def sweep_section(f: Findings) -> list[str]:
+    """The checked-in sweep's findings, where it was run for one of these presets."""
+    s = f.sweep
+    if s is None or s.get("digest") not in {p.digest for p in f.presets}:
+        return []
+    name = next(p.name for p in f.presets if p.digest == s["digest"])
+    return ["## Sample period, float32, sensors and mismatch at scale", "",
+            f"From the checked-in `ehbfta sweep` of the `{name}` preset "
+            f"(`validate/results/sweep.md`: {s['sweep']['runs']} sampled-data runs, the "
+            "controller every sample period with zero-order hold, quantised angles and "
+            "noisy speeds, ±20 % mismatch):", "", *s["summary"], ""]
+
+
 def _strategies(f: Findings) -> list[str]:
     seen: list[str] = []
     for p in f.presets:
@@ -275,6 +289,7 @@ def markdown(f: Findings) -> str:
         "## The physical benchmark", "", optimal.__doc__.strip().split("\n\n")[-1], "",
         *benchmark_table(f), "",
         "### The causal bound", "", optimal.CAUSAL_NOTE, "", *causal_table(f), "",
+        *sweep_section(f),
         "## Robustness to plant mismatch (Remark 3)", "",
         f"True plant's {', '.join(MISMATCHED)} each ×(1 ± {MISMATCH:g}) against the "
         "controller's nominal model: every corner and a seeded sample.", "",

@@ -21,6 +21,7 @@ again, and the table keeps exactly one row per run index.
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import tomllib
 from collections.abc import Callable, Iterator
@@ -41,6 +42,9 @@ from .runner import build, parameter_vectors
 MISMATCHABLE = ("J_l", "J_m", "C_l", "C_m", "N0", "h", "alpha")
 PRECISIONS = ("double", "float32")
 WINDOW_S = 0.5  # the bands are taken after the initial transient, as everywhere
+BANDS = {"exp1": 0.1, "exp2": 2.0, "exp3": 0.5}
+"""rad: "within the band" in the findings, by default (the actuator preset's nominal
+bands are 0.031 and 1.38 rad: about 3× and 1.5× that)."""
 
 
 class SweepError(UserError):
@@ -64,7 +68,7 @@ class Sweep:
     torque_noise: float = 0.0  # N m, standard deviation
     u_max: float | None = None  # N m; None: the model's
     duration: float | None = None  # s; None: each experiment's own
-    band: float = 0.1  # rad: what "within the band" means in the findings
+    band: dict[str, float] = field(default_factory=lambda: dict(BANDS))  # rad, per experiment
     chunk: int = 16  # runs per Dask task
 
     @property
@@ -112,8 +116,7 @@ def load_sweep(path: Path, model: Model) -> Sweep:
     limits = {"plants": (1, 100000, int), "seed": (0, 2 ** 32 - 1, int),
               "encoder_counts": (0, 2 ** 24, int), "speed_noise": (0, 1e3, float),
               "torque_noise": (0, 1e3, float), "u_max": (1e-3, 1e12, float),
-              "duration": (0.6, 60.0, float), "band": (1e-9, 1e3, float),
-              "chunk": (1, 10000, int)}
+              "duration": (0.6, 60.0, float), "chunk": (1, 10000, int)}
     for key, (low, high, kind) in limits.items():
         if key in data:
             kw[key] = _number(data, key, low, high, kind)
@@ -130,6 +133,13 @@ def load_sweep(path: Path, model: Model) -> Sweep:
                           for k in table}
     elif model.dead_zone.model != "unilateral":
         kw["mismatch"] = dict.fromkeys(MISMATCHABLE[:-1], 0.2)
+    if "band" in data:
+        table = data["band"]
+        if not isinstance(table, dict) or any(k not in BY_NAME for k in table):
+            raise SweepError(f"band = {table!r}: allowed a table of {', '.join(BY_NAME)} = "
+                             "rad in [1e-9, 1e3]")
+        kw["band"] = BANDS | {k: float(_number(table, k, 1e-9, 1e3, label=f"band.{k}"))  # type: ignore[arg-type]
+                              for k in table}
     if "sample_periods" in data:
         periods = data["sample_periods"]
         dt = model.dt
@@ -350,9 +360,10 @@ def _worst(rows: list[dict]) -> float:
 
 
 def findings(rows: list[dict], sweep: Sweep) -> dict:
-    """Per strategy and precision: the largest sample period at which every run is stable
-    and within the band; per strategy: the share of mismatched plants that stay stable at
-    the finest sample period in double, and their worst band."""
+    """Per experiment, strategy and precision: the largest sample period up to which every
+    run is stable and within the experiment's band; per experiment and strategy: how many
+    mismatched plants stay stable at the finest sample period (in double), and their
+    worst band."""
     out: dict = {"band": sweep.band, "largest_period": {}, "mismatch": {}, "cases": []}
     for (e, s, precision, period), group in _group(
             rows, "experiment", "strategy", "precision", "sample_period").items():
@@ -360,23 +371,51 @@ def findings(rows: list[dict], sweep: Sweep) -> dict:
                              "sample_period": period, "runs": len(group),
                              "stable": sum(r["stable"] for r in group), "worst": _worst(group),
                              "median": float(np.median([r["max_e1_after"] for r in group]))})
-    for (s, precision), group in _group(rows, "strategy", "precision").items():
-        good = [p for p in sorted(sweep.sample_periods)
-                if _worst([r for r in group if r["sample_period"] == p]) <= sweep.band]
-        ok = []  # the periods up to the first one that fails: "stays within" means all below
+    for (e, s, precision), group in _group(rows, "experiment", "strategy", "precision").items():
+        largest = None  # "stays within" up to a period: every period up to it passes
         for p in sorted(sweep.sample_periods):
-            if p not in good:
+            if _worst([r for r in group if r["sample_period"] == p]) > sweep.band[e]:
                 break
-            ok.append(p)
-        out["largest_period"][f"{s} {precision}"] = ok[-1] if ok else None
+            largest = p
+        out["largest_period"][f"{e} {s} {precision}"] = largest
     finest = min(sweep.sample_periods)
     precision = "double" if "double" in sweep.precisions else sweep.precisions[0]
-    for s, group in _group([r for r in rows if r["sample_period"] == finest and
-                            r["precision"] == precision and r["plant"] > 0], "strategy").items():
-        out["mismatch"][s[0]] = {"plants": len(group), "stable": sum(r["stable"] for r in group),
-                                 "worst": _worst(group), "precision": precision,
-                                 "sample_period": finest}
+    for (e, s), group in _group([r for r in rows if r["sample_period"] == finest and
+                                 r["precision"] == precision and r["plant"] > 0],
+                                "experiment", "strategy").items():
+        out["mismatch"][f"{e} {s}"] = {"plants": len(group),
+                                       "stable": sum(r["stable"] for r in group),
+                                       "worst": _worst(group), "precision": precision,
+                                       "sample_period": finest}
     return out
+
+
+def shown(path: str) -> str:
+    """A path as written in a file that may be checked in: relative to the working
+    folder where it lies below it."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd()))
+    except ValueError:
+        return path
+
+
+def finding_lines(found: dict, sweep: Sweep) -> list[str]:
+    """The findings as markdown bullets (the summary's and the report's)."""
+    lines = []
+    for key, period in found["largest_period"].items():
+        e, s, precision = key.split()
+        lines.append(f"- {e}, {s}, {precision}: " + (
+            f"every run stable and within {sweep.band[e]:g} rad up to a sample period of "
+            f"**{period * 1e3:g} ms**" if period else
+            f"not within {sweep.band[e]:g} rad even at {min(sweep.sample_periods) * 1e3:g} ms")
+            + ("" if period is None or period == max(sweep.sample_periods) else
+               f" (not at {min(p for p in sweep.sample_periods if p > period) * 1e3:g} ms)"))
+    for key, m in found["mismatch"].items():
+        e, s = key.split()
+        lines.append(f"- {e}, {s}: {m['stable']} of {m['plants']} mismatched plants stable "
+                     f"({m['precision']}, {m['sample_period'] * 1e3:g} ms); worst band "
+                     f"{m['worst']:.3g} rad")
+    return lines
 
 
 def markdown(found: dict, sweep: Sweep, model: Model, seconds: float, workers: str) -> str:
@@ -387,23 +426,14 @@ def markdown(found: dict, sweep: Sweep, model: Model, seconds: float, workers: s
                                 f"σ = {sweep.torque_noise:g} N m")
     lines = [
         "# Sweep: mismatch, sample period, precision", "",
-        f"Model `{model.source}` (sha256 `{model.digest()[:12]}`), torque limit "
+        f"Model `{shown(model.source)}` (sha256 `{model.digest()[:12]}`), torque limit "
         f"{'±%g N m' % (sweep.u_max or model.plant.u_max)}; {sweep.runs} runs = "
         f"{len(sweep.cases)} cases × {sweep.plants} plants (plant 0 nominal), seed "
         f"{sweep.seed}; mismatch {mm}; {noise}.  {seconds:.0f} s on {workers}.", "",
         f"A run is **stable** when it stays finite and |e1| ≤ 2 × the reference's range; its "
-        f"band is max abs(e1) for t ≥ {WINDOW_S} s.  Within the band: ≤ {sweep.band:g} rad.", "",
-        "## Findings", ""]
-    for key, period in found["largest_period"].items():
-        s, precision = key.split()
-        lines.append(f"- {s}, {precision}: " + (
-            f"every run stable and within {sweep.band:g} rad up to a sample period of "
-            f"**{period * 1e3:g} ms**" if period else
-            f"not within {sweep.band:g} rad even at {min(sweep.sample_periods) * 1e3:g} ms"))
-    for s, m in found["mismatch"].items():
-        lines.append(f"- {s}: {m['stable']} of {m['plants']} mismatched plants stable "
-                     f"({m['precision']}, {m['sample_period'] * 1e3:g} ms); worst band "
-                     f"{m['worst']:.3g} rad")
+        f"band is max abs(e1) for t ≥ {WINDOW_S} s.  Within the band: ≤ "
+        + ", ".join(f"{sweep.band[e]:g} rad ({e})" for e in sweep.experiments) + ".", "",
+        "## Findings", "", *finding_lines(found, sweep)]
     lines += ["", "## Every case", "",
               "| experiment | strategy | precision | sample period | stable | median band | "
               "worst band |", "|---|---|---|---|---|---|---|"]
@@ -411,3 +441,14 @@ def markdown(found: dict, sweep: Sweep, model: Model, seconds: float, workers: s
               f"{c['sample_period'] * 1e3:g} ms | {c['stable']}/{c['runs']} | "
               f"{c['median']:.3g} | {c['worst']:.3g} |" for c in found["cases"]]
     return "\n".join(lines) + "\n"
+
+
+RESULTS = "results/sweep.json"
+
+
+def load_results() -> dict | None:
+    """The checked-in default sweep's summary (``ehbfta sweep``), or None."""
+    from importlib import resources
+
+    path = Path(str(resources.files("ehbfta.validate").joinpath(RESULTS)))
+    return json.loads(path.read_text()) if path.exists() else None

@@ -62,49 +62,64 @@ def figure(runs: dict[str, Result], n0: float, path: Path, benchmark: Trace | No
     return path
 
 
-def sweep_figures(rows: list[dict], band: float, folder: Path) -> list[str]:
+def sweep_figures(rows: list[dict], bands: dict[str, float], folder: Path) -> list[str]:
     """``sweep_bands.png`` (the band's distribution per case) and ``sweep_stability.png``
-    (sample period × mismatch, each run marked stable within the band, stable beyond it,
-    or unstable); returns the file names."""
+    (sample period × mismatch, each run marked stable within its experiment's band, stable
+    beyond it, or unstable): a row of panels per experiment, a column per strategy and
+    precision; returns the file names."""
     import numpy as np
 
+    experiments = sorted({r["experiment"] for r in rows})
     combos = sorted({(r["strategy"], r["precision"]) for r in rows})
     periods = sorted({r["sample_period"] for r in rows})
-    fig, axes = plt.subplots(1, len(combos), figsize=(4.5 * len(combos), 3.6), squeeze=False,
-                             sharey=True)
-    for ax, (s, precision) in zip(axes[0], combos, strict=True):
-        data = [[r["max_e1_after"] for r in rows if (r["strategy"], r["precision"],
-                                                      r["sample_period"]) == (s, precision, p)
-                 and r["stable"]] or [np.nan] for p in periods]
-        ax.boxplot(data, tick_labels=[f"{p * 1e3:g}" for p in periods], showfliers=True)
-        ax.axhline(band, color="0.4", linestyle="--", linewidth=1, label=f"band {band:g} rad")
-        ax.set_yscale("log")
-        ax.set_title(f"{LABELS.get(s, s)}, {precision}", fontsize=9)
+
+    def panels() -> tuple[plt.Figure, np.ndarray]:
+        return plt.subplots(len(experiments), len(combos), squeeze=False, sharex=True,
+                            figsize=(3.6 * len(combos), 3.0 * len(experiments)))
+
+    def cell(e: str, s: str, precision: str) -> list[dict]:
+        return [r for r in rows if (r["experiment"], r["strategy"], r["precision"]) ==
+                (e, s, precision)]
+
+    fig, axes = panels()
+    for i, e in enumerate(experiments):
+        for j, (s, precision) in enumerate(combos):
+            ax, mine = axes[i][j], cell(e, s, precision)
+            data = [[r["max_e1_after"] for r in mine if r["sample_period"] == p and r["stable"]]
+                    or [np.nan] for p in periods]
+            ax.boxplot(data, tick_labels=[f"{p * 1e3:g}" for p in periods])
+            ax.axhline(bands[e], color="0.4", linestyle="--", linewidth=1,
+                       label=f"band {bands[e]:g} rad")
+            ax.set_yscale("log")
+            ax.set_title(f"{e}: {LABELS.get(s, s)}, {precision}", fontsize=8)
+        axes[i][0].set_ylabel("max abs(e1), t ≥ 0.5 s, rad", fontsize=8)
+    for ax in axes[-1]:
         ax.set_xlabel("sample period, ms")
-    axes[0][0].set_ylabel("max abs(e1), t ≥ 0.5 s, rad (stable runs)")
-    axes[0][0].legend(fontsize=8)
+    axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(folder / "sweep_bands.png", dpi=120)
+    fig.savefig(folder / "sweep_bands.png", dpi=110)
     plt.close(fig)
 
-    fig, axes = plt.subplots(1, len(combos), figsize=(4.5 * len(combos), 3.6), squeeze=False,
-                             sharey=True)
     kinds = (("within the band", "tab:green"), ("beyond the band", "tab:orange"),
              ("unstable", "tab:red"))
-    for ax, (s, precision) in zip(axes[0], combos, strict=True):
-        mine = [r for r in rows if (r["strategy"], r["precision"]) == (s, precision)]
-        for label, color in kinds:
-            pts = [r for r in mine if (not r["stable"]) == (label == "unstable") and (
-                label == "unstable" or (r["max_e1_after"] <= band) == (label == "within the band"))]
-            ax.scatter([r["sample_period"] * 1e3 for r in pts],
-                       [100 * r["mismatch_rms"] for r in pts],
-                       s=10, color=color, label=f"{label} ({len(pts)})", alpha=0.7)
-        ax.set_xscale("log")
-        ax.set_title(f"{LABELS.get(s, s)}, {precision}", fontsize=9)
+    fig, axes = panels()
+    for i, e in enumerate(experiments):
+        for j, (s, precision) in enumerate(combos):
+            ax, mine = axes[i][j], cell(e, s, precision)
+            for label, color in kinds:
+                pts = [r for r in mine if (not r["stable"]) == (label == "unstable") and (
+                    label == "unstable" or (r["max_e1_after"] <= bands[e]) ==
+                    (label == "within the band"))]
+                ax.scatter([r["sample_period"] * 1e3 for r in pts],
+                           [100 * r["mismatch_rms"] for r in pts], s=8, color=color,
+                           label=f"{label} ({len(pts)})", alpha=0.7)
+            ax.set_xscale("log")
+            ax.set_title(f"{e}: {LABELS.get(s, s)}, {precision}", fontsize=8)
+            ax.legend(fontsize=6)
+        axes[i][0].set_ylabel("RMS parameter mismatch, %", fontsize=8)
+    for ax in axes[-1]:
         ax.set_xlabel("sample period, ms")
-        ax.legend(fontsize=7)
-    axes[0][0].set_ylabel("RMS parameter mismatch, %")
     fig.tight_layout()
-    fig.savefig(folder / "sweep_stability.png", dpi=120)
+    fig.savefig(folder / "sweep_stability.png", dpi=110)
     plt.close(fig)
     return ["sweep_bands.png", "sweep_stability.png"]

@@ -160,11 +160,11 @@ def main() -> int:
         say("pipeline, cold (2 runs, empty cache each)")
         rows.append(("`ehbfta pipeline` (make run), cold: empty cache",
                      cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/cold"], 2,
-                              root, fresh=Path(tmp) / "cold"), "s", "< 90 s"))
+                              root, fresh=Path(tmp) / "cold"), "s", "< 35 s"))
         say("pipeline, warm (3 runs)")
         rows.append(("`ehbfta pipeline` (make run), warm: cached studies",
                      cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/b"], 3,
-                              root), "s", "< 35 s"))
+                              root), "s", "< 20 s"))
     say("fuzz: 2,000 mutated model files through `ehbfta codegen`")
     sys.path.insert(0, str(root))
     from tests.fuzz import fuzz_cli

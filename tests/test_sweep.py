@@ -77,7 +77,7 @@ def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds) -> N
     model, _ = actuator
     expected = sw.run_sweep(model, SMALL, builds, workers=1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=50) as cluster, \
+                      dashboard_address=":0", silence_logs=50) as cluster, \
             Client(cluster) as client:
         pids = list(client.run(os.getpid).values())
         killed: list[int] = []

@@ -302,7 +302,7 @@ def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = N
             own = Client(scheduler, timeout="20s")
         else:
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=50)
+                                   dashboard_address=":0", silence_logs=50)
             own = Client(cluster)
         client = own
     try:

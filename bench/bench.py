@@ -91,6 +91,44 @@ def c_benchmarks(folder: Path) -> dict[str, float]:
     return {name: float(value) for name, value in (line.split() for line in out.splitlines())}
 
 
+def sweep_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
+    """2,000 five-second runs of the actuator preset (saturation-aware, double, controller
+    at every step, mismatched plants) through ``ehbfta sweep``'s Dask path, against the
+    single-core throughput of the same batched C loop measured here."""
+    from ehbfta.derivation.model import preset_path
+    from ehbfta.validate import sweep as sw
+
+    model = load_model(preset_path("actuator"))
+    spec = build_spec(derive(model))
+    one = sw.Sweep(plants=2000, sample_periods=(spec.values["dt"],), precisions=("double",),
+                   experiments=("exp1",), strategies=("saturated",), chunk=50)
+    with tempfile.TemporaryDirectory() as builds:
+        lib = build(spec, Path(builds) / "single")
+        p_c, p_p = parameter_vectors(spec)
+        y, yd = BY_NAME["exp1"].reference(np.arange(500001) * spec.values["dt"])
+        cfg = np.tile([1.0, 0.0, 0.0, 0.0, 1.0], (20, 1))
+        per_run = median_time(lambda: lib.sampled_batch(
+            "saturated", False, np.tile(p_c, (20, 1)), np.tile(p_p, (20, 1)), y, yd,
+            spec.values["dt"], cfg, 50000), 3) / 20
+        sw.run_sweep(model, sw.Sweep(plants=4, sample_periods=one.sample_periods,
+                                     precisions=one.precisions, experiments=one.experiments,
+                                     strategies=one.strategies), builds)  # build once
+        start = time.perf_counter()
+        rows = sw.run_sweep(model, one, builds)
+        wall = time.perf_counter() - start
+    cores = os.cpu_count() or 1
+    efficiency = one.runs * per_run / (cores * wall)
+    assert len(rows) == one.runs
+    return ([("one sampled-data 5-s run, batched C, single core", per_run * 1e3, "ms", ""),
+             ("`ehbfta sweep`: 2,000 five-second runs on a LocalCluster", wall, "s", ""),
+             ("sweep throughput / (cores × single-core C throughput)", efficiency, "×",
+              ">= 0.8 ×")],
+            f"Sweep: 2,000 runs in {wall:.0f} s on {cores} workers, {efficiency:.0%} of "
+            f"{cores} × the single-core C rate; 10,000 runs take about {5 * wall:.0f} s here "
+            "(five times the measured 2,000).  Rows are small (about 30 numbers each) and "
+            "held until the table is written; no trajectory is kept.")
+
+
 def main() -> int:
     root = Path.cwd()
     model = load_model()
@@ -165,6 +203,9 @@ def main() -> int:
         rows.append(("`ehbfta pipeline` (make run), warm: cached studies",
                      cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/b"], 3,
                               root), "s", "< 20 s"))
+    say("sweep: 2,000 five-second runs on a local Dask cluster")
+    sweep_rows, sweep_note = sweep_throughput()
+    rows += sweep_rows
     say("fuzz: 2,000 mutated model files through `ehbfta codegen`")
     sys.path.insert(0, str(root))
     from tests.fuzz import fuzz_cli
@@ -188,6 +229,7 @@ def main() -> int:
         f"vs Python reference {py_time * 5e5 / c['ft_simulate_5s']:.0f}x; Python binding "
         f"overhead on the 5-s run {binding_sim / c['ft_simulate_5s']:.2f}x.",
     ]
+    notes.append(sweep_note)
     notes.append(f"Fuzz: of 2,000 mutants of the paper preset, {fuzz['generated']} generated "
                  f"the C (exit 0) and {fuzz['refused']} were refused with one line and exit 2; "
                  "none wrote outside its --out.")
@@ -199,8 +241,9 @@ def write(rows: list[tuple[str, float, str, str]], notes: list[str]) -> None:
     def met(value: float, unit: str, target: str) -> str:
         if not target:
             return ""
-        limit = float(target.split()[1])
-        return "yes" if value <= limit else "**no**"
+        sign, limit = target.split()[0], float(target.split()[1])
+        ok = value >= limit if sign.startswith(">") else value <= limit
+        return "yes" if ok else "**no**"
 
     lines = ["# Benchmark results", "",
              f"`make bench` on {platform.machine()}, {os.cpu_count()} cores, "

@@ -115,9 +115,9 @@ long ehb_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
   for (k = 0; k < n_steps; ++k) {
     if (k % every == 0) { /* a controller sample: measure, update, hold u */
       xm[0] = (casadi_real)(q > 0 ? q * floor(x[0] / q + 0.5) : x[0]);
-      xm[1] = (casadi_real)(x[1] + sigma_speed * ehb_gauss(&rng));
+      xm[1] = (casadi_real)(x[1] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       xm[2] = (casadi_real)(q > 0 ? q * floor(x[2] / q + 0.5) : x[2]);
-      xm[3] = (casadi_real)(x[3] + sigma_speed * ehb_gauss(&rng));
+      xm[3] = (casadi_real)(x[3] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       yk = (casadi_real)y_r[k];
       ydk = (casadi_real)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
@@ -130,7 +130,7 @@ long ehb_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_ft_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
-      u = (double)uc + sigma_torque * ehb_gauss(&rng);
+      u = (double)uc + (sigma_torque > 0 ? sigma_torque * ehb_gauss(&rng) : 0.0);
     }
     parg[0] = x;
     if (ehb_plant_step(parg, pres, piw, pw, 0)) return -1;
@@ -234,9 +234,9 @@ long ehb_star_sampled(const double* p_c, const double* p_p, const double* y_r,
   for (k = 0; k < n_steps; ++k) {
     if (k % every == 0) { /* a controller sample: measure, update, hold u */
       xm[0] = (casadi_real)(q > 0 ? q * floor(x[0] / q + 0.5) : x[0]);
-      xm[1] = (casadi_real)(x[1] + sigma_speed * ehb_gauss(&rng));
+      xm[1] = (casadi_real)(x[1] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       xm[2] = (casadi_real)(q > 0 ? q * floor(x[2] / q + 0.5) : x[2]);
-      xm[3] = (casadi_real)(x[3] + sigma_speed * ehb_gauss(&rng));
+      xm[3] = (casadi_real)(x[3] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       yk = (casadi_real)y_r[k];
       ydk = (casadi_real)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
@@ -249,7 +249,7 @@ long ehb_star_sampled(const double* p_c, const double* p_p, const double* y_r,
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_star_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
-      u = (double)uc + sigma_torque * ehb_gauss(&rng);
+      u = (double)uc + (sigma_torque > 0 ? sigma_torque * ehb_gauss(&rng) : 0.0);
     }
     parg[0] = x;
     if (ehb_plant_step(parg, pres, piw, pw, 0)) return -1;
@@ -353,9 +353,9 @@ long ehb_sat_sampled(const double* p_c, const double* p_p, const double* y_r,
   for (k = 0; k < n_steps; ++k) {
     if (k % every == 0) { /* a controller sample: measure, update, hold u */
       xm[0] = (casadi_real)(q > 0 ? q * floor(x[0] / q + 0.5) : x[0]);
-      xm[1] = (casadi_real)(x[1] + sigma_speed * ehb_gauss(&rng));
+      xm[1] = (casadi_real)(x[1] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       xm[2] = (casadi_real)(q > 0 ? q * floor(x[2] / q + 0.5) : x[2]);
-      xm[3] = (casadi_real)(x[3] + sigma_speed * ehb_gauss(&rng));
+      xm[3] = (casadi_real)(x[3] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       yk = (casadi_real)y_r[k];
       ydk = (casadi_real)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
@@ -368,7 +368,7 @@ long ehb_sat_sampled(const double* p_c, const double* p_p, const double* y_r,
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_sat_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
-      u = (double)uc + sigma_torque * ehb_gauss(&rng);
+      u = (double)uc + (sigma_torque > 0 ? sigma_torque * ehb_gauss(&rng) : 0.0);
     }
     parg[0] = x;
     if (ehb_plant_step(parg, pres, piw, pw, 0)) return -1;
@@ -472,9 +472,9 @@ long ehb_f32_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
   for (k = 0; k < n_steps; ++k) {
     if (k % every == 0) { /* a controller sample: measure, update, hold u */
       xm[0] = (casadi_float)(q > 0 ? q * floor(x[0] / q + 0.5) : x[0]);
-      xm[1] = (casadi_float)(x[1] + sigma_speed * ehb_gauss(&rng));
+      xm[1] = (casadi_float)(x[1] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       xm[2] = (casadi_float)(q > 0 ? q * floor(x[2] / q + 0.5) : x[2]);
-      xm[3] = (casadi_float)(x[3] + sigma_speed * ehb_gauss(&rng));
+      xm[3] = (casadi_float)(x[3] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       yk = (casadi_float)y_r[k];
       ydk = (casadi_float)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
@@ -487,7 +487,7 @@ long ehb_f32_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_f32_ft_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
-      u = (double)uc + sigma_torque * ehb_gauss(&rng);
+      u = (double)uc + (sigma_torque > 0 ? sigma_torque * ehb_gauss(&rng) : 0.0);
     }
     parg[0] = x;
     if (ehb_plant_step(parg, pres, piw, pw, 0)) return -1;
@@ -591,9 +591,9 @@ long ehb_f32_star_sampled(const double* p_c, const double* p_p, const double* y_
   for (k = 0; k < n_steps; ++k) {
     if (k % every == 0) { /* a controller sample: measure, update, hold u */
       xm[0] = (casadi_float)(q > 0 ? q * floor(x[0] / q + 0.5) : x[0]);
-      xm[1] = (casadi_float)(x[1] + sigma_speed * ehb_gauss(&rng));
+      xm[1] = (casadi_float)(x[1] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       xm[2] = (casadi_float)(q > 0 ? q * floor(x[2] / q + 0.5) : x[2]);
-      xm[3] = (casadi_float)(x[3] + sigma_speed * ehb_gauss(&rng));
+      xm[3] = (casadi_float)(x[3] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       yk = (casadi_float)y_r[k];
       ydk = (casadi_float)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
@@ -606,7 +606,7 @@ long ehb_f32_star_sampled(const double* p_c, const double* p_p, const double* y_
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_f32_star_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
-      u = (double)uc + sigma_torque * ehb_gauss(&rng);
+      u = (double)uc + (sigma_torque > 0 ? sigma_torque * ehb_gauss(&rng) : 0.0);
     }
     parg[0] = x;
     if (ehb_plant_step(parg, pres, piw, pw, 0)) return -1;
@@ -710,9 +710,9 @@ long ehb_f32_sat_sampled(const double* p_c, const double* p_p, const double* y_r
   for (k = 0; k < n_steps; ++k) {
     if (k % every == 0) { /* a controller sample: measure, update, hold u */
       xm[0] = (casadi_float)(q > 0 ? q * floor(x[0] / q + 0.5) : x[0]);
-      xm[1] = (casadi_float)(x[1] + sigma_speed * ehb_gauss(&rng));
+      xm[1] = (casadi_float)(x[1] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       xm[2] = (casadi_float)(q > 0 ? q * floor(x[2] / q + 0.5) : x[2]);
-      xm[3] = (casadi_float)(x[3] + sigma_speed * ehb_gauss(&rng));
+      xm[3] = (casadi_float)(x[3] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) : 0.0));
       yk = (casadi_float)y_r[k];
       ydk = (casadi_float)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
@@ -725,7 +725,7 @@ long ehb_f32_sat_sampled(const double* p_c, const double* p_p, const double* y_r
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_f32_sat_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
-      u = (double)uc + sigma_torque * ehb_gauss(&rng);
+      u = (double)uc + (sigma_torque > 0 ? sigma_torque * ehb_gauss(&rng) : 0.0);
     }
     parg[0] = x;
     if (ehb_plant_step(parg, pres, piw, pw, 0)) return -1;

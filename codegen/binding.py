@@ -99,10 +99,12 @@ class Library:
         self._functions[name] = (f, inputs, dense("out", n_out()), [max(v.value, 1) for v in sz])
         return self._functions[name]
 
-    def _array(self, function: str, name: str, value: object, size: int) -> np.ndarray:
-        """``value`` as a contiguous vector of this precision, exactly ``size`` long."""
+    def _array(self, function: str, name: str, value: object, size: int,
+               dtype: type | None = None) -> np.ndarray:
+        """``value`` as a contiguous vector of this precision (or ``dtype``), exactly
+        ``size`` long."""
         try:
-            array = np.ascontiguousarray(np.atleast_1d(value), dtype=self.dtype).ravel()
+            array = np.ascontiguousarray(np.atleast_1d(value), dtype=dtype or self.dtype).ravel()
         except (TypeError, ValueError):
             raise BindingError(f"{function}: {name} is not an array of numbers") from None
         if array.size != size:
@@ -145,9 +147,9 @@ class Library:
         f.restype = ctypes.c_long
         _, plant_in, _, _ = self._function("plant_step")
         size = dict(plant_in)
-        x0 = self._array("plant_run", "x0", x0, size["x"]).astype(np.float64)
-        u = np.ascontiguousarray(u, dtype=np.float64).ravel()
-        p_p = self._array("plant_run", "p_p", p_p, size["p_p"]).astype(np.float64)
+        u = self._array("plant_run", "u", u, np.atleast_1d(u).size, np.float64)
+        x0 = self._array("plant_run", "x0", x0, size["x"], np.float64)
+        p_p = self._array("plant_run", "p_p", p_p, size["p_p"], np.float64)
         x = np.empty((u.size + 1, size["x"]))
         ptr = ctypes.POINTER(ctypes.c_double)
         status = f(x0.ctypes.data_as(ptr), u.ctypes.data_as(ptr), p_p.ctypes.data_as(ptr),
@@ -198,14 +200,12 @@ class Library:
         _, update_in, _, _ = self._function(f"{SHORT[strategy]}_controller_update")
         _, plant_in, _, _ = self._function("plant_step")
         n = np.atleast_1d(y_r).size - 1
-        checked = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in
-                   (p_c, p_p, y_r, yd_r, cfg)]
-        sizes = (runs * dict(update_in)["p_c"], runs * dict(plant_in)["p_p"], n + 1, n + 1,
-                 runs * len(CONFIG))
-        for label, a, size in zip(("p_c", "p_p", "y_r", "yd_r", "cfg"), checked, sizes,
-                                  strict=True):
-            if a.size != size or (label == "y_r" and n < 1):
-                raise BindingError(f"{name}: {label} has {a.size} values; allowed {size}")
+        if n < 1:
+            raise BindingError(f"{name}: y_r has {n + 1} values; allowed at least 2")
+        sizes = {"p_c": runs * dict(update_in)["p_c"], "p_p": runs * dict(plant_in)["p_p"],
+                 "y_r": n + 1, "yd_r": n + 1, "cfg": runs * len(CONFIG)}
+        checked = [self._array(name, k, v, sizes[k], np.float64) for k, v in
+                   zip(sizes, (p_c, p_p, y_r, yd_r, cfg), strict=True)]
         return f, checked, n
 
     def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float) -> Run:

@@ -101,7 +101,8 @@ def sweep_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
     model = load_model(preset_path("actuator"))
     spec = build_spec(derive(model))
     one = sw.Sweep(plants=2000, sample_periods=(spec.values["dt"],), precisions=("double",),
-                   experiments=("exp1",), strategies=("saturated",), chunk=50)
+                   experiments=("exp1",), strategies=("saturated",), chunk=50,
+                   mismatch=dict.fromkeys(sw.mismatchable_parameters(model), sw.MISMATCH))
     with tempfile.TemporaryDirectory() as builds:
         lib = build(spec, Path(builds) / "single")
         p_c, p_p = parameter_vectors(spec)

@@ -21,7 +21,9 @@ from .helpers import run_cli
 
 SMALL = sw.Sweep(plants=3, sample_periods=(1e-5, 1e-3), precisions=("double", "float32"),
                  experiments=("exp1",), strategies=("saturated",), encoder_counts=4096,
-                 speed_noise=0.01, torque_noise=0.1, duration=1.0, chunk=2)
+                 speed_noise=0.01, torque_noise=0.1, duration=1.0, chunk=2,
+                 mismatch=dict.fromkeys(sw.mismatchable_parameters(
+                     load_model(preset_path("actuator"))), sw.MISMATCH))
 
 
 @pytest.fixture(scope="module")

@@ -39,7 +39,7 @@ from ehbfta.derivation.spec import Spec, build_spec
 from .experiments import BY_NAME
 from .runner import build, parameter_vectors
 
-MISMATCHABLE = ("J_l", "J_m", "C_l", "C_m", "N0", "h", "alpha")
+MISMATCH = 0.2  # Remark 3's ±20 %: every plant parameter's default half-range
 PRECISIONS = ("double", "float32")
 WINDOW_S = 0.5  # the bands are taken after the initial transient, as everywhere
 BANDS = {"exp1": 0.1, "exp2": 2.0, "exp3": 0.5}
@@ -57,8 +57,8 @@ class Sweep:
 
     plants: int = 32
     seed: int = 1
-    mismatch: dict[str, float] = field(default_factory=lambda: dict.fromkeys(
-        MISMATCHABLE, 0.2))
+    # parameter -> relative half-range; load_sweep's default: every plant parameter ±20 %
+    mismatch: dict[str, float] = field(default_factory=dict)
     sample_periods: tuple[float, ...] = (1e-5, 1e-4, 1e-3, 1e-2)
     precisions: tuple[str, ...] = PRECISIONS
     experiments: tuple[str, ...] = ("exp1", "exp2")
@@ -102,6 +102,11 @@ def _choices(data: dict, key: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(value)
 
 
+def mismatchable_parameters(model: Model) -> tuple[str, ...]:
+    """The plant's parameters a sweep may draw (the torque limit is the sweep's own)."""
+    return tuple(k for k in model.plant_values() if k != "u_max")
+
+
 def load_sweep(path: Path, model: Model) -> Sweep:
     """Read and check a sweep file; every error names the field and its allowed range."""
     try:
@@ -120,19 +125,18 @@ def load_sweep(path: Path, model: Model) -> Sweep:
     for key, (low, high, kind) in limits.items():
         if key in data:
             kw[key] = _number(data, key, low, high, kind)
+    mismatchable = mismatchable_parameters(model)
+    kw["mismatch"] = dict.fromkeys(mismatchable, MISMATCH)
     if "mismatch" in data:
         table = data["mismatch"]
+        allowed = f"{', '.join(mismatchable)} = relative half-range in [0, 0.9]"
         if not isinstance(table, dict):
-            raise SweepError(f"mismatch = {table!r}: allowed a table of {', '.join(MISMATCHABLE)}"
-                             " = relative half-range in [0, 0.9]")
-        bad = sorted(set(table) - set(MISMATCHABLE))
-        if bad or ("alpha" in table and model.dead_zone.model != "unilateral"):
-            raise SweepError(f"mismatch.{(bad or ['alpha'])[0]}: allowed "
-                             f"{', '.join(MISMATCHABLE)} (alpha: unilateral dead zone only)")
+            raise SweepError(f"mismatch = {table!r}: allowed a table of {allowed}")
+        bad = sorted(set(table) - set(mismatchable))
+        if bad:
+            raise SweepError(f"mismatch.{bad[0]}: allowed {allowed}")
         kw["mismatch"] = {k: float(_number(table, k, 0.0, 0.9, label=f"mismatch.{k}"))  # type: ignore[arg-type]
                           for k in table}
-    elif model.dead_zone.model != "unilateral":
-        kw["mismatch"] = dict.fromkeys(MISMATCHABLE[:-1], 0.2)
     if "band" in data:
         table = data["band"]
         if not isinstance(table, dict) or any(k not in BY_NAME for k in table):

@@ -40,9 +40,8 @@ from ehbfta.derivation.report import build_report, ehb_complexity, report_files
 from ehbfta.derivation.spec import Spec, build_spec, to_json
 from ehbfta.derivation.stepsize import check_step
 from ehbfta.options import Options, model_paths
-from ehbfta.validate import optimal, paper
+from ehbfta.validate import limits, optimal, paper, sweep
 from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS, Experiment
-from ehbfta.validate.limits import load_sweep
 from ehbfta.validate.metrics import metrics
 from ehbfta.validate.output.figures import figure
 from ehbfta.validate.output.recording import write_recording
@@ -58,7 +57,6 @@ from ehbfta.validate.reference import (
 from ehbfta.validate.report import Findings, PresetFindings, markdown
 from ehbfta.validate.robustness import Robustness, robustness
 from ehbfta.validate.runner import Result, SimulationError, build, run
-from ehbfta.validate.sweep import load_results as load_sweep_results
 
 REFERENCE_RUNS = (("exp1", "finite_time"), ("exp1", "star"), ("exp2", "finite_time"),
                   ("exp1", "saturated"))
@@ -269,7 +267,7 @@ def pipeline(options: Options, say: Say = quiet) -> Findings:
         check_step(spec)
     cache = Cache(options.build / "cache")
     with StagedFolder(options.out, replace=True) as staging:
-        findings = Findings(limits=load_sweep(), sweep=load_sweep_results(),
+        findings = Findings(limits=limits.load_results(), sweep=sweep.load_results(),
                             stride=options.stride)
         primary = models[0]
         deriv = derive(primary)

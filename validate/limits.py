@@ -75,8 +75,8 @@ def smallest_limit(model_sweep: dict, claim_key: str) -> float | None:
     return found
 
 
-def load_sweep() -> dict | None:
-    """The checked-in sweep, or None if there is none."""
+def load_results() -> dict | None:
+    """The checked-in torque-limit sweep (``ehbfta limits``), or None if there is none."""
     path = Path(str(resources.files("ehbfta.validate").joinpath(RESULTS)))
     return json.loads(path.read_text()) if path.exists() else None
 

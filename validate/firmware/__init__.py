@@ -22,6 +22,7 @@ bound on the cycles.
 
 from __future__ import annotations
 
+import shlex
 import shutil
 import subprocess
 import time
@@ -140,10 +141,10 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
     sources = [src / s for s in SOURCES]
     flags = [*CFLAGS.split(), f"-I{src}", *STRATEGIES[strategy]]
     host = work / "exp1_host"
-    _sh(*compiler().split(), *flags, harness, *sources, "-lm", "-o", host)
+    cc = shlex.split(compiler())
+    _sh(*cc, *flags, harness, *sources, "-lm", "-o", host)
     perturbed = work / "exp1_host_ulp"
-    _sh(*compiler().split(), *flags, harness, *sources, ulp, "-Wl,--wrap=powf", "-lm", "-o",
-        perturbed)
+    _sh(*cc, *flags, harness, *sources, ulp, "-Wl,--wrap=powf", "-lm", "-o", perturbed)
     elf = work / "exp1_m4.elf"
     broken = [] if k1_factor == 1.0 else [f"-DEHB_K1_FACTOR={k1_factor!r}f"]
     m4 = ["arm-none-eabi-gcc", *M4_FLAGS, *flags, "-Wdouble-promotion"]

@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 
 from ..optimal import Trace
 from ..runner import Result
@@ -67,8 +68,6 @@ def sweep_figures(rows: list[dict], bands: dict[str, float], folder: Path) -> li
     (sample period × mismatch, each run marked stable within its experiment's band, stable
     beyond it, or unstable): a row of panels per experiment, a column per strategy and
     precision; returns the file names."""
-    import numpy as np
-
     experiments = sorted({r["experiment"] for r in rows})
     combos = sorted({(r["strategy"], r["precision"]) for r in rows})
     periods = sorted({r["sample_period"] for r in rows})

@@ -27,6 +27,8 @@ COMMANDS = {  # command -> extra arguments that keep it short
     "pipeline": ["--jobs", "0"],
     "tune": ["--evaluations", "1"],
     "limits": ["--jobs", "0"],
+    "firmware": [],
+    "sweep": ["--workers", "1"],
 }
 
 
@@ -81,7 +83,7 @@ def test_every_command_refuses_every_bad_model(command: str, tmp_path: Path, cap
     out = tmp_path / "out"
     for case, (path, needle) in _bad_models(tmp_path).items():
         target = out / "tuned.toml" if command == "tune" else out
-        build = () if command in ("derive", "codegen") else ("--build", tmp_path / "b")
+        build = () if command in ("derive", "codegen", "sweep") else ("--build", tmp_path / "b")
         result = run_main(capsys, command, "--model", path, "--out", target, *build,
                           *COMMANDS[command])
         one_line_error(result, needle)

@@ -22,7 +22,6 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import asdict
-from dataclasses import replace as dataclass_replace
 from pathlib import Path
 
 from ehbfta.cache import Cache
@@ -176,15 +175,6 @@ def _runs(lib: Library, spec: Spec, model: Model, experiment: Experiment
     return out
 
 
-def _continued(lib: Library, spec: Spec, model: Model, experiment: Experiment
-               ) -> dict[str, float]:
-    """Each strategy's max |e1| after the transient on the experiment's alternative
-    reference (the causal bound's second scenario; inf: lost or blown up)."""
-    alternative = dataclass_replace(experiment, reference=ALTERNATIVES[experiment.name])
-    return {s: math.inf if r is None or r.lost else metrics(r).max_after
-            for s, r in _runs(lib, spec, model, alternative).items()}
-
-
 def _info(title: str, model: Model, spec: Spec) -> str:
     gains = ", ".join(f"{k} = {v:g}" for k, v in spec.values.items())
     return f"# {title}\n\nModel `{model.name}` (sha256 `{spec.model_digest}`).\n\n{gains}\n"
@@ -235,8 +225,8 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
             found.benchmarks[exp.name] = best
         if exp.name in causal:
             found.causal[exp.name] = optimal.CausalBound.from_json(jobs.result(causal[exp.name]))
-            for s, value in _continued(lib, spec, model, exp).items():
-                found.continued[(exp.name, s)] = value
+            for s in strategies(model, spec):
+                found.continued[(exp.name, s)] = optimal.on_continuation(lib, spec, exp, s)
         finite = {s: r for s, r in runs.items() if r is not None}
         trace = optimal.trace(lib, spec, exp, best) if best else None
         rrd = f"{model.name}/{exp.name}.rrd"

@@ -41,8 +41,9 @@ what the plant and the torque limit allow.
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Self
 
@@ -58,7 +59,9 @@ from ehbfta.derivation.spec import Spec
 
 from . import paper
 from .experiments import ALTERNATIVES, Experiment, Signal
+from .metrics import metrics
 from .paper import Window
+from .runner import SimulationError, run
 
 KNOT_DT = 1e-2
 SUBSTEPS = 2
@@ -309,6 +312,19 @@ def causal_bound(lib: Library, spec: Spec, experiment: Experiment, u_max: float
     return CausalBound(experiment.name, float(u_max), KNOT_DT, shared * KNOT_DT,
                        np.array(best.u), max(per.values()), per, best.bound, best.status,
                        best.iterations, time.perf_counter() - start)
+
+
+def on_continuation(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
+                    values: Mapping[str, float] | None = None) -> float:
+    """A strategy's max |e1| after the transient on the experiment's continuation (the
+    causal bound's second reference, what the controllers are scored on beside the
+    experiment's own); inf when the run blows up or loses the reference."""
+    alternative = replace(experiment, reference=ALTERNATIVES[experiment.name])
+    try:
+        r = run(lib, spec, alternative, strategy, values=values)
+    except SimulationError:
+        return math.inf
+    return math.inf if r.lost else metrics(r).max_after
 
 
 @dataclass(frozen=True)

@@ -29,14 +29,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation.spec import Spec
 
-from .. import paper
+from .. import optimal, paper
 from ..experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS
 from ..metrics import SETTLE_SHARE, tail_error
 from ..runner import Result, SimulationError, run
@@ -65,20 +65,6 @@ def _runs(lib: Library, spec: Spec, values: Mapping[str, float], strategies: tup
                 out[e.name][s] = run(lib, spec, e, s, values=values)
             except SimulationError:
                 out[e.name][s] = None
-    return out
-
-
-def _alternatives(lib: Library, spec: Spec, values: Mapping[str, float], strategy: str
-                  ) -> dict[str, float]:
-    """max |e1| after 0.5 s on each experiment's alternative reference (LOST: lost)."""
-    out = {}
-    for name, reference in ALTERNATIVES.items():
-        try:
-            r = run(lib, spec, replace(BY_NAME[name], reference=reference), strategy,
-                    values=values)
-            out[name] = LOST if r.lost else float(np.abs(r.e1[r.t >= 0.5]).max())
-        except SimulationError:
-            out[name] = LOST
     return out
 
 
@@ -121,7 +107,8 @@ def tracking(lib: Library, spec: Spec, values: Mapping[str, float], strategy: st
     """The ``tracking`` objective (``continued``: the ``causal`` one); ``benchmarks``:
     experiment -> (max |e1| of the benchmark or the causal bound, RMS e1)."""
     runs = _runs(lib, spec, values, (strategy,))
-    others = _alternatives(lib, spec, values, strategy) if continued else {}
+    others = {name: min(optimal.on_continuation(lib, spec, BY_NAME[name], strategy, values),
+                        LOST) for name in ALTERNATIVES} if continued else {}
     value, detail, peak = 0.0, {}, 0.0
     for name, by_strategy in runs.items():
         r = by_strategy[strategy]

@@ -73,7 +73,7 @@ int main(void)
   printf("sat_closed_loop_step %.9e\n", times[REPEATS / 2]);
   for (r = 0; r < REPEATS; ++r) {
     t0 = now();
-    if (ehb_ft_simulate(s0, y, yd, p_c, p_p, 1e-5, n, s, u, 0) != 0) return 2;
+    if (ehb_ft_simulate(s0, y, yd, p_c, p_p, 1e-5, n, 1, s, u, 0) != 0) return 2;
     times[r] = now() - t0;
   }
   qsort(times, REPEATS, sizeof *times, compare);

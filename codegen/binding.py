@@ -33,7 +33,8 @@ CONFIG = ("every", "angle_quantum", "speed_noise", "torque_noise", "seed")
 
 @dataclass(frozen=True)
 class Run:
-    """Output of an N-step simulation: states (N+1, n_s), u (N,), alpha (N, n_alpha)."""
+    """Output of an N-step simulation storing every stride-th sample (M = N / stride):
+    states (M+1, n_s), u (M,), alpha (M, n_alpha)."""
 
     states: np.ndarray
     u: np.ndarray
@@ -208,24 +209,30 @@ class Library:
                    zip(sizes, (p_c, p_p, y_r, yd_r, cfg), strict=True)]
         return f, checked, n
 
-    def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float) -> Run:
-        """len(y_r) closed-loop steps in one C call (y_r[k], yd_r[k] sampled at k dt)."""
+    def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float,
+                 stride: int = 1) -> Run:
+        """len(y_r) closed-loop steps in one C call (y_r[k], yd_r[k] sampled at k dt),
+        every ``stride``-th sample stored (``stride`` divides len(y_r))."""
         f = getattr(self._lib, f"{self.prefix}_{SHORT[strategy]}_simulate")
         f.restype = ctypes.c_long
         _, update_in, sizes, _ = self._function(f"{SHORT[strategy]}_controller_update")
         _, plant_in, _, _ = self._function("plant_step")
         size = dict(update_in)
         n = np.atleast_1d(y_r).size
+        if stride < 1 or n % stride:
+            raise ValueError(f"simulate: stride = {stride} must be >= 1 and divide the "
+                             f"{n} steps")
         s0 = self._array("simulate", "s0", s0, size["x"] + size["c"])
         y_r, yd_r = (self._array("simulate", k, v, n) for k, v in (("y_r", y_r), ("yd_r", yd_r)))
         p_c = self._array("simulate", "p_c", p_c, size["p_c"])
         p_p = self._array("simulate", "p_p", p_p, dict(plant_in)["p_p"])
-        states = np.empty((n + 1, len(s0)), dtype=self.dtype)
-        u = np.empty(n, dtype=self.dtype)
-        alpha = np.empty((n, sizes[2]), dtype=self.dtype)
+        rows = n // stride
+        states = np.empty((rows + 1, len(s0)), dtype=self.dtype)
+        u = np.empty(rows, dtype=self.dtype)
+        alpha = np.empty((rows, sizes[2]), dtype=self.dtype)
         ptr = ctypes.POINTER(self.real)
         status = f(*(a.ctypes.data_as(ptr) for a in (s0, y_r, yd_r, p_c, p_p)),
-                   self.real(dt), ctypes.c_long(n),
+                   self.real(dt), ctypes.c_long(n), ctypes.c_long(stride),
                    *(a.ctypes.data_as(ptr) for a in (states, u, alpha)))
         if status < 0:
             raise RuntimeError(f"{strategy}_simulate failed")

@@ -32,6 +32,13 @@ def compiler() -> str:
                         "install gcc or set CC to a C99 compiler")
 
 
+def compile_command(source_dir: Path, target: Path, cflags: str = f"{CFLAGS} {FAST_FLAGS}",
+                    sources: tuple[str, ...] = SOURCES) -> list[str]:
+    """The compiler's command line that builds ``target`` from the sources."""
+    return [*shlex.split(compiler()), *shlex.split(cflags), "-fPIC", "-shared",
+            "-o", str(target), *(str(source_dir / s) for s in sources), "-lm"]
+
+
 def compile_library(source_dir: str | Path, build_dir: str | Path | None = None,
                     cflags: str = f"{CFLAGS} {FAST_FLAGS}",
                     sources: tuple[str, ...] = SOURCES) -> Path:
@@ -41,8 +48,7 @@ def compile_library(source_dir: str | Path, build_dir: str | Path | None = None,
     build_dir.mkdir(parents=True, exist_ok=True)
     target = build_dir / LIBRARY
     partial = build_dir / f".{LIBRARY}.{os.getpid()}"  # renamed into place when complete
-    command = [*shlex.split(compiler()), *shlex.split(cflags), "-fPIC", "-shared",
-               "-o", str(partial), *(str(source_dir / s) for s in sources), "-lm"]
+    command = compile_command(source_dir, partial, cflags, sources)
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0 or not partial.is_file():
         partial.unlink(missing_ok=True)

@@ -21,7 +21,7 @@ import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from dataclasses import asdict
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from ehbfta.cache import Cache
@@ -80,31 +80,79 @@ def strategies(model: Model, spec: Spec) -> tuple[str, ...]:
     return tuple(s for s in spec.strategies if s != "saturated" or model.plant.limited)
 
 
-# Worker jobs: each rebuilds what it needs from the model file (derive takes 10 ms).
+# Worker jobs: each rebuilds what it needs from the model file (derive takes 10 ms) and
+# loads the library from its build folder (compiled there by whoever comes first).
+
+LibraryRef = tuple[str, str]
+"""(build folder, the model file its library is built from: the first preset of that
+structure, see :func:`structure_key`)."""
+
+
+def _loaded(model_path: str, library: LibraryRef) -> tuple[Spec, Library]:
+    """The model's spec and the library of ``library``."""
+    folder, owner = library
+    spec = _spec(model_path)
+    return spec, build(spec if owner == model_path else _spec(owner), folder)
+
 
 def _spec(model_path: str) -> Spec:
     return build_spec(derive(load_model(model_path)))
 
 
-def benchmark_job(model_path: str, library: str, experiment: str, u_max: float) -> dict:
-    return optimal.benchmark(Library(library), _spec(model_path), BY_NAME[experiment],
-                             u_max).to_json()
+def benchmark_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
+    spec, lib = _loaded(model_path, library)
+    return optimal.benchmark(lib, spec, BY_NAME[experiment], u_max).to_json()
 
 
-def causal_job(model_path: str, library: str, experiment: str, u_max: float) -> dict:
-    return optimal.causal_bound(Library(library), _spec(model_path), BY_NAME[experiment],
-                                u_max).to_json()
+def causal_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
+    spec, lib = _loaded(model_path, library)
+    return optimal.causal_bound(lib, spec, BY_NAME[experiment], u_max).to_json()
 
 
-def reference_job(model_path: str, library: str, experiment: str, strategy: str) -> dict:
-    spec = _spec(model_path)
-    result = run(Library(library), spec, BY_NAME[experiment], strategy)
-    return asdict(derivation_reference(spec, result))
+def reference_job(model_path: str, library: LibraryRef, experiment: str, strategy: str) -> dict:
+    spec, lib = _loaded(model_path, library)
+    return asdict(derivation_reference(spec, run(lib, spec, BY_NAME[experiment], strategy)))
 
 
-def robustness_job(model_path: str, library: str, experiment: str, strategy: str) -> dict:
-    return asdict(robustness(Library(library), _spec(model_path), BY_NAME[experiment],
-                             strategy))
+def robustness_job(model_path: str, library: LibraryRef, experiment: str, strategy: str) -> dict:
+    spec, lib = _loaded(model_path, library)
+    return asdict(robustness(lib, spec, BY_NAME[experiment], strategy))
+
+
+def claims_job(model_path: str, library: LibraryRef, factor: float) -> dict:
+    spec, lib = _loaded(model_path, library)
+    return claims_at(lib, spec, factor)
+
+
+def checks_job(model_path: str, library: LibraryRef, experiment: str) -> list[dict]:
+    """Peer, plant integration and single precision of one experiment."""
+    (spec, lib), exp = _loaded(model_path, library), BY_NAME[experiment]
+    r = run(lib, spec, exp, "finite_time")
+    checks = [plant_integration(spec, r), single_precision(lib, spec, r)]
+    if experiment in PEER_RUNS:
+        checks += [peer(lib, spec, run(lib, spec, exp, s)) for s in paper.PAPER_STRATEGIES]
+    return [asdict(c) for c in checks]
+
+
+def convergence_job(model_path: str, library: LibraryRef, experiment: str) -> dict:
+    spec, lib = _loaded(model_path, library)
+    return asdict(convergence(lib, spec, BY_NAME[experiment], paper.narrowest_band(experiment)))
+
+
+def derivation_job(model_path: str) -> dict[str, str]:
+    """derivation.md and derivation.json."""
+    deriv = derive(load_model(model_path))
+    return report_files(build_report(deriv, ehb_complexity(deriv, 1.0)))
+
+
+def audit_job(model_path: str, build_dir: str) -> dict:
+    """audit.md/.json, errata.md and the report's section."""
+    deriv = derive(load_model(model_path))
+    result = audit(deriv, Path(build_dir))
+    refuted = [f"{i.eq}" for i in result.items if i.verdict == REFUTED]
+    section = [f"{audit_summary(result)} (see `audit.md` and `errata.md`).  Refuted: "
+               f"{'; '.join(refuted) or 'nothing'}."]
+    return {"files": audit_files(result, deriv.model.source), "section": section}
 
 
 class Jobs:
@@ -124,9 +172,35 @@ class Jobs:
         return handle
 
     def result(self, handle: tuple) -> dict:
+        """The job's result.  Rather than wait, this process computes it if no worker has
+        started it yet, else computes other jobs nobody has started while it runs."""
         future, func, args = self.pending[handle]
         kind, *parts = handle
-        return self.cache.get(lambda: future.result() if future else func(*args), kind, *parts)
+
+        def compute() -> dict:
+            if self._take(handle):
+                return func(*args)
+            while not future.done() and self._help():
+                pass
+            return future.result()
+        return self.cache.get(compute, kind, *parts)
+
+    def _take(self, handle: tuple) -> bool:
+        """Whether this process is to compute the job: it has no future, or one that no
+        worker has started (cancelled here)."""
+        future, func, args = self.pending[handle]
+        if future is not None and not future.cancel():
+            return False
+        self.pending[handle] = (None, func, args)
+        return True
+
+    def _help(self) -> bool:
+        """Compute and cache the last-submitted job no worker has started; False if none."""
+        for handle, (future, func, args) in reversed(list(self.pending.items())):
+            if future is not None and self._take(handle):
+                self.cache.store(func(*args), *handle)
+                return True
+        return False
 
 
 def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:
@@ -147,23 +221,6 @@ def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:
                                 limited.gain_values()), say=say)
 
 
-def audit_stage(deriv: Derivation, build_dir: Path, staging: Path, cache: Cache,
-                say: Say) -> list[str]:
-    """Audit the proof (cached: a pure function of the model and the code); write
-    audit.md/.json and errata.md; return the report's section."""
-    def compute() -> dict:
-        result = audit(deriv, build_dir, say)
-        refuted = [f"{i.eq}" for i in result.items if i.verdict == REFUTED]
-        section = [f"{audit_summary(result)} (see `audit.md` and `errata.md`).  Refuted: "
-                   f"{'; '.join(refuted) or 'nothing'}."]
-        return {"files": audit_files(result, deriv.model.source), "section": section}
-
-    done = cache.get(compute, "audit", deriv.model.digest(), deriv.model.source)
-    for name, text in done["files"].items():
-        (staging / name).write_text(text)
-    return ["## Proof audit", "", *done["section"], ""]
-
-
 def _runs(lib: Library, spec: Spec, model: Model, experiment: Experiment
           ) -> dict[str, Result | None]:
     out: dict[str, Result | None] = {}
@@ -181,19 +238,20 @@ def _info(title: str, model: Model, spec: Spec) -> str:
 
 
 STEP_FACTORS = (0.5, 0.25)
-"""The claims are judged again at these fractions of the model's dt: a verdict the step
+"""The claims are judged again at these fractions (1/n) of the model's dt: a verdict the step
 changes is not a finding about the controller."""
 
 
 def claims_at(lib: Library, spec: Spec, factor: float) -> dict[str, str]:
-    """Verdict of every simulation claim at dt · factor (claim key -> verdict)."""
-    dt = spec.values["dt"] * factor
+    """Verdict of every simulation claim at dt · factor (claim key -> verdict), measured on
+    the model's own sample grid (every 1/factor-th step)."""
+    dt, stride = spec.values["dt"] * factor, round(1 / factor)
     out = {}
     for exp in EXPERIMENTS:
         runs: dict[str, Result | None] = {}
         for s in paper.PAPER_STRATEGIES:
             try:
-                runs[s] = run(lib, spec, exp, s, dt=dt)
+                runs[s] = run(lib, spec, exp, s, dt=dt, stride=stride)
             except SimulationError:
                 runs[s] = None
         out |= {c.key: paper.judge(c, runs).verdict for c in paper.SIMULATION_CLAIMS
@@ -201,8 +259,17 @@ def claims_at(lib: Library, spec: Spec, factor: float) -> dict[str, str]:
     return out
 
 
-def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
-                    bench: dict[str, tuple], causal: dict[str, tuple], robust: list[tuple],
+@dataclass
+class PresetJobs:
+    """Handles (see :meth:`Jobs.submit`) of one preset's pooled results."""
+
+    bench: dict[str, tuple] = field(default_factory=dict)  # experiment -> benchmark
+    causal: dict[str, tuple] = field(default_factory=dict)  # experiment -> causal bound
+    robust: list[tuple] = field(default_factory=list)
+    steps: dict[float, tuple] = field(default_factory=dict)  # dt factor -> verdicts
+
+
+def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending: PresetJobs,
                     folder: Path, options: Options, say: Say) -> PresetFindings:
     """Every experiment with every strategy of one model: metrics, verdicts, files."""
     values = spec.values
@@ -220,11 +287,12 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
         found.verdicts += [paper.judge(c, runs) for c in paper.SIMULATION_CLAIMS
                            if c.experiment == exp.name]
         best = None
-        if exp.name in bench:
-            best = optimal.Benchmark.from_json(jobs.result(bench[exp.name]))
+        if exp.name in pending.bench:
+            best = optimal.Benchmark.from_json(jobs.result(pending.bench[exp.name]))
             found.benchmarks[exp.name] = best
-        if exp.name in causal:
-            found.causal[exp.name] = optimal.CausalBound.from_json(jobs.result(causal[exp.name]))
+        if exp.name in pending.causal:
+            found.causal[exp.name] = optimal.CausalBound.from_json(
+                jobs.result(pending.causal[exp.name]))
             for s in strategies(model, spec):
                 found.continued[(exp.name, s)] = optimal.on_continuation(lib, spec, exp, s)
         finite = {s: r for s, r in runs.items() if r is not None}
@@ -239,14 +307,62 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs,
         say(f"{model.name} {exp.name}: simulated, recorded and plotted in "
             f"{time.perf_counter() - start:.1f} s")
         step()
-    found.robustness = [Robustness(**jobs.result(h)) for h in robust]
-    found.step_verdicts = {f: jobs.cache.get(lambda f=f: claims_at(lib, spec, f), "claims-at",
-                                             model.digest(), f) for f in STEP_FACTORS}
+    found.robustness = [Robustness(**jobs.result(h)) for h in pending.robust]
+    found.step_verdicts = {f: jobs.result(h) for f, h in pending.steps.items()}
     return found
 
 
 SATURATED_WARNING = 0.5
 """A run at its torque limit more than this share of the time earns a warning line."""
+
+
+def submit_all(jobs: Jobs, models: list[Model], specs: dict[str, Spec], options: Options
+               ) -> tuple[dict[str, PresetJobs], dict[str, list[tuple]]]:
+    """Every pooled result of the run, the longest first (the pool runs them in order):
+    per preset, and the primary model's ("audit", "derivation", "checks",
+    "convergence", "references")."""
+    primary, owner = models[0], {}
+    for m in models:
+        owner.setdefault(structure_key(specs[m.name]), m.source)
+    lib = {m.name: (str(options.build / structure_key(specs[m.name])),
+                    owner[structure_key(specs[m.name])]) for m in models}
+    first: dict[str, list[tuple]] = {k: [] for k in ("audit", "derivation", "checks",
+                                                      "convergence", "references")}
+    if options.audit:
+        first["audit"].append(jobs.submit("audit", (primary.digest(), primary.source),
+                                          audit_job, primary.source, str(options.build)))
+    per = {m.name: PresetJobs() for m in models}
+    for m in (m for m in models if m.plant.limited):
+        limit = (m.plant_digest(), m.plant.u_max)
+        for e in EXPERIMENTS:
+            per[m.name].bench[e.name] = jobs.submit(
+                "benchmark", (limit[0], e.name, limit[1]), benchmark_job, m.source,
+                lib[m.name], e.name, m.plant.u_max)
+            if e.name in ALTERNATIVES:
+                per[m.name].causal[e.name] = jobs.submit(
+                    "causal", (limit[0], e.name, limit[1]), causal_job, m.source, lib[m.name],
+                    e.name, m.plant.u_max)
+    for m in models:
+        per[m.name].robust = [jobs.submit("robustness", (m.digest(), e, s), robustness_job,
+                                          m.source, lib[m.name], e, s)
+                              for e, s in ROBUSTNESS if s in strategies(m, specs[m.name])]
+        per[m.name].steps = {f: jobs.submit("claims-at", (m.digest(), f), claims_job, m.source,
+                                            lib[m.name], f) for f in STEP_FACTORS}
+    if options.audit:
+        first["derivation"].append(jobs.submit("derivation", (primary.digest(), primary.source),
+                                               derivation_job, primary.source))
+    for e, s in REFERENCE_RUNS:
+        m = next((m for m in models if s in strategies(m, specs[m.name])), None)
+        if m is not None:
+            first["references"].append(jobs.submit("reference", (m.digest(), e, s),
+                                                   reference_job, m.source, lib[m.name], e, s))
+    for e in CONVERGENCE_RUNS:
+        first["checks"].append(jobs.submit("checks", (primary.digest(), e), checks_job,
+                                           primary.source, lib[primary.name], e))
+        first["convergence"].append(jobs.submit("convergence", (primary.digest(), e),
+                                                convergence_job, primary.source,
+                                                lib[primary.name], e))
+    return per, first
 
 
 def pipeline(options: Options, say: Say = quiet) -> Findings:
@@ -259,61 +375,37 @@ def pipeline(options: Options, say: Say = quiet) -> Findings:
     with StagedFolder(options.out, replace=True) as staging:
         findings = Findings(limits=limits.load_results(), sweep=sweep.load_results(),
                             stride=options.stride)
-        primary = models[0]
-        deriv = derive(primary)
-        if options.audit:
-            start = time.perf_counter()
-            files = cache.get(lambda: report_files(build_report(deriv, ehb_complexity(deriv, 1.0))),
-                              "derivation", primary.digest(), primary.source)
-            for name, text in files.items():
-                (staging / name).write_text(text)
-            say(f"derive: derivation.md, derivation.json in {time.perf_counter() - start:.1f} s")
-        libs: dict[str, Library] = {}
-        for m in models:
-            key = structure_key(specs[m.name])
-            if key not in libs:
-                start = time.perf_counter()
-                libs[key] = build(specs[m.name], options.build / key)
-                say(f"codegen + compile: {libs[key].path} in "
-                    f"{time.perf_counter() - start:.1f} s")
-        lib_of = {m.name: libs[structure_key(specs[m.name])] for m in models}
         pool = processes.pool(options.jobs) if options.jobs > 0 else None
         try:
             jobs = Jobs(cache, pool)
-            bench = {m.name: {e.name: jobs.submit(
-                "benchmark", (m.plant_digest(), e.name, m.plant.u_max), benchmark_job,
-                m.source, str(lib_of[m.name].path), e.name, m.plant.u_max) for e in EXPERIMENTS}
-                for m in models if m.plant.limited}
-            causal = {m.name: {e: jobs.submit(
-                "causal", (m.plant_digest(), e, m.plant.u_max), causal_job, m.source,
-                str(lib_of[m.name].path), e, m.plant.u_max) for e in ALTERNATIVES}
-                for m in models if m.plant.limited}
-            robust = {m.name: [jobs.submit("robustness", (m.digest(), e, s), robustness_job,
-                                           m.source, str(lib_of[m.name].path), e, s)
-                               for e, s in ROBUSTNESS if s in strategies(m, specs[m.name])]
-                      for m in models}
-            references = []
-            for e, s in REFERENCE_RUNS:
-                m = next((m for m in models if s in strategies(m, specs[m.name])), None)
-                if m is not None:
-                    references.append(jobs.submit("reference", (m.digest(), e, s),
-                                                  reference_job, m.source,
-                                                  str(lib_of[m.name].path), e, s))
-            if options.audit:
-                start = time.perf_counter()
-                findings.extra += audit_stage(deriv, options.build, staging, cache, say)
-                say(f"audit: audit.md, audit.json in {time.perf_counter() - start:.1f} s")
+            per, first = submit_all(jobs, models, specs, options)
+            libs: dict[str, Library] = {}
+            for m in models:
+                key = structure_key(specs[m.name])
+                if key not in libs:
+                    start = time.perf_counter()
+                    libs[key] = build(specs[m.name], options.build / key)
+                    say(f"codegen + compile: {libs[key].path} in "
+                        f"{time.perf_counter() - start:.1f} s")
+            lib_of = {m.name: libs[structure_key(specs[m.name])] for m in models}
             for m in models:
                 findings.presets.append(validate_preset(
-                    m, specs[m.name], lib_of[m.name], jobs, bench.get(m.name, {}),
-                    causal.get(m.name, {}), robust[m.name], staging / m.name, options, say))
-            findings.agreements += _checks(primary, specs[primary.name], lib_of[primary.name],
-                                           cache)
-            findings.convergence += [Convergence(**cache.get(
-                lambda e=e: asdict(convergence(lib_of[primary.name], specs[primary.name],
-                                               BY_NAME[e], paper.narrowest_band(e))),
-                "convergence", primary.digest(), e)) for e in CONVERGENCE_RUNS]
-            findings.agreements += [Agreement(**jobs.result(h)) for h in references]
+                    m, specs[m.name], lib_of[m.name], jobs, per[m.name], staging / m.name,
+                    options, say))
+            for h in first["derivation"]:
+                for name, text in jobs.result(h).items():
+                    (staging / name).write_text(text)
+                say("derive: derivation.md, derivation.json")
+            for h in first["audit"]:
+                done = jobs.result(h)
+                for name, text in done["files"].items():
+                    (staging / name).write_text(text)
+                findings.extra += ["## Proof audit", "", *done["section"], ""]
+                say("audit: audit.md, audit.json, errata.md")
+            findings.agreements += [Agreement(**a) for h in first["checks"]
+                                    for a in jobs.result(h)]
+            findings.convergence += [Convergence(**jobs.result(h)) for h in first["convergence"]]
+            findings.agreements += [Agreement(**jobs.result(h)) for h in first["references"]]
             say("references, benchmarks and robustness done")
         finally:
             if pool is not None:
@@ -326,18 +418,3 @@ def pipeline(options: Options, say: Say = quiet) -> Findings:
                     f"{100 * m.saturated:.0f} % of the time")
     findings.report = options.out / "report.md"
     return findings
-
-
-def _checks(model: Model, spec: Spec, lib: Library, cache: Cache) -> list[Agreement]:
-    """Peer, plant integration and single precision on the first preset (cached)."""
-    out = []
-    for e in CONVERGENCE_RUNS:
-        def compute(e: str = e) -> list[dict]:
-            r = run(lib, spec, BY_NAME[e], "finite_time")
-            checks = [plant_integration(spec, r), single_precision(lib, spec, r)]
-            if e in PEER_RUNS:
-                checks += [peer(lib, spec, run(lib, spec, BY_NAME[e], s))
-                           for s in paper.PAPER_STRATEGIES]
-            return [asdict(c) for c in checks]
-        out += [Agreement(**a) for a in cache.get(compute, "checks", model.digest(), e)]
-    return out

@@ -55,30 +55,42 @@ static double ehb_gauss(ehb_rng* r)
 }
 
 long ehb_ft_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
-    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps, long stride,
     casadi_real* s, casadi_real* u, casadi_real* alpha)
 {
   const casadi_real* arg[MAX2(ehb_ft_controller_update_SZ_ARG, ehb_plant_step_SZ_ARG)];
   casadi_real* res[MAX2(ehb_ft_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_ft_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_ft_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
+  casadi_real now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
   casadi_real u_k;
-  long k;
+  long k, row = 0, left = stride;
   int i;
-  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
+  if (stride < 1 || n_steps % stride != 0) return -1;
+  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
-    const casadi_real* now = s + k * EHB_NS;
-    casadi_real* next = s + (k + 1) * EHB_NS;
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
+    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
     if (ehb_ft_controller_update(arg, res, iw, w, 0)) return -1;
-    if (u) u[k] = u_k;
+    if (left == stride) {  /* a stored sample */
+      if (u) u[row] = u_k;
+      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
+    }
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
+    if (--left == 0) {
+      left = stride;
+      ++row;
+      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+    }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(next[i])) return k + 1;
+      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
+        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+        return k + 1;
+      }
     }
   }
   return 0;
@@ -174,30 +186,42 @@ long ehb_ft_sampled_batch(long runs, const double* p_c, const double* p_p, const
 }
 
 long ehb_star_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
-    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps, long stride,
     casadi_real* s, casadi_real* u, casadi_real* alpha)
 {
   const casadi_real* arg[MAX2(ehb_star_controller_update_SZ_ARG, ehb_plant_step_SZ_ARG)];
   casadi_real* res[MAX2(ehb_star_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_star_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_star_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
+  casadi_real now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
   casadi_real u_k;
-  long k;
+  long k, row = 0, left = stride;
   int i;
-  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
+  if (stride < 1 || n_steps % stride != 0) return -1;
+  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
-    const casadi_real* now = s + k * EHB_NS;
-    casadi_real* next = s + (k + 1) * EHB_NS;
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
+    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
     if (ehb_star_controller_update(arg, res, iw, w, 0)) return -1;
-    if (u) u[k] = u_k;
+    if (left == stride) {  /* a stored sample */
+      if (u) u[row] = u_k;
+      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
+    }
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
+    if (--left == 0) {
+      left = stride;
+      ++row;
+      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+    }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(next[i])) return k + 1;
+      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
+        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+        return k + 1;
+      }
     }
   }
   return 0;
@@ -293,30 +317,42 @@ long ehb_star_sampled_batch(long runs, const double* p_c, const double* p_p, con
 }
 
 long ehb_sat_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
-    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps, long stride,
     casadi_real* s, casadi_real* u, casadi_real* alpha)
 {
   const casadi_real* arg[MAX2(ehb_sat_controller_update_SZ_ARG, ehb_plant_step_SZ_ARG)];
   casadi_real* res[MAX2(ehb_sat_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_sat_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_sat_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
+  casadi_real now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
   casadi_real u_k;
-  long k;
+  long k, row = 0, left = stride;
   int i;
-  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
+  if (stride < 1 || n_steps % stride != 0) return -1;
+  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
-    const casadi_real* now = s + k * EHB_NS;
-    casadi_real* next = s + (k + 1) * EHB_NS;
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
+    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
     if (ehb_sat_controller_update(arg, res, iw, w, 0)) return -1;
-    if (u) u[k] = u_k;
+    if (left == stride) {  /* a stored sample */
+      if (u) u[row] = u_k;
+      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
+    }
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
+    if (--left == 0) {
+      left = stride;
+      ++row;
+      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+    }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(next[i])) return k + 1;
+      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
+        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+        return k + 1;
+      }
     }
   }
   return 0;
@@ -412,30 +448,42 @@ long ehb_sat_sampled_batch(long runs, const double* p_c, const double* p_p, cons
 }
 
 long ehb_f32_ft_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
-    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps, long stride,
     casadi_float* s, casadi_float* u, casadi_float* alpha)
 {
   const casadi_float* arg[MAX2(ehb_f32_ft_controller_update_SZ_ARG, ehb_f32_plant_step_SZ_ARG)];
   casadi_float* res[MAX2(ehb_f32_ft_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_f32_ft_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_ft_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
+  casadi_float now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
   casadi_float u_k;
-  long k;
+  long k, row = 0, left = stride;
   int i;
-  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
+  if (stride < 1 || n_steps % stride != 0) return -1;
+  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
-    const casadi_float* now = s + k * EHB_NS;
-    casadi_float* next = s + (k + 1) * EHB_NS;
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
+    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
     if (ehb_f32_ft_controller_update(arg, res, iw, w, 0)) return -1;
-    if (u) u[k] = u_k;
+    if (left == stride) {  /* a stored sample */
+      if (u) u[row] = u_k;
+      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
+    }
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
+    if (--left == 0) {
+      left = stride;
+      ++row;
+      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+    }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(next[i])) return k + 1;
+      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
+        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+        return k + 1;
+      }
     }
   }
   return 0;
@@ -531,30 +579,42 @@ long ehb_f32_ft_sampled_batch(long runs, const double* p_c, const double* p_p, c
 }
 
 long ehb_f32_star_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
-    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps, long stride,
     casadi_float* s, casadi_float* u, casadi_float* alpha)
 {
   const casadi_float* arg[MAX2(ehb_f32_star_controller_update_SZ_ARG, ehb_f32_plant_step_SZ_ARG)];
   casadi_float* res[MAX2(ehb_f32_star_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_f32_star_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_star_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
+  casadi_float now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
   casadi_float u_k;
-  long k;
+  long k, row = 0, left = stride;
   int i;
-  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
+  if (stride < 1 || n_steps % stride != 0) return -1;
+  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
-    const casadi_float* now = s + k * EHB_NS;
-    casadi_float* next = s + (k + 1) * EHB_NS;
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
+    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
     if (ehb_f32_star_controller_update(arg, res, iw, w, 0)) return -1;
-    if (u) u[k] = u_k;
+    if (left == stride) {  /* a stored sample */
+      if (u) u[row] = u_k;
+      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
+    }
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
+    if (--left == 0) {
+      left = stride;
+      ++row;
+      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+    }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(next[i])) return k + 1;
+      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
+        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+        return k + 1;
+      }
     }
   }
   return 0;
@@ -650,30 +710,42 @@ long ehb_f32_star_sampled_batch(long runs, const double* p_c, const double* p_p,
 }
 
 long ehb_f32_sat_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
-    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps, long stride,
     casadi_float* s, casadi_float* u, casadi_float* alpha)
 {
   const casadi_float* arg[MAX2(ehb_f32_sat_controller_update_SZ_ARG, ehb_f32_plant_step_SZ_ARG)];
   casadi_float* res[MAX2(ehb_f32_sat_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_f32_sat_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_sat_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
+  casadi_float now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
   casadi_float u_k;
-  long k;
+  long k, row = 0, left = stride;
   int i;
-  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
+  if (stride < 1 || n_steps % stride != 0) return -1;
+  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
-    const casadi_float* now = s + k * EHB_NS;
-    casadi_float* next = s + (k + 1) * EHB_NS;
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha ? alpha + k * EHB_NALPHA : 0;
+    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
     if (ehb_f32_sat_controller_update(arg, res, iw, w, 0)) return -1;
-    if (u) u[k] = u_k;
+    if (left == stride) {  /* a stored sample */
+      if (u) u[row] = u_k;
+      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
+    }
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
+    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
+    if (--left == 0) {
+      left = stride;
+      ++row;
+      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+    }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(next[i])) return k + 1;
+      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
+        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+        return k + 1;
+      }
     }
   }
   return 0;

@@ -16,28 +16,30 @@ extern "C" {
 /* Run n_steps samples of the closed loop from the stacked state s0 = (x, c)
  * (EHB_NS values): each sample, <strategy>_controller_update on the measured
  * state, then plant_step with u held.  y_r[k], yd_r[k] are the reference and its
- * derivative at t_k = k dt (n_steps values each).  Writes s[(n_steps + 1) *
- * EHB_NS] (row k is the state at t_k), and, where the pointers are not null, u[n_steps] and alpha[n_steps * EHB_NALPHA] (the
- * virtual controls alpha_2..alpha_n at t_k).  Returns 0; k + 1 if the state
- * became non-finite at step k (the run stops there); -1 if a generated
- * function failed. */
+ * derivative at t_k = k dt (n_steps values each).  Stores every stride-th sample
+ * (stride >= 1 dividing n_steps; 1: every one): s[(n_steps / stride + 1) * EHB_NS]
+ * (row j is the state at t_{j stride}) and, where the pointers are not null,
+ * u[n_steps / stride] and alpha[n_steps / stride * EHB_NALPHA] (the torque and the
+ * virtual controls alpha_2..alpha_n at the stored t_k).  Returns 0; k + 1 if the
+ * state became non-finite at step k (the run stops there, the state in row
+ * ceil((k + 1) / stride)); -1 if a generated function failed or stride is invalid. */
 long ehb_ft_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
-    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps, long stride,
     casadi_real* s, casadi_real* u, casadi_real* alpha);
 long ehb_star_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
-    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps, long stride,
     casadi_real* s, casadi_real* u, casadi_real* alpha);
 long ehb_sat_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi_real* yd_r,
-    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps,
+    const casadi_real* p_c, const casadi_real* p_p, casadi_real dt, long n_steps, long stride,
     casadi_real* s, casadi_real* u, casadi_real* alpha);
 long ehb_f32_ft_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
-    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps, long stride,
     casadi_float* s, casadi_float* u, casadi_float* alpha);
 long ehb_f32_star_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
-    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps, long stride,
     casadi_float* s, casadi_float* u, casadi_float* alpha);
 long ehb_f32_sat_simulate(const casadi_float* s0, const casadi_float* y_r, const casadi_float* yd_r,
-    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps,
+    const casadi_float* p_c, const casadi_float* p_p, casadi_float dt, long n_steps, long stride,
     casadi_float* s, casadi_float* u, casadi_float* alpha);
 
 /* Sampled-data runs (what `ehbfta sweep` drives): the plant in double at dt, the

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -44,3 +45,38 @@ def test_a_changed_model_or_option_misses(tmp_path: Path) -> None:
     assert model.plant_digest() != other.plant_digest()
     assert len(calls) == 3
     assert not list((tmp_path / "cache").rglob(".tmp-*"))  # writes are atomic
+
+
+def _slow(seconds: float, log: str) -> list[int]:
+    import time
+
+    time.sleep(seconds)
+    with open(log, "a") as f:
+        f.write(f"{seconds}\n")
+    return [os.getpid()]
+
+
+def test_jobs_no_worker_started_are_computed_by_the_waiting_process(tmp_path: Path) -> None:
+    import time
+
+    from ehbfta.derivation import processes
+    from ehbfta.pipeline import Jobs
+
+    log = str(tmp_path / "log")
+    pool = processes.pool(1)
+    try:
+        jobs = Jobs(Cache(tmp_path), pool)
+        slow = jobs.submit("t", ("slow",), _slow, 2.0, log)
+        while not jobs.pending[slow][0].running():
+            time.sleep(0.01)
+        quick = [jobs.submit("t", (f"quick{i}",), _slow, 0.01 * i, log) for i in range(4)]
+        # while the one worker runs the slow job, this process takes the queued ones (all
+        # but the one the pool may already have handed to the worker), the last first
+        assert jobs.result(slow) != [os.getpid()]
+        here = [jobs.result(h) == [os.getpid()] for h in quick]
+        assert here[1:] == [True] * 3
+        # each job ran once: a job taken from the queue is not also left to the worker
+        assert sorted(Path(log).read_text().split()) == sorted(
+            ["2.0", "0.0", "0.01", "0.02", "0.03"])
+    finally:
+        pool.shutdown()

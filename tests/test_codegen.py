@@ -327,6 +327,38 @@ def test_simulate_reports_the_step_that_blew_up(built: Built) -> None:
     assert built.double.simulate("finite_time", s, y, np.zeros(50), p_c, p_p, 1e-4).status == 11
 
 
+@pytest.mark.parametrize("stride", [2, 5, 200])
+def test_simulate_stride_keeps_every_stride_th_sample(built: Built, stride: int) -> None:
+    spec = built.spec
+    p_c = np.array(spec.vector(spec.strategies["finite_time"].params))
+    p_p = np.array(spec.vector(spec.plant.params))
+    y, yd = np.linspace(0, 0.05, 200), np.full(200, 1.0)
+    s = np.concatenate([np.zeros(4), built.double.controller_init("finite_time", np.zeros(4),
+                                                                  y[0], yd[0], p_c)])
+    every = built.double.simulate("finite_time", s, y, yd, p_c, p_p, 1e-4)
+    kept = built.double.simulate("finite_time", s, y, yd, p_c, p_p, 1e-4, stride)
+    assert kept.status == 0 and kept.states.shape == (200 // stride + 1, len(s))
+    assert np.array_equal(kept.states, every.states[::stride])
+    assert np.array_equal(kept.u, every.u[::stride])
+    assert np.array_equal(kept.alpha, every.alpha[::stride])
+
+
+def test_simulate_stride_blow_up_and_bad_stride(built: Built) -> None:
+    spec = built.spec
+    p_c = np.array(spec.vector(spec.strategies["finite_time"].params))
+    p_p = np.array(spec.vector(spec.plant.params))
+    y = np.zeros(50)
+    y[10] = np.inf  # the state after step 10 (t_11) is non-finite: row ceil(11 / 5) = 3
+    s = np.concatenate([np.zeros(4), built.double.controller_init("finite_time", np.zeros(4),
+                                                                  0.0, 0.0, p_c)])
+    run = built.double.simulate("finite_time", s, y, np.zeros(50), p_c, p_p, 1e-4, 5)
+    assert run.status == 11
+    assert np.isfinite(run.states[2]).all() and not np.isfinite(run.states[3]).all()
+    for stride in (0, 3):  # 3 does not divide 50
+        with pytest.raises(ValueError, match="stride"):
+            built.double.simulate("finite_time", s, y, np.zeros(50), p_c, p_p, 1e-4, stride)
+
+
 def largest_torque(lib: Library, spec: Spec, strategy: str, u_max: float) -> float:
     """max |u| of controller_update over random, huge and non-finite inputs (NaN: inf)."""
     names = [p.name for p in spec.controller_params]

@@ -240,6 +240,26 @@ def test_a_failed_compile_leaves_the_last_good_build(paper_model, tmp_path: Path
         Library(lib.path, "double", digest=other.model_digest)
 
 
+def test_an_up_to_date_build_is_loaded_not_compiled_again(paper_model, tmp_path: Path
+                                                          ) -> None:
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.validate.runner import STAMP, build
+
+    spec = build_spec(derive(paper_model))
+    first = build(spec, tmp_path).path.stat()
+    again = build(spec, tmp_path).path.stat()
+    assert (again.st_ino, again.st_mtime_ns) == (first.st_ino, first.st_mtime_ns)
+    # a source that differs from what the model generates, or another compiler command,
+    # is compiled again (the library is replaced: a new file)
+    for edit in (tmp_path / "generated" / "ehb_simulate.c", tmp_path / STAMP):
+        edit.write_text(edit.read_text() + " ")
+        before = build(spec, tmp_path).path.stat().st_ino
+        assert before != first.st_ino
+        first = build(spec, tmp_path).path.stat()
+        assert first.st_ino == before
+
+
 def _count_under_lock(folder: str, times: int) -> None:
     counter = Path(folder) / "count"
     for _ in range(times):

@@ -63,10 +63,13 @@ class Experiment:
     reference: Signal
     duration: float
 
+    def times(self, dt: float) -> np.ndarray:
+        """t_k = k dt for k = 0..N (N dt = the duration)."""
+        return np.arange(round(self.duration / dt) + 1) * dt
+
     def samples(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """t_k = k dt for k = 0..N, and y_r, ẏ_r at t_0..t_{N-1} (what the controller sees)."""
-        n = round(self.duration / dt)
-        t = np.arange(n + 1) * dt
+        t = self.times(dt)
         y, yd = self.reference(t[:-1])
         return t, y, yd
 

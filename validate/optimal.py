@@ -14,7 +14,8 @@ the reference in between (at 20 N m: 0.049 rad near zero at an RMS error of
 2.8 rad, against 0.17 rad RMS for the best ∫ e1²).  A bound after the
 transient also bounds the error near zero; the report gives both.
 
-Method (casadi + IPOPT, direct multiple shooting):
+Method (casadi + IPOPT, direct multiple shooting; the knot map and its derivatives are
+compiled to C with the project's compiler, :func:`~ehbfta.codegen.build.compiler`):
 
 * u is held over knots of ``KNOT_DT`` = 10 ms; the plant (eq. 1) advances over
   a knot by ``SUBSTEPS`` = 2 RK4 steps, and the error is constrained at every
@@ -42,6 +43,7 @@ what the plant and the torque limit allow.
 from __future__ import annotations
 
 import math
+import tempfile
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
@@ -52,6 +54,7 @@ import numpy as np
 import sympy as sp
 
 from ehbfta.codegen.binding import Library
+from ehbfta.codegen.build import compiler
 from ehbfta.codegen.sx import to_sx
 from ehbfta.derivation.plant import THETA as PLANT_THETA
 from ehbfta.derivation.plant import U, X, motion, smoothed_torque
@@ -112,8 +115,10 @@ def _smooth_rhs(spec: Spec) -> ca.Function:
     return ca.Function("rhs", [x, u], [ca.vertcat(*[to_sx(e, env) for e in rhs])])
 
 
-def _knot(rhs: ca.Function) -> ca.Function:
-    """(x, u) -> (x after one knot, x1 at each of the SUBSTEPS substeps)."""
+def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
+    """(x, u) -> (x after one knot, x1 at each of the SUBSTEPS substeps), compiled to C in
+    ``jit_dir`` with its derivatives (IPOPT evaluates them about 8x faster than casadi's
+    virtual machine does)."""
     x, u = ca.SX.sym("x", len(X)), ca.SX.sym("u")
     h = KNOT_DT / SUBSTEPS
     xs, x1 = x, []
@@ -124,13 +129,18 @@ def _knot(rhs: ca.Function) -> ca.Function:
         k4 = rhs(xs + h * k3, u)
         xs = xs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         x1.append(xs[0])
-    return ca.Function("knot", [x, u], [xs, ca.vertcat(*x1)])
+    cc = compiler()
+    # the files go with jit_dir (casadi's own clean-up would run after it is gone)
+    jit = {"jit": True, "compiler": "shell", "jit_cleanup": False,
+           "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O0"],
+                           "directory": jit_dir, "cleanup": False, "verbose": False}}
+    return ca.Function("knot", [x, u], [xs, ca.vertcat(*x1)], jit)
 
 
 def _ipopt(opti: ca.Opti) -> None:
-    opti.solver("ipopt", {"expand": True, "print_time": False, "ipopt.print_level": 0,
+    opti.solver("ipopt", {"expand": False, "print_time": False, "ipopt.print_level": 0,
                           "ipopt.sb": "yes", "ipopt.max_iter": MAX_ITER,
-                          "ipopt.mu_strategy": "adaptive", "ipopt.tol": 1e-7,
+                          "ipopt.tol": 1e-7,
                           "ipopt.acceptable_tol": 1e-4, "ipopt.acceptable_iter": 5})
 
 
@@ -160,55 +170,56 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
     """The stages of the module docstring over n knots from rest at t = 0, for one torque
     history per reference that agree over the first ``shared`` knots; the bound is the
     largest error over all of them."""
-    sub = (np.arange(n * SUBSTEPS) + 1) * (KNOT_DT / SUBSTEPS)  # substep ends
-    knot = _knot(_smooth_rhs(spec)).map(n)
-    opti = ca.Opti()
-    stage = opti.parameter()
-    bound = opti.variable()
-    us, es, masks, ise = [], [], [], 0
-    for reference in references:
-        y_sub, _ = reference(sub)
-        in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
-        x = opti.variable(len(X), n + 1)
-        u = opti.variable(1, n)
-        x_next, x1 = knot(x[:, :-1], u)
-        opti.subject_to(x[:, 1:] == x_next)
-        opti.subject_to(x[:, 0] == 0)
-        if np.isfinite(u_max):
-            opti.subject_to(opti.bounded(-u_max, u, u_max))
-        if us and shared:
-            opti.subject_to(u[:shared] == us[0][:shared])  # non-anticipative
-        e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
-        ise += ca.sumsqr(e) * (KNOT_DT / SUBSTEPS)
-        y_knots, yd_knots = reference(np.arange(n + 1) * KNOT_DT)
-        for row, guess in enumerate((y_knots, yd_knots, spec.values["N0"] * y_knots,
-                                     spec.values["N0"] * yd_knots)):
-            opti.set_initial(x[row, :], guess)
-        if in_window.any():
-            opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
-        us.append(u)
-        es.append(e)
-        masks.append(in_window)
-    mask, e = np.concatenate(masks), ca.vertcat(*es)
-    # one NLP for both stages (built and expanded once): stage = 1 minimises ∫ e1²;
-    # stage = 0 the bound, with ∫ e1² as the tie-break among the histories that reach it
-    mean_ise = ise / (len(references) * n * KNOT_DT)
-    opti.minimize(stage * ise + (1 - stage) * (bound + TIE_BREAK * mean_ise))
-    _ipopt(opti)
-    opti.set_value(stage, 1)
-    opti.set_initial(bound, 10.0)
-    sol = opti.solve_limited()
-    iterations = int(sol.stats()["iter_count"])
-    if mask.any():
-        opti.set_initial(sol.value_variables())
-        opti.set_initial(bound, float(np.abs(sol.value(e))[mask].max()))
-        opti.set_value(stage, 0)
+    with tempfile.TemporaryDirectory(prefix="ehb-ocp-") as jit_dir:
+        sub = (np.arange(n * SUBSTEPS) + 1) * (KNOT_DT / SUBSTEPS)  # substep ends
+        knot = _knot(_smooth_rhs(spec), jit_dir).map(n)
+        opti = ca.Opti()
+        stage = opti.parameter()
+        bound = opti.variable()
+        us, es, masks, ise = [], [], [], 0
+        for reference in references:
+            y_sub, _ = reference(sub)
+            in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
+            x = opti.variable(len(X), n + 1)
+            u = opti.variable(1, n)
+            x_next, x1 = knot(x[:, :-1], u)
+            opti.subject_to(x[:, 1:] == x_next)
+            opti.subject_to(x[:, 0] == 0)
+            if np.isfinite(u_max):
+                opti.subject_to(opti.bounded(-u_max, u, u_max))
+            if us and shared:
+                opti.subject_to(u[:shared] == us[0][:shared])  # non-anticipative
+            e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
+            ise += ca.sumsqr(e) * (KNOT_DT / SUBSTEPS)
+            y_knots, yd_knots = reference(np.arange(n + 1) * KNOT_DT)
+            for row, guess in enumerate((y_knots, yd_knots, spec.values["N0"] * y_knots,
+                                         spec.values["N0"] * yd_knots)):
+                opti.set_initial(x[row, :], guess)
+            if in_window.any():
+                opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
+            us.append(u)
+            es.append(e)
+            masks.append(in_window)
+        mask, e = np.concatenate(masks), ca.vertcat(*es)
+        # one NLP for both stages (built and expanded once): stage = 1 minimises ∫ e1²;
+        # stage = 0 the bound, with ∫ e1² as the tie-break among the histories that reach it
+        mean_ise = ise / (len(references) * n * KNOT_DT)
+        opti.minimize(stage * ise + (1 - stage) * (bound + TIE_BREAK * mean_ise))
+        _ipopt(opti)
+        opti.set_value(stage, 1)
+        opti.set_initial(bound, 10.0)
         sol = opti.solve_limited()
-        iterations += int(sol.stats()["iter_count"])
-    errors = np.abs(np.asarray(sol.value(e)).ravel())
-    return _Solution([np.atleast_1d(np.asarray(sol.value(u)).ravel()) for u in us],
-                     float(errors[mask].max() if mask.any() else errors.max()),
-                     str(sol.stats()["return_status"]), iterations)
+        iterations = int(sol.stats()["iter_count"])
+        if mask.any():
+            opti.set_initial(sol.value_variables())
+            opti.set_initial(bound, float(np.abs(sol.value(e))[mask].max()))
+            opti.set_value(stage, 0)
+            sol = opti.solve_limited()
+            iterations += int(sol.stats()["iter_count"])
+        errors = np.abs(np.asarray(sol.value(e)).ravel())
+        return _Solution([np.atleast_1d(np.asarray(sol.value(u)).ravel()) for u in us],
+                         float(errors[mask].max() if mask.any() else errors.max()),
+                         str(sol.stats()["return_status"]), iterations)
 
 
 def _window(experiment: Experiment) -> Window | None:
@@ -231,7 +242,7 @@ def replay(lib: Library, spec: Spec, experiment: Experiment, u_knots: np.ndarray
            dt: float) -> np.ndarray:
     """x at t_k = k dt (N+1 rows) of the true plant (the compiled C) driven open loop by
     the knot torques."""
-    t, _, _ = experiment.samples(dt)
+    t = experiment.times(dt)
     # the knot torques respect their own limit: the replay plant clips nothing
     p_p = [np.inf if p.name == "u_max" else spec.values[p.name] for p in spec.plant.params]
     return lib.plant_run(np.zeros(len(X)), held(u_knots, t[:-1]), p_p, dt)

@@ -11,12 +11,13 @@ import os
 import shutil
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
 from ehbfta.codegen.binding import Library
-from ehbfta.codegen.build import compile_library
+from ehbfta.codegen.build import LIBRARY, compile_command, compile_library
 from ehbfta.codegen.emit import generate
 from ehbfta.derivation.errors import UserError
 from ehbfta.derivation.files import Lock
@@ -24,9 +25,24 @@ from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
 
+STAMP = "compiled-with"
+"""File beside the library: the compiler command that built it from ``generated/``."""
+
 
 class SimulationError(UserError):
     """A run whose state became non-finite."""
+
+
+def _up_to_date(folder: Path, files: Mapping[str, str], stamp: str) -> bool:
+    """The folder holds exactly these sources and a library compiled from them by this
+    compiler command."""
+    generated = folder / "generated"
+    try:
+        return ((folder / STAMP).read_text() == stamp and (folder / LIBRARY).is_file()
+                and sorted(p.name for p in generated.iterdir()) == sorted(files)
+                and all((generated / n).read_text() == t for n, t in files.items()))
+    except OSError:
+        return False
 
 
 def build(spec: Spec, folder: str | Path) -> Library:
@@ -36,22 +52,28 @@ def build(spec: Spec, folder: str | Path) -> Library:
     and the library compiled under a temporary name, both renamed into place only when the
     compile succeeds, so two processes never load a library half written or mixed from two
     models, and a failed compile leaves the last good sources and library as they were.
-    The loaded library must say it holds ``spec``'s model (its embedded digest)."""
+    A folder that already holds these sources, compiled by the same command, is loaded as
+    it is.  The loaded library must say it holds ``spec``'s model (its embedded digest)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    files = generate(spec)
+    stamp = " ".join(compile_command(Path("generated"), Path(LIBRARY)))
     with Lock(folder / "library", wait=True):
-        staging = folder / f".generated.{os.getpid()}"
-        shutil.rmtree(staging, ignore_errors=True)
-        try:
-            staging.mkdir()
-            for name, text in generate(spec).items():
-                (staging / name).write_text(text)
-            library = compile_library(staging, folder)
-            shutil.rmtree(folder / "generated", ignore_errors=True)
-            os.replace(staging, folder / "generated")
-        finally:
+        if not _up_to_date(folder, files, stamp):
+            staging = folder / f".generated.{os.getpid()}"
             shutil.rmtree(staging, ignore_errors=True)
-        return Library(library, "double", digest=spec.model_digest)
+            try:
+                staging.mkdir()
+                for name, text in files.items():
+                    (staging / name).write_text(text)
+                compile_library(staging, folder)
+                (folder / STAMP).unlink(missing_ok=True)
+                shutil.rmtree(folder / "generated", ignore_errors=True)
+                os.replace(staging, folder / "generated")
+                (folder / STAMP).write_text(stamp)
+            finally:
+                shutil.rmtree(staging, ignore_errors=True)
+        return Library(folder / LIBRARY, "double", digest=spec.model_digest)
 
 
 @dataclass(frozen=True)
@@ -60,7 +82,7 @@ class Result:
 
     experiment: Experiment
     strategy: str
-    dt: float
+    dt: float  # spacing of t: the integration step (times the stride, see run)
     t: np.ndarray  # (N+1,)
     y_r: np.ndarray  # (N+1,) reference at every t_k
     yd_r: np.ndarray
@@ -71,7 +93,7 @@ class Result:
     state_names: tuple[str, ...]
     u_max: float  # the plant's torque limit (inf: none)
 
-    @property
+    @cached_property
     def e1(self) -> np.ndarray:
         """Tracking error of the load angle, x1 − y_r (the paper's z1)."""
         return self.x[:, 0] - self.y_r
@@ -103,25 +125,30 @@ def parameter_vectors(spec: Spec, values: Mapping[str, float] | None = None,
 
 def run(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
         dt: float | None = None, values: Mapping[str, float] | None = None,
-        plant_values: Mapping[str, float] | None = None) -> Result:
-    """Simulate one experiment from rest; raises :class:`SimulationError` on a blow-up."""
+        plant_values: Mapping[str, float] | None = None, stride: int = 1) -> Result:
+    """Simulate one experiment from rest at the step dt (default: the model's), keeping
+    every ``stride``-th sample (the result's dt is then their spacing, dt · stride);
+    raises :class:`SimulationError` on a blow-up."""
     dt = spec.values["dt"] if dt is None else dt
     p_c, p_p = parameter_vectors(spec, values, plant_values)
-    t, y_r, yd_r = experiment.samples(dt)
+    t = experiment.times(dt)
+    y_all, yd_all = experiment.reference(t)
+    y_r, yd_r = y_all[:-1], yd_all[:-1]  # what the controller sees: t_0..t_{N-1}
     x0 = np.zeros(len(spec.plant.states))
     c0 = lib.controller_init(strategy, x0, y_r[0], yd_r[0], p_c)
-    out = lib.simulate(strategy, np.concatenate([x0, c0]), y_r, yd_r, p_c, p_p, dt)
+    out = lib.simulate(strategy, np.concatenate([x0, c0]), y_r, yd_r, p_c, p_p, dt, stride)
     names = (*(q.name for q in spec.plant.states),
              *(q.name for q in spec.strategies[strategy].states))
     if out.status:
         k = out.status
-        bad = names[int(np.flatnonzero(~np.isfinite(out.states[k]))[0])]
+        row = out.states[-(-k // stride)]
+        bad = names[int(np.flatnonzero(~np.isfinite(row))[0])]
         raise SimulationError(
             f"{experiment.name} ({strategy}): the state became non-finite at t = {k * dt:.6g} s "
             f"({bad}); the loop is unstable for these gains or dt = {dt:g} is too large")
     x = out.states[:, :len(x0)]
-    y_all, yd_all = experiment.reference(t)
     return Result(
-        experiment=experiment, strategy=strategy, dt=dt, t=t, y_r=y_all, yd_r=yd_all, x=x,
+        experiment=experiment, strategy=strategy, dt=dt * stride, t=t[::stride],
+        y_r=y_all[::stride], yd_r=yd_all[::stride], x=x,
         c=out.states[:, len(x0):], u=out.u, alpha=out.alpha, state_names=names,
         u_max=float(p_p[[p.name for p in spec.plant.params].index("u_max")]))

@@ -57,7 +57,9 @@ def figure(runs: dict[str, Result], n0: float, path: Path, benchmark: Trace | No
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8,
                frameon=False)
     fig.suptitle(f"{first.experiment.title} (paper Figure {first.experiment.figure})")
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    # fixed margins (no y labels, one-line titles): tight_layout costs 0.35 s a figure
+    fig.subplots_adjust(left=0.06, right=0.985, top=1 - 0.75 / fig.get_figheight(),
+                        bottom=1.0 / fig.get_figheight(), hspace=0.5, wspace=0.15)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path

@@ -196,9 +196,9 @@ def main() -> int:
         rows.append(("`ehbfta audit` (with the along-run checks)",
                      cli_time(["audit", "--out", f"{tmp}/a", "--build", f"{tmp}/b"], 3, root),
                      "s", "< 20 s"))
-        say("pipeline, cold (2 runs, empty cache each)")
+        say("pipeline, cold (3 runs, empty cache each)")
         rows.append(("`ehbfta pipeline` (make run), cold: empty cache",
-                     cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/cold"], 2,
+                     cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/cold"], 3,
                               root, fresh=Path(tmp) / "cold"), "s", "< 35 s"))
         say("pipeline, warm (3 runs)")
         rows.append(("`ehbfta pipeline` (make run), warm: cached studies",

@@ -7,10 +7,13 @@ with a motor's torque limit); ``--model`` replaces them by the files given.
 Everything is written into a staging folder and moved into place at the end,
 so a failure (bad input, a run that blows up) leaves ``out/`` as it was.  The
 expensive results that are pure functions of the model and the code — the
-physical benchmarks, the reference recomputations, the robustness study, the
-step-convergence study, the python-control peer — come from the cache under
-the build folder (:mod:`ehbfta.cache`), else are computed in worker processes
-while the main process audits, simulates, records and plots.
+audit, the derivation report, the physical benchmarks, the reference
+recomputations, the robustness study, the step-convergence study, the claims
+at finer steps, the python-control peer — come from the cache under the build
+folder (:mod:`ehbfta.cache`), else are computed in worker processes, submitted
+before anything is compiled (the first to need a library compiles it, the
+others load it), while the main process simulates, records and plots; when it
+would wait, it computes the jobs no worker has started yet (:class:`Jobs`).
 """
 
 from __future__ import annotations

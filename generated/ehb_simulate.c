@@ -62,36 +62,37 @@ long ehb_ft_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi
   casadi_real* res[MAX2(ehb_ft_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_ft_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_ft_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
-  casadi_real now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
+  casadi_real between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  const casadi_real* now = s;
   casadi_real u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
-  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
+  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
+    const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
+    casadi_real* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
+    res[0] = &u_k; res[1] = next + EHB_NX;
+    res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_ft_controller_update(arg, res, iw, w, 0)) return -1;
-    if (left == stride) {  /* a stored sample */
-      if (u) u[row] = u_k;
-      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
-    }
+    if (u && stored) u[row] = u_k;
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
-    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
     if (--left == 0) {
       left = stride;
       ++row;
-      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+      if (stride > 1) for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = next[i];
     }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
-        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+      if (!isfinite(next[i])) {  /* stored in the row the step falls in, and stop */
+        if (left != stride) for (i = 0; i < EHB_NS; ++i) s[(row + 1) * EHB_NS + i] = next[i];
         return k + 1;
       }
     }
+    now = next;
   }
   return 0;
 }
@@ -193,36 +194,37 @@ long ehb_star_simulate(const casadi_real* s0, const casadi_real* y_r, const casa
   casadi_real* res[MAX2(ehb_star_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_star_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_star_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
-  casadi_real now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
+  casadi_real between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  const casadi_real* now = s;
   casadi_real u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
-  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
+  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
+    const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
+    casadi_real* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
+    res[0] = &u_k; res[1] = next + EHB_NX;
+    res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_star_controller_update(arg, res, iw, w, 0)) return -1;
-    if (left == stride) {  /* a stored sample */
-      if (u) u[row] = u_k;
-      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
-    }
+    if (u && stored) u[row] = u_k;
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
-    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
     if (--left == 0) {
       left = stride;
       ++row;
-      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+      if (stride > 1) for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = next[i];
     }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
-        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+      if (!isfinite(next[i])) {  /* stored in the row the step falls in, and stop */
+        if (left != stride) for (i = 0; i < EHB_NS; ++i) s[(row + 1) * EHB_NS + i] = next[i];
         return k + 1;
       }
     }
+    now = next;
   }
   return 0;
 }
@@ -324,36 +326,37 @@ long ehb_sat_simulate(const casadi_real* s0, const casadi_real* y_r, const casad
   casadi_real* res[MAX2(ehb_sat_controller_update_SZ_RES, ehb_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_sat_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_sat_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
-  casadi_real now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
+  casadi_real between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  const casadi_real* now = s;
   casadi_real u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
-  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
+  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
+    const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
+    casadi_real* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
+    res[0] = &u_k; res[1] = next + EHB_NX;
+    res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_sat_controller_update(arg, res, iw, w, 0)) return -1;
-    if (left == stride) {  /* a stored sample */
-      if (u) u[row] = u_k;
-      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
-    }
+    if (u && stored) u[row] = u_k;
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
-    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
     if (--left == 0) {
       left = stride;
       ++row;
-      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+      if (stride > 1) for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = next[i];
     }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
-        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+      if (!isfinite(next[i])) {  /* stored in the row the step falls in, and stop */
+        if (left != stride) for (i = 0; i < EHB_NS; ++i) s[(row + 1) * EHB_NS + i] = next[i];
         return k + 1;
       }
     }
+    now = next;
   }
   return 0;
 }
@@ -455,36 +458,37 @@ long ehb_f32_ft_simulate(const casadi_float* s0, const casadi_float* y_r, const 
   casadi_float* res[MAX2(ehb_f32_ft_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_f32_ft_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_ft_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
-  casadi_float now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
+  casadi_float between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  const casadi_float* now = s;
   casadi_float u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
-  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
+  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
+    const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
+    casadi_float* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
+    res[0] = &u_k; res[1] = next + EHB_NX;
+    res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_f32_ft_controller_update(arg, res, iw, w, 0)) return -1;
-    if (left == stride) {  /* a stored sample */
-      if (u) u[row] = u_k;
-      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
-    }
+    if (u && stored) u[row] = u_k;
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
-    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
     if (--left == 0) {
       left = stride;
       ++row;
-      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+      if (stride > 1) for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = next[i];
     }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
-        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+      if (!isfinite(next[i])) {  /* stored in the row the step falls in, and stop */
+        if (left != stride) for (i = 0; i < EHB_NS; ++i) s[(row + 1) * EHB_NS + i] = next[i];
         return k + 1;
       }
     }
+    now = next;
   }
   return 0;
 }
@@ -586,36 +590,37 @@ long ehb_f32_star_simulate(const casadi_float* s0, const casadi_float* y_r, cons
   casadi_float* res[MAX2(ehb_f32_star_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_f32_star_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_star_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
-  casadi_float now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
+  casadi_float between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  const casadi_float* now = s;
   casadi_float u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
-  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
+  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
+    const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
+    casadi_float* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
+    res[0] = &u_k; res[1] = next + EHB_NX;
+    res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_f32_star_controller_update(arg, res, iw, w, 0)) return -1;
-    if (left == stride) {  /* a stored sample */
-      if (u) u[row] = u_k;
-      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
-    }
+    if (u && stored) u[row] = u_k;
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
-    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
     if (--left == 0) {
       left = stride;
       ++row;
-      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+      if (stride > 1) for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = next[i];
     }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
-        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+      if (!isfinite(next[i])) {  /* stored in the row the step falls in, and stop */
+        if (left != stride) for (i = 0; i < EHB_NS; ++i) s[(row + 1) * EHB_NS + i] = next[i];
         return k + 1;
       }
     }
+    now = next;
   }
   return 0;
 }
@@ -717,36 +722,37 @@ long ehb_f32_sat_simulate(const casadi_float* s0, const casadi_float* y_r, const
   casadi_float* res[MAX2(ehb_f32_sat_controller_update_SZ_RES, ehb_f32_plant_step_SZ_RES)];
   casadi_int iw[MAX2(MAX2(ehb_f32_sat_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_sat_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
-  casadi_float now[EHB_NS], next[EHB_NS], alpha_k[EHB_NALPHA];
+  casadi_float between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  const casadi_float* now = s;
   casadi_float u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
-  for (i = 0; i < EHB_NS; ++i) s[i] = now[i] = s0[i];
+  for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
+    const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
+    casadi_float* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
     arg[4] = p_c; arg[5] = &dt;
-    res[0] = &u_k; res[1] = next + EHB_NX; res[2] = alpha_k;
+    res[0] = &u_k; res[1] = next + EHB_NX;
+    res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_f32_sat_controller_update(arg, res, iw, w, 0)) return -1;
-    if (left == stride) {  /* a stored sample */
-      if (u) u[row] = u_k;
-      if (alpha) for (i = 0; i < EHB_NALPHA; ++i) alpha[row * EHB_NALPHA + i] = alpha_k[i];
-    }
+    if (u && stored) u[row] = u_k;
     arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
-    for (i = 0; i < EHB_NS; ++i) now[i] = next[i];
     if (--left == 0) {
       left = stride;
       ++row;
-      for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = now[i];
+      if (stride > 1) for (i = 0; i < EHB_NS; ++i) s[row * EHB_NS + i] = next[i];
     }
     for (i = 0; i < EHB_NS; ++i) {
-      if (!isfinite(now[i])) {  /* stored in the row the step falls in, and stop */
-        for (i = 0; i < EHB_NS; ++i) s[(row + (left != stride)) * EHB_NS + i] = now[i];
+      if (!isfinite(next[i])) {  /* stored in the row the step falls in, and stop */
+        if (left != stride) for (i = 0; i < EHB_NS; ++i) s[(row + 1) * EHB_NS + i] = next[i];
         return k + 1;
       }
     }
+    now = next;
   }
   return 0;
 }

@@ -18,6 +18,7 @@ would wait, it computes the jobs no worker has started yet (:class:`Jobs`).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -92,10 +93,16 @@ structure, see :func:`structure_key`)."""
 
 
 def _loaded(model_path: str, library: LibraryRef) -> tuple[Spec, Library]:
-    """The model's spec and the library of ``library``."""
+    """The model's spec and the library of ``library`` (loaded once per worker process)."""
     folder, owner = library
-    spec = _spec(model_path)
-    return spec, build(spec if owner == model_path else _spec(owner), folder)
+    return _spec(model_path), _library(folder, owner, Path(owner).read_text())
+
+
+@functools.cache
+def _library(folder: str, owner: str, owner_text: str) -> Library:
+    """:func:`build` of the owner's spec; keyed by the file's text, which fixes the sources
+    (a worker's later jobs would otherwise regenerate the C only to find it unchanged)."""
+    return build(_spec(owner), folder)
 
 
 def _spec(model_path: str) -> Spec:

@@ -66,8 +66,10 @@ def build(spec: Spec, folder: str | Path) -> Library:
                 staging.mkdir()
                 for name, text in files.items():
                     (staging / name).write_text(text)
-                compile_library(staging, folder)
+                # no stamp while library and sources may disagree (a crash in between
+                # leaves a folder that is compiled again, never one that looks current)
                 (folder / STAMP).unlink(missing_ok=True)
+                compile_library(staging, folder)
                 shutil.rmtree(folder / "generated", ignore_errors=True)
                 os.replace(staging, folder / "generated")
                 (folder / STAMP).write_text(stamp)

@@ -1,7 +1,9 @@
 """Python binding of the compiled generated code (ctypes, no casadi needed at run time).
 
 The loader checks ``<file>_casadi_real_size()`` against the precision asked
-for, so a single-precision build is never read as double.
+for, so a single-precision build is never read as double.  The methods take the
+parameter vectors p_c, p_p and prepare the derived ones (q_c, q_p) themselves, once per
+distinct vector.
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ class Library:
         self.real, self.dtype, size = _TYPES[precision]
         self._lib = ctypes.CDLL(str(self.path.resolve()))
         self._functions: dict[str, tuple] = {}
+        self._prepared: dict[tuple[str, bytes], np.ndarray] = {}
         real_size = getattr(self._lib, f"{stem}_casadi_real_size")
         real_size.restype = ctypes.c_int
         if real_size() != size:
@@ -129,29 +132,57 @@ class Library:
             raise RuntimeError(f"{name} failed")
         return outputs
 
+    def _prepare(self, which: str, p: object) -> np.ndarray:
+        """q = <which>_prepare(p) (``which``: controller or plant), kept for the last 64
+        distinct vectors: a run calls the step many times with the same parameters."""
+        name = f"{which}_prepare"
+        _, ((p_name, size),), _, _ = self._function(name)
+        p = self._array(name, p_name, p, size)
+        key = (which, p.tobytes())
+        if key not in self._prepared:
+            if len(self._prepared) >= 64:
+                self._prepared.pop(next(iter(self._prepared)))
+            self._prepared[key] = self.call(name, p)[0]
+        return self._prepared[key]
+
+    def prepare_controller(self, p_c) -> np.ndarray:
+        """The derived controller parameters q_c of p_c."""
+        return self._prepare("controller", p_c)
+
+    def prepare_plant(self, p_p) -> np.ndarray:
+        """The derived plant parameters q_p of p_p."""
+        return self._prepare("plant", p_p)
+
     def controller_update(self, strategy: str, x, y_r, yd_r, c, p_c, dt) -> list[np.ndarray]:
         """(u, c_next, alpha) for one sample period."""
-        return self.call(f"{SHORT[strategy]}_controller_update", x, y_r, yd_r, c, p_c, dt)
+        return self.call(f"{SHORT[strategy]}_controller_update", x, y_r, yd_r, c,
+                         self.prepare_controller(p_c), dt)
 
     def controller_init(self, strategy: str, x, y_r, yd_r, p_c) -> np.ndarray:
-        return self.call(f"{SHORT[strategy]}_controller_init", x, y_r, yd_r, p_c)[0]
+        return self.call(f"{SHORT[strategy]}_controller_init", x, y_r, yd_r,
+                         self.prepare_controller(p_c))[0]
 
     def plant_step(self, x, u, p_p, dt) -> np.ndarray:
-        return self.call("plant_step", x, u, p_p, dt)[0]
+        return self.call("plant_step", x, u, self.prepare_plant(p_p), dt)[0]
 
     def closed_loop_step(self, strategy: str, s, y_r, yd_r, p_c, p_p, dt) -> list[np.ndarray]:
-        return self.call(f"{SHORT[strategy]}_closed_loop_step", s, y_r, yd_r, p_c, p_p, dt)
+        return self.call(f"{SHORT[strategy]}_closed_loop_step", s, y_r, yd_r,
+                         self.prepare_controller(p_c), self.prepare_plant(p_p), dt)
+
+    def _size(self, name: str, vector: str) -> int:
+        """The length of input ``vector`` of function ``name``."""
+        return dict(self._function(name)[1])[vector]
 
     def plant_run(self, x0, u, p_p, dt: float) -> np.ndarray:
         """The double plant alone under the torques u (one per step): x (len(u) + 1, n_x)."""
         f = self._lib.ehb_plant_run
         f.restype = ctypes.c_long
-        _, plant_in, _, _ = self._function("plant_step")
-        size = dict(plant_in)
+        n_x = self._size("plant_step", "x")
         u = self._array("plant_run", "u", u, np.atleast_1d(u).size, np.float64)
-        x0 = self._array("plant_run", "x0", x0, size["x"], np.float64)
-        p_p = self._array("plant_run", "p_p", p_p, size["p_p"], np.float64)
-        x = np.empty((u.size + 1, size["x"]))
+        x0 = self._array("plant_run", "x0", x0, n_x, np.float64)
+        p_p = self._array("plant_run", "p_p", p_p, self._size("plant_prepare", "p_p"),
+                          np.float64)
+        x = np.empty((u.size + 1, n_x))
         ptr = ctypes.POINTER(ctypes.c_double)
         status = f(x0.ctypes.data_as(ptr), u.ctypes.data_as(ptr), p_p.ctypes.data_as(ptr),
                    ctypes.c_double(dt), ctypes.c_long(u.size), x.ctypes.data_as(ptr))
@@ -166,7 +197,7 @@ class Library:
         f, (p_c, p_p, y_r, yd_r, cfg), n = self._sampled(
             strategy, single, "", p_c, p_p, y_r, yd_r, cfg, 1)
         summary = np.zeros(len(SUMMARY))
-        x = np.empty((n + 1, dict(self._function("plant_step")[1])["x"]))
+        x = np.empty((n + 1, self._size("plant_step", "x")))
         u = np.empty(n)
         ptr = ctypes.POINTER(ctypes.c_double)
         status = f(*(a.ctypes.data_as(ptr) for a in (p_c, p_p, y_r, yd_r)), ctypes.c_double(dt),
@@ -198,12 +229,11 @@ class Library:
         name = f"{'ehb_f32' if single else 'ehb'}_{SHORT[strategy]}_sampled{suffix}"
         f = getattr(self._lib, name)
         f.restype = ctypes.c_long
-        _, update_in, _, _ = self._function(f"{SHORT[strategy]}_controller_update")
-        _, plant_in, _, _ = self._function("plant_step")
         n = np.atleast_1d(y_r).size - 1
         if n < 1:
             raise BindingError(f"{name}: y_r has {n + 1} values; allowed at least 2")
-        sizes = {"p_c": runs * dict(update_in)["p_c"], "p_p": runs * dict(plant_in)["p_p"],
+        sizes = {"p_c": runs * self._size("controller_prepare", "p_c"),
+                 "p_p": runs * self._size("plant_prepare", "p_p"),
                  "y_r": n + 1, "yd_r": n + 1, "cfg": runs * len(CONFIG)}
         checked = [self._array(name, k, v, sizes[k], np.float64) for k, v in
                    zip(sizes, (p_c, p_p, y_r, yd_r, cfg), strict=True)]
@@ -216,7 +246,6 @@ class Library:
         f = getattr(self._lib, f"{self.prefix}_{SHORT[strategy]}_simulate")
         f.restype = ctypes.c_long
         _, update_in, sizes, _ = self._function(f"{SHORT[strategy]}_controller_update")
-        _, plant_in, _, _ = self._function("plant_step")
         size = dict(update_in)
         n = np.atleast_1d(y_r).size
         if stride < 1 or n % stride:
@@ -224,8 +253,8 @@ class Library:
                              f"{n} steps")
         s0 = self._array("simulate", "s0", s0, size["x"] + size["c"])
         y_r, yd_r = (self._array("simulate", k, v, n) for k, v in (("y_r", y_r), ("yd_r", yd_r)))
-        p_c = self._array("simulate", "p_c", p_c, size["p_c"])
-        p_p = self._array("simulate", "p_p", p_p, dict(plant_in)["p_p"])
+        p_c = self._array("simulate", "p_c", p_c, self._size("controller_prepare", "p_c"))
+        p_p = self._array("simulate", "p_p", p_p, self._size("plant_prepare", "p_p"))
         rows = n // stride
         states = np.empty((rows + 1, len(s0)), dtype=self.dtype)
         u = np.empty(rows, dtype=self.dtype)

@@ -5,7 +5,7 @@ versions and the source model's hash):
 
 * ``ehb_controller.c/.h``: every casadi Function in double precision;
 * ``ehb_controller_f32.c/.h``: the same in single precision, computing in
-  float throughout (``tanhf``, ``powf``, float literals), type ``casadi_float``;
+  float throughout (``expf``, ``logf``, float literals), type ``casadi_float``;
 * ``ehb_params.h``: the layout of every vector and the source model's values;
 * ``ehb_simulate.c/.h``: N-step loops around ``closed_loop_step``;
 * ``example_main.c``, ``Makefile``, ``CMakeLists.txt``, ``README.md``.
@@ -141,7 +141,11 @@ def params_header(spec: Spec) -> str:
              f"#define EHB_NS {z.n_x + z.n_c}   /* closed-loop state s = (x, c) */",
              f"#define EHB_NALPHA {z.n_alpha} /* virtual controls alpha_2..alpha_{z.n_x} */",
              f"#define EHB_NPC {z.n_pc}  /* controller parameters p_c */",
-             f"#define EHB_NPP {z.n_pp}   /* plant parameters p_p */", ""]
+             f"#define EHB_NPP {z.n_pp}   /* plant parameters p_p */",
+             f"#define EHB_NQC {z.n_qc}  /* derived controller parameters q_c = "
+             "ehb_controller_prepare(p_c) */",
+             f"#define EHB_NQP {z.n_qp}  /* derived plant parameters q_p = "
+             "ehb_plant_prepare(p_p) */", ""]
     lines += _define_block(f"controller state c ({', '.join(q.name for q in s.states)})",
                            "EHB_C", [q.name for q in s.states])
     lines += _define_block("controller parameters p_c: the controller's plant model "
@@ -172,11 +176,12 @@ def simulate_sources(spec: Spec) -> dict[str, str]:
         for strategy in spec.strategies:
             name = f"{prefix}_{SHORT[strategy]}"
             block = fill(template("simulate_function.c.in"), NAME=name, REAL=real,
-                         UPDATE=f"{name}_controller_update", PLANT=f"{prefix}_plant_step")
+                         UPDATE=f"{name}_controller_update", PLANT=f"{prefix}_plant_step",
+                         PREFIX=prefix)
             # sampled-data runs: the controller in this precision, the plant in double
             loop = fill(template("sampled_function.c.in"), NAME=name, REAL=real,
                         UPDATE=f"{name}_controller_update", INIT=f"{name}_controller_init",
-                        PLANT="ehb_plant_step")
+                        PREFIX=prefix, PLANT="ehb_plant_step")
             functions += [block, loop]
             prototypes += _prototypes(block)
             sampled += _prototypes(loop)

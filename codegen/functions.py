@@ -3,17 +3,21 @@
 Per strategy (``ft``: finite-time, ``star``: the "*" design, ``sat``: the
 saturation-aware finite-time design):
 
-* ``controller_update(x, y_r, yd_r, c, p_c, dt) -> (u, c_next, alpha)``: one
+* ``controller_prepare(p_c) -> q_c`` and ``plant_prepare(p_p) -> q_p``: the derived
+  parameters (:mod:`derivation.prepared`), computed once when the parameters change;
+  every function below takes q_c, q_p, never p_c, p_p;
+* ``controller_update(x, y_r, yd_r, c, q_c, dt) -> (u, c_next, alpha)``: one
   sample of the deployable controller: α_2..α_n and u in order (eqs. 19, 29,
   40, 49), then one explicit Euler step of the controller state
   c = (ᾱ_2..ᾱ_n, ξ_1..ξ_n, D̂_1, D̂_2) (eqs. 10, 13, 23, 34, 44, 50, 51);
-* ``controller_init(x, y_r, yd_r, p_c) -> c0``: ᾱ_i(0) = α_i(0) (eq. 10), ξ = D̂ = 0;
-* ``plant_step(x, u, p_p, dt) -> x_next``: one RK4 step of eq. (1) with the dead
+* ``controller_init(x, y_r, yd_r, q_c) -> c0``: ᾱ_i(0) = α_i(0) (eq. 10), ξ = D̂ = 0;
+* ``plant_step(x, u, q_p, dt) -> x_next``: one RK4 step of eq. (1) with the dead
   zone (2), u held (zero-order hold);
-* ``closed_loop_step(s, y_r, yd_r, p_c, p_p, dt) -> (s_next, u, alpha)`` with
+* ``closed_loop_step(s, y_r, yd_r, q_c, q_p, dt) -> (s_next, u, alpha)`` with
   s = (x, c): controller_update, then plant_step.
 
-The plant step does not depend on the strategy and is generated once.
+The plant step does not depend on the strategy and is generated once.  |χ|^r is
+evaluated as exp(r log|χ|) and tanh by one exp (see :mod:`.sx`).
 """
 
 from __future__ import annotations
@@ -23,9 +27,10 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
+from ehbfta.derivation.prepared import Derived, prepare
 from ehbfta.derivation.spec import PlantSpec, Spec, StrategySpec
 
-from .sx import to_sx
+from .sx import tanh_by_exp, to_sx
 
 SHORT = {"finite_time": "ft", "star": "star", "saturated": "sat"}
 """C name of each strategy."""
@@ -42,12 +47,16 @@ class Sizes:
     n_alpha: int
     n_pc: int
     n_pp: int
+    n_qc: int  # derived controller parameters q_c
+    n_qp: int  # derived plant parameters q_p
 
 
 def sizes(spec: Spec) -> Sizes:
     s = spec.strategies["finite_time"]
+    prepared = prepare(spec)
     return Sizes(n_x=len(spec.plant.states), n_c=len(s.states), n_alpha=len(s.virtual),
-                 n_pc=len(spec.controller_params), n_pp=len(spec.plant.params))
+                 n_pc=len(spec.controller_params), n_pp=len(spec.plant.params),
+                 n_qc=len(prepared.controller.symbols), n_qp=len(prepared.plant.symbols))
 
 
 def _bind(symbols: tuple[sp.Symbol, ...], vector: ca.SX) -> dict[sp.Symbol, ca.SX]:
@@ -60,44 +69,50 @@ def _assign(s: StrategySpec, env: dict[sp.Symbol, ca.SX],
     """Evaluate the assignments in order; ``after[target]`` also sets a state to it."""
     env = dict(env)
     for target, expr in s.assignments:
-        env[target] = to_sx(expr, env, smooth)
+        env[target] = _sx(expr, env, smooth)
         for state, source in (after or {}).items():
             if source == target:
                 env[state] = env[target]
     return env
 
 
+def _sx(expr: sp.Expr, env: dict[sp.Symbol, ca.SX], smooth: float | None = None) -> ca.SX:
+    """to_sx as generated code evaluates it: tanh by one exp (no derivatives are taken)."""
+    return to_sx(expr, env, smooth, tanh=tanh_by_exp)
+
+
 def controller_functions(s: StrategySpec, name: str, smooth: float | None = None
                          ) -> tuple[ca.Function, ca.Function]:
-    """``controller_update`` and ``controller_init`` of one strategy (``smooth``: see to_sx)."""
+    """``controller_update`` and ``controller_init`` of one strategy (``smooth``: see to_sx);
+    ``s.params`` is the vector the functions take (q_c for a prepared spec)."""
     n_x = len(s.inputs) - 2
     x, c = ca.SX.sym("x", n_x), ca.SX.sym("c", len(s.states))
     y_r, yd_r, dt = ca.SX.sym("y_r"), ca.SX.sym("yd_r"), ca.SX.sym("dt")
-    p = ca.SX.sym("p_c", len(s.params))
+    p = ca.SX.sym("q_c", len(s.params))
     inputs = _bind(s.inputs, ca.vertcat(x, y_r, yd_r)) | _bind(s.params, p)
 
     env = _assign(s, inputs | _bind(s.states, c), smooth=smooth)
-    rates = ca.vertcat(*[to_sx(r, env, smooth) for r in s.rates])
+    rates = ca.vertcat(*[_sx(r, env, smooth) for r in s.rates])
     alpha = ca.vertcat(*[env[a] for a in s.virtual])
     update = ca.Function(
         f"{name}_controller_update", [x, y_r, yd_r, c, p, dt],
         [env[s.output], c + dt * rates, alpha],
-        ["x", "y_r", "yd_r", "c", "p_c", "dt"], ["u", "c_next", "alpha"], OPTIONS)
+        ["x", "y_r", "yd_r", "c", "q_c", "dt"], ["u", "c_next", "alpha"], OPTIONS)
 
     zero = {q: ca.SX(0) for q in s.states}
     env0 = _assign(s, inputs | zero, after=dict(s.init), smooth=smooth)
     init = ca.Function(f"{name}_controller_init", [x, y_r, yd_r, p],
                        [ca.vertcat(*[env0[q] for q in s.states])],
-                       ["x", "y_r", "yd_r", "p_c"], ["c0"], OPTIONS)
+                       ["x", "y_r", "yd_r", "q_c"], ["c0"], OPTIONS)
     return update, init
 
 
 def plant_step(plant: PlantSpec, name: str) -> ca.Function:
-    """One RK4 step of the plant with u held over the step."""
+    """One RK4 step of the plant with u held over the step (``plant.params``: q_p)."""
     x, u = ca.SX.sym("x", len(plant.states)), ca.SX.sym("u")
-    p, dt = ca.SX.sym("p_p", len(plant.params)), ca.SX.sym("dt")
+    p, dt = ca.SX.sym("q_p", len(plant.params)), ca.SX.sym("dt")
     rhs = ca.Function("rhs", [x, u, p], [ca.vertcat(*[
-        to_sx(e, _bind(plant.states, x) | {plant.input: u} | _bind(plant.params, p))
+        _sx(e, _bind(plant.states, x) | {plant.input: u} | _bind(plant.params, p))
         for e in plant.rhs])])
     k1 = rhs(x, u, p)
     k2 = rhs(x + dt / 2 * k1, u, p)
@@ -105,32 +120,43 @@ def plant_step(plant: PlantSpec, name: str) -> ca.Function:
     k4 = rhs(x + dt * k3, u, p)
     return ca.Function(f"{name}_plant_step", [x, u, p, dt],
                        [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
-                       ["x", "u", "p_p", "dt"], ["x_next"], OPTIONS)
+                       ["x", "u", "q_p", "dt"], ["x_next"], OPTIONS)
 
 
 def closed_loop_step(update: ca.Function, plant: ca.Function, name: str,
-                     n_x: int, n_c: int, n_pp: int) -> ca.Function:
+                     n_x: int, n_c: int) -> ca.Function:
     """controller_update then plant_step, on the stacked state s = (x, c)."""
     s = ca.SX.sym("s", n_x + n_c)
     y_r, yd_r, dt = ca.SX.sym("y_r"), ca.SX.sym("yd_r"), ca.SX.sym("dt")
-    p_c, p_p = ca.SX.sym("p_c", update.size1_in(4)), ca.SX.sym("p_p", n_pp)
+    q_c, q_p = ca.SX.sym("q_c", update.size1_in(4)), ca.SX.sym("q_p", plant.size1_in(2))
     x, c = s[:n_x], s[n_x:]
-    u, c_next, alpha = update(x, y_r, yd_r, c, p_c, dt)
-    x_next = plant(x, u, p_p, dt)
-    return ca.Function(f"{name}_closed_loop_step", [s, y_r, yd_r, p_c, p_p, dt],
+    u, c_next, alpha = update(x, y_r, yd_r, c, q_c, dt)
+    x_next = plant(x, u, q_p, dt)
+    return ca.Function(f"{name}_closed_loop_step", [s, y_r, yd_r, q_c, q_p, dt],
                        [ca.vertcat(x_next, c_next), u, alpha],
-                       ["s", "y_r", "yd_r", "p_c", "p_p", "dt"], ["s_next", "u", "alpha"],
+                       ["s", "y_r", "yd_r", "q_c", "q_p", "dt"], ["s_next", "u", "alpha"],
                        OPTIONS)
+
+
+def prepare_function(derived: Derived, name: str, p: str, q: str) -> ca.Function:
+    """``name(p) -> q``: the derived parameters q = values(p)."""
+    vector = ca.SX.sym(p, len(derived.params))
+    env = _bind(derived.params, vector)
+    return ca.Function(name, [vector], [ca.vertcat(*[to_sx(v, env) for v in derived.values])],
+                       [p], [q], OPTIONS)
 
 
 def build_functions(spec: Spec, prefix: str = "ehb") -> list[ca.Function]:
     """Every generated function, in the order they appear in the C file."""
+    prepared = prepare(spec)
     z = sizes(spec)
-    plant = plant_step(spec.plant, prefix)
-    functions = [plant]
-    for strategy, s in spec.strategies.items():
+    plant = plant_step(prepared.spec.plant, prefix)
+    functions = [prepare_function(prepared.controller, f"{prefix}_controller_prepare",
+                                  "p_c", "q_c"),
+                 prepare_function(prepared.plant, f"{prefix}_plant_prepare", "p_p", "q_p"),
+                 plant]
+    for strategy, s in prepared.spec.strategies.items():
         name = f"{prefix}_{SHORT[strategy]}"
         update, init = controller_functions(s, name)
-        functions += [update, init,
-                      closed_loop_step(update, plant, name, z.n_x, z.n_c, z.n_pp)]
+        functions += [update, init, closed_loop_step(update, plant, name, z.n_x, z.n_c)]
     return functions

@@ -62,9 +62,27 @@ _FUNCTIONS: dict[type, Callable[..., ca.SX]] = {
 }
 
 
+def tanh_by_exp(x: ca.SX) -> ca.SX:
+    """tanh x = 1 − 2/(e^{2x} + 1): one exp and one division, where libm's tanh runs expm1.
+
+    Absolute error below 1e-15 for every x (±1 beyond exp's overflow, 0 at 0, NaN for NaN;
+    tests/test_sx.py measures it); no relative accuracy for |x| < 1e-3, where tanh x is
+    below every other term it is added to.  With it, inequality (31) holds as
+    −δ|ε| <= |ε| − ε tanh(ε/c) <= κ c + δ|ε| (δ = 1e-15).  Not for optimisation: its
+    derivative is NaN past exp's overflow.
+    """
+    return 1 - 2 / (ca.exp(2 * x) + 1)
+
+
 def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX],
-          smooth: float | None = None) -> ca.SX:
+          smooth: float | None = None,
+          tanh: Callable[[ca.SX], ca.SX] | None = None) -> ca.SX:
     """Convert ``expr`` with ``symbols`` mapping each free symbol to an SX.
+
+    b^e with a symbolic exponent is exp(e log b) (libm's pow costs an exp, a log and
+    extra-precision work): relative error about 2⁻⁵²·|e log b| (below 2e-13), exactly 0 at b = 0
+    for e > 0 (log 0 = -inf), NaN for b < 0 as pow.  ``tanh``: how tanh is evaluated
+(default: casadi's tanh).
 
     With ``smooth`` = δ, the two non-smooth nodes of the controller become a
     differentiable surrogate for optimisation: sign(x) -> tanh(x/δ) and
@@ -72,6 +90,8 @@ def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX],
     """
     cache: dict[sp.Basic, ca.SX] = {}
     functions = dict(_FUNCTIONS)
+    if tanh is not None:
+        functions[sp.tanh] = tanh
     if smooth is not None:
         functions[sp.sign] = lambda x: ca.tanh(x / smooth)
         functions[sp.Abs] = lambda x: ca.sqrt(x * x + smooth ** 2)
@@ -93,8 +113,8 @@ def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX],
                 out = convert(base) ** int(exp)
             elif exp == sp.S.Half:
                 out = ca.sqrt(convert(base))
-            else:
-                out = ca.power(convert(base), convert(exp))
+            else:  # b^e = exp(e log b): 0 at b = 0 for e > 0 (log 0 = -inf), NaN for b < 0
+                out = ca.exp(convert(exp) * ca.log(convert(base)))
         elif isinstance(e, sp.Piecewise):
             out = _piecewise(*[(convert(p.expr), convert(p.cond)) for p in e.args])
         elif type(e) in functions:

@@ -5,10 +5,12 @@
 /* The typed controller API: named parameters and state, one call per sample.
  *
  *   ehb_params p = EHB_PARAMS_DEFAULT;            (or fill the fields)
+ *   ehb_prepared q;
  *   ehb_state c;
- *   ehb_sat_init(&p, x, y_r, yd_r, &c);          once, with the first measurement
+ *   ehb_prepare(&p, &q);                         once, and whenever p changes
+ *   ehb_sat_init(&q, x, y_r, yd_r, &c);          once, with the first measurement
  *   every sample period dt:
- *     if (ehb_sat_update(&p, x, y_r, yd_r, dt, &c, &u) != EHB_OK) { u is 0 }
+ *     if (ehb_sat_update(&q, x, y_r, yd_r, dt, &c, &u) != EHB_OK) { u is 0 }
  *     apply u (N m, held until the next sample)
  *
  * x = (x1 load angle, x2 load speed, x3 motor angle, x4 motor speed) in rad, rad/s;
@@ -16,7 +18,8 @@
  * finite-time controller), star (its "*" comparison), sat (finite-time with the
  * torque limit p.u_max built in: |u| <= u_max always).  ft and star return the
  * designed command unclipped.  ehb_f32_* are the same in single precision.
- * Every function returns EHB_OK, or EHB_ERR_NONFINITE when an input, the state or
+ * ehb_prepare computes what depends on p alone (1/J_m, -k1, ...) so that a sample
+ * multiplies where it would divide.  Every function returns EHB_OK, or EHB_ERR_NONFINITE when an input, the state or
  * the result is not finite: then *u = 0 (zero torque: the brake's hydraulic backup
  * takes over) and the state is unchanged. */
 #ifndef EHB_API_H
@@ -70,6 +73,11 @@ typedef struct {
   double u_max;
 } ehb_params;
 
+/* derived parameters q_c (1/J_m, -k1, ...): ehb_prepare(&p, &q) once, and again whenever p changes */
+typedef struct {
+  double q[EHB_NQC];
+} ehb_prepared;
+
 /* controller state c: filter outputs abar, compensation signals xi, estimates Dhat */
 typedef struct {
   double abar2;
@@ -83,25 +91,28 @@ typedef struct {
   double Dhat2;
 } ehb_state;
 
+/* q from p: EHB_OK, or EHB_ERR_NONFINITE if a parameter is NaN */
+int ehb_prepare(const ehb_params* p, ehb_prepared* q);
+
 /* finite_time: c = its state at the first sample (filters start at alpha_i(0), eq. 10) */
-int ehb_ft_init(const ehb_params* p, const double x[EHB_NX], double y_r, double yd_r,
+int ehb_ft_init(const ehb_prepared* q, const double x[EHB_NX], double y_r, double yd_r,
     ehb_state* c);
 /* finite_time: u for this sample and the state for the next one (one Euler step of dt) */
-int ehb_ft_update(const ehb_params* p, const double x[EHB_NX], double y_r, double yd_r,
+int ehb_ft_update(const ehb_prepared* q, const double x[EHB_NX], double y_r, double yd_r,
     double dt, ehb_state* c, double* u);
 
 /* star: c = its state at the first sample (filters start at alpha_i(0), eq. 10) */
-int ehb_star_init(const ehb_params* p, const double x[EHB_NX], double y_r, double yd_r,
+int ehb_star_init(const ehb_prepared* q, const double x[EHB_NX], double y_r, double yd_r,
     ehb_state* c);
 /* star: u for this sample and the state for the next one (one Euler step of dt) */
-int ehb_star_update(const ehb_params* p, const double x[EHB_NX], double y_r, double yd_r,
+int ehb_star_update(const ehb_prepared* q, const double x[EHB_NX], double y_r, double yd_r,
     double dt, ehb_state* c, double* u);
 
 /* saturated: c = its state at the first sample (filters start at alpha_i(0), eq. 10) */
-int ehb_sat_init(const ehb_params* p, const double x[EHB_NX], double y_r, double yd_r,
+int ehb_sat_init(const ehb_prepared* q, const double x[EHB_NX], double y_r, double yd_r,
     ehb_state* c);
 /* saturated: u for this sample and the state for the next one (one Euler step of dt) */
-int ehb_sat_update(const ehb_params* p, const double x[EHB_NX], double y_r, double yd_r,
+int ehb_sat_update(const ehb_prepared* q, const double x[EHB_NX], double y_r, double yd_r,
     double dt, ehb_state* c, double* u);
 
 /* controller parameters p_c: the plant model, the gains, the torque limit (INFINITY: none) */
@@ -136,6 +147,11 @@ typedef struct {
   float u_max;
 } ehb_f32_params;
 
+/* derived parameters q_c (1/J_m, -k1, ...): ehb_f32_prepare(&p, &q) once, and again whenever p changes */
+typedef struct {
+  float q[EHB_NQC];
+} ehb_f32_prepared;
+
 /* controller state c: filter outputs abar, compensation signals xi, estimates Dhat */
 typedef struct {
   float abar2;
@@ -149,25 +165,28 @@ typedef struct {
   float Dhat2;
 } ehb_f32_state;
 
+/* q from p: EHB_OK, or EHB_ERR_NONFINITE if a parameter is NaN */
+int ehb_f32_prepare(const ehb_f32_params* p, ehb_f32_prepared* q);
+
 /* finite_time: c = its state at the first sample (filters start at alpha_i(0), eq. 10) */
-int ehb_f32_ft_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_ft_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     ehb_f32_state* c);
 /* finite_time: u for this sample and the state for the next one (one Euler step of dt) */
-int ehb_f32_ft_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_ft_update(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     float dt, ehb_f32_state* c, float* u);
 
 /* star: c = its state at the first sample (filters start at alpha_i(0), eq. 10) */
-int ehb_f32_star_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_star_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     ehb_f32_state* c);
 /* star: u for this sample and the state for the next one (one Euler step of dt) */
-int ehb_f32_star_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_star_update(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     float dt, ehb_f32_state* c, float* u);
 
 /* saturated: c = its state at the first sample (filters start at alpha_i(0), eq. 10) */
-int ehb_f32_sat_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_sat_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     ehb_f32_state* c);
 /* saturated: u for this sample and the state for the next one (one Euler step of dt) */
-int ehb_f32_sat_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_sat_update(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     float dt, ehb_f32_state* c, float* u);
 
 #ifdef __cplusplus

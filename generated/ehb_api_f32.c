@@ -20,17 +20,14 @@ static int all_finite_float(const float* v, int n)
   return 1;
 }
 
-int ehb_f32_ft_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
-    ehb_f32_state* c)
+int ehb_f32_prepare(const ehb_f32_params* p, ehb_f32_prepared* q)
 {
-  const casadi_float* arg[MAX2(ehb_f32_ft_controller_init_SZ_ARG, 1)];
-  casadi_float* res[MAX2(ehb_f32_ft_controller_init_SZ_RES, 1)];
-  casadi_int iw[MAX2(ehb_f32_ft_controller_init_SZ_IW, 1)];
-  casadi_float w[MAX2(ehb_f32_ft_controller_init_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], next[EHB_NC];
-  if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r)) {
-    return EHB_ERR_NONFINITE;
-  }
+  const casadi_float* arg[MAX2(ehb_f32_controller_prepare_SZ_ARG, 1)];
+  casadi_float* res[MAX2(ehb_f32_controller_prepare_SZ_RES, 1)];
+  casadi_int iw[MAX2(ehb_f32_controller_prepare_SZ_IW, 1)];
+  casadi_float w[MAX2(ehb_f32_controller_prepare_SZ_W, 1)];
+  casadi_float pc[EHB_NPC];
+  int i;
   pc[0] = p->J_l;
   pc[1] = p->J_m;
   pc[2] = p->C_l;
@@ -59,7 +56,27 @@ int ehb_f32_ft_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, f
   pc[25] = p->eps3;
   pc[26] = p->eps4;
   pc[27] = p->u_max;
-  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = pc;
+  for (i = 0; i < EHB_NPC; ++i) {
+    if (isnan(pc[i])) return EHB_ERR_NONFINITE;
+  }
+  arg[0] = pc;
+  res[0] = q->q;
+  if (ehb_f32_controller_prepare(arg, res, iw, w, 0)) return EHB_ERR_INTERNAL;
+  return EHB_OK;
+}
+
+int ehb_f32_ft_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
+    ehb_f32_state* c)
+{
+  const casadi_float* arg[MAX2(ehb_f32_ft_controller_init_SZ_ARG, 1)];
+  casadi_float* res[MAX2(ehb_f32_ft_controller_init_SZ_RES, 1)];
+  casadi_int iw[MAX2(ehb_f32_ft_controller_init_SZ_IW, 1)];
+  casadi_float w[MAX2(ehb_f32_ft_controller_init_SZ_W, 1)];
+  casadi_float next[EHB_NC];
+  if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r)) {
+    return EHB_ERR_NONFINITE;
+  }
+  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = q->q;
   res[0] = next;
   if (ehb_f32_ft_controller_init(arg, res, iw, w, 0)) return EHB_ERR_INTERNAL;
   if (!all_finite_float(next, EHB_NC)) return EHB_ERR_NONFINITE;
@@ -75,46 +92,18 @@ int ehb_f32_ft_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, f
   return EHB_OK;
 }
 
-int ehb_f32_ft_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_ft_update(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     float dt, ehb_f32_state* c, float* u)
 {
   const casadi_float* arg[MAX2(ehb_f32_ft_controller_update_SZ_ARG, 1)];
   casadi_float* res[MAX2(ehb_f32_ft_controller_update_SZ_RES, 1)];
   casadi_int iw[MAX2(ehb_f32_ft_controller_update_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_ft_controller_update_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
+  casadi_float cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
   *u = 0;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r) || !isfinite(dt)) {
     return EHB_ERR_NONFINITE;
   }
-  pc[0] = p->J_l;
-  pc[1] = p->J_m;
-  pc[2] = p->C_l;
-  pc[3] = p->C_m;
-  pc[4] = p->N0;
-  pc[5] = p->h;
-  pc[6] = p->k1;
-  pc[7] = p->k2;
-  pc[8] = p->k3;
-  pc[9] = p->k4;
-  pc[10] = p->l1;
-  pc[11] = p->l2;
-  pc[12] = p->l3;
-  pc[13] = p->l4;
-  pc[14] = p->s1;
-  pc[15] = p->s2;
-  pc[16] = p->s3;
-  pc[17] = p->s4;
-  pc[18] = p->r;
-  pc[19] = p->c2;
-  pc[20] = p->c4;
-  pc[21] = p->gamma;
-  pc[22] = p->lambda1;
-  pc[23] = p->lambda2;
-  pc[24] = p->eps2;
-  pc[25] = p->eps3;
-  pc[26] = p->eps4;
-  pc[27] = p->u_max;
   cc[0] = c->abar2;
   cc[1] = c->abar3;
   cc[2] = c->abar4;
@@ -125,7 +114,7 @@ int ehb_f32_ft_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r,
   cc[7] = c->Dhat1;
   cc[8] = c->Dhat2;
   if (!all_finite_float(cc, EHB_NC)) return EHB_ERR_NONFINITE;
-  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = cc; arg[4] = pc; arg[5] = &dt;
+  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = cc; arg[4] = q->q; arg[5] = &dt;
   res[0] = &u_next; res[1] = next; res[2] = alpha;
   if (ehb_f32_ft_controller_update(arg, res, iw, w, 0)) return EHB_ERR_INTERNAL;
   if (!isfinite(u_next) || !all_finite_float(next, EHB_NC)) return EHB_ERR_NONFINITE;
@@ -142,46 +131,18 @@ int ehb_f32_ft_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r,
   return EHB_OK;
 }
 
-int ehb_f32_star_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_star_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     ehb_f32_state* c)
 {
   const casadi_float* arg[MAX2(ehb_f32_star_controller_init_SZ_ARG, 1)];
   casadi_float* res[MAX2(ehb_f32_star_controller_init_SZ_RES, 1)];
   casadi_int iw[MAX2(ehb_f32_star_controller_init_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_star_controller_init_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], next[EHB_NC];
+  casadi_float next[EHB_NC];
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r)) {
     return EHB_ERR_NONFINITE;
   }
-  pc[0] = p->J_l;
-  pc[1] = p->J_m;
-  pc[2] = p->C_l;
-  pc[3] = p->C_m;
-  pc[4] = p->N0;
-  pc[5] = p->h;
-  pc[6] = p->k1;
-  pc[7] = p->k2;
-  pc[8] = p->k3;
-  pc[9] = p->k4;
-  pc[10] = p->l1;
-  pc[11] = p->l2;
-  pc[12] = p->l3;
-  pc[13] = p->l4;
-  pc[14] = p->s1;
-  pc[15] = p->s2;
-  pc[16] = p->s3;
-  pc[17] = p->s4;
-  pc[18] = p->r;
-  pc[19] = p->c2;
-  pc[20] = p->c4;
-  pc[21] = p->gamma;
-  pc[22] = p->lambda1;
-  pc[23] = p->lambda2;
-  pc[24] = p->eps2;
-  pc[25] = p->eps3;
-  pc[26] = p->eps4;
-  pc[27] = p->u_max;
-  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = pc;
+  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = q->q;
   res[0] = next;
   if (ehb_f32_star_controller_init(arg, res, iw, w, 0)) return EHB_ERR_INTERNAL;
   if (!all_finite_float(next, EHB_NC)) return EHB_ERR_NONFINITE;
@@ -197,46 +158,18 @@ int ehb_f32_star_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r,
   return EHB_OK;
 }
 
-int ehb_f32_star_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_star_update(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     float dt, ehb_f32_state* c, float* u)
 {
   const casadi_float* arg[MAX2(ehb_f32_star_controller_update_SZ_ARG, 1)];
   casadi_float* res[MAX2(ehb_f32_star_controller_update_SZ_RES, 1)];
   casadi_int iw[MAX2(ehb_f32_star_controller_update_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_star_controller_update_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
+  casadi_float cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
   *u = 0;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r) || !isfinite(dt)) {
     return EHB_ERR_NONFINITE;
   }
-  pc[0] = p->J_l;
-  pc[1] = p->J_m;
-  pc[2] = p->C_l;
-  pc[3] = p->C_m;
-  pc[4] = p->N0;
-  pc[5] = p->h;
-  pc[6] = p->k1;
-  pc[7] = p->k2;
-  pc[8] = p->k3;
-  pc[9] = p->k4;
-  pc[10] = p->l1;
-  pc[11] = p->l2;
-  pc[12] = p->l3;
-  pc[13] = p->l4;
-  pc[14] = p->s1;
-  pc[15] = p->s2;
-  pc[16] = p->s3;
-  pc[17] = p->s4;
-  pc[18] = p->r;
-  pc[19] = p->c2;
-  pc[20] = p->c4;
-  pc[21] = p->gamma;
-  pc[22] = p->lambda1;
-  pc[23] = p->lambda2;
-  pc[24] = p->eps2;
-  pc[25] = p->eps3;
-  pc[26] = p->eps4;
-  pc[27] = p->u_max;
   cc[0] = c->abar2;
   cc[1] = c->abar3;
   cc[2] = c->abar4;
@@ -247,7 +180,7 @@ int ehb_f32_star_update(const ehb_f32_params* p, const float x[EHB_NX], float y_
   cc[7] = c->Dhat1;
   cc[8] = c->Dhat2;
   if (!all_finite_float(cc, EHB_NC)) return EHB_ERR_NONFINITE;
-  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = cc; arg[4] = pc; arg[5] = &dt;
+  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = cc; arg[4] = q->q; arg[5] = &dt;
   res[0] = &u_next; res[1] = next; res[2] = alpha;
   if (ehb_f32_star_controller_update(arg, res, iw, w, 0)) return EHB_ERR_INTERNAL;
   if (!isfinite(u_next) || !all_finite_float(next, EHB_NC)) return EHB_ERR_NONFINITE;
@@ -264,46 +197,18 @@ int ehb_f32_star_update(const ehb_f32_params* p, const float x[EHB_NX], float y_
   return EHB_OK;
 }
 
-int ehb_f32_sat_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_sat_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     ehb_f32_state* c)
 {
   const casadi_float* arg[MAX2(ehb_f32_sat_controller_init_SZ_ARG, 1)];
   casadi_float* res[MAX2(ehb_f32_sat_controller_init_SZ_RES, 1)];
   casadi_int iw[MAX2(ehb_f32_sat_controller_init_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_sat_controller_init_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], next[EHB_NC];
+  casadi_float next[EHB_NC];
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r)) {
     return EHB_ERR_NONFINITE;
   }
-  pc[0] = p->J_l;
-  pc[1] = p->J_m;
-  pc[2] = p->C_l;
-  pc[3] = p->C_m;
-  pc[4] = p->N0;
-  pc[5] = p->h;
-  pc[6] = p->k1;
-  pc[7] = p->k2;
-  pc[8] = p->k3;
-  pc[9] = p->k4;
-  pc[10] = p->l1;
-  pc[11] = p->l2;
-  pc[12] = p->l3;
-  pc[13] = p->l4;
-  pc[14] = p->s1;
-  pc[15] = p->s2;
-  pc[16] = p->s3;
-  pc[17] = p->s4;
-  pc[18] = p->r;
-  pc[19] = p->c2;
-  pc[20] = p->c4;
-  pc[21] = p->gamma;
-  pc[22] = p->lambda1;
-  pc[23] = p->lambda2;
-  pc[24] = p->eps2;
-  pc[25] = p->eps3;
-  pc[26] = p->eps4;
-  pc[27] = p->u_max;
-  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = pc;
+  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = q->q;
   res[0] = next;
   if (ehb_f32_sat_controller_init(arg, res, iw, w, 0)) return EHB_ERR_INTERNAL;
   if (!all_finite_float(next, EHB_NC)) return EHB_ERR_NONFINITE;
@@ -319,46 +224,18 @@ int ehb_f32_sat_init(const ehb_f32_params* p, const float x[EHB_NX], float y_r, 
   return EHB_OK;
 }
 
-int ehb_f32_sat_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r, float yd_r,
+int ehb_f32_sat_update(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r, float yd_r,
     float dt, ehb_f32_state* c, float* u)
 {
   const casadi_float* arg[MAX2(ehb_f32_sat_controller_update_SZ_ARG, 1)];
   casadi_float* res[MAX2(ehb_f32_sat_controller_update_SZ_RES, 1)];
   casadi_int iw[MAX2(ehb_f32_sat_controller_update_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_sat_controller_update_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
+  casadi_float cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
   *u = 0;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r) || !isfinite(dt)) {
     return EHB_ERR_NONFINITE;
   }
-  pc[0] = p->J_l;
-  pc[1] = p->J_m;
-  pc[2] = p->C_l;
-  pc[3] = p->C_m;
-  pc[4] = p->N0;
-  pc[5] = p->h;
-  pc[6] = p->k1;
-  pc[7] = p->k2;
-  pc[8] = p->k3;
-  pc[9] = p->k4;
-  pc[10] = p->l1;
-  pc[11] = p->l2;
-  pc[12] = p->l3;
-  pc[13] = p->l4;
-  pc[14] = p->s1;
-  pc[15] = p->s2;
-  pc[16] = p->s3;
-  pc[17] = p->s4;
-  pc[18] = p->r;
-  pc[19] = p->c2;
-  pc[20] = p->c4;
-  pc[21] = p->gamma;
-  pc[22] = p->lambda1;
-  pc[23] = p->lambda2;
-  pc[24] = p->eps2;
-  pc[25] = p->eps3;
-  pc[26] = p->eps4;
-  pc[27] = p->u_max;
   cc[0] = c->abar2;
   cc[1] = c->abar3;
   cc[2] = c->abar4;
@@ -369,7 +246,7 @@ int ehb_f32_sat_update(const ehb_f32_params* p, const float x[EHB_NX], float y_r
   cc[7] = c->Dhat1;
   cc[8] = c->Dhat2;
   if (!all_finite_float(cc, EHB_NC)) return EHB_ERR_NONFINITE;
-  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = cc; arg[4] = pc; arg[5] = &dt;
+  arg[0] = x; arg[1] = &y_r; arg[2] = &yd_r; arg[3] = cc; arg[4] = q->q; arg[5] = &dt;
   res[0] = &u_next; res[1] = next; res[2] = alpha;
   if (ehb_f32_sat_controller_update(arg, res, iw, w, 0)) return EHB_ERR_INTERNAL;
   if (!isfinite(u_next) || !all_finite_float(next, EHB_NC)) return EHB_ERR_NONFINITE;

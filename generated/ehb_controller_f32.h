@@ -23,6 +23,42 @@ extern "C" {
 #define casadi_int long long int
 #endif
 
+int ehb_f32_controller_prepare(const casadi_float** arg, casadi_float** res, casadi_int* iw, casadi_float* w, int mem);
+int ehb_f32_controller_prepare_checkout(void);
+void ehb_f32_controller_prepare_release(int mem);
+void ehb_f32_controller_prepare_incref(void);
+void ehb_f32_controller_prepare_decref(void);
+casadi_int ehb_f32_controller_prepare_n_in(void);
+casadi_int ehb_f32_controller_prepare_n_out(void);
+casadi_float ehb_f32_controller_prepare_default_in(casadi_int i);
+const char* ehb_f32_controller_prepare_name_in(casadi_int i);
+const char* ehb_f32_controller_prepare_name_out(casadi_int i);
+const casadi_int* ehb_f32_controller_prepare_sparsity_in(casadi_int i);
+const casadi_int* ehb_f32_controller_prepare_sparsity_out(casadi_int i);
+int ehb_f32_controller_prepare_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int ehb_f32_controller_prepare_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define ehb_f32_controller_prepare_SZ_ARG 1
+#define ehb_f32_controller_prepare_SZ_RES 1
+#define ehb_f32_controller_prepare_SZ_IW 0
+#define ehb_f32_controller_prepare_SZ_W 0
+int ehb_f32_plant_prepare(const casadi_float** arg, casadi_float** res, casadi_int* iw, casadi_float* w, int mem);
+int ehb_f32_plant_prepare_checkout(void);
+void ehb_f32_plant_prepare_release(int mem);
+void ehb_f32_plant_prepare_incref(void);
+void ehb_f32_plant_prepare_decref(void);
+casadi_int ehb_f32_plant_prepare_n_in(void);
+casadi_int ehb_f32_plant_prepare_n_out(void);
+casadi_float ehb_f32_plant_prepare_default_in(casadi_int i);
+const char* ehb_f32_plant_prepare_name_in(casadi_int i);
+const char* ehb_f32_plant_prepare_name_out(casadi_int i);
+const casadi_int* ehb_f32_plant_prepare_sparsity_in(casadi_int i);
+const casadi_int* ehb_f32_plant_prepare_sparsity_out(casadi_int i);
+int ehb_f32_plant_prepare_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int ehb_f32_plant_prepare_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define ehb_f32_plant_prepare_SZ_ARG 1
+#define ehb_f32_plant_prepare_SZ_RES 1
+#define ehb_f32_plant_prepare_SZ_IW 0
+#define ehb_f32_plant_prepare_SZ_W 0
 int ehb_f32_plant_step(const casadi_float** arg, casadi_float** res, casadi_int* iw, casadi_float* w, int mem);
 int ehb_f32_plant_step_checkout(void);
 void ehb_f32_plant_step_release(int mem);

@@ -13,6 +13,8 @@
 #define EHB_NALPHA 3 /* virtual controls alpha_2..alpha_4 */
 #define EHB_NPC 28  /* controller parameters p_c */
 #define EHB_NPP 8   /* plant parameters p_p */
+#define EHB_NQC 33  /* derived controller parameters q_c = ehb_controller_prepare(p_c) */
+#define EHB_NQP 11  /* derived plant parameters q_p = ehb_plant_prepare(p_p) */
 
 /* controller state c (abar2, abar3, abar4, xi1, xi2, xi3, xi4, Dhat1, Dhat2) */
 #define EHB_C_ABAR2 0

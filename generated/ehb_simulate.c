@@ -25,18 +25,31 @@ static uint64_t ehb_next(ehb_rng* r)
   return z ^ (z >> 31);
 }
 
+/* q = f(p) with f one of the *_prepare functions (derived parameters); returns -1 from
+ * the calling function if f fails. */
+#define EHB_PREPARE(f, real, p, q) \
+  do { \
+    const real* arg_[MAX2(f##_SZ_ARG, 1)]; \
+    real* res_[MAX2(f##_SZ_RES, 1)]; \
+    casadi_int iw_[MAX2(f##_SZ_IW, 1)]; \
+    real w_[MAX2(f##_SZ_W, 1)]; \
+    arg_[0] = (p); res_[0] = (q); \
+    if (f(arg_, res_, iw_, w_, 0)) return -1; \
+  } while (0)
+
 long ehb_plant_run(const double* x0, const double* u, const double* p_p, double dt,
     long n_steps, double* x)
 {
   const double* arg[ehb_plant_step_SZ_ARG];
   double* res[ehb_plant_step_SZ_RES];
   casadi_int iw[MAX2(ehb_plant_step_SZ_IW, 1)];
-  double w[MAX2(ehb_plant_step_SZ_W, 1)];
+  double w[MAX2(ehb_plant_step_SZ_W, 1)], q_p[EHB_NQP];
   long k;
   int i;
+  EHB_PREPARE(ehb_plant_prepare, double, p_p, q_p);
   for (i = 0; i < EHB_NX; ++i) x[i] = x0[i];
   for (k = 0; k < n_steps; ++k) {
-    arg[0] = x + k * EHB_NX; arg[1] = u + k; arg[2] = p_p; arg[3] = &dt;
+    arg[0] = x + k * EHB_NX; arg[1] = u + k; arg[2] = q_p; arg[3] = &dt;
     res[0] = x + (k + 1) * EHB_NX;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
     for (i = 0; i < EHB_NX; ++i) {
@@ -63,22 +76,25 @@ long ehb_ft_simulate(const casadi_real* s0, const casadi_real* y_r, const casadi
   casadi_int iw[MAX2(MAX2(ehb_ft_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_ft_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
   casadi_real between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  casadi_real q_c[EHB_NQC], q_p[EHB_NQP];
   const casadi_real* now = s;
   casadi_real u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
+  EHB_PREPARE(ehb_controller_prepare, casadi_real, p_c, q_c);
+  EHB_PREPARE(ehb_plant_prepare, casadi_real, p_p, q_p);
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
     casadi_real* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
-    arg[4] = p_c; arg[5] = &dt;
+    arg[4] = q_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX;
     res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_ft_controller_update(arg, res, iw, w, 0)) return -1;
     if (u && stored) u[row] = u_k;
-    arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
+    arg[0] = now; arg[1] = &u_k; arg[2] = q_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
     if (--left == 0) {
@@ -109,8 +125,9 @@ long ehb_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_real pc[EHB_NPC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc, uc = 0,
-      alpha[EHB_NALPHA];
+  casadi_real pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
+      uc = 0, alpha[EHB_NALPHA];
+  double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
   const double u_max = p_p[EHB_PP_U_MAX];
@@ -121,8 +138,10 @@ long ehb_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
   int i;
   rng.state = (uint64_t)cfg[4];
   for (i = 0; i < EHB_NPC; ++i) pc[i] = (casadi_real)p_c[i];
+  EHB_PREPARE(ehb_controller_prepare, casadi_real, pc, q_c);  /* on the controller's chip */
+  EHB_PREPARE(ehb_plant_prepare, double, p_p, q_p);
   dtc = (casadi_real)(dt * (double)every);
-  parg[1] = &u; parg[2] = p_p; parg[3] = &dt;
+  parg[1] = &u; parg[2] = q_p; parg[3] = &dt;
   pres[0] = x_next;
   if (x_out) for (i = 0; i < EHB_NX; ++i) x_out[i] = x[i];
   for (k = 0; k < n_steps; ++k) {
@@ -135,11 +154,11 @@ long ehb_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
       ydk = (casadi_real)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
       if (k == 0) {
-        carg[3] = pc;
+        carg[3] = q_c;
         cres[0] = c;
         if (ehb_ft_controller_init(carg, cres, ciw, cw, 0)) return -1;
       }
-      carg[3] = c; carg[4] = pc; carg[5] = &dtc;
+      carg[3] = c; carg[4] = q_c; carg[5] = &dtc;
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_ft_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
@@ -195,22 +214,25 @@ long ehb_star_simulate(const casadi_real* s0, const casadi_real* y_r, const casa
   casadi_int iw[MAX2(MAX2(ehb_star_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_star_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
   casadi_real between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  casadi_real q_c[EHB_NQC], q_p[EHB_NQP];
   const casadi_real* now = s;
   casadi_real u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
+  EHB_PREPARE(ehb_controller_prepare, casadi_real, p_c, q_c);
+  EHB_PREPARE(ehb_plant_prepare, casadi_real, p_p, q_p);
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
     casadi_real* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
-    arg[4] = p_c; arg[5] = &dt;
+    arg[4] = q_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX;
     res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_star_controller_update(arg, res, iw, w, 0)) return -1;
     if (u && stored) u[row] = u_k;
-    arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
+    arg[0] = now; arg[1] = &u_k; arg[2] = q_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
     if (--left == 0) {
@@ -241,8 +263,9 @@ long ehb_star_sampled(const double* p_c, const double* p_p, const double* y_r,
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_real pc[EHB_NPC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc, uc = 0,
-      alpha[EHB_NALPHA];
+  casadi_real pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
+      uc = 0, alpha[EHB_NALPHA];
+  double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
   const double u_max = p_p[EHB_PP_U_MAX];
@@ -253,8 +276,10 @@ long ehb_star_sampled(const double* p_c, const double* p_p, const double* y_r,
   int i;
   rng.state = (uint64_t)cfg[4];
   for (i = 0; i < EHB_NPC; ++i) pc[i] = (casadi_real)p_c[i];
+  EHB_PREPARE(ehb_controller_prepare, casadi_real, pc, q_c);  /* on the controller's chip */
+  EHB_PREPARE(ehb_plant_prepare, double, p_p, q_p);
   dtc = (casadi_real)(dt * (double)every);
-  parg[1] = &u; parg[2] = p_p; parg[3] = &dt;
+  parg[1] = &u; parg[2] = q_p; parg[3] = &dt;
   pres[0] = x_next;
   if (x_out) for (i = 0; i < EHB_NX; ++i) x_out[i] = x[i];
   for (k = 0; k < n_steps; ++k) {
@@ -267,11 +292,11 @@ long ehb_star_sampled(const double* p_c, const double* p_p, const double* y_r,
       ydk = (casadi_real)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
       if (k == 0) {
-        carg[3] = pc;
+        carg[3] = q_c;
         cres[0] = c;
         if (ehb_star_controller_init(carg, cres, ciw, cw, 0)) return -1;
       }
-      carg[3] = c; carg[4] = pc; carg[5] = &dtc;
+      carg[3] = c; carg[4] = q_c; carg[5] = &dtc;
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_star_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
@@ -327,22 +352,25 @@ long ehb_sat_simulate(const casadi_real* s0, const casadi_real* y_r, const casad
   casadi_int iw[MAX2(MAX2(ehb_sat_controller_update_SZ_IW, ehb_plant_step_SZ_IW), 1)];
   casadi_real w[MAX2(MAX2(ehb_sat_controller_update_SZ_W, ehb_plant_step_SZ_W), 1)];
   casadi_real between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  casadi_real q_c[EHB_NQC], q_p[EHB_NQP];
   const casadi_real* now = s;
   casadi_real u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
+  EHB_PREPARE(ehb_controller_prepare, casadi_real, p_c, q_c);
+  EHB_PREPARE(ehb_plant_prepare, casadi_real, p_p, q_p);
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
     casadi_real* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
-    arg[4] = p_c; arg[5] = &dt;
+    arg[4] = q_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX;
     res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_sat_controller_update(arg, res, iw, w, 0)) return -1;
     if (u && stored) u[row] = u_k;
-    arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
+    arg[0] = now; arg[1] = &u_k; arg[2] = q_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_plant_step(arg, res, iw, w, 0)) return -1;
     if (--left == 0) {
@@ -373,8 +401,9 @@ long ehb_sat_sampled(const double* p_c, const double* p_p, const double* y_r,
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_real pc[EHB_NPC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc, uc = 0,
-      alpha[EHB_NALPHA];
+  casadi_real pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
+      uc = 0, alpha[EHB_NALPHA];
+  double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
   const double u_max = p_p[EHB_PP_U_MAX];
@@ -385,8 +414,10 @@ long ehb_sat_sampled(const double* p_c, const double* p_p, const double* y_r,
   int i;
   rng.state = (uint64_t)cfg[4];
   for (i = 0; i < EHB_NPC; ++i) pc[i] = (casadi_real)p_c[i];
+  EHB_PREPARE(ehb_controller_prepare, casadi_real, pc, q_c);  /* on the controller's chip */
+  EHB_PREPARE(ehb_plant_prepare, double, p_p, q_p);
   dtc = (casadi_real)(dt * (double)every);
-  parg[1] = &u; parg[2] = p_p; parg[3] = &dt;
+  parg[1] = &u; parg[2] = q_p; parg[3] = &dt;
   pres[0] = x_next;
   if (x_out) for (i = 0; i < EHB_NX; ++i) x_out[i] = x[i];
   for (k = 0; k < n_steps; ++k) {
@@ -399,11 +430,11 @@ long ehb_sat_sampled(const double* p_c, const double* p_p, const double* y_r,
       ydk = (casadi_real)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
       if (k == 0) {
-        carg[3] = pc;
+        carg[3] = q_c;
         cres[0] = c;
         if (ehb_sat_controller_init(carg, cres, ciw, cw, 0)) return -1;
       }
-      carg[3] = c; carg[4] = pc; carg[5] = &dtc;
+      carg[3] = c; carg[4] = q_c; carg[5] = &dtc;
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_sat_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
@@ -459,22 +490,25 @@ long ehb_f32_ft_simulate(const casadi_float* s0, const casadi_float* y_r, const 
   casadi_int iw[MAX2(MAX2(ehb_f32_ft_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_ft_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
   casadi_float between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  casadi_float q_c[EHB_NQC], q_p[EHB_NQP];
   const casadi_float* now = s;
   casadi_float u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
+  EHB_PREPARE(ehb_f32_controller_prepare, casadi_float, p_c, q_c);
+  EHB_PREPARE(ehb_f32_plant_prepare, casadi_float, p_p, q_p);
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
     casadi_float* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
-    arg[4] = p_c; arg[5] = &dt;
+    arg[4] = q_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX;
     res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_f32_ft_controller_update(arg, res, iw, w, 0)) return -1;
     if (u && stored) u[row] = u_k;
-    arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
+    arg[0] = now; arg[1] = &u_k; arg[2] = q_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
     if (--left == 0) {
@@ -505,8 +539,9 @@ long ehb_f32_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc, uc = 0,
-      alpha[EHB_NALPHA];
+  casadi_float pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
+      uc = 0, alpha[EHB_NALPHA];
+  double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
   const double u_max = p_p[EHB_PP_U_MAX];
@@ -517,8 +552,10 @@ long ehb_f32_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
   int i;
   rng.state = (uint64_t)cfg[4];
   for (i = 0; i < EHB_NPC; ++i) pc[i] = (casadi_float)p_c[i];
+  EHB_PREPARE(ehb_f32_controller_prepare, casadi_float, pc, q_c);  /* on the controller's chip */
+  EHB_PREPARE(ehb_plant_prepare, double, p_p, q_p);
   dtc = (casadi_float)(dt * (double)every);
-  parg[1] = &u; parg[2] = p_p; parg[3] = &dt;
+  parg[1] = &u; parg[2] = q_p; parg[3] = &dt;
   pres[0] = x_next;
   if (x_out) for (i = 0; i < EHB_NX; ++i) x_out[i] = x[i];
   for (k = 0; k < n_steps; ++k) {
@@ -531,11 +568,11 @@ long ehb_f32_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
       ydk = (casadi_float)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
       if (k == 0) {
-        carg[3] = pc;
+        carg[3] = q_c;
         cres[0] = c;
         if (ehb_f32_ft_controller_init(carg, cres, ciw, cw, 0)) return -1;
       }
-      carg[3] = c; carg[4] = pc; carg[5] = &dtc;
+      carg[3] = c; carg[4] = q_c; carg[5] = &dtc;
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_f32_ft_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
@@ -591,22 +628,25 @@ long ehb_f32_star_simulate(const casadi_float* s0, const casadi_float* y_r, cons
   casadi_int iw[MAX2(MAX2(ehb_f32_star_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_star_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
   casadi_float between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  casadi_float q_c[EHB_NQC], q_p[EHB_NQP];
   const casadi_float* now = s;
   casadi_float u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
+  EHB_PREPARE(ehb_f32_controller_prepare, casadi_float, p_c, q_c);
+  EHB_PREPARE(ehb_f32_plant_prepare, casadi_float, p_p, q_p);
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
     casadi_float* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
-    arg[4] = p_c; arg[5] = &dt;
+    arg[4] = q_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX;
     res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_f32_star_controller_update(arg, res, iw, w, 0)) return -1;
     if (u && stored) u[row] = u_k;
-    arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
+    arg[0] = now; arg[1] = &u_k; arg[2] = q_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
     if (--left == 0) {
@@ -637,8 +677,9 @@ long ehb_f32_star_sampled(const double* p_c, const double* p_p, const double* y_
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc, uc = 0,
-      alpha[EHB_NALPHA];
+  casadi_float pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
+      uc = 0, alpha[EHB_NALPHA];
+  double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
   const double u_max = p_p[EHB_PP_U_MAX];
@@ -649,8 +690,10 @@ long ehb_f32_star_sampled(const double* p_c, const double* p_p, const double* y_
   int i;
   rng.state = (uint64_t)cfg[4];
   for (i = 0; i < EHB_NPC; ++i) pc[i] = (casadi_float)p_c[i];
+  EHB_PREPARE(ehb_f32_controller_prepare, casadi_float, pc, q_c);  /* on the controller's chip */
+  EHB_PREPARE(ehb_plant_prepare, double, p_p, q_p);
   dtc = (casadi_float)(dt * (double)every);
-  parg[1] = &u; parg[2] = p_p; parg[3] = &dt;
+  parg[1] = &u; parg[2] = q_p; parg[3] = &dt;
   pres[0] = x_next;
   if (x_out) for (i = 0; i < EHB_NX; ++i) x_out[i] = x[i];
   for (k = 0; k < n_steps; ++k) {
@@ -663,11 +706,11 @@ long ehb_f32_star_sampled(const double* p_c, const double* p_p, const double* y_
       ydk = (casadi_float)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
       if (k == 0) {
-        carg[3] = pc;
+        carg[3] = q_c;
         cres[0] = c;
         if (ehb_f32_star_controller_init(carg, cres, ciw, cw, 0)) return -1;
       }
-      carg[3] = c; carg[4] = pc; carg[5] = &dtc;
+      carg[3] = c; carg[4] = q_c; carg[5] = &dtc;
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_f32_star_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];
@@ -723,22 +766,25 @@ long ehb_f32_sat_simulate(const casadi_float* s0, const casadi_float* y_r, const
   casadi_int iw[MAX2(MAX2(ehb_f32_sat_controller_update_SZ_IW, ehb_f32_plant_step_SZ_IW), 1)];
   casadi_float w[MAX2(MAX2(ehb_f32_sat_controller_update_SZ_W, ehb_f32_plant_step_SZ_W), 1)];
   casadi_float between[2][EHB_NS];  /* the states that are not stored (stride > 1) */
+  casadi_float q_c[EHB_NQC], q_p[EHB_NQP];
   const casadi_float* now = s;
   casadi_float u_k;
   long k, row = 0, left = stride;
   int i;
   if (stride < 1 || n_steps % stride != 0) return -1;
+  EHB_PREPARE(ehb_f32_controller_prepare, casadi_float, p_c, q_c);
+  EHB_PREPARE(ehb_f32_plant_prepare, casadi_float, p_p, q_p);
   for (i = 0; i < EHB_NS; ++i) s[i] = s0[i];
   for (k = 0; k < n_steps; ++k) {
     const int stored = left == stride;  /* the sample at t_k is stored in row `row` */
     casadi_float* next = stride == 1 ? s + (k + 1) * EHB_NS : between[k & 1];
     arg[0] = now; arg[1] = y_r + k; arg[2] = yd_r + k; arg[3] = now + EHB_NX;
-    arg[4] = p_c; arg[5] = &dt;
+    arg[4] = q_c; arg[5] = &dt;
     res[0] = &u_k; res[1] = next + EHB_NX;
     res[2] = alpha && stored ? alpha + row * EHB_NALPHA : 0;
     if (ehb_f32_sat_controller_update(arg, res, iw, w, 0)) return -1;
     if (u && stored) u[row] = u_k;
-    arg[0] = now; arg[1] = &u_k; arg[2] = p_p; arg[3] = &dt;
+    arg[0] = now; arg[1] = &u_k; arg[2] = q_p; arg[3] = &dt;
     res[0] = next;
     if (ehb_f32_plant_step(arg, res, iw, w, 0)) return -1;
     if (--left == 0) {
@@ -769,8 +815,9 @@ long ehb_f32_sat_sampled(const double* p_c, const double* p_p, const double* y_r
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc, uc = 0,
-      alpha[EHB_NALPHA];
+  casadi_float pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
+      uc = 0, alpha[EHB_NALPHA];
+  double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
   const double u_max = p_p[EHB_PP_U_MAX];
@@ -781,8 +828,10 @@ long ehb_f32_sat_sampled(const double* p_c, const double* p_p, const double* y_r
   int i;
   rng.state = (uint64_t)cfg[4];
   for (i = 0; i < EHB_NPC; ++i) pc[i] = (casadi_float)p_c[i];
+  EHB_PREPARE(ehb_f32_controller_prepare, casadi_float, pc, q_c);  /* on the controller's chip */
+  EHB_PREPARE(ehb_plant_prepare, double, p_p, q_p);
   dtc = (casadi_float)(dt * (double)every);
-  parg[1] = &u; parg[2] = p_p; parg[3] = &dt;
+  parg[1] = &u; parg[2] = q_p; parg[3] = &dt;
   pres[0] = x_next;
   if (x_out) for (i = 0; i < EHB_NX; ++i) x_out[i] = x[i];
   for (k = 0; k < n_steps; ++k) {
@@ -795,11 +844,11 @@ long ehb_f32_sat_sampled(const double* p_c, const double* p_p, const double* y_r
       ydk = (casadi_float)yd_r[k];
       carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;
       if (k == 0) {
-        carg[3] = pc;
+        carg[3] = q_c;
         cres[0] = c;
         if (ehb_f32_sat_controller_init(carg, cres, ciw, cw, 0)) return -1;
       }
-      carg[3] = c; carg[4] = pc; carg[5] = &dtc;
+      carg[3] = c; carg[4] = q_c; carg[5] = &dtc;
       cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;
       if (ehb_f32_sat_controller_update(carg, cres, ciw, cw, 0)) return -1;
       for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];

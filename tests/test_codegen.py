@@ -129,8 +129,8 @@ def test_single_precision_really_is_single(built: Built, tmp_path: Path) -> None
                     str(obj)], check=True)
     undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True,
                                check=True).stdout.split()
-    assert "tanhf" in undefined and "powf" in undefined
-    assert not {"tanh", "pow", "exp", "fabs"} & set(undefined)
+    assert "expf" in undefined and "logf" in undefined  # |x|^r = expf(r logf|x|), tanh
+    assert not {"tanh", "pow", "exp", "log", "fabs"} & set(undefined)
 
 
 def test_loader_refuses_a_float_build_read_as_double(built: Built, tmp_path: Path,
@@ -448,10 +448,11 @@ def test_a_model_change_touches_only_the_functions_whose_math_changed(
     old, new = (json.loads(b.files["ehb_manifest.json"])["functions"]
                 for b in (built, built_asymmetric))
     changed = {f for f in new if new[f]["digest"] != old[f]["digest"]}
-    # the dead zone is in the plant: its step and the closed loops that embed it change
+    # the dead zone is in the plant: its parameters (two widths), its step and the closed
+    # loops that embed it change; nothing of the controller does
     assert changed == {f"ehb{p}_{s}" for p in ("", "_f32")
-                       for s in ("plant_step", "ft_closed_loop_step", "star_closed_loop_step",
-                                 "sat_closed_loop_step")}
+                       for s in ("plant_prepare", "plant_step", "ft_closed_loop_step",
+                                 "star_closed_loop_step", "sat_closed_loop_step")}
     for name in ("ehb_controller.c", "ehb_controller_f32.c"):
         a, b = (_sections(x.files[name], list(new)) for x in (built, built_asymmetric))
         touched = {f for f in set(a) | set(b) if a.get(f) != b.get(f)}
@@ -459,4 +460,6 @@ def test_a_model_change_touches_only_the_functions_whose_math_changed(
         shared = [line for line in difflib.unified_diff(a["shared"].splitlines(),
                                                          b["shared"].splitlines(), n=0)
                   if line[:1] in "+-" and line[:3] not in ("+++", "---")]
-        assert len(shared) <= 4, shared  # the banner hash and one sparsity table
+        # the banner hash, and the sparsity tables of p_p and q_p (one entry longer each:
+        # define and array, old and new), one of which moves past the table of c: 2 + 8 + 2
+        assert len(shared) <= 12, shared

@@ -4,10 +4,13 @@ float32 build: it matches, and a deliberately wrong firmware does not."""
 from __future__ import annotations
 
 import json
+import shlex
+import subprocess
 from pathlib import Path
 
 import pytest
 
+from ehbfta.codegen.build import compiler
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.model import load_model, preset_path
 from ehbfta.derivation.spec import build_spec
@@ -22,12 +25,12 @@ def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
     result = run_cli("firmware", "--out", tmp_path / "o", "--build", tmp_path / "b")
     assert result.returncode == 0, result.stderr[-2000:]
     check = json.loads((tmp_path / "o" / "firmware.json").read_text())
-    assert check["matches"] and check["first_identical"] and check["samples"] == 501
-    # the M4 is far closer to the host than float32 is to double, and each state's
-    # distance from the host is below the bound the verdict uses
-    assert all(a <= firmware.ULP_FACTOR * b for a, b in
-               zip(check["m4_vs_host"], check["ulp_response"], strict=True))
-    assert all(a < d for a, d in zip(check["m4_vs_host"], check["f32_vs_double"], strict=True))
+    assert check["matches"] and check["identical"] == check["samples"] == 501
+    # as deployed (newlib against glibc) the first sample is bit-identical and the M4 is
+    # far closer to the host than float32 is to double
+    assert check["first_identical"]
+    assert all(a < d / 10 for a, d in zip(check["m4_vs_host"], check["f32_vs_double"],
+                                          strict=True))
     # a casadi update is straight-line code of a few hundred operations plus libm calls
     assert 500 < check["insn_ft"] < 20000 and 500 < check["insn_sat"] < 20000
     assert 5000 < check["text_bytes"] < 200000
@@ -38,7 +41,26 @@ def test_a_wrong_gain_on_the_m4_is_caught(tmp_path: Path) -> None:
     spec = build_spec(derive(load_model(preset_path("actuator"))))
     check = firmware.firmware_check(spec, tmp_path, "saturated", k1_factor=1.01)
     assert check.first_identical  # the first sample does not see k1 yet...
-    assert not check.matches  # ...the run does
+    assert not check.matches and check.identical < check.samples  # ...the run does
+
+
+def _libm_accuracy(tmp_path: Path, source: Path) -> tuple[float, float]:
+    """Largest errors (ulps) of a portable expf/logf source, by tests/consumer/libm_accuracy.c."""
+    exe = tmp_path / "accuracy"
+    subprocess.run([*shlex.split(compiler()), "-std=c99", "-O2", "-o", str(exe),
+                    str(Path(__file__).parent / "consumer" / "libm_accuracy.c"), str(source),
+                    "-lm"], check=True)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    return tuple(float(v) for v in out.split())
+
+
+def test_the_portable_libm_is_within_2_ulp(tmp_path: Path) -> None:
+    """What its header claims, over every 997th float; a wrong constant is caught."""
+    source = Path(firmware.__file__).with_name("portable_libm.c")
+    assert max(_libm_accuracy(tmp_path, source)) <= 2.0
+    broken = tmp_path / "broken.c"
+    broken.write_text(source.read_text().replace("lg1 = 6.6666668653e-01f", "lg1 = 6.66e-01f"))
+    assert _libm_accuracy(tmp_path, broken)[1] > 2.0
 
 
 def test_missing_cross_tools_are_named(tmp_path: Path, monkeypatch) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from ehbfta.codegen.sx import UnsupportedNode, to_sx
+from ehbfta.codegen.sx import UnsupportedNode, tanh_by_exp, to_sx
 from ehbfta.derivation.spec import build_spec
 
 N_RANDOM, N_SWITCHING = 1000, 250
@@ -149,3 +149,56 @@ def test_the_check_can_fail(deriv) -> None:
     finally:
         sx._FUNCTIONS[sp.tanh] = original
     assert worst > 1e-6
+
+
+def _evaluate(form, x: np.ndarray) -> np.ndarray:
+    """A scalar SX form evaluated elementwise in double, as the generated C computes it."""
+    s = ca.SX.sym("x")
+    return np.array(ca.Function("f", [s], [form(s)]).map(x.size)(x)).ravel()
+
+
+def _tanh_points() -> np.ndarray:
+    rng = np.random.default_rng(5)
+    tiny = 10.0 ** rng.uniform(-300, 0, 20_000) * rng.choice([-1, 1], 20_000)
+    return np.concatenate([rng.uniform(-1, 1, 100_000), rng.uniform(-30, 30, 100_000), tiny,
+                           [0.0, 19.0, -19.0, 400.0, -400.0, 1e308, -1e308]])
+
+
+def test_tanh_by_exp_is_within_its_stated_bound() -> None:
+    """|tanh_by_exp(x) − tanh x| <= 1e-15 (the bound its docstring and (31) carry), 0 at 0,
+    ±1 past exp's overflow, NaN for NaN; tanh from mpmath at 30 digits where it is worst."""
+    x = _tanh_points()
+    got = _evaluate(tanh_by_exp, x)
+    err = np.abs(got - np.tanh(x))
+    worst = np.argsort(-err)[:50]
+    with mpmath.workdps(30):
+        exact = np.array([float(mpmath.tanh(mpmath.mpf(float(v)))) for v in x[worst]])
+    assert np.abs(got[worst] - exact).max() <= 1e-15
+    assert got[x == 0.0].tolist() == [0.0] and got[x == 400.0].tolist() == [1.0]
+    assert got[x == -1e308].tolist() == [-1.0]
+    assert np.isnan(_evaluate(tanh_by_exp, np.array([np.nan]))).all()
+
+
+def test_the_tanh_bound_can_fail() -> None:
+    """A wrong formula (the factor 2 in the exponent dropped) breaks the bound."""
+    x = _tanh_points()
+    wrong = _evaluate(lambda s: 1 - 2 / (ca.exp(s) + 1), x)
+    assert np.abs(wrong - np.tanh(x)).max() > 1e-3
+
+
+def test_power_by_exp_log() -> None:
+    """b^r through to_sx: relative error <= 2e-13 against libm's pow over b in [1e-300, 1e300],
+    exactly 0 at b = 0 (r > 0), NaN for b < 0; a wrong exponent is caught."""
+    b, r = sp.symbols("b r", real=True)
+    rng = np.random.default_rng(6)
+    base = 10.0 ** rng.uniform(-300, 300, 50_000)
+    def power(exponent: float):
+        return lambda s: to_sx(b ** r, {b: s, r: ca.SX(exponent)})
+
+    for exponent in (0.6004, 0.1, 0.95):
+        got = _evaluate(power(exponent), base)
+        assert np.abs(got / base ** exponent - 1).max() <= 2e-13
+        zero_and_negative = _evaluate(power(exponent), np.array([0.0, -1.0]))
+        assert zero_and_negative[0] == 0.0 and np.isnan(zero_and_negative[1])
+    wrong = _evaluate(power(0.6004 * (1 + 1e-12)), base)
+    assert np.abs(wrong / base ** 0.6004 - 1).max() > 2e-13

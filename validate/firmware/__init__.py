@@ -5,13 +5,14 @@ API and plant step) are built twice: for the host (cc) and for QEMU's MPS2-AN386
 Cortex-M4F (arm-none-eabi-gcc, newlib, semihosting).  Both print u and x every 1000
 samples as the bits of the floats.
 
-What "matches" means, and why not bit for bit: the first sample is bit-identical, but
-newlib's ``powf`` and glibc's differ by one ulp for about one argument in ten, and the
-closed loop amplifies such differences.  A third host build measures by how much: every
-``powf`` rounded one ulp up (``ulp_powf.c``, linked with ``--wrap``).  The check is that
-the M4 run stays, in every state over the whole run, within twice that response of the
-host's float32 run (one ulp either way).  A firmware with k1 off by 1 % lands hundreds of
-times outside (tested); the distance of float32 from double is reported beside it.
+What "matches" means: bit for bit.  The loop's only libm calls are ``expf`` and ``logf``
+(every power term |x|^r = expf(r logf|x|), every tanh one expf), and newlib's differ from
+glibc's by up to an ulp, which the closed loop amplifies; so the verdict is taken on a
+second pair of builds, host and M4, both linked with one portable ``expf``/``logf`` in
+plain float arithmetic (``portable_libm.c``, ``--wrap``): the same operations on the same
+IEEE numbers, every sample identical bit for bit.  A firmware with k1 off by 1 % is
+rejected (tested).  The deployed pair (each with its own C library) is reported beside
+it: how far newlib's M4 run lies from glibc's host run, and float32 from double.
 
 The cycle estimate counts executed instructions: QEMU runs with ``-icount shift=0`` (one
 instruction per virtual nanosecond), SysTick is read around 1000 calls of the update and
@@ -46,8 +47,6 @@ QEMU = ("qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none",
         "none", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0")
 SOURCES = ("ehb_controller_f32.c", "ehb_api_f32.c")
 EVERY = 1000
-ULP_FACTOR = 2.0
-"""The M4 may differ from the host by this many times the response to one ulp in powf."""
 STRATEGIES = {"saturated": ["-DEHB_SAT"], "finite_time": []}
 """The strategies the harness runs, with the flag that selects each."""
 
@@ -63,12 +62,12 @@ class FirmwareCheck:
     model: str
     strategy: str
     samples: int  # compared samples (every EVERY-th step and the last)
-    first_identical: bool  # u and x after the first step, bit for bit
-    identical: int  # samples whose u and x agree bit for bit
-    m4_vs_host: list[float]  # max |x_i (M4) − x_i (host float32)| per state
-    ulp_response: list[float]  # max |x_i (host, powf one ulp up) − x_i (host)| per state
+    identical: int  # samples identical bit for bit, both builds on the portable expf/logf
+    first_identical: bool  # the deployed pair (own C libraries): the first sample
+    deployed_identical: int  # and every sample, bit for bit
+    m4_vs_host: list[float]  # deployed pair: max |x_i (M4) − x_i (host float32)| per state
     f32_vs_double: list[float]  # max |x_i (host float32) − x_i (double)| per state
-    u_m4_vs_host: float  # max |u (M4) − u (host float32)| at the samples
+    u_m4_vs_host: float  # deployed pair: max |u (M4) − u (host float32)| at the samples
     insn_ft: int  # instructions per finite-time update on the M4
     insn_sat: int  # and per saturation-aware update
     text_bytes: int  # .text of the controller objects (three strategies, plant, typed API)
@@ -76,9 +75,8 @@ class FirmwareCheck:
 
     @property
     def matches(self) -> bool:
-        """The verdict: the whole run, every state within the float32 rounding noise."""
-        return self.first_identical and all(
-            a <= ULP_FACTOR * b for a, b in zip(self.m4_vs_host, self.ulp_response, strict=True))
+        """The verdict: on one libm, every sample of the whole run bit for bit."""
+        return self.identical == self.samples
 
 
 def _tools() -> None:
@@ -136,21 +134,21 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
     src.mkdir(parents=True, exist_ok=True)
     for name, text in generate(spec).items():
         (src / name).write_text(text)
-    harness, startup, script, ulp = (_harness(n) for n in ("exp1_f32.c", "startup_m4.c",
-                                                             "m4.ld", "ulp_powf.c"))
+    harness, startup, script, libm = (_harness(n) for n in (
+        "exp1_f32.c", "startup_m4.c", "m4.ld", "portable_libm.c"))
     sources = [src / s for s in SOURCES]
     flags = [*CFLAGS.split(), f"-I{src}", *STRATEGIES[strategy]]
-    host = work / "exp1_host"
     cc = shlex.split(compiler())
-    _sh(*cc, *flags, harness, *sources, "-lm", "-o", host)
-    perturbed = work / "exp1_host_ulp"
-    _sh(*cc, *flags, harness, *sources, ulp, "-Wl,--wrap=powf", "-lm", "-o", perturbed)
-    elf = work / "exp1_m4.elf"
     broken = [] if k1_factor == 1.0 else [f"-DEHB_K1_FACTOR={k1_factor!r}f"]
     m4 = ["arm-none-eabi-gcc", *M4_FLAGS, *flags, "-Wdouble-promotion"]
-    _sh(*m4, "-DEHB_M4", *broken, "-ffunction-sections", "-fdata-sections", harness, startup,
-        *sources, f"--specs={_specs()}", "-nostartfiles", "-T", script, "-Wl,--gc-sections",
-        "-lm", "-o", elf)
+    binaries = {}
+    for name, extra in (("", []), ("_portable", [libm, "-Wl,--wrap=expf,--wrap=logf"])):
+        binaries[f"host{name}"] = work / f"exp1_host{name}"
+        _sh(*cc, *flags, harness, *sources, *extra, "-lm", "-o", binaries[f"host{name}"])
+        binaries[f"m4{name}"] = work / f"exp1_m4{name}.elf"
+        _sh(*m4, "-DEHB_M4", *broken, "-ffunction-sections", "-fdata-sections", harness,
+            startup, *sources, *extra, f"--specs={_specs()}", "-nostartfiles", "-T", script,
+            "-Wl,--gc-sections", "-lm", "-o", binaries[f"m4{name}"])
     objects = []
     for s in sources:
         obj = work / f"{s.stem}.o"
@@ -158,20 +156,22 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
         objects.append(obj)
     text_bytes = sum(int(line.split()[0]) for line in
                      _sh("arm-none-eabi-size", *objects).splitlines()[1:])
-    k_h, raw_h, f_h, _ = _parse(_sh(host))
-    _, _, f_u, _ = _parse(_sh(perturbed))
-    k_m, raw_m, f_m, insn = _parse(_sh(*QEMU, "-kernel", elf))
-    if len(k_m) != len(k_h) or not np.array_equal(k_m, k_h):
-        raise FirmwareError(f"the M4 run stopped after {len(k_m)} of {len(k_h)} samples")
+    k_h, raw_h, f_h, _ = _parse(_sh(binaries["host"]))
+    k_m, raw_m, f_m, insn = _parse(_sh(*QEMU, "-kernel", binaries["m4"]))
+    k_hp, raw_hp, _, _ = _parse(_sh(binaries["host_portable"]))
+    k_mp, raw_mp, _, _ = _parse(_sh(*QEMU, "-kernel", binaries["m4_portable"]))
+    for k in (k_m, k_hp, k_mp):
+        if len(k) != len(k_h) or not np.array_equal(k, k_h):
+            raise FirmwareError(f"a run stopped after {len(k)} of {len(k_h)} samples")
     lib = build(spec, work / "double")
     ref = run(lib, spec, BY_NAME["exp1"], strategy)
     x_double = ref.x[k_h + 1]  # the harness prints x after the plant step of sample k
     same = np.all(raw_h == raw_m, axis=1)
     return FirmwareCheck(
         model=spec.model_source, strategy=strategy, samples=len(k_h),
-        first_identical=bool(same[0]), identical=int(same.sum()),
+        identical=int(np.all(raw_hp == raw_mp, axis=1).sum()),
+        first_identical=bool(same[0]), deployed_identical=int(same.sum()),
         m4_vs_host=np.abs(f_m[:, 1:] - f_h[:, 1:]).max(axis=0).tolist(),
-        ulp_response=np.abs(f_u[:, 1:] - f_h[:, 1:]).max(axis=0).tolist(),
         f32_vs_double=np.abs(f_h[:, 1:] - x_double).max(axis=0).tolist(),
         u_m4_vs_host=float(np.abs(f_m[:, 0] - f_h[:, 0]).max()),
         insn_ft=insn.get("ft_update", -1), insn_sat=insn.get("sat_update", -1),
@@ -181,10 +181,8 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
 def markdown(check: FirmwareCheck, clock_mhz: float = 168.0) -> str:
     """The check as a report section."""
     names = ("x1", "x2", "x3", "x4")
-    rows = "\n".join(f"| {n} | {a:.3g} | {b:.3g} | {'yes' if a <= ULP_FACTOR * b else '**no**'} "
-                     f"| {d:.3g} |" for n, a, b, d in zip(names, check.m4_vs_host,
-                                                         check.ulp_response,
-                                                         check.f32_vs_double, strict=True))
+    rows = "\n".join(f"| {n} | {a:.3g} | {d:.3g} |" for n, a, d in zip(
+        names, check.m4_vs_host, check.f32_vs_double, strict=True))
     us = check.insn_ft / clock_mhz
     return f"""# The float32 controller on a Cortex-M4F (QEMU MPS2-AN386)
 
@@ -192,19 +190,20 @@ Model {check.model}, strategy {check.strategy}: Exp. 1 through the generated flo
 API and plant step, 5 s at the model's dt; {check.samples} samples compared (every
 {EVERY}th step and the last).
 
-**Verdict: {'matches' if check.matches else 'DOES NOT MATCH'}** the host's float32 build.
-First sample bit-identical: {'yes' if check.first_identical else 'no'}; samples identical
-bit for bit: {check.identical} of {check.samples}.  Not bit for bit, because newlib's
-`powf` differs from glibc's by one ulp for about one argument in ten; the rule: the M4
-run stays within {ULP_FACTOR:g}× the response of the host run to every `powf` rounded one
-ulp up.
+**Verdict: {'matches' if check.matches else 'DOES NOT MATCH'}** the host's float32 build:
+with both on one portable `expf`/`logf`, {check.identical} of {check.samples} samples are
+identical bit for bit.
 
-| state | abs(M4 − host) | response to 1 ulp in powf | within {ULP_FACTOR:g}× | f32 − double |
-|---|---|---|---|---|
+As deployed, each with its own C library (newlib's `expf`/`logf` differ from glibc's by
+up to an ulp, which the loop amplifies): first sample bit-identical:
+{'yes' if check.first_identical else 'no'}; {check.deployed_identical} of {check.samples}
+samples bit-identical.
+
+| state | abs(M4 − host), deployed | f32 − double |
+|---|---|---|
 {rows}
 
-u (which the loop amplifies from ulps): max abs(M4 − host float32) =
-{check.u_m4_vs_host:.3g} N m.
+u, deployed: max abs(M4 − host float32) = {check.u_m4_vs_host:.3g} N m.
 
 **Cost on the M4** (instructions counted by QEMU with -icount, through SysTick):
 finite-time update {check.insn_ft} instructions, saturation-aware {check.insn_sat}.  A

@@ -31,14 +31,25 @@ static unsigned long bits(float v)
   return (unsigned long)b;
 }
 
-static int plant(float x[EHB_NX], float u, const float p_p[EHB_NPP], float dt)
+static int plant_prepare(const float p_p[EHB_NPP], float q_p[EHB_NQP])
+{
+  const float* arg[ehb_f32_plant_prepare_SZ_ARG];
+  float* res[ehb_f32_plant_prepare_SZ_RES];
+  casadi_int iw[ehb_f32_plant_prepare_SZ_IW + 1];
+  float w[ehb_f32_plant_prepare_SZ_W + 1];
+  arg[0] = p_p;
+  res[0] = q_p;
+  return ehb_f32_plant_prepare(arg, res, iw, w, 0);
+}
+
+static int plant(float x[EHB_NX], float u, const float q_p[EHB_NQP], float dt)
 {
   const float* arg[ehb_f32_plant_step_SZ_ARG];
   float* res[ehb_f32_plant_step_SZ_RES];
   casadi_int iw[ehb_f32_plant_step_SZ_IW + 1];
   float w[ehb_f32_plant_step_SZ_W + 1], next[EHB_NX];
   int i;
-  arg[0] = x; arg[1] = &u; arg[2] = p_p; arg[3] = &dt;
+  arg[0] = x; arg[1] = &u; arg[2] = q_p; arg[3] = &dt;
   res[0] = next;
   if (ehb_f32_plant_step(arg, res, iw, w, 0)) return 1;
   for (i = 0; i < EHB_NX; ++i) x[i] = next[i];
@@ -76,14 +87,14 @@ static void nops(void) /* a known count of instructions: 100 nops, then the retu
   __asm volatile(".rept 100\n nop\n .endr");
 }
 
-static ehb_f32_params tp;
+static ehb_f32_prepared tp;
 static ehb_f32_state tc;
 static float tx[EHB_NX] = {0.1f, 0.2f, 0.5f, 1.0f}, tu;
 static void ft_update(void) { ehb_f32_ft_update(&tp, tx, 0.3f, 1.0f, 1e-5f, &tc, &tu); }
 static void sat_update(void) { ehb_f32_sat_update(&tp, tx, 0.3f, 1.0f, 1e-5f, &tc, &tu); }
 static void empty(void) {}
 
-static void timing(const ehb_f32_params* p)
+static void timing(const ehb_f32_prepared* p)
 {
   const double per_nop = (double)(ticks(nops, TIMED) - ticks(empty, TIMED)) / (100.0 * TIMED);
   tp = *p;
@@ -100,6 +111,8 @@ int main(void)
 {
   ehb_f32_params p = EHB_PC_DEFAULT;
   const float p_p[EHB_NPP] = EHB_PP_DEFAULT;
+  float q_p[EHB_NQP];
+  ehb_f32_prepared q;
   const float dt = (float)EHB_DT_DEFAULT;
   const long n_steps = (long)(5.0 / EHB_DT_DEFAULT + 0.5);
   float x[EHB_NX] = {0}, u = 0, y, yd;
@@ -109,19 +122,20 @@ int main(void)
 #ifdef EHB_K1_FACTOR /* a deliberately wrong firmware, for the check's own test */
   p.k1 *= EHB_K1_FACTOR;
 #endif
+  if (plant_prepare(p_p, q_p) || ehb_f32_prepare(&p, &q) != EHB_OK) return 4;
   ramp(0.0f, &y, &yd);
-  if (INIT(&p, x, y, yd, &c) != EHB_OK) return 1;
+  if (INIT(&q, x, y, yd, &c) != EHB_OK) return 1;
   for (k = 0; k < n_steps; ++k) {
     ramp((float)k * dt, &y, &yd);
-    if (UPDATE(&p, x, y, yd, dt, &c, &u) != EHB_OK) return 2;
-    if (plant(x, u, p_p, dt)) return 3;
+    if (UPDATE(&q, x, y, yd, dt, &c, &u) != EHB_OK) return 2;
+    if (plant(x, u, q_p, dt)) return 3;
     if (k % EVERY == 0 || k == n_steps - 1) {
       printf("%ld %08lx %08lx %08lx %08lx %08lx\n", k, bits(u), bits(x[0]), bits(x[1]),
              bits(x[2]), bits(x[3]));
     }
   }
 #ifdef EHB_M4
-  timing(&p);
+  timing(&q);
 #endif
   return 0;
 }

@@ -11,6 +11,7 @@ import collections
 import json
 import os
 import platform
+import re
 import shutil
 import statistics
 import subprocess
@@ -35,6 +36,29 @@ from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.runner import build, parameter_vectors
 
 RESULTS = Path(__file__).with_name("results.md")
+BASELINE = "40cab99"
+"""The code when issue 16 (speed) was filed: its step and its audit are timed in the same
+run as today's, so that the ratios the issue sets come from one run."""
+
+
+class BenchError(RuntimeError):
+    """What the bench needs is missing (git history for the baseline)."""
+
+
+def baseline_tree(folder: Path) -> Path:
+    """The BASELINE commit's files in ``folder``, importable as ``ehbfta`` with
+    PYTHONPATH=folder (the stage folders linked into the package, as the install maps
+    them)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "archive", BASELINE], capture_output=True,
+                             cwd=Path(__file__).parent, check=False)
+    if archive.returncode != 0:
+        raise BenchError(f"bench: the baseline (commit {BASELINE}) needs the git history: "
+                         f"{archive.stderr.decode().strip()}")
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    for stage in ("derivation", "codegen", "validate"):
+        (folder / "ehbfta" / stage).symlink_to(f"../{stage}")
+    return folder
 
 
 def median_time(func: Callable[[], object], repeats: int) -> float:
@@ -46,49 +70,72 @@ def median_time(func: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
+def _cli(args: list[str], cwd: Path, env: dict[str, str] | None = None) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "ehbfta", *args], cwd=cwd, check=True,
+                   capture_output=True, env=env)
+    return time.perf_counter() - start
+
+
 def cli_time(args: list[str], repeats: int, cwd: Path, fresh: Path | None = None) -> float:
     """Median wall time of an ehbfta command; ``fresh`` is deleted before each run."""
-    def once() -> None:
-        if fresh is not None:
-            shutil.rmtree(fresh, ignore_errors=True)
-        subprocess.run([sys.executable, "-m", "ehbfta", *args], cwd=cwd, check=True,
-                       capture_output=True)
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
-        once()
-        times.append(time.perf_counter() - start)
+        if fresh is not None:
+            shutil.rmtree(fresh, ignore_errors=True)
+        times.append(_cli(args, cwd))
     return statistics.median(times)
 
 
+def cli_against_baseline(args: list[str], repeats: int, cwd: Path, baseline: Path
+                         ) -> tuple[float, float, float]:
+    """(median today, median baseline, median of the per-repeat ratios) of an ehbfta
+    command, today's and the BASELINE's runs alternating."""
+    env = os.environ | {"PYTHONPATH": str(baseline)}
+    now, then = [], []
+    for _ in range(repeats):
+        now.append(_cli(args, cwd))
+        then.append(_cli(args, baseline, env))
+    return (statistics.median(now), statistics.median(then),
+            statistics.median(a / b for a, b in zip(now, then, strict=True)))
+
+
 def op_counts(f: ca.Function) -> dict[str, int]:
-    """Elementary operations of a casadi Function, and its pow/tanh calls."""
+    """Elementary operations of a casadi Function, and its exp, log and division ops."""
     names = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
     ops = collections.Counter(names[f.instruction_id(k)] for k in range(f.n_instructions()))
     skip = {"OP_INPUT", "OP_OUTPUT", "OP_CONST", "OP_PARAMETER"}
-    return {"ops": sum(v for k, v in ops.items() if k not in skip),
-            "pow": ops.get("OP_POW", 0) + ops.get("OP_CONSTPOW", 0), "tanh": ops.get("OP_TANH", 0)}
+    return {"ops": sum(v for k, v in ops.items() if k not in skip), "exp": ops["OP_EXP"],
+            "log": ops["OP_LOG"], "div": ops["OP_DIV"]}
 
 
-def clock_ghz() -> float:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("cpu MHz"):
-                return float(line.split(":")[1]) / 1000
-    except OSError:
-        pass
-    return float("nan")
+def _renamed(source: str, prefix: str) -> str:
+    return source.replace("ehb_", f"{prefix}_")
 
 
-def c_benchmarks(folder: Path) -> dict[str, float]:
+def c_benchmarks(folder: Path, baseline: Path) -> tuple[dict[str, float], int]:
+    """bench_step.c's medians, and the static instruction count of the finite-time step.
+    ``folder`` holds the generated C; ``baseline`` the BASELINE tree."""
+    for stem in ("ehb_controller.c", "ehb_controller.h"):
+        (folder / _renamed(stem, "base")).write_text(
+            _renamed((baseline / "generated" / stem).read_text(), "base"))
+        current = (folder / stem).read_text()
+        if stem.endswith(".c"):  # every exp and log call replaced by an add: timing only
+            current = re.sub(r"=(?:exp|log)\((a\d+)\);", r"=(\1+1.);", current)
+        (folder / _renamed(stem, "nolibm")).write_text(_renamed(current, "nolibm"))
     source = (Path(__file__).with_name("bench_step.c")).read_text()
     (folder / "bench_step.c").write_text(source)
     exe = folder / "bench_step"
     subprocess.run([compiler(), *CFLAGS.split(), FAST_FLAGS, "-o", str(exe),
-                    str(folder / "bench_step.c"),
-                    *(str(folder / s) for s in SOURCES), "-lm"], check=True)
+                    str(folder / "bench_step.c"), *(str(folder / s) for s in SOURCES),
+                    str(folder / "base_controller.c"), str(folder / "nolibm_controller.c"),
+                    "-lm"], check=True)
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
-    return {name: float(value) for name, value in (line.split() for line in out.splitlines())}
+    listing = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(exe)],
+                             capture_output=True, text=True, check=True).stdout
+    body = listing.split("<ehb_ft_closed_loop_step>:\n", 1)[1].split("\n\n", 1)[0]
+    return ({name: float(value) for name, value in (line.split() for line in out.splitlines())},
+            len(body.splitlines()))
 
 
 def sweep_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
@@ -146,13 +193,15 @@ def main() -> int:
     say("codegen")
     rows.append(("generate the C (in process)",
                  median_time(lambda: generate(build_spec(derive(model))), 5), "s", ""))
+    base_dir = tempfile.TemporaryDirectory()
+    baseline = baseline_tree(Path(base_dir.name))
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         rows.append(("`ehbfta codegen` on the paper model",
                      cli_time(["codegen", "--out", str(tmp / "gen")], 3, root), "s", "< 10 s"))
         say("C benchmarks")
         write_files(tmp / "c", generate(spec))
-        c = c_benchmarks(tmp / "c")
+        c, instructions = c_benchmarks(tmp / "c", baseline)
         lib = build(spec, tmp / "lib")
         p_c, p_p = parameter_vectors(spec)
         _t, y, yd = BY_NAME["exp1"].samples(spec.values["dt"])
@@ -170,19 +219,30 @@ def main() -> int:
     say("casadi VM (the whole 5e5 steps)")
     n_vm = len(y)
     vm = step.mapaccum("vm", n_vm)
+    q_c, q_p = lib.prepare_controller(p_c), lib.prepare_plant(p_p)
     vm_time = median_time(lambda: vm(s0, y.reshape(1, -1), yd.reshape(1, -1),
-                                     p_c, p_p, spec.values["dt"]), 3) / n_vm
+                                     q_c, q_p, spec.values["dt"]), 3) / n_vm
     say("Python reference")
     n_py = 50000
     py_time = median_time(lambda: simulate(spec, "finite_time", y[:n_py], yd[:n_py],
                                            spec.values["dt"]), 3) / n_py
-    ghz = clock_ghz()
     rows += [
         ("finite-time `closed_loop_step` in a C loop", c["ft_closed_loop_step"] * 1e9, "ns",
          "<= 150 ns"),
+        (f"same, as generated at {BASELINE} (before issue 16)",
+         c["base_ft_closed_loop_step"] * 1e9, "ns", ""),
+        ("finite-time step / the baseline's (median of per-repeat ratios)",
+         c["ft_over_base"], "×", "<= 0.55 ×"),
         ("\"*\" `closed_loop_step` in a C loop", c["star_closed_loop_step"] * 1e9, "ns", ""),
+        (f"same, as generated at {BASELINE}", c["base_star_closed_loop_step"] * 1e9, "ns", ""),
+        ("\"*\" step / the baseline's (median of per-repeat ratios)", c["star_over_base"], "×",
+         "<= 0.7 ×"),
+        ("finite-time step with its 6 exp and 4 log calls replaced by an add (timing only)",
+         c["nolibm_ft_closed_loop_step"] * 1e9, "ns", ""),
+        ("finite-time step, 4 independent states stepped in turn, per step",
+         c["ft_closed_loop_step_lanes"] * 1e9, "ns", ""),
         ("saturation-aware `closed_loop_step` in a C loop, / finite-time step",
-         c["sat_closed_loop_step"] / c["ft_closed_loop_step"], "×", "<= 1.3 ×"),
+         c["sat_over_ft"], "×", "<= 1.3 ×"),
         ("5-s experiment (5e5 steps) in one `simulate` call, C", c["ft_simulate_5s"] * 1e3,
          "ms", "<= 100 ms"),
         ("same through the Python binding (ctypes)", binding_sim * 1e3, "ms", ""),
@@ -192,10 +252,13 @@ def main() -> int:
         ("one `controller_update` call from Python (ctypes)", per_call * 1e6, "µs", ""),
     ]
     with tempfile.TemporaryDirectory() as tmp:
-        say("audit (3 runs)")
-        rows.append(("`ehbfta audit` (with the along-run checks)",
-                     cli_time(["audit", "--out", f"{tmp}/a", "--build", f"{tmp}/b"], 3, root),
-                     "s", "< 20 s"))
+        say(f"audit (3 runs, alternating with the audit of {BASELINE})")
+        audit_now, audit_then, audit_ratio = cli_against_baseline(
+            ["audit", "--out", f"{tmp}/a", "--build", f"{tmp}/b"], 3, root, baseline)
+        rows += [("`ehbfta audit` (with the along-run checks)", audit_now, "s", "< 20 s"),
+                 (f"same at {BASELINE}", audit_then, "s", ""),
+                 ("`ehbfta audit` / the baseline's (median of per-repeat ratios)", audit_ratio,
+                  "×", "<= 0.5 ×")]
         say("pipeline, cold (3 runs, empty cache each)")
         rows.append(("`ehbfta pipeline` (make run), cold: empty cache",
                      cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/cold"], 3,
@@ -216,16 +279,24 @@ def main() -> int:
         fuzz = fuzz_cli(2000, seed=2, folder=Path(tmp))
         rows.append(("fuzz: 2,000 mutated model files through `ehbfta codegen` (one run)",
                      time.perf_counter() - start, "s", ""))
-    ns_c = c["ft_closed_loop_step"] * 1e9
-    bound = counts["ops"] / (4 * ghz)
+    base_dir.cleanup()
+    ns_c, ghz = c["ft_closed_loop_step"] * 1e9, c["clock_hz"] / 1e9
     notes = [
         f"Operation count of `ehb_ft_closed_loop_step` (casadi, after CSE): {counts['ops']} "
-        f"elementary operations, {counts['pow']} pow and {counts['tanh']} tanh calls; "
-        f"\"*\": {counts_star['ops']} operations, {counts_star['pow']} pow, "
-        f"{counts_star['tanh']} tanh.",
-        f"Throughput alone (at {ghz:.2f} GHz, 4 operations per cycle) would allow {bound:.0f} ns; "
-        f"the step takes {ns_c:.0f} ns ({ns_c / bound:.1f}x): what binds is its dependent chain "
-        "of divisions and libm calls (pow, tanh), not the operation count.",
+        f"elementary operations, {counts['exp']} exp, {counts['log']} log, {counts['div']} "
+        f"divisions; \"*\": {counts_star['ops']} operations, {counts_star['exp']} exp, "
+        f"{counts_star['log']} log.  Each |χ|^r is exp(r log|χ|) and each tanh one exp; "
+        "every parameter-only subexpression comes from the prepare functions.",
+        f"Clock measured here (a chain of dependent integer adds): {ghz:.2f} GHz.  The "
+        f"finite-time step is {instructions} x86 instructions (static count) in {ns_c:.0f} ns "
+        f"= {ns_c * ghz:.0f} cycles, {instructions / (ns_c * ghz):.1f} per cycle.  Without "
+        f"its exp/log calls it takes {c['nolibm_ft_closed_loop_step'] * 1e9:.0f} ns: the ten "
+        "calls cost the rest, mostly by what they stand in the middle of (the libm calls "
+        "clobber every vector register, so the values live across them are spilled, and "
+        "every power term lies on the chain from x to u to the next x).  Four independent "
+        f"states stepped in turn take {c['ft_closed_loop_step_lanes'] * 1e9:.0f} ns per step: "
+        "one step is longer than the core's reorder window, so independent steps do not "
+        "overlap either.",
         f"Ratios in this run: C simulate vs casadi VM {vm_time * n_vm / c['ft_simulate_5s']:.0f}x, "
         f"vs Python reference {py_time * 5e5 / c['ft_simulate_5s']:.0f}x; Python binding "
         f"overhead on the 5-s run {binding_sim / c['ft_simulate_5s']:.2f}x.",

@@ -1,14 +1,21 @@
 /* Benchmark driver for `make bench`: each strategy's closed_loop_step in a tight C loop,
- * and a whole experiment in one simulate call.  Prints "name median_seconds" lines. */
+ * the same steps as generated before issue 16 (base_*, the previous code's C, written
+ * beside this file by bench.py), the finite-time step with its exp/log calls replaced by
+ * an add (nolibm_*, wrong numbers, timing only), and a whole experiment in one simulate
+ * call.  The variants alternate within each repeat, so every ratio comes from one run.
+ * Prints "name median" lines. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 
+#include "base_controller.h"
 #include "ehb_simulate.h"
+#include "nolibm_controller.h"
 
-#define REPEATS 15
+#define REPEATS 11
 #define STEPS 1000000L
+#define LANES 4 /* independent states stepped in turn */
 
 static double now(void)
 {
@@ -21,6 +28,12 @@ static int compare(const void* a, const void* b)
 {
   const double x = *(const double*)a, y = *(const double*)b;
   return (x > y) - (x < y);
+}
+
+static double median(double* v)
+{
+  qsort(v, REPEATS, sizeof *v, compare);
+  return v[REPEATS / 2];
 }
 
 typedef int (*step_fn)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int);
@@ -37,25 +50,46 @@ static void prepare(step_fn f, const double* p, double* q)
   f(arg, res, iw, w, 0);
 }
 
-static double step_loop(step_fn step, const double* q_c, const double* q_p)
+/* seconds per step, each step starting from the last one's state (``lanes`` = 1), or
+ * ``lanes`` independent states stepped in turn (per step of one of them) */
+static double step_loop(step_fn step, const double* p_c, const double* p_p, int lanes)
 {
-  double s[EHB_NS] = {0}, s_next[EHB_NS], u, alpha[EHB_NALPHA], y = 0.0, yd = 1.0, dt = 1e-5;
-  const double* arg[ehb_ft_closed_loop_step_SZ_ARG];
-  double* res[ehb_ft_closed_loop_step_SZ_RES];
+  double s[LANES][EHB_NS] = {{0}}, s_next[LANES][EHB_NS], u[LANES], alpha[LANES][EHB_NALPHA];
+  double y = 0.0, yd = 1.0, dt = 1e-5, t0;
+  const double* arg[LANES][8];
+  double* res[LANES][3];
   casadi_int iw[1];
   double w[1];
-  double t0;
   long k;
-  int i;
-  arg[0] = s; arg[1] = &y; arg[2] = &yd; arg[3] = q_c; arg[4] = q_p; arg[5] = &dt;
-  res[0] = s_next; res[1] = &u; res[2] = alpha;
-  t0 = now();
-  for (k = 0; k < STEPS; ++k) {
-    y = 1e-5 * (double)k;
-    step(arg, res, iw, w, 0);
-    for (i = 0; i < EHB_NS; ++i) s[i] = s_next[i];
+  int i, j;
+  for (j = 0; j < lanes; ++j) {
+    s[j][0] = 1e-3 * j;
+    arg[j][0] = s[j]; arg[j][1] = &y; arg[j][2] = &yd; arg[j][3] = p_c; arg[j][4] = p_p;
+    arg[j][5] = &dt;
+    res[j][0] = s_next[j]; res[j][1] = &u[j]; res[j][2] = alpha[j];
   }
-  return (now() - t0) / (double)STEPS;
+  t0 = now();
+  for (k = 0; k < STEPS / lanes; ++k) {
+    y = 1e-5 * (double)k;
+    for (j = 0; j < lanes; ++j) step(arg[j], res[j], iw, w, 0);
+    for (j = 0; j < lanes; ++j)
+      for (i = 0; i < EHB_NS; ++i) s[j][i] = s_next[j][i];
+  }
+  return (now() - t0) / (double)(STEPS / lanes * lanes);
+}
+
+/* the clock: a chain of dependent integer adds, one cycle each on every x86-64 core */
+static double clock_hz(void)
+{
+#if defined(__x86_64__)
+  long x = 0, k;
+  const long n = 2000000;
+  double t0 = now();
+  for (k = 0; k < n; ++k) __asm__ volatile(".rept 100\n add $1, %0\n .endr" : "+r"(x));
+  return 100.0 * (double)n / (now() - t0);
+#else
+  return 0.0;
+#endif
 }
 
 int main(void)
@@ -66,33 +100,45 @@ int main(void)
   const long n = 500000;  /* 5 s at dt = 1e-5 */
   double *y = malloc((size_t)n * sizeof *y), *yd = malloc((size_t)n * sizeof *yd);
   double *s = malloc((size_t)(n + 1) * EHB_NS * sizeof *s), *u = malloc((size_t)n * sizeof *u);
-  double s0[EHB_NS] = {0}, times[REPEATS], t0;
+  double s0[EHB_NS] = {0}, t[12][REPEATS], t0;
   long k;
   int r;
   if (!y || !yd || !s || !u) return 1;
   prepare(ehb_controller_prepare, p_c, q_c);
   prepare(ehb_plant_prepare, p_p, q_p);
   for (k = 0; k < n; ++k) {
-    const double t = 1e-5 * (double)k;
-    y[k] = t < 1.0 ? t : 1.0;
-    yd[k] = t < 1.0 ? 1.0 : 0.0;
+    const double tk = 1e-5 * (double)k;
+    y[k] = tk < 1.0 ? tk : 1.0;
+    yd[k] = tk < 1.0 ? 1.0 : 0.0;
   }
-  for (r = 0; r < REPEATS; ++r) times[r] = step_loop(ehb_ft_closed_loop_step, q_c, q_p);
-  qsort(times, REPEATS, sizeof *times, compare);
-  printf("ft_closed_loop_step %.9e\n", times[REPEATS / 2]);
-  for (r = 0; r < REPEATS; ++r) times[r] = step_loop(ehb_star_closed_loop_step, q_c, q_p);
-  qsort(times, REPEATS, sizeof *times, compare);
-  printf("star_closed_loop_step %.9e\n", times[REPEATS / 2]);
-  for (r = 0; r < REPEATS; ++r) times[r] = step_loop(ehb_sat_closed_loop_step, q_c, q_p);
-  qsort(times, REPEATS, sizeof *times, compare);
-  printf("sat_closed_loop_step %.9e\n", times[REPEATS / 2]);
   for (r = 0; r < REPEATS; ++r) {
+    t[0][r] = step_loop(ehb_ft_closed_loop_step, q_c, q_p, 1);
+    t[1][r] = step_loop(base_ft_closed_loop_step, p_c, p_p, 1);
+    t[2][r] = step_loop(ehb_star_closed_loop_step, q_c, q_p, 1);
+    t[3][r] = step_loop(base_star_closed_loop_step, p_c, p_p, 1);
+    t[4][r] = step_loop(ehb_sat_closed_loop_step, q_c, q_p, 1);
+    t[5][r] = step_loop(nolibm_ft_closed_loop_step, q_c, q_p, 1);
+    t[6][r] = step_loop(ehb_ft_closed_loop_step, q_c, q_p, LANES);
     t0 = now();
     if (ehb_ft_simulate(s0, y, yd, p_c, p_p, 1e-5, n, 1, s, u, 0) != 0) return 2;
-    times[r] = now() - t0;
+    t[7][r] = now() - t0;
+    t[8][r] = t[0][r] / t[1][r];
+    t[9][r] = t[2][r] / t[3][r];
+    t[10][r] = t[4][r] / t[0][r];
+    t[11][r] = clock_hz();
   }
-  qsort(times, REPEATS, sizeof *times, compare);
-  printf("ft_simulate_5s %.9e\n", times[REPEATS / 2]);
+  printf("ft_closed_loop_step %.9e\n", median(t[0]));
+  printf("base_ft_closed_loop_step %.9e\n", median(t[1]));
+  printf("star_closed_loop_step %.9e\n", median(t[2]));
+  printf("base_star_closed_loop_step %.9e\n", median(t[3]));
+  printf("sat_closed_loop_step %.9e\n", median(t[4]));
+  printf("nolibm_ft_closed_loop_step %.9e\n", median(t[5]));
+  printf("ft_closed_loop_step_lanes %.9e\n", median(t[6]));
+  printf("ft_simulate_5s %.9e\n", median(t[7]));
+  printf("ft_over_base %.9e\n", median(t[8]));
+  printf("star_over_base %.9e\n", median(t[9]));
+  printf("sat_over_ft %.9e\n", median(t[10]));
+  printf("clock_hz %.9e\n", median(t[11]));
   free(y); free(yd); free(s); free(u);
   return 0;
 }

@@ -59,7 +59,7 @@ def simulate(model: Model, experiment: str = "exp1", strategy: str = "finite_tim
 
 def audit(model: Model, folder: str | Path = "build") -> Audit:
     """The proof audit with its along-run checks (see ``ehbfta audit``)."""
-    from ehbfta.pipeline import audit as audit_stage
+    from ehbfta.proof import audit as audit_stage
 
     return audit_stage(derive_model(model), Path(folder))
 

@@ -110,7 +110,7 @@ def cmd_audit(args: argparse.Namespace) -> int:
     from ehbfta.derivation.audit.report import report_files, summary
     from ehbfta.derivation.derive import derive
 
-    from .pipeline import audit
+    from .proof import audit
 
     model = checked_model(args.model)
     out = checked_out(args.out or Path("out"))

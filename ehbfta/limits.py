@@ -16,9 +16,9 @@ from ehbfta.derivation.progress import Say
 from ehbfta.derivation.spec import build_spec
 from ehbfta.validate import limits, optimal
 from ehbfta.validate.experiments import EXPERIMENTS
-from ehbfta.validate.runner import build
+from ehbfta.validate.runner import build, structure_key
 
-from .pipeline import Jobs, Options, benchmark_job, model_paths, structure_key
+from .pipeline import Jobs, Options, benchmark_job, model_paths
 
 
 def limits_command(options: Options, say: Say) -> list[Path]:

@@ -19,9 +19,6 @@ would wait, it computes the jobs no worker has started yet (:class:`Jobs`).
 from __future__ import annotations
 
 import functools
-import hashlib
-import json
-import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -31,16 +28,15 @@ from pathlib import Path
 from ehbfta.cache import Cache
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation import processes
-from ehbfta.derivation.audit import REFUTED, Audit, LimitedRun, run_audit
+from ehbfta.derivation.audit import REFUTED
 from ehbfta.derivation.audit.report import report_files as audit_files
 from ehbfta.derivation.audit.report import summary as audit_summary
-from ehbfta.derivation.derive import Derivation, derive
+from ehbfta.derivation.derive import derive
 from ehbfta.derivation.files import StagedFolder
-from ehbfta.derivation.model import Model, load_model, preset_path
-from ehbfta.derivation.numeric import Trajectory
+from ehbfta.derivation.model import Model, load_model
 from ehbfta.derivation.progress import Say, counter, quiet
 from ehbfta.derivation.report import build_report, ehb_complexity, report_files
-from ehbfta.derivation.spec import Spec, build_spec, to_json
+from ehbfta.derivation.spec import Spec, build_spec
 from ehbfta.derivation.stepsize import check_step
 from ehbfta.options import Options, model_paths
 from ehbfta.validate import limits, optimal, paper, sweep
@@ -59,7 +55,9 @@ from ehbfta.validate.reference import (
 )
 from ehbfta.validate.report import Findings, PresetFindings, markdown
 from ehbfta.validate.robustness import Robustness, robustness
-from ehbfta.validate.runner import Result, SimulationError, build, run
+from ehbfta.validate.runner import Result, SimulationError, build, run, structure_key
+
+from .proof import audit
 
 REFERENCE_RUNS = (("exp1", "finite_time"), ("exp1", "star"), ("exp2", "finite_time"),
                   ("exp1", "saturated"))
@@ -68,14 +66,6 @@ strategy runs under a limit it would hit (saturated) or on the first preset (oth
 CONVERGENCE_RUNS = ("exp1", "exp2")  # a smooth reference and the one with the sharpest corners
 PEER_RUNS = ("exp1",)
 ROBUSTNESS = (("exp1", "saturated"), ("exp2", "saturated"))
-
-
-def structure_key(spec: Spec) -> str:
-    """What the generated C depends on besides the values: presets that share it share
-    one compiled library (their values are runtime parameters)."""
-    data = to_json(spec)
-    text = json.dumps({k: data[k] for k in ("plant", "strategies")}, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def strategies(model: Model, spec: Spec) -> tuple[str, ...]:
@@ -211,24 +201,6 @@ class Jobs:
                 self.cache.store(func(*args), *handle)
                 return True
         return False
-
-
-def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:
-    """The proof audit with its along-run checks on the compiled C: Exp. 1 without a torque
-    limit (what the proof assumes), and the saturation-aware strategy under a limit (the
-    model's, or the actuator preset's where the model has none)."""
-    exp = BY_NAME["exp1"]
-    spec = build_spec(deriv)
-    lib = build(spec, build_dir / structure_key(spec))
-    r = run(lib, spec, exp, "finite_time", values=spec.values | {"u_max": math.inf})
-    limited = deriv.model if deriv.model.plant.limited else load_model(preset_path("actuator"))
-    lspec = build_spec(derive(limited))
-    llib = lib if structure_key(lspec) == structure_key(spec) else build(
-        lspec, build_dir / structure_key(lspec))
-    s = run(llib, lspec, exp, "saturated")
-    return run_audit(deriv, (Trajectory(r.t, r.x, r.c, r.u, r.alpha), r.y_r),
-                     LimitedRun(Trajectory(s.t, s.x, s.c, s.u, s.alpha), limited.plant.u_max,
-                                limited.gain_values()), say=say)
 
 
 def _runs(lib: Library, spec: Spec, model: Model, experiment: Experiment

@@ -25,7 +25,7 @@ from ehbfta.derivation.audit.formulas import corrected, printed
 from ehbfta.derivation.audit.tools import bisect_upper, z3_prove
 from ehbfta.derivation.audit.verdicts import Item, resolve
 from ehbfta.derivation.derive import derive
-from ehbfta.pipeline import audit
+from ehbfta.proof import audit
 
 from .helpers import run_cli
 

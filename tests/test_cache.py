@@ -58,6 +58,7 @@ def _slow(seconds: float, log: str) -> list[int]:
 
 def test_jobs_no_worker_started_are_computed_by_the_waiting_process(tmp_path: Path) -> None:
     import time
+    from concurrent.futures.process import EXTRA_QUEUED_CALLS
 
     from ehbfta.derivation import processes
     from ehbfta.pipeline import Jobs
@@ -70,11 +71,12 @@ def test_jobs_no_worker_started_are_computed_by_the_waiting_process(tmp_path: Pa
         while not jobs.pending[slow][0].running():
             time.sleep(0.01)
         quick = [jobs.submit("t", (f"quick{i}",), _slow, 0.01 * i, log) for i in range(4)]
-        # while the one worker runs the slow job, this process takes the queued ones (all
-        # but the one the pool may already have handed to the worker), the last first
+        # while the one worker runs the slow job, this process takes the queued ones, the
+        # last first: all but those the pool has already moved to its call queue (at most
+        # EXTRA_QUEUED_CALLS + 1 for one worker), which can no longer be cancelled
         assert jobs.result(slow) != [os.getpid()]
         here = [jobs.result(h) == [os.getpid()] for h in quick]
-        assert here[1:] == [True] * 3
+        assert here[EXTRA_QUEUED_CALLS + 1:] == [True] * (3 - EXTRA_QUEUED_CALLS)
         # each job ran once: a job taken from the queue is not also left to the worker
         assert sorted(Path(log).read_text().split()) == sorted(
             ["2.0", "0.0", "0.01", "0.02", "0.03"])

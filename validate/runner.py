@@ -7,6 +7,8 @@ one experiment with one strategy through ``<strategy>_simulate``.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import shutil
 from collections.abc import Mapping
@@ -21,9 +23,19 @@ from ehbfta.codegen.build import LIBRARY, compile_command, compile_library
 from ehbfta.codegen.emit import generate
 from ehbfta.derivation.errors import UserError
 from ehbfta.derivation.files import Lock
-from ehbfta.derivation.spec import Spec
+from ehbfta.derivation.spec import Spec, to_json
 
 from .experiments import Experiment
+
+
+def structure_key(spec: Spec) -> str:
+    """What the generated C depends on besides the values: presets that share it share
+    one compiled library (their values are runtime parameters), in a build folder of this
+    name."""
+    data = to_json(spec)
+    text = json.dumps({k: data[k] for k in ("plant", "strategies")}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
 
 STAMP = "compiled-with"
 """File beside the library: the compiler command that built it from ``generated/``."""

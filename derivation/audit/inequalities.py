@@ -310,7 +310,8 @@ def reachable_search(ctrl: Controller, v4dot: Callable, printed: Bound, values: 
     rng = np.random.default_rng(seed)
     D = np.array([float(ctrl.D[i].xreplace(values)) for i in ctrl.Dhat])
     sigma, beta, b = printed.at(values)
-    p, gamma = float(p_of(ctrl).xreplace(values)), values[ctrl.gains["gamma"]]
+    p, gamma = float(p_of(ctrl).xreplace(values)), float(values[ctrl.gains["gamma"]])
+    bound = D.tolist()
 
     def split(z: np.ndarray) -> tuple:
         chi, sig = z[..., :4], np.round(np.clip(z[..., 4:8], -1, 1))
@@ -324,12 +325,22 @@ def reachable_search(ctrl: Controller, v4dot: Callable, printed: Bound, values: 
         V = 0.5 * np.sum(chi ** 2, axis=-1) + np.sum(dtilde ** 2, axis=-1) / (2 * gamma)
         return (-sigma * V - beta * V ** p + b) - v4dot(chi, sig, delta, dtilde)
 
+    def margin_at(z: np.ndarray) -> float:
+        """margin at one point in plain floats: the local searches call it ~35,000 times."""
+        v = z.tolist()
+        chi, sig = v[:4], [float(round(min(max(s, -1.0), 1.0))) for s in v[4:8]]
+        d = min(max(v[8], 0.0), 1.0)
+        dtilde = [bound[m] - max(v[9 + m], 0.0) * bound[m] for m in range(2)]
+        V = 0.5 * sum(c * c for c in chi) + sum(t * t for t in dtilde) / (2 * gamma)
+        return (-sigma * V - beta * V ** p + b) - v4dot.point(
+            chi, sig, [-d * bound[0], d * bound[1]], dtilde)
+
     box = np.array([2.0] * 4 + [1.0] * 4 + [1.0] + [10.0] * 2)
     z = rng.uniform(-box, box, size=(samples, 11))
     z = np.vstack([z, np.r_[np.zeros(8), 0.0, 0.0, 0.0]])  # χ = 0, D̂ = 0
     m = margin(z)
     for start in z[np.argsort(m)[:10]]:
-        res = minimize(lambda v: float(margin(v)), start, method="Nelder-Mead",
+        res = minimize(margin_at, start, method="Nelder-Mead",
                        options={"maxiter": 2000, "xatol": 1e-10, "fatol": 1e-12})
         m, z = np.append(m, res.fun), np.vstack([z, res.x])
     worst = int(np.argmin(m))

@@ -48,7 +48,8 @@ class Along:
 
 def v4dot_function(deriv: Derivation, ctrl: Controller, values: dict[str, float]) -> Callable:
     """V̇4 of (54) as f(χ[..., 4], sign ξ[..., 4], Δ[..., 2], D̃[..., 2]) over numpy arrays,
-    with ``.exact(*point)`` evaluating it at 50 digits (the floats taken as rationals)."""
+    with ``.point`` the same at one point in floats and ``.exact(*point)`` at 50 digits
+    (the floats taken as rationals)."""
     expr = canonical_rate(ctrl, adaptive_law=True)
     signs = sp.symbols("S1:5", real=True)
     d_tilde = sp.symbols("Dt1:3", real=True)
@@ -59,6 +60,7 @@ def v4dot_function(deriv: Derivation, ctrl: Controller, values: dict[str, float]
     args = (*ctrl.chi_symbols.values(), *signs, *(ctrl.Delta[i] for i in steps), *d_tilde,
             *(ctrl.D[i] for i in steps))
     f = sp.lambdify(args, expr.xreplace(fixed), modules="numpy")
+    f_point = sp.lambdify(args, expr.xreplace(fixed), modules="math")
     plant = {p: values[p.name] for p in deriv.plant.params if p.name in values}
     bounds = [float(deriv.plant.bounds[i].subs(plant)) for i in steps]
 
@@ -66,6 +68,11 @@ def v4dot_function(deriv: Derivation, ctrl: Controller, values: dict[str, float]
         chi, sign_xi, delta, dtilde = map(np.asarray, (chi, sign_xi, delta, dtilde))
         return f(*np.moveaxis(chi, -1, 0), *np.moveaxis(sign_xi, -1, 0),
                  *np.moveaxis(delta, -1, 0), *np.moveaxis(dtilde, -1, 0), *bounds)
+
+    def v4dot_point(chi: list[float], sign_xi: list[float], delta: list[float],
+                    dtilde: list[float]) -> float:
+        """The same at one point, in plain floats (what a local search calls)."""
+        return f_point(*chi, *sign_xi, *delta, *dtilde, *bounds)
 
     exact_bounds = [deriv.plant.bounds[i].subs({p: sp.Rational(v) for p, v in plant.items()})
                     for i in steps]
@@ -76,6 +83,7 @@ def v4dot_function(deriv: Derivation, ctrl: Controller, values: dict[str, float]
         return sp.N(exact_expr.xreplace(subs), 50)
 
     v4dot.exact = v4dot_exact
+    v4dot.point = v4dot_point
     return v4dot
 
 

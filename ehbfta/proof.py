@@ -1,0 +1,39 @@
+"""The proof audit on the compiled closed loop (``ehbfta audit``, the pipeline's audit).
+
+:func:`ehbfta.derivation.audit.run_audit` checks the paper's proof step by step; the
+along-run checks need runs of the generated C, which this module supplies.  It imports
+nothing of the pipeline's plotting, recording or reference machinery, so that
+``ehbfta audit`` starts quickly.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ehbfta.derivation.audit import Audit, LimitedRun, run_audit
+from ehbfta.derivation.derive import Derivation, derive
+from ehbfta.derivation.model import load_model, preset_path
+from ehbfta.derivation.numeric import Trajectory
+from ehbfta.derivation.progress import Say, quiet
+from ehbfta.derivation.spec import build_spec
+from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.runner import build, run, structure_key
+
+
+def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:
+    """The proof audit with its along-run checks on the compiled C: Exp. 1 without a torque
+    limit (what the proof assumes), and the saturation-aware strategy under a limit (the
+    model's, or the actuator preset's where the model has none)."""
+    exp = BY_NAME["exp1"]
+    spec = build_spec(deriv)
+    lib = build(spec, build_dir / structure_key(spec))
+    r = run(lib, spec, exp, "finite_time", values=spec.values | {"u_max": math.inf})
+    limited = deriv.model if deriv.model.plant.limited else load_model(preset_path("actuator"))
+    lspec = build_spec(derive(limited))
+    llib = lib if structure_key(lspec) == structure_key(spec) else build(
+        lspec, build_dir / structure_key(lspec))
+    s = run(llib, lspec, exp, "saturated")
+    return run_audit(deriv, (Trajectory(r.t, r.x, r.c, r.u, r.alpha), r.y_r),
+                     LimitedRun(Trajectory(s.t, s.x, s.c, s.u, s.alpha), limited.plant.u_max,
+                                limited.gain_values()), say=say)

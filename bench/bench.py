@@ -36,9 +36,10 @@ from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.runner import build, parameter_vectors
 
 RESULTS = Path(__file__).with_name("results.md")
-BASELINE = "40cab99"
-"""The code when issue 16 (speed) was filed: its step and its audit are timed in the same
-run as today's, so that the ratios the issue sets come from one run."""
+BASELINE = "3eab03e"
+"""The code when issue 16 (speed) was filed (the last commit before the first change made
+for it): its step and its audit are timed in the same run as today's, so that the ratios
+the issue sets come from one run."""
 
 
 class BenchError(RuntimeError):
@@ -51,7 +52,7 @@ def baseline_tree(folder: Path) -> Path:
     them)."""
     folder.mkdir(parents=True, exist_ok=True)
     archive = subprocess.run(["git", "archive", BASELINE], capture_output=True,
-                             cwd=Path(__file__).parent, check=False)
+                             cwd=Path(__file__).resolve().parent.parent, check=False)
     if archive.returncode != 0:
         raise BenchError(f"bench: the baseline (commit {BASELINE}) needs the git history: "
                          f"{archive.stderr.decode().strip()}")
@@ -110,7 +111,9 @@ def op_counts(f: ca.Function) -> dict[str, int]:
 
 
 def _renamed(source: str, prefix: str) -> str:
-    return source.replace("ehb_", f"{prefix}_")
+    """The generated controller's C with its functions and header guard renamed."""
+    return source.replace("ehb_", f"{prefix}_").replace("EHB_CONTROLLER_H",
+                                                        f"{prefix.upper()}_CONTROLLER_H")
 
 
 def c_benchmarks(folder: Path, baseline: Path) -> tuple[dict[str, float], int]:

@@ -50,9 +50,31 @@ static void prepare(step_fn f, const double* p, double* q)
   f(arg, res, iw, w, 0);
 }
 
-/* seconds per step, each step starting from the last one's state (``lanes`` = 1), or
- * ``lanes`` independent states stepped in turn (per step of one of them) */
-static double step_loop(step_fn step, const double* p_c, const double* p_p, int lanes)
+/* seconds per step, each step starting from the last one's state (the copy back is a
+ * fixed-length loop of scalar moves: a memcpy here would read the step's scalar stores
+ * with wide loads, which the core cannot forward, and lengthen the chain by 40 ns) */
+static double chained(step_fn step, const double* p_c, const double* p_p)
+{
+  double s[EHB_NS] = {0}, s_next[EHB_NS], u, alpha[EHB_NALPHA], y = 0.0, yd = 1.0, dt = 1e-5;
+  const double* arg[8];
+  double* res[3];
+  casadi_int iw[1];
+  double w[1], t0;
+  long k;
+  int i;
+  arg[0] = s; arg[1] = &y; arg[2] = &yd; arg[3] = p_c; arg[4] = p_p; arg[5] = &dt;
+  res[0] = s_next; res[1] = &u; res[2] = alpha;
+  t0 = now();
+  for (k = 0; k < STEPS; ++k) {
+    y = 1e-5 * (double)k;
+    step(arg, res, iw, w, 0);
+    for (i = 0; i < EHB_NS; ++i) s[i] = s_next[i];
+  }
+  return (now() - t0) / (double)STEPS;
+}
+
+/* seconds per step of one of LANES independent states stepped in turn */
+static double lanes(step_fn step, const double* p_c, const double* p_p)
 {
   double s[LANES][EHB_NS] = {{0}}, s_next[LANES][EHB_NS], u[LANES], alpha[LANES][EHB_NALPHA];
   double y = 0.0, yd = 1.0, dt = 1e-5, t0;
@@ -62,31 +84,34 @@ static double step_loop(step_fn step, const double* p_c, const double* p_p, int 
   double w[1];
   long k;
   int i, j;
-  for (j = 0; j < lanes; ++j) {
+  for (j = 0; j < LANES; ++j) {
     s[j][0] = 1e-3 * j;
     arg[j][0] = s[j]; arg[j][1] = &y; arg[j][2] = &yd; arg[j][3] = p_c; arg[j][4] = p_p;
     arg[j][5] = &dt;
     res[j][0] = s_next[j]; res[j][1] = &u[j]; res[j][2] = alpha[j];
   }
   t0 = now();
-  for (k = 0; k < STEPS / lanes; ++k) {
+  for (k = 0; k < STEPS / LANES; ++k) {
     y = 1e-5 * (double)k;
-    for (j = 0; j < lanes; ++j) step(arg[j], res[j], iw, w, 0);
-    for (j = 0; j < lanes; ++j)
+    for (j = 0; j < LANES; ++j) {
+      step(arg[j], res[j], iw, w, 0);
       for (i = 0; i < EHB_NS; ++i) s[j][i] = s_next[j][i];
+    }
   }
-  return (now() - t0) / (double)(STEPS / lanes * lanes);
+  return (now() - t0) / (double)(STEPS / LANES * LANES);
 }
 
-/* the clock: a chain of dependent integer adds, one cycle each on every x86-64 core */
+/* the clock: a chain of dependent integer multiplies, three cycles each on x86-64 cores
+ * since the Pentium Pro (a chain of adds of an immediate runs faster than one a cycle on
+ * cores that fold them at renaming) */
 static double clock_hz(void)
 {
 #if defined(__x86_64__)
-  long x = 0, k;
-  const long n = 2000000;
+  long x = 1, k;
+  const long n = 1000000, three = 3;
   double t0 = now();
-  for (k = 0; k < n; ++k) __asm__ volatile(".rept 100\n add $1, %0\n .endr" : "+r"(x));
-  return 100.0 * (double)n / (now() - t0);
+  for (k = 0; k < n; ++k) __asm__ volatile(".rept 100\n imul %1, %0\n .endr" : "+r"(x) : "r"(three));
+  return 300.0 * (double)n / (now() - t0);
 #else
   return 0.0;
 #endif
@@ -112,13 +137,13 @@ int main(void)
     yd[k] = tk < 1.0 ? 1.0 : 0.0;
   }
   for (r = 0; r < REPEATS; ++r) {
-    t[0][r] = step_loop(ehb_ft_closed_loop_step, q_c, q_p, 1);
-    t[1][r] = step_loop(base_ft_closed_loop_step, p_c, p_p, 1);
-    t[2][r] = step_loop(ehb_star_closed_loop_step, q_c, q_p, 1);
-    t[3][r] = step_loop(base_star_closed_loop_step, p_c, p_p, 1);
-    t[4][r] = step_loop(ehb_sat_closed_loop_step, q_c, q_p, 1);
-    t[5][r] = step_loop(nolibm_ft_closed_loop_step, q_c, q_p, 1);
-    t[6][r] = step_loop(ehb_ft_closed_loop_step, q_c, q_p, LANES);
+    t[0][r] = chained(ehb_ft_closed_loop_step, q_c, q_p);
+    t[1][r] = chained(base_ft_closed_loop_step, p_c, p_p);
+    t[2][r] = chained(ehb_star_closed_loop_step, q_c, q_p);
+    t[3][r] = chained(base_star_closed_loop_step, p_c, p_p);
+    t[4][r] = chained(ehb_sat_closed_loop_step, q_c, q_p);
+    t[5][r] = chained(nolibm_ft_closed_loop_step, q_c, q_p);
+    t[6][r] = lanes(ehb_ft_closed_loop_step, q_c, q_p);
     t0 = now();
     if (ehb_ft_simulate(s0, y, yd, p_c, p_p, 1e-5, n, 1, s, u, 0) != 0) return 2;
     t[7][r] = now() - t0;

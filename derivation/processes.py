@@ -27,3 +27,19 @@ def pool(workers: int, initializer: Callable[..., None] | None = None,
     """A process pool whose workers exit when the process that made it dies."""
     return ProcessPoolExecutor(workers, initializer=_die_with_parent,
                                initargs=(initializer, *initargs))
+
+
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters
+
+
+def keep_freed_memory(limit: int = 1 << 30) -> None:
+    """Serve allocations up to ``limit`` bytes from the heap and keep what is freed there
+    (glibc; a no-op elsewhere).  A run's trajectories are tens of MB each; glibc maps such
+    blocks fresh and unmaps them on free, so every run pays page faults to zero new pages
+    (about a sixth of the pipeline's CPU time).  Processes forked afterwards inherit it."""
+    if not sys.platform.startswith("linux"):
+        return
+    mallopt = getattr(ctypes.CDLL(None), "mallopt", None)
+    if mallopt is not None:
+        mallopt(M_MMAP_THRESHOLD, limit)
+        mallopt(M_TRIM_THRESHOLD, limit)

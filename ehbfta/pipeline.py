@@ -99,14 +99,26 @@ def _spec(model_path: str) -> Spec:
     return build_spec(derive(load_model(model_path)))
 
 
+class _Replays:
+    """The library of ``library`` for an optimal-control job, loaded at the job's first
+    replay: the solve needs no compiled C, so the job need not wait for the compile."""
+
+    def __init__(self, library: LibraryRef) -> None:
+        self.library = library
+
+    def plant_run(self, *args: object) -> object:
+        folder, owner = self.library
+        return _library(folder, owner, Path(owner).read_text()).plant_run(*args)
+
+
 def benchmark_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
-    spec, lib = _loaded(model_path, library)
-    return optimal.benchmark(lib, spec, BY_NAME[experiment], u_max).to_json()
+    return optimal.benchmark(_Replays(library), _spec(model_path), BY_NAME[experiment],
+                             u_max).to_json()
 
 
 def causal_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
-    spec, lib = _loaded(model_path, library)
-    return optimal.causal_bound(lib, spec, BY_NAME[experiment], u_max).to_json()
+    return optimal.causal_bound(_Replays(library), _spec(model_path), BY_NAME[experiment],
+                                u_max).to_json()
 
 
 def reference_job(model_path: str, library: LibraryRef, experiment: str, strategy: str) -> dict:
@@ -300,7 +312,8 @@ SATURATED_WARNING = 0.5
 
 def submit_all(jobs: Jobs, models: list[Model], specs: dict[str, Spec], options: Options
                ) -> tuple[dict[str, PresetJobs], dict[str, list[tuple]]]:
-    """Every pooled result of the run, the longest first (the pool runs them in order):
+    """Every pooled result of the run, the longest first (the pool runs them in order; the
+    optimal-control problems first: they need the compiled C only at the end):
     per preset, and the primary model's ("audit", "derivation", "checks",
     "convergence", "references")."""
     primary, owner = models[0], {}
@@ -310,13 +323,10 @@ def submit_all(jobs: Jobs, models: list[Model], specs: dict[str, Spec], options:
                     owner[structure_key(specs[m.name])]) for m in models}
     first: dict[str, list[tuple]] = {k: [] for k in ("audit", "derivation", "checks",
                                                       "convergence", "references")}
-    if options.audit:
-        first["audit"].append(jobs.submit("audit", (primary.digest(), primary.source),
-                                          audit_job, primary.source, str(options.build)))
     per = {m.name: PresetJobs() for m in models}
-    for m in (m for m in models if m.plant.limited):
-        limit = (m.plant_digest(), m.plant.u_max)
-        for e in EXPERIMENTS:
+    for k, e in enumerate(EXPERIMENTS):  # the first experiment's problems before the audit
+        for m in (m for m in models if m.plant.limited):
+            limit = (m.plant_digest(), m.plant.u_max)
             per[m.name].bench[e.name] = jobs.submit(
                 "benchmark", (limit[0], e.name, limit[1]), benchmark_job, m.source,
                 lib[m.name], e.name, m.plant.u_max)
@@ -324,6 +334,9 @@ def submit_all(jobs: Jobs, models: list[Model], specs: dict[str, Spec], options:
                 per[m.name].causal[e.name] = jobs.submit(
                     "causal", (limit[0], e.name, limit[1]), causal_job, m.source, lib[m.name],
                     e.name, m.plant.u_max)
+        if k == 0 and options.audit:
+            first["audit"].append(jobs.submit("audit", (primary.digest(), primary.source),
+                                              audit_job, primary.source, str(options.build)))
     for m in models:
         per[m.name].robust = [jobs.submit("robustness", (m.digest(), e, s), robustness_job,
                                           m.source, lib[m.name], e, s)
@@ -349,6 +362,7 @@ def submit_all(jobs: Jobs, models: list[Model], specs: dict[str, Spec], options:
 
 def pipeline(options: Options, say: Say = quiet) -> Findings:
     """``ehbfta pipeline`` (and ``validate``): outputs replacing ``options.out`` at the end."""
+    processes.keep_freed_memory()
     models = [load_model(p) for p in model_paths(options)]
     specs = {m.name: build_spec(derive(m)) for m in models}
     for spec in specs.values():

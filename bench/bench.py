@@ -91,12 +91,13 @@ def cli_time(args: list[str], repeats: int, cwd: Path, fresh: Path | None = None
 def cli_against_baseline(args: list[str], repeats: int, cwd: Path, baseline: Path
                          ) -> tuple[float, float, float]:
     """(median today, median baseline, median of the per-repeat ratios) of an ehbfta
-    command, today's and the BASELINE's runs alternating."""
+    command, today's and the BASELINE's runs alternating; "{tag}" in ``args`` becomes
+    "now" or "then", so that each keeps its own build folder."""
     env = os.environ | {"PYTHONPATH": str(baseline)}
     now, then = [], []
     for _ in range(repeats):
-        now.append(_cli(args, cwd))
-        then.append(_cli(args, baseline, env))
+        now.append(_cli([a.format(tag="now") for a in args], cwd))
+        then.append(_cli([a.format(tag="then") for a in args], baseline, env))
     return (statistics.median(now), statistics.median(then),
             statistics.median(a / b for a, b in zip(now, then, strict=True)))
 
@@ -255,9 +256,10 @@ def main() -> int:
         ("one `controller_update` call from Python (ctypes)", per_call * 1e6, "µs", ""),
     ]
     with tempfile.TemporaryDirectory() as tmp:
-        say(f"audit (3 runs, alternating with the audit of {BASELINE})")
+        say(f"audit (5 runs, alternating with the audit of {BASELINE})")
         audit_now, audit_then, audit_ratio = cli_against_baseline(
-            ["audit", "--out", f"{tmp}/a", "--build", f"{tmp}/b"], 3, root, baseline)
+            ["audit", "--out", f"{tmp}/a-{{tag}}", "--build", f"{tmp}/b-{{tag}}"], 5, root,
+            baseline)
         rows += [("`ehbfta audit` (with the along-run checks)", audit_now, "s", "< 20 s"),
                  (f"same at {BASELINE}", audit_then, "s", ""),
                  ("`ehbfta audit` / the baseline's (median of per-repeat ratios)", audit_ratio,
@@ -290,7 +292,7 @@ def main() -> int:
         f"divisions; \"*\": {counts_star['ops']} operations, {counts_star['exp']} exp, "
         f"{counts_star['log']} log.  Each |χ|^r is exp(r log|χ|) and each tanh one exp; "
         "every parameter-only subexpression comes from the prepare functions.",
-        f"Clock measured here (a chain of dependent integer adds): {ghz:.2f} GHz.  The "
+        f"Clock measured here (a chain of dependent integer multiplies): {ghz:.2f} GHz.  The "
         f"finite-time step is {instructions} x86 instructions (static count) in {ns_c:.0f} ns "
         f"= {ns_c * ghz:.0f} cycles, {instructions / (ns_c * ghz):.1f} per cycle.  Without "
         f"its exp/log calls it takes {c['nolibm_ft_closed_loop_step'] * 1e9:.0f} ns: the ten "

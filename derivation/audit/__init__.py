@@ -18,6 +18,7 @@ from fractions import Fraction
 import numpy as np
 import sympy as sp
 
+from .. import processes
 from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
@@ -126,48 +127,50 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
     p = float(p_of(ctrl).xreplace(values))
     items: list[Item] = []
     group = _groups(say, 7 if run is not None else 6)
-    group("(20)-(54), the Lyapunov identities")
-    items += identities.lyapunov_steps(ctrl)
-    group("(31), (55), (57) and (56)")
-    items += [inequalities.tanh_inequality(kappa), inequalities.young(),
-              inequalities.completion(), inequalities.first_inequality(ctrl, pb, k),
-              inequalities.printed_56(ctrl, pb, values),
-              inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]
-    group("(56) against V̇4 over the reachable states")
-    items.append(_reachable(deriv, ctrl, pb, values, k, search_samples))
-    group("the corrected (56)")
-    items += [inequalities.corrected_sigma(ctrl, cb), inequalities.corrected_beta(ctrl, cb, pb),
-              inequalities.corrected_b(ctrl, cb, pb, values), inequalities.subadditivity(),
-              inequalities.corrected_56(ctrl, cb, values)]
-    group("Lemma 1, (58)-(60), (61)-(64)")
-    items += [lemma.settling_T1(cb), lemma.comparison_runs(cb, values, p),
-              lemma.lemma_conclusion(cb, pb, values, p), lemma.chi_bound(cb, values, p),
-              identities.xi_rate(ctrl)]
-    along = None
-    if run is not None:
-        group("along the ramp run")
-        along = along_run(deriv, ctrl, run[0], run[1], pb, cb, values)
-    items += [theorem.filter_assumption(along.filter_error if along else None, values, ctrl),
-              lemma.xi_printed(ctrl, values), lemma.xi_corrected(ctrl), lemma.settling_T3()]
-    if along is not None:
-        items += _along_items(along)
-    chi_bound = items[[i.id for i in items].index("59")].evidence
-    residual = chi_bound["residual V (both sets of Lemma 1, η = 1/2)"]
-    items += [theorem.unknown_coefficients(ctrl), theorem.solutions(),
-              theorem.theorem_printed(("56c", "58", "64c", "filter")),
-              theorem.conclusion_printed(),
-              theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
-                                        ("56c", "58", "59", "64c", "T3", "filter")),
-              theorem.residual_along(along.max_chi_settled if along else None,
-                                     float(np.sqrt(2 * residual)))]
-    group("the saturation-aware strategy")
-    items += _saturation_items(deriv, saturated_run, along)
+    with processes.pool(1) as pool:  # the numeric search runs beside the symbolic checks
+        reachable = pool.submit(_reachable, deriv, ctrl, k, search_samples)
+        group("(20)-(54), the Lyapunov identities")
+        items += identities.lyapunov_steps(ctrl)
+        group("(31), (55), (57) and (56)")
+        items += [inequalities.tanh_inequality(kappa), inequalities.young(),
+                  inequalities.completion(), inequalities.first_inequality(ctrl, pb, k),
+                  inequalities.printed_56(ctrl, pb, values),
+                  inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]
+        searched_at = len(items)  # its item goes here once the search is done
+        group("the corrected (56)")
+        items += [inequalities.corrected_sigma(ctrl, cb), inequalities.corrected_beta(ctrl, cb, pb),
+                  inequalities.corrected_b(ctrl, cb, pb, values), inequalities.subadditivity(),
+                  inequalities.corrected_56(ctrl, cb, values)]
+        group("Lemma 1, (58)-(60), (61)-(64)")
+        items += [lemma.settling_T1(cb), lemma.comparison_runs(cb, values, p),
+                  lemma.lemma_conclusion(cb, pb, values, p), lemma.chi_bound(cb, values, p),
+                  identities.xi_rate(ctrl)]
+        along = None
+        if run is not None:
+            group("along the ramp run")
+            along = along_run(deriv, ctrl, run[0], run[1], pb, cb, values)
+        items += [theorem.filter_assumption(along.filter_error if along else None, values, ctrl),
+                  lemma.xi_printed(ctrl, values), lemma.xi_corrected(ctrl), lemma.settling_T3()]
+        if along is not None:
+            items += _along_items(along)
+        chi_bound = items[[i.id for i in items].index("59")].evidence
+        residual = chi_bound["residual V (both sets of Lemma 1, η = 1/2)"]
+        items += [theorem.unknown_coefficients(ctrl), theorem.solutions(),
+                  theorem.theorem_printed(("56c", "58", "64c", "filter")),
+                  theorem.conclusion_printed(),
+                  theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
+                                            ("56c", "58", "59", "64c", "T3", "filter")),
+                  theorem.residual_along(along.max_chi_settled if along else None,
+                                         float(np.sqrt(2 * residual)))]
+        group("the saturation-aware strategy")
+        items += _saturation_items(deriv, saturated_run, along)
+        group("(56) against V̇4 over the reachable states")
+        items.insert(searched_at, reachable.result())
     group(None)
     return Audit(resolve(items), along, mu, pb, cb)
 
 
-def _reachable(deriv: Derivation, ctrl: Controller, pb: Bound, values: dict, k: sp.Expr,
-               samples: int) -> Item:
+def _reachable(deriv: Derivation, ctrl: Controller, k: sp.Expr, samples: int) -> Item:
     evidence: dict = {"reachable set": "χ_i in [−2, 2], sign ξ_i in {−1, 0, 1}, d in [−hα, 0] "
                                        "(Δ_1 = N0 d/J_l, Δ_2 = −d/J_m), D̂_m in [0, 10 D_m]"}
     found = False

@@ -149,7 +149,7 @@ def prepare_function(derived: Derived, name: str, p: str, q: str) -> ca.Function
 def build_functions(spec: Spec, prefix: str = "ehb") -> list[ca.Function]:
     """Every generated function, in the order they appear in the C file."""
     prepared = prepare(spec)
-    z = sizes(spec)
+    n_x, n_c = len(spec.plant.states), len(spec.strategies["finite_time"].states)
     plant = plant_step(prepared.spec.plant, prefix)
     functions = [prepare_function(prepared.controller, f"{prefix}_controller_prepare",
                                   "p_c", "q_c"),
@@ -158,5 +158,5 @@ def build_functions(spec: Spec, prefix: str = "ehb") -> list[ca.Function]:
     for strategy, s in prepared.spec.strategies.items():
         name = f"{prefix}_{SHORT[strategy]}"
         update, init = controller_functions(s, name)
-        functions += [update, init, closed_loop_step(update, plant, name, z.n_x, z.n_c)]
+        functions += [update, init, closed_loop_step(update, plant, name, n_x, n_c)]
     return functions

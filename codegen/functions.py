@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
-from ehbfta.derivation.prepared import Derived, prepare
+from ehbfta.derivation.prepared import Derived, Prepared, prepare
 from ehbfta.derivation.spec import PlantSpec, Spec, StrategySpec
 
 from .sx import tanh_by_exp, to_sx
@@ -51,9 +51,21 @@ class Sizes:
     n_qp: int  # derived plant parameters q_p
 
 
+def _prepared(spec: Spec) -> Prepared:
+    """:func:`prepare` of ``spec``, kept for the spec last asked about: one generation asks
+    for it five times (the sizes, each precision's functions, the manifest's)."""
+    if _LAST and _LAST[0] is spec:
+        return _LAST[1]
+    _LAST[:] = [spec, prepare(spec)]
+    return _LAST[1]
+
+
+_LAST: list = []
+
+
 def sizes(spec: Spec) -> Sizes:
     s = spec.strategies["finite_time"]
-    prepared = prepare(spec)
+    prepared = _prepared(spec)
     return Sizes(n_x=len(spec.plant.states), n_c=len(s.states), n_alpha=len(s.virtual),
                  n_pc=len(spec.controller_params), n_pp=len(spec.plant.params),
                  n_qc=len(prepared.controller.symbols), n_qp=len(prepared.plant.symbols))
@@ -148,7 +160,7 @@ def prepare_function(derived: Derived, name: str, p: str, q: str) -> ca.Function
 
 def build_functions(spec: Spec, prefix: str = "ehb") -> list[ca.Function]:
     """Every generated function, in the order they appear in the C file."""
-    prepared = prepare(spec)
+    prepared = _prepared(spec)
     n_x, n_c = len(spec.plant.states), len(spec.strategies["finite_time"].states)
     plant = plant_step(prepared.spec.plant, prefix)
     functions = [prepare_function(prepared.controller, f"{prefix}_controller_prepare",

@@ -80,9 +80,9 @@ def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX],
     """Convert ``expr`` with ``symbols`` mapping each free symbol to an SX.
 
     b^e with a symbolic exponent is exp(e log b) (libm's pow costs an exp, a log and
-    extra-precision work): relative error about 2⁻⁵²·|e log b| (below 2e-13), exactly 0 at b = 0
-    for e > 0 (log 0 = -inf), NaN for b < 0 as pow.  ``tanh``: how tanh is evaluated
-(default: casadi's tanh).
+    extra-precision work): relative error about 2⁻⁵²·|e log b| (below 2e-13), exactly 0
+    at b = 0 for e > 0 (log 0 = -inf), NaN for b < 0 as pow.  ``tanh``: how tanh is
+    evaluated (default: casadi's tanh).
 
     With ``smooth`` = δ, the two non-smooth nodes of the controller become a
     differentiable surrogate for optimisation: sign(x) -> tanh(x/δ) and

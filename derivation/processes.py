@@ -1,4 +1,5 @@
-"""Worker processes that end with the run that started them.
+"""Worker processes that end with the run that started them, and how a run's processes
+treat freed memory.
 
 A pool's workers get the kernel's parent-death signal (Linux ``prctl``), so a
 ``kill -9`` of the main process does not leave them computing for minutes.

@@ -84,8 +84,12 @@ structure, see :func:`structure_key`)."""
 
 def _loaded(model_path: str, library: LibraryRef) -> tuple[Spec, Library]:
     """The model's spec and the library of ``library`` (loaded once per worker process)."""
+    return _spec(model_path), _library_of(library)
+
+
+def _library_of(library: LibraryRef) -> Library:
     folder, owner = library
-    return _spec(model_path), _library(folder, owner, Path(owner).read_text())
+    return _library(folder, owner, Path(owner).read_text())
 
 
 @functools.cache
@@ -107,8 +111,7 @@ class _Replays:
         self.library = library
 
     def plant_run(self, *args: object) -> object:
-        folder, owner = self.library
-        return _library(folder, owner, Path(owner).read_text()).plant_run(*args)
+        return _library_of(self.library).plant_run(*args)
 
 
 def benchmark_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:

@@ -25,16 +25,17 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ehbfta.base.files import write_files
 from ehbfta.codegen.build import SOURCES, compiler
 from ehbfta.codegen.emit import CFLAGS, FAST_FLAGS, generate
-from ehbfta.codegen.functions import build_functions
+from ehbfta.codegen.functions import casadi_code
+from ehbfta.codegen.library import build
 from ehbfta.derivation.derive import derive
-from ehbfta.derivation.files import write_files
 from ehbfta.derivation.model import load_model
 from ehbfta.derivation.numeric import simulate
-from ehbfta.derivation.spec import build_spec
+from ehbfta.derivation.spec import build_spec, spec_of
 from ehbfta.validate.experiments import BY_NAME
-from ehbfta.validate.runner import build, parameter_vectors
+from ehbfta.validate.runner import parameter_vectors
 
 RESULTS = Path(__file__).with_name("results.md")
 BASELINE = "3eab03e"
@@ -165,7 +166,7 @@ def sweep_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
     from ehbfta.validate import sweep as sw
 
     model = load_model(preset_path("actuator"))
-    spec = build_spec(derive(model))
+    spec = spec_of(model)
     one = sw.Sweep(plants=2000, sample_periods=(spec.values["dt"],), precisions=("double",),
                    experiments=("exp1",), strategies=("saturated",), chunk=50,
                    mismatch=dict.fromkeys(sw.mismatchable_parameters(model), sw.MISMATCH))
@@ -211,7 +212,7 @@ def main() -> int:
     spec = build_spec(deriv)
     say("codegen")
     rows.append(("generate the C (in process)",
-                 median_time(lambda: generate(build_spec(derive(model))), 5), "s", ""))
+                 median_time(lambda: generate(spec_of(model)), 5), "s", ""))
     base_dir = tempfile.TemporaryDirectory()
     baseline = baseline_tree(Path(base_dir.name))
     with tempfile.TemporaryDirectory() as tmp:
@@ -220,8 +221,8 @@ def main() -> int:
                      cli_time(["codegen", "--out", str(tmp / "gen")], 3, root), "s", "< 10 s"))
         say("C benchmarks")
         write_files(tmp / "c", generate(spec))
-        runtime = build_spec(derive(dataclasses.replace(
-            model, gains=dataclasses.replace(model.gains, r=RUNTIME_R))))
+        runtime = spec_of(dataclasses.replace(
+            model, gains=dataclasses.replace(model.gains, r=RUNTIME_R)))
         c, instructions = c_benchmarks(tmp / "c", baseline, generate(runtime))
         lib = build(spec, tmp / "lib")
         p_c, p_p = parameter_vectors(spec)
@@ -234,10 +235,10 @@ def main() -> int:
         per_call = median_time(lambda: [lib.controller_update("finite_time", x, 0.1, 1.0, cst,
                                                               p_c, 1e-5) for _ in range(2000)],
                                5) / 2000
-    step = next(f for f in build_functions(spec) if f.name() == "ehb_ft_closed_loop_step")
-    star = next(f for f in build_functions(spec) if f.name() == "ehb_star_closed_loop_step")
+    double = {f.name(): f for f in casadi_code(spec).functions["double"]}
+    step, star = double["ehb_ft_closed_loop_step"], double["ehb_star_closed_loop_step"]
     counts, counts_star = op_counts(step), op_counts(star)
-    counts_rt = op_counts(next(f for f in build_functions(runtime)
+    counts_rt = op_counts(next(f for f in casadi_code(runtime).functions["double"]
                                if f.name() == "ehb_ft_closed_loop_step"))
     say("casadi VM (the whole 5e5 steps)")
     n_vm = len(y)

@@ -25,10 +25,10 @@ from __future__ import annotations
 
 import hashlib
 
+from ehbfta.base.names import DOUBLE, PRECISIONS, SHORT
 from ehbfta.derivation.spec import Spec
 
-from .banner import PRECISIONS, c_header, fill, template
-from .functions import SHORT
+from .banner import c_header, fill, template
 
 
 def layout_version(spec: Spec) -> int:
@@ -57,10 +57,10 @@ def api_sources(spec: Spec) -> dict[str, str]:
     states = [q.name for q in next(iter(spec.strategies.values())).states]
     head = c_header(spec)
     decls, files = [], {}
-    for precision, (prefix, stem) in PRECISIONS.items():
-        double = precision == "double"
+    for precision in PRECISIONS.values():
+        prefix, stem, double = precision.prefix, precision.stem, precision is DOUBLE
         kind = "" if double else "f32_"
-        names = {"PREFIX": prefix, "REAL": "double" if double else "float",
+        names = {"PREFIX": prefix, "REAL": precision.c_type,
                  "CREAL": "casadi_real" if double else "casadi_float",
                  "PARAMS": f"ehb_{kind}params", "STATE": f"ehb_{kind}state",
                  "PREPARED": f"ehb_{kind}prepared", "PREPARE": f"ehb_{kind}prepare"}

@@ -13,12 +13,8 @@ from importlib import resources
 import casadi as ca
 import sympy as sp
 
+from ehbfta.base.version import __version__
 from ehbfta.derivation.spec import Spec
-from ehbfta.version import __version__
-
-PRECISIONS = {"double": ("ehb", "ehb_controller"), "float": ("ehb_f32", "ehb_controller_f32")}
-"""precision -> (function prefix, file stem)."""
-
 
 PAPER_PRESET = "derivation/presets/paper.toml"
 

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ehbfta.derivation.errors import UserError
+from ehbfta.base.errors import UserError
+from ehbfta.base.names import DOUBLE, FLOAT32, PRECISIONS, SHORT
 
-from .banner import PRECISIONS
-from .functions import SHORT
+__all__ = ["CONFIG", "SUMMARY", "BindingError", "Library", "Run"]
 
 
 class BindingError(UserError, ValueError):
@@ -25,6 +25,7 @@ class BindingError(UserError, ValueError):
 
 _INT = ctypes.c_longlong  # casadi_int
 _TYPES = {"double": (ctypes.c_double, np.float64, 8), "float": (ctypes.c_float, np.float32, 4)}
+"""C type of a precision -> (ctypes type, numpy type, bytes)."""
 
 
 SUMMARY = ("max_e1_after", "rms_e1", "peak_u", "share_at_limit", "max_e1", "status")
@@ -36,7 +37,23 @@ CONFIG = ("every", "angle_quantum", "speed_noise", "torque_noise", "seed")
 @dataclass(frozen=True)
 class Run:
     """Output of an N-step simulation storing every stride-th sample (M = N / stride):
-    states (M+1, n_s), u (M,), alpha (M, n_alpha)."""
+    states (M+1, n_s), u (M,), alpha (M, n_alpha).
+
+    Returned by :meth:`Library.simulate`; the arrays have the library's precision.
+
+    Parameters
+    ----------
+    states : np.ndarray
+        Shape (M+1, n_s): row j is the stacked state s = (x, c) at t = j · stride · dt
+        (x: θ_l, θ̇_l, θ_m, θ̇_m in rad and rad/s; c: the controller's states).
+    u : np.ndarray
+        Shape (M,): the torque in N m held from each stored sample on.
+    alpha : np.ndarray
+        Shape (M, n_alpha): the virtual controls α_2..α_n at the stored samples.
+    status : int
+        0, or k + 1 if the state became non-finite at step k (the run stopped there;
+        the rows after the one holding that state are not written).
+    """
 
     states: np.ndarray
     u: np.ndarray
@@ -45,14 +62,55 @@ class Run:
 
 
 class Library:
-    """The generated functions of one precision in a compiled shared library."""
+    """The generated functions of one precision in a compiled shared library.
+
+    Loaded with ctypes; each generated function is looked up on its first call, and
+    every array passed to it is checked against the function's sizes (a
+    :class:`BindingError` names the argument).  The methods take the parameter
+    vectors p_c (the controller's: its plant model, the gains, u_max) and p_p (the
+    plant's: physical parameters, dead-zone gap, u_max), in the order of the spec's
+    ``controller_params`` and ``plant.params``.
+
+    Parameters
+    ----------
+    path : str | Path
+        The shared library (``libehb.so``, as built by :func:`ehbfta.build`).
+    precision : str, optional
+        The name of the precision whose functions are called, a key of
+        :data:`ehbfta.base.names.PRECISIONS`: ``"double"`` (default) or
+        ``"float32"``; checked against the library's ``<file>_casadi_real_size()``.
+    digest : str | None, optional
+        The sha256 (hex) of the model the library must hold, compared with
+        :meth:`model_digest`.  Default ``None``: not checked.
+
+    Attributes
+    ----------
+    path : Path
+        The library's path.
+    dtype : type
+        The numpy type of the precision (``np.float64`` or ``np.float32``): that of
+        the arrays the generated functions return.
+
+    Raises
+    ------
+    OSError
+        The library cannot be loaded.
+    KeyError
+        ``precision`` is not a known precision's name.
+    TypeError
+        The library computes with reals of another size than ``precision``.
+    BindingError
+        ``digest`` is given and the library holds the code of another model (a stale
+        or foreign build).
+    """
 
     def __init__(self, path: str | Path, precision: str = "double",
                  digest: str | None = None) -> None:
         """``digest``: the sha256 of the model the library must hold (checked when given)."""
         self.path = Path(path)
-        self.prefix, stem = PRECISIONS[precision]
-        self.real, self.dtype, size = _TYPES[precision]
+        chosen = PRECISIONS[precision]
+        self.prefix, stem = chosen.prefix, chosen.stem
+        self.real, self.dtype, size = _TYPES[chosen.c_type]
         self._lib = ctypes.CDLL(str(self.path.resolve()))
         self._functions: dict[str, tuple] = {}
         self._prepared: dict[tuple[str, bytes], np.ndarray] = {}
@@ -67,7 +125,13 @@ class Library:
                                "foreign build (delete it, or build into a new folder)")
 
     def model_digest(self) -> str:
-        """The sha256 of the model the library was generated from (EHB_MODEL_DIGEST)."""
+        """The sha256 of the model the library was generated from (EHB_MODEL_DIGEST).
+
+        Returns
+        -------
+        str
+            The model's sha256 as 64 hexadecimal digits.
+        """
         f = self._lib.ehb_model_digest
         f.restype = ctypes.c_char_p
         return f().decode()
@@ -116,7 +180,37 @@ class Library:
         return array
 
     def call(self, name: str, *inputs: object) -> list[np.ndarray]:
-        """Call ``<prefix>_<name>`` with the inputs; returns each output as an array."""
+        """Call ``<prefix>_<name>`` with the inputs; returns each output as an array.
+
+        The low-level way in: the step functions called so take the prepared vectors
+        q_c, q_p (see :meth:`prepare_controller`, :meth:`prepare_plant`), which the
+        other methods prepare themselves.
+
+        Parameters
+        ----------
+        name : str
+            The generated function without the precision's prefix, e.g.
+            ``"plant_step"``, ``"controller_prepare"``, ``"ft_controller_update"``.
+        *inputs : object
+            One array_like per input of the function, in its order, each with exactly
+            the input's number of values (a scalar for a one-value input).
+
+        Returns
+        -------
+        list[np.ndarray]
+            Each output of the function, in its order, as a 1-D array of the library's
+            precision.
+
+        Raises
+        ------
+        BindingError
+            The number of inputs is wrong, or an input is not numeric or has the wrong
+            number of values.
+        AttributeError
+            The library has no function of that name.
+        RuntimeError
+            The generated function reported a failure.
+        """
         f, names, out_sizes, (sz_arg, sz_res, sz_iw, sz_w) = self._function(name)
         if len(inputs) != len(names):
             raise BindingError(f"{name} takes {len(names)} inputs "
@@ -146,26 +240,190 @@ class Library:
         return self._prepared[key]
 
     def prepare_controller(self, p_c) -> np.ndarray:
-        """The derived controller parameters q_c of p_c."""
+        """The derived controller parameters q_c of p_c.
+
+        Kept for the last 64 distinct vectors (of both kinds): a run calls the step
+        many times with the same parameters.  The same array is returned for the same
+        p_c, so it must not be modified.
+
+        Parameters
+        ----------
+        p_c : array_like
+            Shape (n_pc,): the controller's parameters (its plant model, the gains,
+            u_max) in the order of the spec's ``controller_params``.
+
+        Returns
+        -------
+        np.ndarray
+            Shape (n_qc,): q_c, in the library's precision.
+
+        Raises
+        ------
+        BindingError
+            p_c is not numeric or has the wrong number of values.
+        """
         return self._prepare("controller", p_c)
 
     def prepare_plant(self, p_p) -> np.ndarray:
-        """The derived plant parameters q_p of p_p."""
+        """The derived plant parameters q_p of p_p.
+
+        Kept as :meth:`prepare_controller` keeps q_c: the array returned must not be
+        modified.
+
+        Parameters
+        ----------
+        p_p : array_like
+            Shape (n_pp,): the plant's parameters (J_l, J_m, C_l, C_m, N0, h, the
+            dead-zone gap, u_max) in the order of the spec's ``plant.params``.
+
+        Returns
+        -------
+        np.ndarray
+            Shape (n_qp,): q_p, in the library's precision.
+
+        Raises
+        ------
+        BindingError
+            p_p is not numeric or has the wrong number of values.
+        """
         return self._prepare("plant", p_p)
 
     def controller_update(self, strategy: str, x, y_r, yd_r, c, p_c, dt) -> list[np.ndarray]:
-        """(u, c_next, alpha) for one sample period."""
+        """(u, c_next, alpha) for one sample period.
+
+        Parameters
+        ----------
+        strategy : str
+            ``"finite_time"``, ``"star"`` or ``"saturated"``.
+        x : array_like
+            Shape (n_x,): the measured plant state (θ_l, θ̇_l, θ_m, θ̇_m in rad and
+            rad/s).
+        y_r : array_like
+            The reference at this sample, one value (rad).
+        yd_r : array_like
+            Its time derivative, one value (rad/s).
+        c : array_like
+            Shape (n_c,): the controller's state (from :meth:`controller_init` at the
+            first sample).
+        p_c : array_like
+            Shape (n_pc,): the controller's parameters (see :meth:`prepare_controller`).
+        dt : array_like
+            The sample period, one value (s).
+
+        Returns
+        -------
+        list[np.ndarray]
+            ``[u, c_next, alpha]``: the torque command, shape (1,), in N m; the
+            controller's state at the next sample (one Euler step of its rates),
+            shape (n_c,); the virtual controls α_2..α_n, shape (n_alpha,).
+
+        Raises
+        ------
+        BindingError
+            An array is not numeric or has the wrong number of values.
+        KeyError
+            ``strategy`` is not one of the names above.
+        """
         return self.call(f"{SHORT[strategy]}_controller_update", x, y_r, yd_r, c,
                          self.prepare_controller(p_c), dt)
 
     def controller_init(self, strategy: str, x, y_r, yd_r, p_c) -> np.ndarray:
+        """The controller's initial state c0 for the first sample.
+
+        The command filters start at their inputs, ᾱ_i(0) = α_i(0); every other
+        controller state starts at zero.
+
+        Parameters
+        ----------
+        strategy : str
+            ``"finite_time"``, ``"star"`` or ``"saturated"``.
+        x : array_like
+            Shape (n_x,): the measured plant state at t = 0 (rad, rad/s).
+        y_r : array_like
+            The reference at t = 0, one value (rad).
+        yd_r : array_like
+            Its time derivative at t = 0, one value (rad/s).
+        p_c : array_like
+            Shape (n_pc,): the controller's parameters (see :meth:`prepare_controller`).
+
+        Returns
+        -------
+        np.ndarray
+            Shape (n_c,): c0, in the library's precision.
+
+        Raises
+        ------
+        BindingError
+            An array is not numeric or has the wrong number of values.
+        KeyError
+            ``strategy`` is not one of the names above.
+        """
         return self.call(f"{SHORT[strategy]}_controller_init", x, y_r, yd_r,
                          self.prepare_controller(p_c))[0]
 
     def plant_step(self, x, u, p_p, dt) -> np.ndarray:
+        """One RK4 step of the plant, eq. (1), with the torque held over the step.
+
+        The torque the plant receives is u clipped to ±u_max.
+
+        Parameters
+        ----------
+        x : array_like
+            Shape (n_x,): the plant state (θ_l, θ̇_l, θ_m, θ̇_m in rad and rad/s).
+        u : array_like
+            The motor torque, one value (N m).
+        p_p : array_like
+            Shape (n_pp,): the plant's parameters (see :meth:`prepare_plant`).
+        dt : array_like
+            The step, one value (s).
+
+        Returns
+        -------
+        np.ndarray
+            Shape (n_x,): the state after the step, in the library's precision.
+
+        Raises
+        ------
+        BindingError
+            An array is not numeric or has the wrong number of values.
+        """
         return self.call("plant_step", x, u, self.prepare_plant(p_p), dt)[0]
 
     def closed_loop_step(self, strategy: str, s, y_r, yd_r, p_c, p_p, dt) -> list[np.ndarray]:
+        """One sample of the closed loop: :meth:`controller_update`, then
+        :meth:`plant_step` with its torque held.
+
+        Parameters
+        ----------
+        strategy : str
+            ``"finite_time"``, ``"star"`` or ``"saturated"``.
+        s : array_like
+            Shape (n_x + n_c,): the stacked state (x, c).
+        y_r : array_like
+            The reference at this sample, one value (rad).
+        yd_r : array_like
+            Its time derivative, one value (rad/s).
+        p_c : array_like
+            Shape (n_pc,): the controller's parameters (see :meth:`prepare_controller`).
+        p_p : array_like
+            Shape (n_pp,): the plant's parameters (see :meth:`prepare_plant`).
+        dt : array_like
+            The sample period, one value (s).
+
+        Returns
+        -------
+        list[np.ndarray]
+            ``[s_next, u, alpha]``: the stacked state at the next sample, shape
+            (n_x + n_c,); the torque command, shape (1,), in N m; the virtual controls
+            α_2..α_n, shape (n_alpha,).
+
+        Raises
+        ------
+        BindingError
+            An array is not numeric or has the wrong number of values.
+        KeyError
+            ``strategy`` is not one of the names above.
+        """
         return self.call(f"{SHORT[strategy]}_closed_loop_step", s, y_r, yd_r,
                          self.prepare_controller(p_c), self.prepare_plant(p_p), dt)
 
@@ -174,7 +432,36 @@ class Library:
         return dict(self._function(name)[1])[vector]
 
     def plant_run(self, x0, u, p_p, dt: float) -> np.ndarray:
-        """The double plant alone under the torques u (one per step): x (len(u) + 1, n_x)."""
+        """The double plant alone under the torques u (one per step): x (len(u) + 1, n_x).
+
+        Open loop, in one C call (``ehb_plant_run``, double precision whatever the
+        library's precision): u[k] is held over [t_k, t_k+1), clipped to ±u_max.
+
+        Parameters
+        ----------
+        x0 : array_like
+            Shape (n_x,): the initial state (θ_l, θ̇_l, θ_m, θ̇_m in rad and rad/s).
+        u : array_like
+            Shape (n,): the motor torque in N m, one value per step.
+        p_p : array_like
+            Shape (n_pp,): the plant's parameters (see :meth:`prepare_plant`).
+        dt : float
+            The step in seconds.
+
+        Returns
+        -------
+        np.ndarray
+            Shape (n + 1, n_x), float64: row k is the state at t_k = k dt.  A state
+            that becomes non-finite stops the run without an error: the rows after it
+            are not written.
+
+        Raises
+        ------
+        BindingError
+            An array is not numeric or has the wrong number of values.
+        RuntimeError
+            The generated plant step reported a failure.
+        """
         f = self._lib.ehb_plant_run
         f.restype = ctypes.c_long
         n_x = self._size("plant_step", "x")
@@ -193,7 +480,57 @@ class Library:
     def sampled(self, strategy: str, single: bool, p_c, p_p, y_r, yd_r, dt: float, cfg,
                 window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One sampled-data run from rest (see ehb_simulate.h): (summary, x (n+1, n_x),
-        u (n,)); ``single``: the float32 controller.  y_r, yd_r: n + 1 values."""
+        u (n,)); ``single``: the float32 controller.  y_r, yd_r: n + 1 values.
+
+        The plant is integrated in double at ``dt``; the controller runs every
+        ``cfg[0]`` plant steps on the quantised, noisy measurement, its torque held in
+        between (zero-order hold) and clipped by the plant to ±u_max.
+
+        Parameters
+        ----------
+        strategy : str
+            ``"finite_time"``, ``"star"`` or ``"saturated"``.
+        single : bool
+            True: the float32 controller (``ehb_f32_<short>_sampled``, e.g.
+            ``ehb_f32_ft_sampled``); False: the double one (``ehb_<short>_sampled``).
+        p_c : array_like
+            Shape (n_pc,): the controller's parameters (see :meth:`prepare_controller`).
+        p_p : array_like
+            Shape (n_pp,): the plant's parameters (see :meth:`prepare_plant`).
+        y_r : array_like
+            Shape (n + 1,), n >= 1: the reference at t_k = k dt (rad).
+        yd_r : array_like
+            Shape (n + 1,): its time derivative (rad/s).
+        dt : float
+            The plant's step in seconds.
+        cfg : array_like
+            Shape (5,): the run's settings in the order of :data:`CONFIG`: plant steps
+            per controller period, angle quantum (rad; 0: none), speed-noise σ
+            (rad/s), torque-noise σ (N m), noise seed.
+        window : int
+            The step from which ``max_e1_after`` (summary[0]) is taken.
+
+        Returns
+        -------
+        summary : np.ndarray
+            Shape (6,): the values of :data:`SUMMARY` (max |e1| from ``window`` on
+            and RMS e1 in rad, peak |u| in N m, share of steps at the limit, max |e1|,
+            status: 0, or k + 1 if the state became non-finite at step k).
+        x : np.ndarray
+            Shape (n + 1, n_x): the plant state at t_k (rad, rad/s).
+        u : np.ndarray
+            Shape (n,): the torque held over each step (N m).
+
+        Raises
+        ------
+        BindingError
+            y_r has fewer than 2 values, or an array is not numeric or has the wrong
+            number of values.
+        KeyError
+            ``strategy`` is not one of the names above.
+        RuntimeError
+            A generated function reported a failure.
+        """
         f, (p_c, p_p, y_r, yd_r, cfg), n = self._sampled(
             strategy, single, "", p_c, p_p, y_r, yd_r, cfg, 1)
         summary = np.zeros(len(SUMMARY))
@@ -210,7 +547,49 @@ class Library:
     def sampled_batch(self, strategy: str, single: bool, p_c, p_p, y_r, yd_r, dt: float, cfg,
                       window: int) -> np.ndarray:
         """Many sampled-data runs in one C call: p_c, p_p, cfg have one row per run;
-        returns the summaries (runs, EHB_NSUMMARY)."""
+        returns the summaries (runs, EHB_NSUMMARY).
+
+        Each run is one :meth:`sampled` run (without its trajectories); all of them
+        share the reference, the step and the window.
+
+        Parameters
+        ----------
+        strategy : str
+            ``"finite_time"``, ``"star"`` or ``"saturated"``.
+        single : bool
+            True: the float32 controller; False: the double one.
+        p_c : array_like
+            Shape (runs, n_pc), or those rows flattened: the controller's parameters
+            of each run.
+        p_p : array_like
+            Shape (runs, n_pp), or flattened: the plant's parameters of each run.
+        y_r : array_like
+            Shape (n + 1,), n >= 1: the reference at t_k = k dt (rad).
+        yd_r : array_like
+            Shape (n + 1,): its time derivative (rad/s).
+        dt : float
+            The plant's step in seconds.
+        cfg : array_like
+            Shape (runs, 5): each run's settings (see :data:`CONFIG`); its number of
+            rows is the number of runs.
+        window : int
+            The step from which ``max_e1_after`` is taken.
+
+        Returns
+        -------
+        np.ndarray
+            Shape (runs, 6): each run's summary (see :data:`SUMMARY`).
+
+        Raises
+        ------
+        BindingError
+            y_r has fewer than 2 values, or an array is not numeric or has the wrong
+            number of values.
+        KeyError
+            ``strategy`` is not one of the names above.
+        RuntimeError
+            A generated function reported a failure.
+        """
         runs = np.atleast_2d(cfg).shape[0]
         f, (p_c, p_p, y_r, yd_r, cfg), n = self._sampled(
             strategy, single, "_batch", p_c, p_p, y_r, yd_r, cfg, runs)
@@ -226,7 +605,7 @@ class Library:
     def _sampled(self, strategy: str, single: bool, suffix: str, p_c, p_p, y_r, yd_r, cfg,
                  runs: int) -> tuple:
         """The C function and the checked double arrays of a sampled-data call."""
-        name = f"{'ehb_f32' if single else 'ehb'}_{SHORT[strategy]}_sampled{suffix}"
+        name = f"{(FLOAT32 if single else DOUBLE).prefix}_{SHORT[strategy]}_sampled{suffix}"
         f = getattr(self._lib, name)
         f.restype = ctypes.c_long
         n = np.atleast_1d(y_r).size - 1
@@ -242,7 +621,49 @@ class Library:
     def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float,
                  stride: int = 1) -> Run:
         """len(y_r) closed-loop steps in one C call (y_r[k], yd_r[k] sampled at k dt),
-        every ``stride``-th sample stored (``stride`` divides len(y_r))."""
+        every ``stride``-th sample stored (``stride`` divides len(y_r)).
+
+        Each step is :meth:`closed_loop_step` in the library's precision.  A state
+        that becomes non-finite stops the run and is reported in ``Run.status``, not
+        raised.
+
+        Parameters
+        ----------
+        strategy : str
+            ``"finite_time"``, ``"star"`` or ``"saturated"``.
+        s0 : array_like
+            Shape (n_x + n_c,): the initial stacked state (x0, c0), c0 as from
+            :meth:`controller_init`.
+        y_r : array_like
+            Shape (N,): the reference at t_k = k dt (rad).
+        yd_r : array_like
+            Shape (N,): its time derivative (rad/s).
+        p_c : array_like
+            Shape (n_pc,): the controller's parameters (see :meth:`prepare_controller`).
+        p_p : array_like
+            Shape (n_pp,): the plant's parameters (see :meth:`prepare_plant`).
+        dt : float
+            The sample period in seconds.
+        stride : int, optional
+            Store every ``stride``-th sample (default 1: every one).
+
+        Returns
+        -------
+        Run
+            The stored samples (M = N / stride): states (M + 1, n_x + n_c), u (M,),
+            alpha (M, n_alpha), and the status.
+
+        Raises
+        ------
+        ValueError
+            ``stride`` is below 1 or does not divide N.
+        BindingError
+            An array is not numeric or has the wrong number of values.
+        KeyError
+            ``strategy`` is not one of the names above.
+        RuntimeError
+            A generated function reported a failure.
+        """
         f = getattr(self._lib, f"{self.prefix}_{SHORT[strategy]}_simulate")
         f.restype = ctypes.c_long
         _, update_in, sizes, _ = self._function(f"{SHORT[strategy]}_controller_update")

@@ -8,13 +8,13 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from ehbfta.derivation.errors import UserError
+from ehbfta.base.errors import UserError
+from ehbfta.base.names import LIBRARY
 
 from .emit import CFLAGS, FAST_FLAGS
 
 SOURCES = ("ehb_controller.c", "ehb_controller_f32.c", "ehb_api.c", "ehb_api_f32.c",
            "ehb_simulate.c")
-LIBRARY = "libehb.so"
 
 
 class CompilerError(UserError):

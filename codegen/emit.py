@@ -24,12 +24,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ehbfta.base.names import DOUBLE, FINITE_TIME, FLOAT32, PRECISIONS, SHORT
+from ehbfta.base.version import __version__
 from ehbfta.derivation.spec import Spec
-from ehbfta.version import __version__
 
 from .api import api_sources, layout_version
-from .banner import PRECISIONS, c_header, fill, hash_header, header_lines, template
-from .functions import SHORT, build_functions, sizes
+from .banner import c_header, fill, hash_header, header_lines, template
+from .functions import CasadiCode, Sizes, casadi_code
 from .manifest import manifest
 
 CFLAGS = "-std=c99 -pedantic -Wall -Wextra -Werror -O2"
@@ -37,7 +38,7 @@ CFLAGS = "-std=c99 -pedantic -Wall -Wextra -Werror -O2"
 
 FAST_FLAGS = "-fno-math-errno"
 """Added for speed where the C is built here: the code never reads errno, and without
-it tanh and pow need no errno bookkeeping (about 40 % of the finite-time step)."""
+it tanh and pow need no errno bookkeeping."""
 
 _LIBM = ("tanh", "pow", "fabs", "sqrt", "fmax", "fmin", "exp", "log", "floor", "ceil")
 _CALL = re.compile(r"(?<![\w.])(" + "|".join(_LIBM) + r")\(")
@@ -85,19 +86,20 @@ def stable_names(src: str) -> str:
                   src)
 
 
-def casadi_sources(spec: Spec) -> dict[str, str]:
+def casadi_sources(spec: Spec, code: CasadiCode) -> dict[str, str]:
     """``ehb_controller[_f32].c/.h`` from casadi, post-processed."""
     files = {}
-    for precision, (prefix, stem) in PRECISIONS.items():
+    for precision in PRECISIONS.values():
+        stem = precision.stem
         gen = ca.CodeGenerator(stem, {"with_header": True, "static_aux": True, "indent": 2})
-        for f in build_functions(spec, prefix):
+        for f in code.functions[precision.name]:
             gen.add(f)
         c_src, h_src = _casadi_files(gen)
         c_src = stable_names(strict_c99(c_src.replace("#include <math.h>",
                                          f'#include <math.h>\n#include "{stem}.h"', 1)))
         guard = f"{stem.upper()}_H"
         h_src = f"#ifndef {guard}\n#define {guard}\n{h_src}\n#endif /* {guard} */\n"
-        if precision == "float":
+        if precision is not DOUBLE:
             c_src, h_src = single_precision(c_src), single_precision(h_src)
         files[f"{stem}.c"] = f"{c_header(spec)}\n{c_src}"
         files[f"{stem}.h"] = f"{c_header(spec)}\n{h_src}"
@@ -127,10 +129,9 @@ def _initializer(values: list[float]) -> str:
     return "{ " + ", ".join(_c_number(v) for v in values) + " }"
 
 
-def params_header(spec: Spec) -> str:
+def params_header(spec: Spec, z: Sizes) -> str:
     """Vector layouts (index macros) and the source model's values."""
-    z = sizes(spec)
-    s = spec.strategies["finite_time"]
+    s = spec.strategies[FINITE_TIME]
     pc = [p.name for p in spec.controller_params]
     pp = [p.name for p in spec.plant.params]
     lines = [c_header(spec), "#ifndef EHB_PARAMS_H", "#define EHB_PARAMS_H", "",
@@ -171,8 +172,9 @@ def _prototypes(block: str) -> list[str]:
 
 def simulate_sources(spec: Spec) -> dict[str, str]:
     functions, prototypes, sampled = [], [], []
-    for precision, (prefix, _) in PRECISIONS.items():
-        real = "casadi_real" if precision == "double" else "casadi_float"
+    for precision in PRECISIONS.values():
+        prefix = precision.prefix
+        real = "casadi_real" if precision is DOUBLE else "casadi_float"
         for strategy in spec.strategies:
             name = f"{prefix}_{SHORT[strategy]}"
             block = fill(template("simulate_function.c.in"), NAME=name, REAL=real,
@@ -205,21 +207,22 @@ def _exponent_note(spec: Spec) -> str:
 
 def generate(spec: Spec) -> dict[str, str]:
     """Every file of the generated folder, by name."""
-    files = casadi_sources(spec)
-    files["ehb_params.h"] = params_header(spec)
+    code = casadi_code(spec)
+    files = casadi_sources(spec, code)
+    files["ehb_params.h"] = params_header(spec, code.sizes)
     files |= simulate_sources(spec)
     files |= api_sources(spec)
-    files["ehb_manifest.json"] = manifest(spec)
+    files["ehb_manifest.json"] = manifest(spec, code)
     files["example_main.c"] = fill(template("example_main.c.in"), HEADER=c_header(spec),
                                    LAYOUT=str(layout_version(spec)))
     files["Makefile"] = fill(template("Makefile.in"), HEADER=hash_header(spec),
                              CFLAGS=f"{CFLAGS} {FAST_FLAGS}")
     files["CMakeLists.txt"] = fill(template("CMakeLists.txt.in"), HEADER=hash_header(spec),
                                    VERSION=__version__)
-    for name, library, what in (("ehb", "ehb_controller", "double precision"),
-                                ("ehb_f32", "ehb_controller_f32", "single precision")):
-        files[f"{name}.pc.in"] = fill(template("pc.in"), HEADER=hash_header(spec), NAME=name,
-                                      LIBRARY=library, VERSION=__version__,
+    for precision, what in ((DOUBLE, "double precision"), (FLOAT32, "single precision")):
+        files[f"{precision.prefix}.pc.in"] = fill(
+            template("pc.in"), HEADER=hash_header(spec), NAME=precision.prefix,
+            LIBRARY=precision.stem, VERSION=__version__,
                                       DESCRIPTION=f"EHB gear-train controller, {what}")
     files["README.md"] = fill(template("README.md.in"),
                               HEADER="<!-- " + " ".join(header_lines(spec)) + " -->",

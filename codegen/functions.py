@@ -28,13 +28,11 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
+from ehbfta.base.names import DOUBLE, FINITE_TIME, PRECISIONS, SHORT
 from ehbfta.derivation.prepared import Derived, Prepared, prepare
 from ehbfta.derivation.spec import PlantSpec, Spec, StrategySpec
 
 from .sx import Ready, tanh_by_exp, to_sx
-
-SHORT = {"finite_time": "ft", "star": "star", "saturated": "sat"}
-"""C name of each strategy."""
 
 OPTIONS = {"cse": True}
 
@@ -52,24 +50,28 @@ class Sizes:
     n_qp: int  # derived plant parameters q_p
 
 
-def _prepared(spec: Spec) -> Prepared:
-    """:func:`prepare` of ``spec``, kept for the spec last asked about: one generation asks
-    for it five times (the sizes, each precision's functions, the manifest's)."""
-    if _LAST and _LAST[0] is spec:
-        return _LAST[1]
-    _LAST[:] = [spec, prepare(spec)]
-    return _LAST[1]
-
-
-_LAST: list = []
-
-
-def sizes(spec: Spec) -> Sizes:
-    s = spec.strategies["finite_time"]
-    prepared = _prepared(spec)
+def sizes(spec: Spec, prepared: Prepared) -> Sizes:
+    s = spec.strategies[FINITE_TIME]
     return Sizes(n_x=len(spec.plant.states), n_c=len(s.states), n_alpha=len(s.virtual),
                  n_pc=len(spec.controller_params), n_pp=len(spec.plant.params),
                  n_qc=len(prepared.controller.symbols), n_qp=len(prepared.plant.symbols))
+
+
+@dataclass(frozen=True)
+class CasadiCode:
+    """What one generation emits from: the prepared spec, its sizes and, per precision
+    (a name of :data:`ehbfta.base.names.PRECISIONS`), every function in file order."""
+
+    prepared: Prepared
+    sizes: Sizes
+    functions: dict[str, list[ca.Function]]
+
+
+def casadi_code(spec: Spec) -> CasadiCode:
+    """Prepare ``spec`` once and build the functions of every precision from it."""
+    prepared = prepare(spec)
+    return CasadiCode(prepared, sizes(spec, prepared),
+                      {p.name: build_functions(prepared, p.prefix) for p in PRECISIONS.values()})
 
 
 def _bind(symbols: tuple[sp.Symbol, ...], vector: ca.SX) -> dict[sp.Symbol, ca.SX]:
@@ -96,9 +98,9 @@ def _assign(s: StrategySpec, env: dict[sp.Symbol, ca.SX], ready: Ready | None,
 
 def _scheduler(s: StrategySpec) -> Ready | None:
     """Latency-ordered sums (:class:`~codegen.sx.Ready`) where every power is a root: there
-    they shorten the finite-time step by 6 %; around the libm calls of exp(r log|χ|) the
-    same order measured 8 % slower (more values live across the calls), so a symbolic r
-    keeps sympy's order."""
+    they shorten the finite-time step; around the libm calls of exp(r log|χ|) the same
+    order measured slower (more values live across the calls), so a symbolic r keeps
+    sympy's order (docs/benchmarks.md)."""
     return None if any(not e.is_Rational for e in s.power_exponents) else Ready()
 
 
@@ -174,10 +176,11 @@ def prepare_function(derived: Derived, name: str, p: str, q: str) -> ca.Function
                        [p], [q], OPTIONS)
 
 
-def build_functions(spec: Spec, prefix: str = "ehb") -> list[ca.Function]:
-    """Every generated function, in the order they appear in the C file."""
-    prepared = _prepared(spec)
-    n_x, n_c = len(spec.plant.states), len(spec.strategies["finite_time"].states)
+def build_functions(prepared: Prepared, prefix: str = DOUBLE.prefix) -> list[ca.Function]:
+    """Every generated function of the prepared spec, in the order they appear in the C
+    file."""
+    spec = prepared.spec
+    n_x, n_c = len(spec.plant.states), len(spec.strategies[FINITE_TIME].states)
     plant = plant_step(prepared.spec.plant, prefix)
     functions = [prepare_function(prepared.controller, f"{prefix}_controller_prepare",
                                   "p_c", "q_c"),

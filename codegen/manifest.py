@@ -10,21 +10,22 @@ import json
 import casadi as ca
 import sympy as sp
 
+from ehbfta.base.names import PRECISIONS
+from ehbfta.base.version import __version__
 from ehbfta.derivation.spec import Spec
-from ehbfta.version import __version__
 
 from .api import layout_version
 from .banner import header_lines
-from .functions import build_functions
+from .functions import CasadiCode
 
 
-def manifest(spec: Spec) -> str:
+def manifest(spec: Spec, code: CasadiCode) -> str:
     strategy = next(iter(spec.strategies.values()))
     functions = {}
-    for precision, prefix in (("double", "ehb"), ("float", "ehb_f32")):
-        for f in build_functions(spec, prefix):
+    for precision in PRECISIONS.values():
+        for f in code.functions[precision.name]:
             functions[f.name()] = {
-                "precision": precision,
+                "precision": precision.c_type,
                 "inputs": {f.name_in(i): f.numel_in(i) for i in range(f.n_in())},
                 "outputs": {f.name_out(i): f.numel_out(i) for i in range(f.n_out())},
                 "work": {"arg": f.sz_arg(), "res": f.sz_res(), "iw": f.sz_iw(),

@@ -10,15 +10,16 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ehbfta.base.names import FINITE_TIME, SATURATED, STAR
+
 from .backstepping import U_MAX, Controller, design
 from .model import Model
 from .plant import Plant, build_plant
 
-STRATEGIES = {"finite_time": {"finite_time": True},
-              "star": {"finite_time": False},
-              "saturated": {"finite_time": True, "saturation": True}}
-"""The paper's controller, the "*" comparison of Remark 4 (no power terms), and the
-saturation-aware finite-time design (u = sat(u_c), ξ_n absorbing the difference)."""
+DESIGN_OPTIONS = {FINITE_TIME: {"finite_time": True},
+                  STAR: {"finite_time": False},
+                  SATURATED: {"finite_time": True, "saturation": True}}
+"""The design options of each strategy of :data:`ehbfta.base.names.STRATEGIES`."""
 
 
 @dataclass(frozen=True)
@@ -44,5 +45,5 @@ def derive(model: Model) -> Derivation:
     """Derive the plant (eqs. 1-8) and both controllers (eqs. 9-51) for a model."""
     plant = build_plant(model.dead_zone.model)
     controllers = {name: design(plant.system, **options)
-                   for name, options in STRATEGIES.items()}
+                   for name, options in DESIGN_OPTIONS.items()}
     return Derivation(model=model, plant=plant, controllers=controllers)

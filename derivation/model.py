@@ -30,7 +30,7 @@ from fractions import Fraction
 from importlib import resources
 from pathlib import Path
 
-from .errors import UserError
+from ehbfta.base.errors import UserError
 
 ORDER = 4
 """Order of the gear-train model (states x1..x4, eq. 6)."""
@@ -41,7 +41,7 @@ class ModelError(UserError):
 
 
 @dataclass(frozen=True)
-class Plant:
+class PlantParameters:
     """Physical parameters of eq. (1), Table 1."""
 
     J_l: float
@@ -90,7 +90,7 @@ class Gains:
 class Model:
     """A validated model file."""
 
-    plant: Plant
+    plant: PlantParameters
     dead_zone: DeadZone
     gains: Gains
     dt: float
@@ -212,7 +212,7 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
     reader.keys("", data, {"plant", "dead_zone", "controller", "simulation", "provenance"})
     plant_t = reader.section(data, "plant")
     reader.keys("plant", plant_t, set(PLANT_FIELDS))
-    plant = Plant(**{key: reader.positive(plant_t, "plant", key) for key in PLANT_FIELDS
+    plant = PlantParameters(**{key: reader.positive(plant_t, "plant", key) for key in PLANT_FIELDS
                      if key in plant_t or key not in OPTIONAL_PLANT_FIELDS})
 
     dz_t = reader.section(data, "dead_zone")

@@ -7,7 +7,7 @@ from dataclasses import asdict
 
 import sympy as sp
 
-from ehbfta.version import __version__
+from ehbfta.base.version import __version__
 
 from .backstepping import Controller
 from .complexity import Row, complexity_table, op_counts

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from .derive import Derivation
+from .derive import Derivation, derive
+from .model import Model
 
 FORMAT = "ehbfta-derivation/1"
 
@@ -115,6 +116,11 @@ def build_spec(deriv: Derivation) -> Spec:
 
 PROJECT = Path(__file__).resolve().parent.parent
 """The folder holding derivation/ (the project's root in a checkout)."""
+
+
+def spec_of(model: Model) -> Spec:
+    """The spec of a model: :func:`~.derive.derive`, then :func:`build_spec`."""
+    return build_spec(derive(model))
 
 
 def project_path(source: str) -> str:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ehbfta.version import __version__
+from ehbfta.base.version import __version__
 
 if TYPE_CHECKING:
     from ehbfta.api import audit, build, derive, generate, load_model, simulate, tune

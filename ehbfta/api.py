@@ -9,33 +9,88 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ehbfta.base.files import write_files
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.emit import generate as generate_files
+from ehbfta.codegen.library import build as build_library
 from ehbfta.derivation.audit import Audit
 from ehbfta.derivation.derive import Derivation
 from ehbfta.derivation.derive import derive as derive_model
-from ehbfta.derivation.files import write_files
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.model import load_model as load
 from ehbfta.derivation.spec import build_spec
 from ehbfta.derivation.stepsize import check_step
 from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.runner import Result, run
-from ehbfta.validate.runner import build as build_library
+
+__all__ = ["audit", "build", "derive", "generate", "load_model", "simulate", "tune"]
 
 
 def load_model(path: str | Path | None = None) -> Model:
-    """Read and check a model file (default: the paper preset); raises ModelError."""
+    """Read and check a model file (default: the paper preset).
+
+    Parameters
+    ----------
+    path : str | Path | None, optional
+        The model file (TOML: ``[plant]``, ``[dead_zone]``, ``[controller]``,
+        ``[simulation]``, optionally ``[provenance]``).  Default ``None``: the paper
+        preset shipped with the package (``derivation/presets/paper.toml``).
+
+    Returns
+    -------
+    Model
+        The validated model; ``model.name`` is the file's stem (``"paper"`` for the
+        preset) and ``model.source`` the path it was read from.
+
+    Raises
+    ------
+    ModelError
+        The file cannot be read, is not UTF-8 TOML, or has a missing, unknown or
+        out-of-range entry (the one-line message names it and what is allowed).
+    """
     return load(path)
 
 
 def derive(model: Model) -> Derivation:
-    """The plant (eqs. 1-8) and every controller strategy (eqs. 9-51), symbolically."""
+    """The plant (eqs. 1-8) and every controller strategy (eqs. 9-51), symbolically.
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`load_model`.  Only its dead-zone kind shapes the
+        equations; the numbers stay symbols (they are runtime parameters of the code).
+
+    Returns
+    -------
+    Derivation
+        The sympy derivation: ``.plant`` (eqs. 1-8) and ``.controllers`` by strategy
+        (``"finite_time"``, ``"star"``, ``"saturated"``), with ``.model`` the input.
+    """
     return derive_model(model)
 
 
 def generate(model: Model, out: str | Path | None = None) -> dict[str, str]:
-    """The generated C files by name; written into ``out`` when given."""
+    """The generated C files by name; written into ``out`` when given.
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`load_model`.
+    out : str | Path | None, optional
+        A folder to write the files into (created if need be; files of the same name
+        are replaced, each one atomically).  Default ``None``: nothing is written.
+
+    Returns
+    -------
+    dict[str, str]
+        File name (``"ehb_controller.c"``, ``"ehb_api.h"``, ``"CMakeLists.txt"``, ...)
+        to its text: the sources, headers and build files of the C package.
+
+    Raises
+    ------
+    OutputError
+        ``out`` is a file, is not writable, or another ehbfta run is writing it.
+    """
     files = generate_files(build_spec(derive_model(model)))
     if out is not None:
         write_files(out, files)
@@ -43,7 +98,31 @@ def generate(model: Model, out: str | Path | None = None) -> dict[str, str]:
 
 
 def build(model: Model, folder: str | Path = "build") -> Library:
-    """Generate, compile and load the C (double precision) for a model."""
+    """Generate, compile and load the C (double precision) for a model.
+
+    The sources and ``libehb.so`` go into ``folder/<model.name>``; a folder that
+    already holds these sources, compiled by the same command, is loaded without
+    compiling again.
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`load_model`.
+    folder : str | Path, optional
+        The build folder (default ``"build"``, relative to the working directory).
+
+    Returns
+    -------
+    Library
+        The loaded double-precision library, checked to hold this model's code.
+
+    Raises
+    ------
+    CompilerError
+        No C compiler ($CC, gcc, cc) is found, or the generated code does not compile.
+    BindingError
+        The library in the folder holds another model's code.
+    """
     return build_library(build_spec(derive_model(model)), Path(folder) / model.name)
 
 
@@ -51,14 +130,78 @@ def simulate(model: Model, experiment: str = "exp1", strategy: str = "finite_tim
              folder: str | Path = "build") -> Result:
     """One experiment (exp1, exp2, exp3) with one strategy (finite_time, star, saturated)
     through the compiled C, from rest.  The result holds t, y_r, x, u, e1 and every
-    state by name (``result.column("xi1")``)."""
+    state by name (``result.column("xi1")``).
+
+    The model's step ``simulation.dt`` is checked first (the linearised sampled loop
+    must be stable), then the library is built as by :func:`build` and the
+    experiment run at that step.
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`load_model`: plant, gains, torque limit and step dt.
+    experiment : str, optional
+        ``"exp1"`` (default; ramp to 1 rad in 1 s, held), ``"exp2"`` (|2 sin 2.5t|
+        rad) or ``"exp3"`` (steps 0 / 0.2 / 0.1 rad, period 1.5 s); each lasts 5 s.
+    strategy : str, optional
+        ``"finite_time"`` (default), ``"star"`` or ``"saturated"``.
+    folder : str | Path, optional
+        The build folder, as for :func:`build` (default ``"build"``).
+
+    Returns
+    -------
+    Result
+        The run sampled at t_k = k dt, N = 5 s / dt: ``t``, ``y_r``, ``yd_r`` (N+1,),
+        ``x`` (N+1, 4) (θ_l, θ̇_l, θ_m, θ̇_m in rad and rad/s), ``c`` (N+1, n_c),
+        ``u`` (N,) in N m, ``alpha`` (N, 3), ``e1`` = x1 − y_r in rad.
+
+    Raises
+    ------
+    ModelError
+        The step dt is unstable for the model's gains (or the linearised loop is
+        unstable at any step).
+    SimulationError
+        The state became non-finite during the run.
+    CompilerError
+        No C compiler is found, or the generated code does not compile.
+    KeyError
+        ``experiment`` or ``strategy`` is not one of the names above.
+    """
     spec = build_spec(derive_model(model))
     check_step(spec)
     return run(build(model, folder), spec, BY_NAME[experiment], strategy)
 
 
 def audit(model: Model, folder: str | Path = "build") -> Audit:
-    """The proof audit with its along-run checks (see ``ehbfta audit``)."""
+    """The proof audit with its along-run checks (see ``ehbfta audit``).
+
+    The along-run checks use the compiled C: Exp. 1 with the finite-time strategy
+    and no torque limit (what the proof assumes), and the saturation-aware strategy
+    on Exp. 2 under the model's limit (the actuator preset's where the model has
+    none).
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`load_model`.
+    folder : str | Path, optional
+        The build folder (default ``"build"``); each library is compiled into a
+        subfolder named by the structure of its generated code.
+
+    Returns
+    -------
+    Audit
+        The audit: ``.items`` (each with ``.id`` and ``.verdict``), ``.item("56c")``
+        to look one up, ``.unproven`` when anything is refuted, rests on a
+        refutation or is not checkable.
+
+    Raises
+    ------
+    SimulationError
+        An along-run simulation became non-finite.
+    CompilerError
+        No C compiler is found, or the generated code does not compile.
+    """
     from ehbfta.proof import audit as audit_stage
 
     return audit_stage(derive_model(model), Path(folder))
@@ -66,7 +209,48 @@ def audit(model: Model, folder: str | Path = "build") -> Audit:
 
 def tune(model: Model, objective: str = "tracking", strategy: str = "saturated",
          evaluations: int = 400, seed: int = 1, folder: str | Path = "build") -> str:
-    """Search the gains (see ``ehbfta tune``); returns the tuned model file's text."""
+    """Search the gains (see ``ehbfta tune``); returns the tuned model file's text.
+
+    CMA-ES over the gains, each evaluation a run of the compiled C (in worker
+    processes).  Nothing is written but the build folder: the text is the model's
+    source file with its ``[controller]`` table replaced and a ``[provenance]``
+    table added, for the caller to save (``ehbfta tune`` writes it as
+    ``<model.name>_tuned.toml``).
+
+    Parameters
+    ----------
+    model : Model
+        The starting model, from :func:`load_model`; ``model.source`` must be a
+        readable model file.
+    objective : str, optional
+        ``"tracking"`` (default; the error after the transient under the model's
+        torque limit, in units of the physical benchmark), ``"causal"`` (as
+        tracking, against the causal bound) or ``"claims"`` (the paper's simulation
+        claims reproduced, then the least peak torque).
+    strategy : str, optional
+        The strategy the tracking and causal objectives tune (default
+        ``"saturated"``; ignored by ``"claims"``).
+    evaluations : int, optional
+        The search's budget of objective evaluations (default 400).
+    seed : int, optional
+        The seed of the search (default 1).
+    folder : str | Path, optional
+        The build folder for the library and the benchmarks' cache (default
+        ``"build"``).
+
+    Returns
+    -------
+    str
+        The tuned model file (TOML text).
+
+    Raises
+    ------
+    UserError
+        ``objective`` is not ``"claims"`` and the model has no torque limit
+        (``plant.u_max`` absent).
+    CompilerError
+        No C compiler is found, or the generated code does not compile.
+    """
     from ehbfta.tune import tune_command
     from ehbfta.validate.tuning.search import Setup
 

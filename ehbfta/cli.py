@@ -17,26 +17,14 @@ from dataclasses import replace as dataclass_replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ehbfta.derivation.errors import UserError
-from ehbfta.derivation.files import check_output, write_files
-from ehbfta.derivation.model import Model, load_model
-from ehbfta.derivation.progress import Terminal
-from ehbfta.options import Options, model_paths
+from ehbfta.base.errors import UserError
+from ehbfta.base.files import check_output, write_files
+from ehbfta.base.names import cache_folder
+from ehbfta.base.progress import Terminal
+from ehbfta.options import Checked, Options, checked, model_paths
 
 if TYPE_CHECKING:
     from ehbfta.validate.report import Findings
-
-
-def checked_model(path: Path | None) -> Model:
-    """A model file that loads and whose gains and step the linearised loop accepts: the
-    checks every command that reads a model makes before any work."""
-    from ehbfta.derivation.derive import derive
-    from ehbfta.derivation.spec import build_spec
-    from ehbfta.derivation.stepsize import check_step
-
-    model = load_model(path)
-    check_step(build_spec(derive(model)))
-    return model
 
 
 def checked_out(out: Path, replace: bool = False) -> Path:
@@ -59,8 +47,8 @@ def cmd_derive(args: argparse.Namespace) -> int:
         report_files,
     )
 
-    model = checked_model(args.model)
-    out = checked_out(args.out or Path("out"))
+    model = checked(args.model).model
+    out = checked_out(args.out)
     start = time.perf_counter()
     deriv = derive(model)
     say(f"derived the EHB instance in {time.perf_counter() - start:.2f} s")
@@ -83,13 +71,11 @@ def cmd_codegen(args: argparse.Namespace) -> int:
     """Generate the controller and integrator C code (default folder: build/generated)."""
     from ehbfta.codegen.emit import generate
     from ehbfta.codegen.manifest import changes
-    from ehbfta.derivation.derive import derive
-    from ehbfta.derivation.spec import build_spec
 
-    model = checked_model(args.model)
-    out = checked_out(args.out if args.out is not None else Path("build/generated"))
+    found = checked(args.model)
+    out = checked_out(args.out)
     start = time.perf_counter()
-    files = generate(build_spec(derive(model)))
+    files = generate(found.spec)
     old = out / "ehb_manifest.json"
     if old.is_file():
         try:
@@ -112,8 +98,8 @@ def cmd_audit(args: argparse.Namespace) -> int:
 
     from .proof import audit
 
-    model = checked_model(args.model)
-    out = checked_out(args.out or Path("out"))
+    model = checked(args.model).model
+    out = checked_out(args.out)
     start = time.perf_counter()
     result = audit(derive(model), args.build, say)
     paths = write_files(out, report_files(result, model.source))
@@ -147,18 +133,20 @@ def _run_options(p: argparse.ArgumentParser) -> None:
                    help="worker processes for the cached studies (0: none)")
 
 
-def _options(args: argparse.Namespace, audit: bool, replace_out: bool = True) -> Options:
-    """The run's options, every one checked (and the models loaded) before any work."""
+def _options(args: argparse.Namespace, audit: bool, replace_out: bool = True
+             ) -> tuple[Options, list[Checked]]:
+    """The run's options and its models, every one checked before any work."""
     if not (math.isfinite(args.record_dt) and 0 < args.record_dt <= 1):
         raise UserError(f"--record-dt = {args.record_dt!r}: allowed 0 < spacing <= 1 s")
     if args.jobs < 0:
         raise UserError(f"--jobs = {args.jobs}: allowed >= 0")
-    options = Options(models=tuple(args.model or ()), out=args.out or Path("out"),
+    options = Options(models=tuple(args.model or ()), out=args.out,
                       build=args.build, stride=1, jobs=args.jobs, audit=audit)
-    dt = min(checked_model(p).dt for p in model_paths(options))
+    models = [checked(p) for p in model_paths(options)]
+    dt = min(m.model.dt for m in models)
     check_output(options.out, replace=replace_out)
-    check_output(options.build / "cache")
-    return dataclass_replace(options, stride=max(1, round(args.record_dt / dt)))
+    check_output(cache_folder(options.build))
+    return dataclass_replace(options, stride=max(1, round(args.record_dt / dt))), models
 
 
 def _finish(findings: Findings) -> int:
@@ -179,46 +167,49 @@ def _finish(findings: Findings) -> int:
 def cmd_validate(args: argparse.Namespace) -> int:
     """Generate, compile and validate every preset against references, the paper and the
     physical benchmark; record to Rerun."""
-    options = _options(args, audit=False)
+    options, models = _options(args, audit=False)
     from .pipeline import pipeline
 
-    return _finish(pipeline(options, say=say))
+    return _finish(pipeline(options, models, say=say))
 
 
 def cmd_pipeline(args: argparse.Namespace) -> int:
     """The main job: derive, audit, codegen, compile, validate both presets, report."""
-    options = _options(args, audit=True)
+    options, models = _options(args, audit=True)
     from .pipeline import pipeline
 
-    return _finish(pipeline(options, say=say))
+    return _finish(pipeline(options, models, say=say))
 
 
 def cmd_limits(args: argparse.Namespace) -> int:
     """Sweep the torque limit: which claims reproduce, and the benchmark, against u_max."""
-    options = _options(args, audit=False, replace_out=False)
+    options, models = _options(args, audit=False, replace_out=False)
     from .limits import limits_command
 
-    paths = limits_command(options, say)
+    paths = limits_command(options, models, say, results=args.results)
     for path in paths:
         print(f"wrote {path}")
     return 0
 
 
+def _limits_options(p: argparse.ArgumentParser) -> None:
+    _run_options(p)
+    p.add_argument("--results", action="store_true",
+                   help="write the package's checked-in results (validate/results/limits.json "
+                        "and .md, which the report quotes) instead of --out")
+
+
 def cmd_tune(args: argparse.Namespace) -> int:
     """Search the gains on the compiled controller (CMA-ES); write them as a model file."""
-    from ehbfta.derivation.derive import derive
-    from ehbfta.derivation.spec import build_spec
-    from ehbfta.derivation.stepsize import check_step
     from ehbfta.validate.tuning.search import Setup
 
     from .tune import tune_command
 
-    model = load_model(args.model)
-    spec = build_spec(derive(model))
-    check_step(spec)
+    found = checked(args.model)
+    model, spec = found.model, found.spec
     if args.evaluations < 1:
         raise UserError(f"--evaluations = {args.evaluations}: allowed >= 1")
-    out = args.out or Path("out/tuned.toml")
+    out = args.out
     if out.is_dir() or out.suffix != ".toml":
         raise UserError(f"--out {out}: allowed a model file name ending in .toml (the tuned "
                         "gains), not a folder")
@@ -235,7 +226,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _tune_options(p: argparse.ArgumentParser) -> None:
-    from ehbfta.validate.tuning import OBJECTIVES, STRATEGY_NAMES
+    from ehbfta.base.names import STRATEGIES
+    from ehbfta.validate.tuning import OBJECTIVES
 
     p.add_argument("--build", type=Path, default=Path("build"),
                    help="folder for the generated C, the library and the cache (default: build)")
@@ -243,7 +235,7 @@ def _tune_options(p: argparse.ArgumentParser) -> None:
                    help="claims: the paper's claims, then the least torque; tracking: the "
                         "error against the physical benchmark under the limit (default); "
                         "causal: Exp. 1 and 2 on both references against the causal bound")
-    p.add_argument("--strategy", choices=STRATEGY_NAMES, default="saturated",
+    p.add_argument("--strategy", choices=STRATEGIES, default="saturated",
                    help="the strategy the tracking objective tunes (default: saturated)")
     p.add_argument("--evaluations", type=int, default=400,
                    help="candidate gain sets to simulate (default 400)")
@@ -253,7 +245,7 @@ def _tune_options(p: argparse.ArgumentParser) -> None:
 
 def cmd_view(args: argparse.Namespace) -> int:
     """Open a run's Rerun recording in the viewer of this installation (--web: the web viewer)."""
-    out = args.out or Path("out")
+    out = args.out
     path = out / args.preset / f"{args.experiment}.rrd"
     if not path.is_file():
         raise UserError(f"{path}: no such recording; allowed: the experiments of an "
@@ -295,16 +287,14 @@ def cmd_firmware(args: argparse.Namespace) -> int:
     match."""
     from dataclasses import asdict
 
-    from ehbfta.derivation.derive import derive
     from ehbfta.derivation.model import preset_path
-    from ehbfta.derivation.spec import build_spec
     from ehbfta.validate.firmware import firmware_check, markdown
 
-    model = checked_model(args.model or preset_path("actuator"))
-    out = checked_out(args.out or Path("out/firmware"))
+    found = checked(args.model or preset_path("actuator"))
+    out = checked_out(args.out)
     start = time.perf_counter()
     say("firmware: building for the host and the Cortex-M4, running both (QEMU)")
-    check = firmware_check(build_spec(derive(model)), args.build / "firmware", args.strategy)
+    check = firmware_check(found.spec, args.build / "firmware", args.strategy)
     paths = write_files(out, {"firmware.md": markdown(check), "firmware.json": json.dumps(
         asdict(check) | {"matches": check.matches}, indent=1) + "\n"})
     say(f"firmware: {'matches' if check.matches else 'DOES NOT MATCH'} the host's float32 "
@@ -316,9 +306,9 @@ def cmd_firmware(args: argparse.Namespace) -> int:
 
 
 def _firmware_options(p: argparse.ArgumentParser) -> None:
-    from ehbfta.validate.firmware import STRATEGIES
+    from ehbfta.validate.firmware import HARNESS_FLAGS
 
-    p.add_argument("--strategy", choices=tuple(STRATEGIES), default="saturated",
+    p.add_argument("--strategy", choices=tuple(HARNESS_FLAGS), default="saturated",
                    help="the controller on the M4 (default: saturated)")
     p.add_argument("--build", type=Path, default=Path("build"),
                    help="folder for the builds (default: build)")
@@ -330,18 +320,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     Remark 3's ±20 %); writes sweep.parquet, sweep.md/.json, plots and worst.rrd to
     --out (default out/sweep)."""
     from ehbfta.derivation.model import preset_path
-    from ehbfta.validate.sweep import load_sweep
+    from ehbfta.validate.montecarlo import load_sweep
 
-    from .sweep import default_spec, sweep_command
+    from .sweep import default_plan, sweep_command
 
-    model = checked_model(args.model or preset_path("actuator"))
-    sweep = load_sweep(args.spec or default_spec(), model)
+    model = checked(args.model or preset_path("actuator")).model
+    sweep = load_sweep(args.plan or default_plan(), model)
     if args.workers is not None and not 1 <= args.workers <= 512:
         raise UserError(f"--workers = {args.workers}: allowed 1 <= workers <= 512")
     if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://")):
         raise UserError(f"--scheduler {args.scheduler}: allowed a Dask scheduler address "
                         "tcp://HOST:PORT (or tls://)")
-    out = checked_out(args.out or Path("out/sweep"))
+    out = checked_out(args.out)
     start = time.perf_counter()
     files = sweep_command(model, sweep, args.scheduler, args.workers, say)
     paths = write_files(out, files)
@@ -352,14 +342,28 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _sweep_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--spec", type=Path, default=None,
-                   help="sweep file (TOML; default: the package's sweeps/default.toml)")
+    p.add_argument("--plan", type=Path, default=None,
+                   help="sweep plan (TOML; default: the package's sweeps/default.toml)")
     p.add_argument("--scheduler", default=None,
                    help="an existing Dask scheduler, tcp://HOST:PORT (default: a local "
                         "cluster on this machine's cores)")
     p.add_argument("--workers", type=int, default=None,
                    help="workers of the local cluster (default: one per core)")
 
+
+DEFAULT_OUT = {
+    "derive": ("out", "output folder"),
+    "audit": ("out", "output folder"),
+    "codegen": ("build/generated", "folder for the generated C"),
+    "validate": ("out", "output folder"),
+    "pipeline": ("out", "output folder"),
+    "tune": ("out/tuned.toml", "the model file of the tuned gains"),
+    "limits": ("out/limits", "output folder (--results: the package's checked-in results)"),
+    "view": ("out", "the folder of the pipeline run whose recording to open"),
+    "firmware": ("out/firmware", "output folder"),
+    "sweep": ("out/sweep", "output folder"),
+}
+"""Each command's own default output, and what its --out names."""
 
 COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "derive": (cmd_derive, _derive_options),
@@ -368,7 +372,7 @@ COMMANDS: dict[str, tuple[Callable[[argparse.Namespace], int], Callable]] = {
     "validate": (cmd_validate, _run_options),
     "pipeline": (cmd_pipeline, _run_options),
     "tune": (cmd_tune, _tune_options),
-    "limits": (cmd_limits, _run_options),
+    "limits": (cmd_limits, _limits_options),
     "view": (cmd_view, _view_options),
     "firmware": (cmd_firmware, _firmware_options),
     "sweep": (cmd_sweep, _sweep_options),
@@ -397,10 +401,9 @@ def parser() -> argparse.ArgumentParser:
         else:
             p.add_argument("--model", type=Path, default=None,
                            help="model TOML file (default: the paper preset)")
-        p.add_argument("--out", type=Path, default=None,
-                       help="output folder (default: out; build/generated for codegen; "
-                            "validate/results for limits); for tune, the gains file "
-                            "(default: out/tuned.toml)")
+        default, what = DEFAULT_OUT[name]
+        p.add_argument("--out", type=Path, default=Path(default),
+                       help=f"{what} (default: {default})")
         options(p)
         p.set_defaults(func=func)
     return top

@@ -18,26 +18,79 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
-from ehbfta.derivation.derive import derive
+from ehbfta.codegen.library import build as build_library
 from ehbfta.derivation.model import Model
-from ehbfta.derivation.spec import Spec, build_spec
+from ehbfta.derivation.spec import Spec, spec_of
 from ehbfta.validate import systems
-from ehbfta.validate.runner import build as build_library
+
+__all__ = ["closed_loop", "controller_nlsys", "crossings", "frequencies", "loop_gain",
+           "margins", "plant_nlsys"]
 
 
 def _spec(model: Model) -> Spec:
-    return build_spec(derive(model))
+    return spec_of(model)
 
 
 def plant_nlsys(model: Model, dt: float | None = None) -> ct.NonlinearIOSystem:
-    """The plant as a discrete-time nlsys (input u, outputs and states x1..x4)."""
+    """The plant as a discrete-time nlsys (input u, outputs and states x1..x4).
+
+    Each sample is one RK4 step of the sympy equations of eq. (1), with the dead zone
+    and the torque limit, u held over the step: not the generated C, so a loop built
+    from it checks the C independently.
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`ehbfta.load_model`: the plant's parameters.
+    dt : float | None, optional
+        The sample period in seconds.  Default ``None``: the model's
+        ``simulation.dt``.
+
+    Returns
+    -------
+    ct.NonlinearIOSystem
+        The system ``"plant"``, sampled at ``dt``: input ``u`` (the motor torque,
+        N m); states and outputs ``x1..x4`` = (θ_l, θ̇_l, θ_m, θ̇_m), the load's and
+        the motor's angle (rad) and speed (rad/s).
+    """
     spec = _spec(model)
     return systems.plant_system(spec, dt or spec.values["dt"])
 
 
 def controller_nlsys(model: Model, strategy: str = "finite_time", dt: float | None = None,
                      build: str | Path = "build") -> ct.NonlinearIOSystem:
-    """The generated C controller as a discrete-time nlsys (inputs x1..x4, y_r, yd_r)."""
+    """The generated C controller as a discrete-time nlsys (inputs x1..x4, y_r, yd_r).
+
+    Each sample calls the compiled ``<strategy>_controller_update`` once, with the
+    model's controller parameters.
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`ehbfta.load_model`: plant model, gains, torque limit.
+    strategy : str, optional
+        ``"finite_time"`` (default), ``"star"`` or ``"saturated"``.
+    dt : float | None, optional
+        The sample period in seconds.  Default ``None``: the model's
+        ``simulation.dt``.
+    build : str | Path, optional
+        The build folder the C is generated and compiled in (default ``"build"``);
+        a folder already holding the same sources is loaded without compiling.
+
+    Returns
+    -------
+    ct.NonlinearIOSystem
+        The system ``"controller"``, sampled at ``dt``: inputs ``x1..x4`` (rad,
+        rad/s), ``y_r`` (rad) and ``yd_r`` (rad/s); the strategy's controller states
+        (``abar2..``, ``xi1..``, ``Dhat1..``); output ``u`` (N m).
+
+    Raises
+    ------
+    CompilerError
+        No C compiler is found, or the generated code does not compile.
+    KeyError
+        ``strategy`` is not one of the names above.
+    """
     spec = _spec(model)
     return systems.controller_system(spec, build_library(spec, build), strategy,
                                      dt or spec.values["dt"])
@@ -45,20 +98,85 @@ def controller_nlsys(model: Model, strategy: str = "finite_time", dt: float | No
 
 def closed_loop(model: Model, strategy: str = "finite_time", dt: float | None = None,
                 build: str | Path = "build") -> ct.InterconnectedSystem:
-    """Plant and generated controller interconnected: inputs y_r, yd_r; outputs x, u."""
+    """Plant and generated controller interconnected: inputs y_r, yd_r; outputs x, u.
+
+    :func:`plant_nlsys` and :func:`controller_nlsys` closed through the measured
+    state and the torque, for ``control.input_output_response`` (initial state: the
+    plant's, then the controller's).
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`ehbfta.load_model`.
+    strategy : str, optional
+        ``"finite_time"`` (default), ``"star"`` or ``"saturated"``.
+    dt : float | None, optional
+        The sample period in seconds.  Default ``None``: the model's
+        ``simulation.dt``.
+    build : str | Path, optional
+        The build folder of the controller's C, as for :func:`controller_nlsys`
+        (default ``"build"``).
+
+    Returns
+    -------
+    ct.InterconnectedSystem
+        The system ``"loop"``, sampled at ``dt``: inputs ``y_r`` (rad) and ``yd_r``
+        (rad/s); outputs ``x1..x4`` (rad, rad/s) and ``u`` (N m).
+
+    Raises
+    ------
+    CompilerError
+        No C compiler is found, or the generated code does not compile.
+    KeyError
+        ``strategy`` is not one of the names above.
+    """
     spec = _spec(model)
     return systems.loop_system(spec, build_library(spec, build), strategy,
                                dt or spec.values["dt"])
 
 
 def loop_gain(model: Model, dt: float | None = None) -> ct.StateSpace:
-    """L(z) of the sampled loop linearised at rest, broken at the torque input."""
+    """L(z) of the sampled loop linearised at rest, broken at the torque input.
+
+    The linearisation is that of the "*" strategy with l_i = 0 and the mesh in
+    contact (the smooth part of the loop, as the step-size check uses); the plant is
+    sampled by RK4 with the torque held.  L is for negative feedback, u = −L u: its
+    input is the torque entering the plant, its output the torque commanded.
+
+    Parameters
+    ----------
+    model : Model
+        The model, from :func:`ehbfta.load_model`.
+    dt : float | None, optional
+        The sample period in seconds.  Default ``None``: the model's
+        ``simulation.dt``.
+
+    Returns
+    -------
+    ct.StateSpace
+        The discrete SISO loop gain L(z), sampled at ``dt`` (states: the plant's,
+        then the controller's); for :func:`margins`, :func:`crossings` or a Bode plot.
+    """
     spec = _spec(model)
     return systems.linear_loop(spec, dt or spec.values["dt"])
 
 
 def frequencies(loop: ct.StateSpace, n: int = 20000) -> np.ndarray:
-    """A log grid from 1e-3 rad/s up to just below the Nyquist frequency π/dt."""
+    """A log grid from 1e-3 rad/s up to just below the Nyquist frequency π/dt.
+
+    Parameters
+    ----------
+    loop : ct.StateSpace
+        A discrete-time system; only its sample period ``loop.dt`` (seconds) is used.
+    n : int, optional
+        The number of frequencies (default 20000).
+
+    Returns
+    -------
+    np.ndarray
+        Shape (n,): logarithmically spaced frequencies in rad/s, from 1e-3 up to
+        10^(−1e-6) π/dt (a relative 2.3e-6 below the Nyquist frequency).
+    """
     return np.logspace(-3, np.log10(np.pi / loop.dt) - 1e-6, n)
 
 
@@ -74,6 +192,24 @@ def margins(loop: ct.StateSpace) -> tuple[float, float, float, float]:
     crossovers where |L| is far from 1 — and, for a pole at z = 1 itself, a phase
     crossover at ω = 0 with gain margin 1/|L(1)| ≈ 1e-16, which is no margin at all.
     :func:`crossings` checks these numbers by direct evaluation.
+
+    Parameters
+    ----------
+    loop : ct.StateSpace
+        The discrete SISO loop gain L(z), as from :func:`loop_gain`.
+
+    Returns
+    -------
+    gm : float
+        The gain margin, as a factor (not in dB); where L crosses −180° more than
+        once, the one closest to 1.  ``inf`` if the phase never crosses −180°.
+    pm : float
+        The phase margin in degrees, the smallest in magnitude; ``inf`` if |L|
+        never crosses 1.
+    wpc : float
+        The phase-crossover frequency of ``gm`` in rad/s (``nan`` if none).
+    wgc : float
+        The gain-crossover frequency of ``pm`` in rad/s (``nan`` if none).
     """
     w = frequencies(loop)
     frd = ct.frd(ct.frequency_response(loop, w).complex.ravel(), w, dt=loop.dt)
@@ -83,7 +219,27 @@ def margins(loop: ct.StateSpace) -> tuple[float, float, float, float]:
 
 def crossings(loop: ct.StateSpace, omega: np.ndarray | None = None) -> dict[str, list]:
     """Gain and phase crossovers of L(e^{jωT}) on a dense grid, by direct evaluation of
-    C (zI − A)^{-1} B + D (independent of python-control's margin code)."""
+    C (zI − A)^{-1} B + D (independent of python-control's margin code).
+
+    A crossover is reported at the grid point just below it (no interpolation), so
+    the grid's spacing bounds its accuracy.
+
+    Parameters
+    ----------
+    loop : ct.StateSpace
+        The discrete SISO loop gain L(z), as from :func:`loop_gain`.
+    omega : np.ndarray | None, optional
+        The grid, shape (n,), in rad/s, increasing and below π/dt.  Default
+        ``None``: :func:`frequencies` of ``loop``.
+
+    Returns
+    -------
+    dict[str, list]
+        ``"gain crossovers (rad/s, phase margin deg)"``: a list of (ω, phase
+        margin in degrees) tuples, one per crossing of |L| = 1; ``"phase
+        crossovers (rad/s, gain margin)"``: a list of (ω, 1/|L|) tuples, one per
+        crossing of the phase through −180° (modulo 360°).
+    """
     dt = loop.dt
     omega = frequencies(loop) if omega is None else omega
     a, b, c, d = (np.asarray(m) for m in (loop.A, loop.B, loop.C, loop.D))

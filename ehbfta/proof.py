@@ -11,14 +11,15 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from ehbfta.base.progress import Say, quiet
+from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.audit import Audit, LimitedRun, run_audit
-from ehbfta.derivation.derive import Derivation, derive
+from ehbfta.derivation.derive import Derivation
 from ehbfta.derivation.model import load_model, preset_path
 from ehbfta.derivation.numeric import Trajectory
-from ehbfta.derivation.progress import Say, quiet
-from ehbfta.derivation.spec import build_spec
+from ehbfta.derivation.spec import build_spec, spec_of
 from ehbfta.validate.experiments import BY_NAME
-from ehbfta.validate.runner import build, run, structure_key
+from ehbfta.validate.runner import run
 
 LIMITED = BY_NAME["exp2"]
 """The saturation-aware run under a limit: the reference whose corners the limit cuts (at
@@ -34,7 +35,7 @@ def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:
     lib = build(spec, build_dir / structure_key(spec))
     r = run(lib, spec, exp, "finite_time", values=spec.values | {"u_max": math.inf})
     limited = deriv.model if deriv.model.plant.limited else load_model(preset_path("actuator"))
-    lspec = build_spec(derive(limited))
+    lspec = spec_of(limited)
     llib = lib if structure_key(lspec) == structure_key(spec) else build(
         lspec, build_dir / structure_key(lspec))
     s = run(llib, lspec, LIMITED, "saturated")

@@ -1,4 +1,4 @@
-"""``ehbfta sweep``: the Monte Carlo of :mod:`ehbfta.validate.sweep` on Dask, and its files."""
+"""``ehbfta sweep``: the Monte Carlo of :mod:`ehbfta.validate.montecarlo` on Dask, and its files."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import time
 from importlib import resources
 from pathlib import Path
 
-from ehbfta.cache import code_digest
+from ehbfta.base.cache import code_digest
+from ehbfta.base.progress import Say, counter
 from ehbfta.derivation.model import Model
-from ehbfta.derivation.progress import Say, counter
-from ehbfta.validate import sweep as sw
+from ehbfta.validate import montecarlo
 from ehbfta.validate.output.figures import sweep_figures
 from ehbfta.validate.output.recording import write_cases
 
@@ -19,11 +19,11 @@ WORST = 3
 """How many of the worst runs are replayed into ``worst.rrd``."""
 
 
-def default_spec() -> Path:
+def default_plan() -> Path:
     return Path(str(resources.files("ehbfta.validate") / "sweeps" / "default.toml"))
 
 
-def sweep_command(model: Model, sweep: sw.Sweep, scheduler: str | None, workers: int | None,
+def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, workers: int | None,
                   say: Say) -> dict[str, str | bytes]:
     """Every file ``ehbfta sweep`` writes, by name."""
     start = time.perf_counter()
@@ -31,24 +31,25 @@ def sweep_command(model: Model, sweep: sw.Sweep, scheduler: str | None, workers:
     say(f"sweep: {sweep.runs} runs in {-(-sweep.runs // sweep.chunk)} chunks on {where}")
     step = counter(say, "sweep", -(-sweep.runs // sweep.chunk))
     builds = str(Path(tempfile.gettempdir()) / f"ehbfta-sweep-{code_digest()[:12]}")
-    rows = sw.run_sweep(model, sweep, builds, scheduler, workers, step)
+    rows = montecarlo.run_sweep(model, sweep, builds, scheduler, workers, step)
     seconds = time.perf_counter() - start
-    found = sw.findings(rows, sweep)
+    found = montecarlo.findings(rows, sweep)
     text = Path(model.source).read_text(encoding="utf-8")
     worst = sorted(rows, key=lambda r: (r["stable"], -r["max_e1_after"]))[:WORST]
     cases = [(f"run {r['run']}: {r['experiment']} {r['strategy']} {r['precision']} "
               f"{r['sample_period'] * 1e3:g} ms, mismatch {r['mismatch']:.0%}",
-              *sw.replay(text, sweep, r["run"], builds)) for r in worst]
+              *montecarlo.replay(text, sweep, r["run"], builds)) for r in worst]
     info = "# The worst runs of the sweep\n\n" + "\n".join(f"- {c[0]}" for c in cases)
     files: dict[str, str | bytes] = {
-        "sweep.md": sw.markdown(found, sweep, model, seconds, where),
+        "sweep.md": montecarlo.markdown(found, sweep, model, seconds, where),
         "sweep.json": json.dumps({
-            "model": sw.shown(model.source), "digest": model.digest(), "sweep": sw.as_json(sweep),
-            "findings": found, "summary": sw.finding_lines(found, sweep),
+            "model": montecarlo.shown(model.source), "digest": model.digest(),
+            "sweep": montecarlo.as_json(sweep),
+            "findings": found, "summary": montecarlo.finding_lines(found, sweep),
             "worst": [r["run"] for r in worst]}, indent=1, default=str) + "\n"}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        sw.write_table(rows, folder / "sweep.parquet")
+        montecarlo.write_table(rows, folder / "sweep.parquet")
         write_cases(folder / "worst.rrd", cases, info, stride=10)
         names = ["sweep.parquet", "worst.rrd", *sweep_figures(rows, sweep.band, folder)]
         files |= {n: (folder / n).read_bytes() for n in names}

@@ -23,17 +23,19 @@ from collections.abc import Callable, Iterable
 from dataclasses import replace
 from pathlib import Path
 
-from ehbfta.cache import Cache
+from ehbfta.base.cache import Cache
+from ehbfta.base.errors import UserError
+from ehbfta.base.names import benchmark_key, cache_folder, causal_key
+from ehbfta.base.progress import Say
 from ehbfta.codegen.binding import Library
-from ehbfta.derivation.errors import UserError
+from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Model
-from ehbfta.derivation.progress import Say
 from ehbfta.derivation.spec import Spec
 from ehbfta.validate import optimal
 from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME
-from ehbfta.validate.runner import build
 from ehbfta.validate.tuning import modelfile
-from ehbfta.validate.tuning.search import Result, Setup, search
+from ehbfta.validate.tuning.report import search_report
+from ehbfta.validate.tuning.search import Setup, search
 
 
 def code_date() -> str:
@@ -46,21 +48,25 @@ def code_date() -> str:
         return "unknown (not a git checkout)"
 
 
-def _cached(model: Model, cache: Cache, say: Say, kind: str, names: Iterable[str],
-            compute: Callable[[str], dict]) -> dict[str, dict]:
-    """One optimal-control result per experiment at the model's limit (cached by the
-    plant's digest)."""
-    def job(name: str) -> dict:
-        say(f"{kind}: {name} at ±{model.plant.u_max:g} N m (optimal control)")
-        return compute(name)
-    return {n: cache.get(lambda n=n: job(n), kind, model.plant_digest(), n, model.plant.u_max)
-            for n in names}
+def _cached(model: Model, cache: Cache, say: Say, key: Callable[[str, str, float], tuple],
+            names: Iterable[str], compute: Callable[[str], dict]) -> dict[str, dict]:
+    """One optimal-control result per experiment at the model's limit, cached under
+    ``key(plant digest, experiment, limit)`` (a key of :mod:`ehbfta.base.names`)."""
+    found = {}
+    for name in names:
+        kind, parts = key(model.plant_digest(), name, model.plant.u_max)
+
+        def job(name: str = name, kind: str = kind) -> dict:
+            say(f"{kind}: {name} at ±{model.plant.u_max:g} N m (optimal control)")
+            return compute(name)
+        found[name] = cache.get(job, kind, *parts)
+    return found
 
 
 def benchmarks(lib: Library, spec: Spec, model: Model, cache: Cache, say: Say
                ) -> dict[str, optimal.Benchmark]:
     """The physical benchmark of every experiment at the model's limit (cached)."""
-    found = _cached(model, cache, say, "benchmark", BY_NAME, lambda n: optimal.benchmark(
+    found = _cached(model, cache, say, benchmark_key, BY_NAME, lambda n: optimal.benchmark(
         lib, spec, BY_NAME[n], model.plant.u_max).to_json())
     return {n: optimal.Benchmark.from_json(d) for n, d in found.items()}
 
@@ -68,31 +74,9 @@ def benchmarks(lib: Library, spec: Spec, model: Model, cache: Cache, say: Say
 def causal_bounds(lib: Library, spec: Spec, model: Model, cache: Cache, say: Say
                   ) -> dict[str, optimal.CausalBound]:
     """The causal bound of Exp. 1 and 2 at the model's limit (cached)."""
-    found = _cached(model, cache, say, "causal", ALTERNATIVES, lambda n: optimal.causal_bound(
+    found = _cached(model, cache, say, causal_key, ALTERNATIVES, lambda n: optimal.causal_bound(
         lib, spec, BY_NAME[n], model.plant.u_max).to_json())
     return {n: optimal.CausalBound.from_json(d) for n, d in found.items()}
-
-
-def report(model: Model, setup: Setup, result: Result, provenance: dict) -> str:
-    lines = ["# Gain search", "",
-             f"From `{model.source}` (sha256 `{model.digest()}`), objective "
-             f"`{setup.objective}`" + (f", strategy `{setup.strategy}`"
-                                        if setup.objective != "claims" else "") + ".", "",
-             f"- score {result.start.value:.6g} at the start → {result.best.value:.6g} "
-             f"({result.evaluations} evaluations, {result.seconds:.0f} s, seed {setup.seed})"]
-    if setup.objective == "claims":
-        lines.append(f"- simulation claims reproduced: {result.start.reproduced} → "
-                     f"{result.best.reproduced} of 6; peak abs(u) {result.start.peak_u:.3g} → "
-                     f"{result.best.peak_u:.3g} N m")
-    lines += ["", "| quantity | start | found |", "|---|---|---|"]
-    lines += [f"| {k} | {result.start.detail.get(k, float('nan')):.4g} | {v:.4g} |"
-              for k, v in result.best.detail.items()]
-    default = model.gain_values()
-    lines += ["", "| constant | start | found |", "|---|---|---|"]
-    lines += [f"| {n} | {default[n]:.6g} | {result.values[n]:.6g} |" for n in default]
-    lines += ["", "Provenance (also in the model file):", ""]
-    lines += [f"- {k}: {v}" for k, v in provenance.items()]
-    return "\n".join(lines) + "\n"
 
 
 def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: Path,
@@ -103,7 +87,7 @@ def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: P
                         "objective needs a torque limit (allowed: u_max > 0 N m)")
     lib = build(spec, build_dir)
     if setup.objective != "claims":
-        cache = Cache(build_dir / "cache")
+        cache = Cache(cache_folder(build_dir))
         bench = {n: (b.max_e1, b.rms_e1)
                  for n, b in benchmarks(lib, spec, model, cache, say).items()}
         if setup.objective == "causal":
@@ -128,4 +112,5 @@ def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: P
                f"{setup.seed}); see [provenance] at the end.")
     text = modelfile.rewrite(Path(model.source).read_text(), result.values, comment,
                              provenance, name=str(out))
-    return {out.name: text, f"{out.stem}_report.md": report(model, setup, result, provenance)}
+    return {out.name: text,
+            f"{out.stem}_report.md": search_report(model, setup, result, provenance)}

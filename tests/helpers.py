@@ -1,4 +1,5 @@
-"""Small helpers shared by tests: running the CLI, editing the paper preset."""
+"""Small helpers shared by tests: running the CLI, editing the paper preset, reading a
+recording back."""
 
 from __future__ import annotations
 
@@ -6,6 +7,8 @@ import re
 import subprocess
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from ehbfta.derivation.model import preset_path
 
@@ -38,3 +41,29 @@ def preset_with(tmp_path: Path, name: str = "model.toml", **edits: str) -> Path:
     path = tmp_path / name
     path.write_text(text)
     return path
+
+
+def read_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
+    """(time in s, values) of one scalar series of a recording, in time order."""
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    from ehbfta.validate.output.recording import TIMELINE
+
+    chunks = RrdReader(str(path)).stream().filter(
+        content=entity, has_timeline=TIMELINE, components="Scalars:scalars").to_chunks()
+    times, values = [], []
+    for chunk in chunks:
+        batch = chunk.to_record_batch()
+        times.append(batch.column(TIMELINE).cast(pa.int64()).to_numpy())
+        values.append(batch.column("Scalars:scalars").flatten().to_numpy())
+    t, v = np.concatenate(times), np.concatenate(values)
+    order = np.argsort(t, kind="stable")
+    return t[order] / 1e9, v[order]
+
+
+def read_table(path: Path) -> list[dict]:
+    """The rows of a sweep's parquet table."""
+    import pyarrow.parquet as pq
+
+    return pq.read_table(path).to_pylist()

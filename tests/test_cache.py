@@ -6,7 +6,7 @@ import os
 import shutil
 from pathlib import Path
 
-from ehbfta.cache import Cache, source_digest
+from ehbfta.base.cache import Cache, source_digest
 from ehbfta.derivation.model import load_model
 
 from .helpers import preset_with
@@ -60,7 +60,7 @@ def test_jobs_no_worker_started_are_computed_by_the_waiting_process(tmp_path: Pa
     import time
     from concurrent.futures.process import EXTRA_QUEUED_CALLS
 
-    from ehbfta.derivation import processes
+    from ehbfta.base import processes
     from ehbfta.pipeline import Jobs
 
     log = str(tmp_path / "log")

@@ -15,17 +15,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ehbfta.base.files import write_files
+from ehbfta.base.names import STRATEGIES
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.build import SOURCES, CompilerError, compile_library, compiler
 from ehbfta.codegen.emit import CFLAGS, generate
-from ehbfta.derivation.derive import derive
-from ehbfta.derivation.files import write_files
 from ehbfta.derivation.model import DeadZone
 from ehbfta.derivation.numeric import closed_loop, rk4
-from ehbfta.derivation.spec import Spec, build_spec
+from ehbfta.derivation.spec import Spec, build_spec, spec_of
 
 ROOT = Path(__file__).resolve().parent.parent
-STRATEGIES = ("finite_time", "star", "saturated")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,7 +40,7 @@ def _build(spec: Spec, folder: Path) -> Built:
     files = generate(spec)
     write_files(folder, files)
     lib = compile_library(folder, folder / "build")
-    return Built(spec, files, folder, Library(lib, "double"), Library(lib, "float"))
+    return Built(spec, files, folder, Library(lib, "double"), Library(lib, "float32"))
 
 
 @pytest.fixture(scope="module")
@@ -52,14 +51,14 @@ def built(deriv, tmp_path_factory) -> Built:
 @pytest.fixture(scope="module")
 def built_asymmetric(paper_model, tmp_path_factory) -> Built:
     model = dataclasses.replace(paper_model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
-    return _build(build_spec(derive(model)), tmp_path_factory.mktemp("gen_asym"))
+    return _build(spec_of(model), tmp_path_factory.mktemp("gen_asym"))
 
 
 @pytest.fixture(scope="module")
 def built_runtime_r(paper_model, tmp_path_factory) -> Built:
     """r a runtime parameter (|χ|^r = exp(r log|χ|)); the preset fixes r = 1/2 (a sqrt)."""
     model = dataclasses.replace(paper_model, gains=dataclasses.replace(paper_model.gains, r=0.6))
-    return _build(build_spec(derive(model)), tmp_path_factory.mktemp("gen_runtime_r"))
+    return _build(spec_of(model), tmp_path_factory.mktemp("gen_runtime_r"))
 
 
 def stale(folder: Path, files: dict[str, str]) -> list[str]:
@@ -149,9 +148,11 @@ def test_loader_refuses_a_float_build_read_as_double(built: Built, tmp_path: Pat
                           sources=("ehb_controller.c", "ehb_controller_f32.c"))
     with pytest.raises(TypeError, match="4-byte reals, not double"):
         Library(lib, "double")
-    monkeypatch.setitem(binding.PRECISIONS, "float", binding.PRECISIONS["double"])
-    with pytest.raises(TypeError, match="8-byte reals, not float"):
-        Library(built.double.path, "float")
+    double_files = dataclasses.replace(binding.PRECISIONS["float32"], prefix="ehb",
+                                       stem="ehb_controller")
+    monkeypatch.setitem(binding.PRECISIONS, "float32", double_files)
+    with pytest.raises(TypeError, match="8-byte reals, not float32"):
+        Library(built.double.path, "float32")
 
 
 @pytest.mark.slow

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import ehbfta.control as ec
-from ehbfta.derivation.derive import derive
+from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Gains
-from ehbfta.derivation.spec import build_spec
+from ehbfta.derivation.spec import spec_of
 from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.reference import reference_tolerance, state_difference
-from ehbfta.validate.runner import build, run
+from ehbfta.validate.runner import run
 from ehbfta.validate.systems import loop_system
 
 MODERATE = Gains(k=(4.0, 4.0, 40.0, 40.0), l=(0.05,) * 4, s=(0.4, 0.4, 4.0, 4.0), r=0.5,
@@ -43,14 +43,14 @@ def _loop_against_c(spec, lib, strategy: str, loop_spec=None) -> float:
 def test_python_control_loop_reproduces_the_c_run_of_exp1(moderate, tmp_path, strategy) -> None:
     """Within 1e-9; for the strategies with power terms within their rounding floor
     s·ε^r (the plant's RK4 in Python and in C round differently; see validate.reference)."""
-    spec = build_spec(derive(moderate))
+    spec = spec_of(moderate)
     tolerance = reference_tolerance(spec, strategy)
     assert tolerance == (1e-9 if strategy == "star" else pytest.approx(10 * 4 * 2.0 ** -26))
     assert _loop_against_c(spec, build(spec, tmp_path), strategy) <= tolerance
 
 
 def test_the_comparison_sees_a_wrong_plant(moderate, tmp_path) -> None:
-    spec = build_spec(derive(moderate))
+    spec = spec_of(moderate)
     lib = build(spec, tmp_path)
     wrong = dataclasses.replace(spec, values=spec.values | {"C_l": 1.2 * spec.values["C_l"]})
     assert _loop_against_c(spec, lib, "star", loop_spec=wrong) > 1e-6

@@ -11,9 +11,8 @@ from pathlib import Path
 import pytest
 
 from ehbfta.codegen.build import compiler
-from ehbfta.derivation.derive import derive
 from ehbfta.derivation.model import load_model, preset_path
-from ehbfta.derivation.spec import build_spec
+from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import firmware
 
 from .helpers import run_cli
@@ -38,7 +37,7 @@ def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
 
 
 def test_a_wrong_gain_on_the_m4_is_caught(tmp_path: Path) -> None:
-    spec = build_spec(derive(load_model(preset_path("actuator"))))
+    spec = spec_of(load_model(preset_path("actuator")))
     check = firmware.firmware_check(spec, tmp_path, "saturated", k1_factor=1.01)
     assert check.first_identical  # the first sample does not see k1 yet...
     assert not check.matches and check.identical < check.samples  # ...the run does
@@ -65,6 +64,6 @@ def test_the_portable_libm_is_within_2_ulp(tmp_path: Path) -> None:
 
 def test_missing_cross_tools_are_named(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setattr(firmware.shutil, "which", lambda _name: None)
-    spec = build_spec(derive(load_model(preset_path("actuator"))))
+    spec = spec_of(load_model(preset_path("actuator")))
     with pytest.raises(firmware.FirmwareError, match="gcc-arm-none-eabi, qemu-system-arm"):
         firmware.firmware_check(spec, tmp_path)

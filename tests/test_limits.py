@@ -6,18 +6,18 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ehbfta.derivation.progress import quiet
+from ehbfta.base.progress import quiet
 from ehbfta.limits import limits_command
-from ehbfta.options import Options
-from ehbfta.validate import limits, paper
+from ehbfta.options import Options, checked, model_paths
+from ehbfta.validate import paper, torque_limits
 
 
 def _sweep(folder: Path, monkeypatch, u_max: float) -> dict[str, list[dict]]:
     """Each preset's rows of ``ehbfta limits`` at the one limit u_max (no benchmarks)."""
-    monkeypatch.setattr(limits, "GRID", (u_max,))
-    monkeypatch.setattr(limits, "BENCHMARK_UP_TO", 0.0)
-    limits_command(Options(models=(), out=folder / "out", build=folder / "build", stride=1,
-                           jobs=0), quiet)
+    monkeypatch.setattr(torque_limits, "GRID", (u_max,))
+    monkeypatch.setattr(torque_limits, "BENCHMARK_UP_TO", 0.0)
+    options = Options(models=(), out=folder / "out", build=folder / "build", stride=1, jobs=0)
+    limits_command(options, [checked(p) for p in model_paths(options)], quiet)
     assert "## paper" in (folder / "out" / "limits.md").read_text()
     data = json.loads((folder / "out" / "limits.json").read_text())
     return {m["model"]: m["rows"] for m in data["models"]}

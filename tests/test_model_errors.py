@@ -70,18 +70,17 @@ def test_a_fraction_r_is_fixed_in_the_code_and_a_number_is_a_parameter(paper_mod
     import dataclasses
     from fractions import Fraction
 
-    from ehbfta.derivation.derive import derive
-    from ehbfta.derivation.spec import build_spec
+    from ehbfta.derivation.spec import spec_of
     assert paper_model.gains.r == Fraction(1, 2)
     runtime = dataclasses.replace(paper_model, gains=dataclasses.replace(paper_model.gains,
                                                                          r=0.5))
-    fixed, free = build_spec(derive(paper_model)), build_spec(derive(runtime))
+    fixed, free = spec_of(paper_model), spec_of(runtime)
     assert "r" not in {p.name for p in fixed.controller_params}
     assert "r" in {p.name for p in free.controller_params}
     law = dict(fixed.strategies["finite_time"].assignments)
     assert not any(e.has(sp.Symbol("r", positive=True)) for e in law.values())
     assert fixed.values["r"] == 0.5 and paper_model.digest() != runtime.digest()
-    from ehbfta.derivation.errors import UserError
+    from ehbfta.base.errors import UserError
     from ehbfta.validate.runner import parameter_vectors
     assert len(parameter_vectors(fixed, fixed.values | {"r": 0.5})[0]) == len(
         fixed.controller_params)

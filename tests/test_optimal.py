@@ -8,11 +8,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ehbfta.derivation.derive import derive
-from ehbfta.derivation.spec import build_spec
+from ehbfta.codegen.library import build
+from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import optimal, paper
 from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME, Experiment, ramp, ramp_continued
-from ehbfta.validate.runner import build, run
+from ehbfta.validate.runner import run
 
 SHORT = Experiment("short", "ramp to 1 rad in 1 s, 1.2 s long", "-", ramp, 1.2)
 U_MAX = 20.0
@@ -22,7 +22,7 @@ U_MAX = 20.0
 def limited(paper_model):
     model = dataclasses.replace(paper_model, plant=dataclasses.replace(paper_model.plant,
                                                                         u_max=U_MAX))
-    return build_spec(derive(model))
+    return spec_of(model)
 
 
 @pytest.fixture(scope="module")

@@ -10,13 +10,12 @@ from pathlib import Path
 
 import pytest
 
+from ehbfta.base.files import write_files
 from ehbfta.codegen.banner import header_lines
 from ehbfta.codegen.emit import generate
 from ehbfta.codegen.manifest import changes
-from ehbfta.derivation.derive import derive
-from ehbfta.derivation.files import write_files
 from ehbfta.derivation.model import DeadZone
-from ehbfta.derivation.spec import build_spec
+from ehbfta.derivation.spec import build_spec, spec_of
 
 pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
 
@@ -95,7 +94,7 @@ def test_a_model_change_reports_what_changed_and_what_breaks(deriv, paper_model)
     import dataclasses
     old = json.loads(generate(build_spec(deriv))["ehb_manifest.json"])
     asym = dataclasses.replace(paper_model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
-    new = json.loads(generate(build_spec(derive(asym)))["ehb_manifest.json"])
+    new = json.loads(generate(spec_of(asym))["ehb_manifest.json"])
     lines = changes(old, new)
     changed = {line.split(": ")[1] for line in lines if line.startswith("function changed")}
     assert "ehb_plant_step" in changed and "ehb_ft_controller_update" not in changed

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from ehbfta.derivation.progress import Terminal, counter, quiet
+from ehbfta.base.progress import Terminal, counter, quiet
 
 
 class _Tty(io.StringIO):

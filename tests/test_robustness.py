@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehbfta.derivation.errors import UserError
-from ehbfta.derivation.files import MARKER, Lock
+from ehbfta.base.errors import UserError
+from ehbfta.base.files import MARKER, Lock
 from ehbfta.derivation.model import ModelError, parse_model, preset_path
+from ehbfta.derivation.spec import spec_of
 
 from .fuzz import fuzz_cli, mutate
 from .helpers import preset_with, run_cli
@@ -200,11 +201,10 @@ def test_fuzzed_model_files_through_the_command_line(tmp_path: Path) -> None:
 
 
 def test_the_binding_checks_every_array(paper_model, tmp_path: Path) -> None:
-    from ehbfta.derivation.derive import derive
-    from ehbfta.derivation.spec import build_spec
-    from ehbfta.validate.runner import build, parameter_vectors
+    from ehbfta.codegen.library import build
+    from ehbfta.validate.runner import parameter_vectors
 
-    spec = build_spec(derive(paper_model))
+    spec = spec_of(paper_model)
     lib = build(spec, tmp_path)
     p_c, p_p = parameter_vectors(spec)
     with pytest.raises(UserError, match=r"plant_step: x has 1 values; allowed 4"):
@@ -220,17 +220,15 @@ def test_a_failed_compile_leaves_the_last_good_build(paper_model, tmp_path: Path
                                                       monkeypatch) -> None:
     from ehbfta.codegen.binding import BindingError, Library
     from ehbfta.codegen.build import CompilerError
-    from ehbfta.derivation.derive import derive
+    from ehbfta.codegen.library import build
     from ehbfta.derivation.model import load_model
-    from ehbfta.derivation.spec import build_spec
-    from ehbfta.validate.runner import build
 
-    paper = build_spec(derive(paper_model))
+    paper = spec_of(paper_model)
     lib = build(paper, tmp_path)
     assert lib.model_digest() == paper.model_digest
     before = {p.name: p.read_bytes() for p in (tmp_path / "generated").iterdir()}
     library = lib.path.read_bytes()
-    other = build_spec(derive(load_model(preset_path("actuator"))))
+    other = spec_of(load_model(preset_path("actuator")))
     assert other.model_digest != paper.model_digest
     monkeypatch.setenv("CC", "false")  # a compiler that fails
     with pytest.raises(CompilerError, match="failed"):
@@ -245,11 +243,10 @@ def test_a_failed_compile_leaves_the_last_good_build(paper_model, tmp_path: Path
 
 def test_an_up_to_date_build_is_loaded_not_compiled_again(paper_model, tmp_path: Path
                                                           ) -> None:
-    from ehbfta.derivation.derive import derive
-    from ehbfta.derivation.spec import build_spec
-    from ehbfta.validate.runner import STAMP, build
+    from ehbfta.base.names import STAMP
+    from ehbfta.codegen.library import build
 
-    spec = build_spec(derive(paper_model))
+    spec = spec_of(paper_model)
     first = build(spec, tmp_path).path.stat()
     again = build(spec, tmp_path).path.stat()
     assert (again.st_ino, again.st_mtime_ns) == (first.st_ino, first.st_mtime_ns)

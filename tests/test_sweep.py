@@ -10,20 +10,20 @@ import signal
 import numpy as np
 import pytest
 
-from ehbfta.derivation.derive import derive
+from ehbfta.codegen.library import build
 from ehbfta.derivation.model import load_model, preset_path
-from ehbfta.derivation.spec import build_spec
-from ehbfta.validate import sweep as sw
+from ehbfta.derivation.spec import spec_of
+from ehbfta.validate import montecarlo
 from ehbfta.validate.experiments import BY_NAME
-from ehbfta.validate.runner import build, parameter_vectors, run
+from ehbfta.validate.runner import parameter_vectors, run
 
-from .helpers import run_cli
+from .helpers import read_table, run_cli
 
-SMALL = sw.Sweep(plants=3, sample_periods=(1e-5, 1e-3), precisions=("double", "float32"),
+SMALL = montecarlo.Sweep(plants=3, sample_periods=(1e-5, 1e-3), precisions=("double", "float32"),
                  experiments=("exp1",), strategies=("saturated",), encoder_counts=4096,
                  speed_noise=0.01, torque_noise=0.1, duration=1.0, chunk=2,
-                 mismatch=dict.fromkeys(sw.mismatchable_parameters(
-                     load_model(preset_path("actuator"))), sw.MISMATCH))
+                 mismatch=dict.fromkeys(montecarlo.mismatchable_parameters(
+                     load_model(preset_path("actuator"))), montecarlo.MISMATCH))
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +35,7 @@ def builds(tmp_path_factory) -> str:
 @pytest.fixture(scope="module")
 def actuator():
     model = load_model(preset_path("actuator"))
-    return model, build_spec(derive(model))
+    return model, spec_of(model)
 
 
 def test_the_sampled_loop_at_every_step_is_the_simulation(actuator, tmp_path) -> None:
@@ -64,8 +64,8 @@ def test_the_sampled_loop_at_every_step_is_the_simulation(actuator, tmp_path) ->
 @pytest.mark.slow
 def test_the_table_is_the_same_whatever_the_workers(actuator, builds) -> None:
     model, _ = actuator
-    one = sw.run_sweep(model, SMALL, builds, workers=1)
-    two = sw.run_sweep(model, SMALL, builds, workers=2)
+    one = montecarlo.run_sweep(model, SMALL, builds, workers=1)
+    two = montecarlo.run_sweep(model, SMALL, builds, workers=2)
     assert one == two
     assert [r["run"] for r in one] == list(range(SMALL.runs))
     assert sum(r["stable"] for r in one) == SMALL.runs  # the preset's gains, ±20 %: stable
@@ -77,7 +77,7 @@ def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds) -> N
     from dask.distributed import Client, LocalCluster
 
     model, _ = actuator
-    expected = sw.run_sweep(model, SMALL, builds, workers=1)
+    expected = montecarlo.run_sweep(model, SMALL, builds, workers=1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=":0", silence_logs=50) as cluster, \
             Client(cluster) as client:
@@ -89,20 +89,20 @@ def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds) -> N
                 os.kill(pids[0], signal.SIGKILL)
                 killed.append(pids[0])
 
-        rows = sw.run_sweep(model, SMALL, builds, client=client, step=kill_one)
+        rows = montecarlo.run_sweep(model, SMALL, builds, client=client, step=kill_one)
     assert killed
     assert rows == expected
 
 
 @pytest.mark.slow
 def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -> None:
-    spec = tmp_path / "small.toml"
-    spec.write_text('plants = 2\nsample_periods = [1e-5, 1e-2]\nprecisions = ["double"]\n'
+    plan = tmp_path / "small.toml"
+    plan.write_text('plants = 2\nsample_periods = [1e-5, 1e-2]\nprecisions = ["double"]\n'
                     'experiments = ["exp1"]\nstrategies = ["saturated"]\nduration = 1.0\n')
-    result = run_cli("sweep", "--spec", spec, "--out", tmp_path / "o", "--workers", "2")
+    result = run_cli("sweep", "--plan", plan, "--out", tmp_path / "o", "--workers", "2")
     assert result.returncode == 0, result.stderr[-2000:]
     out = tmp_path / "o"
-    rows = sw.read_table(out / "sweep.parquet")
+    rows = read_table(out / "sweep.parquet")
     assert len(rows) == 4 and {r["sample_period"] for r in rows} == {1e-5, 1e-2}
     found = json.loads((out / "sweep.json").read_text())["findings"]
     assert set(found["largest_period"]) == {"exp1 saturated double"}
@@ -122,9 +122,9 @@ def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -
     ("unknown = 1", "unknown key"),
 ])
 def test_a_bad_sweep_file_is_one_line(tmp_path, text: str, needle: str) -> None:
-    spec = tmp_path / "bad.toml"
-    spec.write_text(text + "\n")
-    result = run_cli("sweep", "--spec", spec, "--out", tmp_path / "o")
+    plan = tmp_path / "bad.toml"
+    plan.write_text(text + "\n")
+    result = run_cli("sweep", "--plan", plan, "--out", tmp_path / "o")
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2 and len(lines) == 1, result.stderr[-2000:]
     assert needle in lines[0] and not (tmp_path / "o").exists()

@@ -13,7 +13,7 @@ import pytest
 from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
 from ehbfta.derivation.spec import build_spec
 from ehbfta.validate import paper
-from ehbfta.validate.limits import smallest_limit
+from ehbfta.validate.torque_limits import smallest_limit
 from ehbfta.validate.tuning import modelfile
 from ehbfta.validate.tuning.objectives import CLAIM_WEIGHT, claims, shortfall
 from ehbfta.validate.tuning.search import search_space
@@ -67,7 +67,7 @@ def test_rewrite_keeps_the_rest_of_the_file_and_records_provenance(paper_model) 
 
 
 def test_the_paper_preset_reproduces_what_its_provenance_says(deriv, tmp_path: Path) -> None:
-    from ehbfta.validate.runner import build
+    from ehbfta.codegen.library import build
     spec = build_spec(deriv)
     score = claims(build(spec, tmp_path), spec, spec.values)
     assert score.reproduced == deriv.model.provenance["claims_reproduced"] == 6
@@ -101,7 +101,7 @@ def test_tune_refuses_bad_options(tmp_path: Path) -> None:
     assert not out.exists() and load_model().provenance["objective"] == "claims"
 
 
-def test_the_command_line_lists_the_derived_strategies() -> None:
-    from ehbfta.derivation.derive import STRATEGIES
-    from ehbfta.validate.tuning import STRATEGY_NAMES
-    assert STRATEGY_NAMES == tuple(STRATEGIES)
+def test_the_registry_lists_the_derived_strategies() -> None:
+    from ehbfta.base.names import STRATEGIES
+    from ehbfta.derivation.derive import derive
+    assert tuple(derive(load_model()).controllers) == STRATEGIES

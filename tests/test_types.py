@@ -13,7 +13,7 @@ import pytest
 pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
 
 ROOT = Path(__file__).resolve().parent.parent
-TYPED = ("ehbfta.api", "ehbfta.control", "ehbfta.options", "ehbfta.cache")
+TYPED = ("ehbfta.api", "ehbfta.control", "ehbfta.options", "ehbfta.base.cache")
 
 
 @pytest.fixture(scope="module")

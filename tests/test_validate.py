@@ -10,15 +10,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ehbfta.codegen.library import build
 from ehbfta.derivation.spec import build_spec
 from ehbfta.options import PRESETS
 from ehbfta.validate import paper
 from ehbfta.validate.experiments import BY_NAME, EXPERIMENTS, Experiment
 from ehbfta.validate.metrics import corners, metrics, settling_time
-from ehbfta.validate.output.recording import read_series, signals
-from ehbfta.validate.runner import Result, SimulationError, build, run
+from ehbfta.validate.output.recording import signals
+from ehbfta.validate.runner import Result, SimulationError, run
 
-from .helpers import preset_with, run_cli
+from .helpers import preset_with, read_series, run_cli
 
 pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
 

@@ -92,10 +92,11 @@ def drawn(path: Path) -> tuple[float, int]:
 @pytest.fixture(scope="module")
 def recorded(deriv, tmp_path_factory) -> Path:
     """An output folder holding paper/exp1.rrd as the pipeline writes it (both strategies)."""
+    from ehbfta.codegen.library import build
     from ehbfta.derivation.spec import build_spec
     from ehbfta.validate.experiments import BY_NAME
     from ehbfta.validate.output.recording import write_recording
-    from ehbfta.validate.runner import build, run
+    from ehbfta.validate.runner import run
 
     root = tmp_path_factory.mktemp("viewer")
     spec = build_spec(deriv)

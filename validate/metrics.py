@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .runner import Result
+from ehbfta.base.names import TRANSIENT_S
 
-TRANSIENT_S = 0.5
-"""The initial transient excluded from the "band after the transient" (10 time constants 1/k)."""
+if TYPE_CHECKING:
+    from .runner import Result
 
 SETTLE_SHARE = 0.02
 """Settling band: ±2 % of the reference's range (the usual 2 % settling time)."""

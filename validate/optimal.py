@@ -10,34 +10,32 @@ bound over the run means nothing there).
 The window is t >= 0.5 s for Exp. 2 too, although its band claim is taken near
 y_r = 0: the paper says the error stays "close to 0" away from zero as well,
 and a bound near zero alone is reached best by letting the load swing away from
-the reference in between (at 20 N m: 0.049 rad near zero at an RMS error of
-2.8 rad, against 0.17 rad RMS for the best ∫ e1²).  A bound after the
-transient also bounds the error near zero; the report gives both.
+the reference in between, at an RMS error many times that of the best ∫ e1².
+A bound after the transient also bounds the error near zero; the report gives
+both.
 
 Method (casadi + IPOPT, direct multiple shooting; the knot map and its derivatives are
 compiled to C with the project's compiler, :func:`~ehbfta.codegen.build.compiler`):
 
 * u is held over knots of ``KNOT_DT`` = 10 ms; the plant (eq. 1) advances over
   a knot by ``SUBSTEPS`` = 2 RK4 steps, and the error is constrained at every
-  substep (5 ms), so the optimiser sees the error between knots (on Exp. 1 at
-  20 N m, 5 ms knots of 5 substeps improve the replayed bound by 1 %);
+  substep (5 ms), so the optimiser sees the error between knots (finer knots
+  with more substeps each barely improve the replayed bound);
 * the dead zone's two kinks are rounded over δ = ``DELTA`` rad
   (:func:`ehbfta.derivation.plant.smoothed_torque`) so that IPOPT has
   derivatives; the plant starts at rest, as every run does;
 * stage 1 minimises ∫ e1² (a start); stage 2, warm-started from it, minimises
   the bound E with −E <= e1 <= E on the window, plus ``TIE_BREAK`` = 1e-3 times
   the mean e1²: the second objective, which only chooses among the torque
-  histories that reach (nearly) the same bound (at Exp. 1, 60 N m it is 1e-7 of
-  the bound).
+  histories that reach (nearly) the same bound (its share of the objective is
+  negligible beside the bound).
 
 The optimal u is then **replayed on the true plant** (sharp dead zone, the
 generated RK4 step at the model's dt, u held over each knot) and what is
 reported is the replay, not the optimiser's own number.
 
-This is the best open-loop trajectory found, with full preview: a local optimum
-of a non-convex problem, not a proven lower bound on what any controller can
-reach.  It shows how far a feedback controller, which sees no preview, is from
-what the plant and the torque limit allow.
+The result is a local optimum found with full preview, not a proven lower bound;
+report.md says so in :data:`ehbfta.validate.report.BENCHMARK_INTRO`.
 """
 
 from __future__ import annotations
@@ -64,7 +62,7 @@ from . import paper
 from .experiments import ALTERNATIVES, Experiment, Signal
 from .metrics import metrics
 from .paper import Window
-from .runner import SimulationError, run
+from .runner import try_run
 
 KNOT_DT = 1e-2
 SUBSTEPS = 2
@@ -117,8 +115,8 @@ def _smooth_rhs(spec: Spec) -> ca.Function:
 
 def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
     """(x, u) -> (x after one knot, x1 at each of the SUBSTEPS substeps), compiled to C in
-    ``jit_dir`` with its derivatives (IPOPT evaluates them about 8x faster than casadi's
-    virtual machine does)."""
+    ``jit_dir`` with its derivatives (IPOPT evaluates them faster than casadi's virtual
+    machine does)."""
     x, u = ca.SX.sym("x", len(X)), ca.SX.sym("u")
     h = KNOT_DT / SUBSTEPS
     xs, x1 = x, []
@@ -331,11 +329,8 @@ def on_continuation(lib: Library, spec: Spec, experiment: Experiment, strategy: 
     causal bound's second reference, what the controllers are scored on beside the
     experiment's own); inf when the run blows up or loses the reference."""
     alternative = replace(experiment, reference=ALTERNATIVES[experiment.name])
-    try:
-        r = run(lib, spec, alternative, strategy, values=values)
-    except SimulationError:
-        return math.inf
-    return math.inf if r.lost else metrics(r).max_after
+    r = try_run(lib, spec, alternative, strategy, values=values)
+    return math.inf if r is None or r.lost else metrics(r).max_after
 
 
 @dataclass(frozen=True)

@@ -1,26 +1,13 @@
 """The paper's reported results (../shared/paper/equations.md) and the rules that judge them.
 
-Rules, stated once and applied to every claim:
-
-* **Band** (an error range the paper reports for one strategy): reproduced when
-  the largest |error| we measure over the same window is within a factor of 2
-  of the paper's (the paper's gains are unknown, so only the order of
-  magnitude can be expected to carry over).
-* **Reduction** (the finite-time strategy's error range is "X smaller" than the
-  "*" strategy's): with R = 1 − width_ft / width_star measured over the same
-  window, reproduced when R ≥ X − 0.10; "direction only" when 0 < R < X − 0.10;
-  not reproduced when R ≤ 0.
-* **Faster** (Exp. 3, qualitative): reproduced when the finite-time settling
-  time is shorter than the "*" one.
-* A run that blew up or lost the reference (|e1| beyond twice the reference's
-  range) reproduces nothing: its claims are "not reproduced (run diverged)".
-* The HIL claims (Section 5) were measured on the paper's rig (master
-  cylinder, push rod), which the Table 1 model does not describe: they are
-  listed as "hardware, not checkable in simulation" and kept out of the count.
-
-Each claim is judged on its primary window; the windows the paper's words
-also allow are reported beside it (see :data:`WINDOWS`), since the verdict
-can depend on them.
+:data:`CLAIMS` holds each result as a :class:`Claim`: an error band for one strategy, a
+reduction of the finite-time error range against the "*" one, or "faster" (Exp. 3), with
+its primary window and the others the paper's words allow (keys of :data:`WINDOWS`).
+:func:`judge` measures a claim on an experiment's runs and returns a :class:`Verdict`: a
+band within a factor of 2 of the paper's, a reduction R >= X − 0.10 (or only R > 0: direction
+only), a shorter finite-time settling time; a diverged run reproduces nothing, and the HIL
+claims are marked as hardware and left out of :func:`count`.  report.md states these rules
+in :data:`ehbfta.validate.report.CLAIMS_INTRO`.
 """
 
 from __future__ import annotations
@@ -30,12 +17,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .metrics import metrics, window_band
-from .runner import Result
+from ehbfta.base.names import AFTER_TRANSIENT_ASCII, PAPER_STRATEGIES, TRANSIENT_S
+from ehbfta.codegen.binding import Library
+from ehbfta.derivation.spec import Spec
+
+from .experiments import EXPERIMENTS
+from .metrics import window_band
+from .runner import Result, run_each
 
 Window = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (t, y_r) -> samples in it
 
-PAPER_STRATEGIES = ("finite_time", "star")
 """The two strategies the paper compares: its controller and the "*" one of Remark 4."""
 
 REPRODUCED = "reproduced"
@@ -51,16 +42,16 @@ def _after(t0: float) -> Window:
 
 def _near_zero(share: float) -> Window:
     """Exp. 2's "when the rotation angle of the load end is 0": y_r <= share of its peak."""
-    return lambda t, y_r: (t >= 0.5) & (y_r <= share * np.max(y_r))
+    return lambda t, y_r: (t >= TRANSIENT_S) & (y_r <= share * np.max(y_r))
 
 
 WINDOWS: dict[str, tuple[str, Window]] = {
     "all": ("t >= 0", _after(0.0)),
     "after0.2": ("t >= 0.2 s", _after(0.2)),
-    "after": ("t >= 0.5 s", _after(0.5)),
-    "near0_5": ("t >= 0.5 s where y_r <= 5 % of its peak", _near_zero(0.05)),
-    "near0": ("t >= 0.5 s where y_r <= 10 % of its peak", _near_zero(0.10)),
-    "near0_20": ("t >= 0.5 s where y_r <= 20 % of its peak", _near_zero(0.20)),
+    "after": (AFTER_TRANSIENT_ASCII, _after(TRANSIENT_S)),
+    "near0_5": (f"{AFTER_TRANSIENT_ASCII} where y_r <= 5 % of its peak", _near_zero(0.05)),
+    "near0": (f"{AFTER_TRANSIENT_ASCII} where y_r <= 10 % of its peak", _near_zero(0.10)),
+    "near0_20": (f"{AFTER_TRANSIENT_ASCII} where y_r <= 20 % of its peak", _near_zero(0.20)),
 }
 
 
@@ -158,7 +149,7 @@ def _measure(claim: Claim, runs: Mapping[str, Result], window: str
                    DIRECTION if reduction > 0 else NOT_REPRODUCED)
         return (f"R = {reduction:+.2f} (widths {widths['finite_time']:.4f} vs "
                 f"{widths['star']:.4f} rad)", verdict, reduction)
-    settle = {s: metrics(runs[s]).settling for s in PAPER_STRATEGIES}
+    settle = {s: runs[s].metrics.settling for s in PAPER_STRATEGIES}
     verdict = REPRODUCED if settle["finite_time"] < settle["star"] else NOT_REPRODUCED
     return (f"2 % settling time after the steps: {settle['finite_time']:.3g} s vs "
             f"{settle['star']:.3g} s", verdict, settle["finite_time"] / settle["star"])
@@ -180,3 +171,20 @@ def judge(claim: Claim, runs: Mapping[str, Result | None]) -> Verdict:
 def count(verdicts: list[Verdict]) -> int:
     """How many simulation claims reproduce."""
     return sum(v.reproduced for v in verdicts if not v.claim.hardware)
+
+
+STEP_FACTORS = (0.5, 0.25)
+"""The claims are judged again at these fractions (1/n) of the model's dt: a verdict the step
+changes is not a finding about the controller."""
+
+
+def claims_at(lib: Library, spec: Spec, factor: float) -> dict[str, str]:
+    """Verdict of every simulation claim at dt · factor (claim key -> verdict), measured on
+    the model's own sample grid (every 1/factor-th step)."""
+    dt, stride = spec.values["dt"] * factor, round(1 / factor)
+    out = {}
+    for exp in EXPERIMENTS:
+        runs = run_each(lib, spec, exp, PAPER_STRATEGIES, dt=dt, stride=stride)
+        out |= {c.key: judge(c, runs).verdict for c in SIMULATION_CLAIMS
+                if c.experiment == exp.name}
+    return out

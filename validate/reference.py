@@ -93,8 +93,9 @@ class Agreement:
 
 
 REFERENCE_HORIZON = 1.5
-"""s: the derivation's Python reference reruns this much of each run (it takes 16 µs a
-step): the transient and the first corner of every reference (1 s; 0.4π s)."""
+"""s: the derivation's Python reference reruns this much of each run (its Python
+loop is far slower a step than the C): the transient and the first corner of every
+reference (1 s; 0.4π s)."""
 
 
 def derivation_reference(spec: Spec, result: Result) -> Agreement:
@@ -145,7 +146,7 @@ def convergence(lib: Library, spec: Spec, experiment: Experiment, paper_band: fl
 
 def single_precision(lib: Library, spec: Spec, result: Result) -> Agreement:
     """The same run through the float32 functions of the library."""
-    single = run(Library(lib.path, "float"), spec, result.experiment, result.strategy)
+    single = run(Library(lib.path, "float32"), spec, result.experiment, result.strategy)
     diff = float(np.abs(single.x[:, 0].astype(float) - result.x[:, 0]).max())
     du = float(np.abs(single.u.astype(float) - result.u).max() / np.abs(result.u).max())
     return Agreement("float32 build (controller and plant step in float) vs double, x1",

@@ -7,14 +7,49 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ehbfta.base.names import AFTER_TRANSIENT, PAPER_STRATEGIES, TRANSIENT_S
+from ehbfta.derivation.model import Model
+from ehbfta.derivation.spec import Spec
+
 from . import optimal, paper
 from .experiments import EXPERIMENTS
-from .limits import smallest_limit
-from .metrics import SETTLE_SHARE, TRANSIENT_S, Metrics
+from .metrics import SETTLE_SHARE, Metrics
 from .output.recording import LABELS
 from .paper import Verdict
 from .reference import CONVERGENCE_SHARE, Agreement, Convergence
 from .robustness import MISMATCH, MISMATCHED, Robustness
+from .torque_limits import smallest_limit
+
+CLAIMS_INTRO = """\
+Rules, stated once and applied to every claim:
+
+* **Band** (an error range the paper reports for one strategy): reproduced when
+  the largest |error| we measure over the same window is within a factor of 2
+  of the paper's (the paper's gains are unknown, so only the order of
+  magnitude can be expected to carry over).
+* **Reduction** (the finite-time strategy's error range is "X smaller" than the
+  "*" strategy's): with R = 1 − width_ft / width_star measured over the same
+  window, reproduced when R ≥ X − 0.10; "direction only" when 0 < R < X − 0.10;
+  not reproduced when R ≤ 0.
+* **Faster** (Exp. 3, qualitative): reproduced when the finite-time settling
+  time is shorter than the "*" one.
+* A run that blew up or lost the reference (|e1| beyond twice the reference's
+  range) reproduces nothing: its claims are "not reproduced (run diverged)".
+* The HIL claims (Section 5) were measured on the paper's rig (master
+  cylinder, push rod), which the Table 1 model does not describe: they are
+  listed as "hardware, not checkable in simulation" and kept out of the count.
+
+Each claim is judged on its primary window; the windows the paper's words
+also allow are reported beside it (see :data:`WINDOWS`), since the verdict
+can depend on them."""
+"""How the paper's claims are judged: the text above the claims table of report.md."""
+
+BENCHMARK_INTRO = """\
+This is the best open-loop trajectory found, with full preview: a local optimum
+of a non-convex problem, not a proven lower bound on what any controller can
+reach.  It shows how far a feedback controller, which sees no preview, is from
+what the plant and the torque limit allow."""
+"""What the physical benchmark is and is not: the text above its table in report.md."""
 
 
 @dataclass
@@ -42,7 +77,7 @@ class PresetFindings:
     def limit(self) -> str:
         return f"±{self.u_max:g} N m" if math.isfinite(self.u_max) else "no torque limit"
 
-    def peak_u(self, strategies: tuple[str, ...] = paper.PAPER_STRATEGIES) -> float:
+    def peak_u(self, strategies: tuple[str, ...] = PAPER_STRATEGIES) -> float:
         return max((m.u_peak for (_, s), m in self.metrics.items() if s in strategies),
                    default=math.nan)
 
@@ -122,8 +157,8 @@ def window_table(f: Findings) -> list[str]:
 
 
 def benchmark_table(f: Findings) -> list[str]:
-    lines = ["| preset | experiment | limit | benchmark max abs(e1), t ≥ 0.5 s (optimiser's "
-             "own) | benchmark RMS e1 | " + " | ".join(
+    lines = ["| preset | experiment | limit | benchmark max abs(e1), "
+             f"{AFTER_TRANSIENT} (optimiser's own) | benchmark RMS e1 | " + " | ".join(
                  f"{LABELS[s]}: max abs(e1) (× benchmark)" for s in _strategies(f)) + " |",
              "|---|---|---|---|---|" + "---|" * len(_strategies(f))]
     for p in f.presets:
@@ -148,8 +183,9 @@ def benchmark_table(f: Findings) -> list[str]:
 def causal_table(f: Findings) -> list[str]:
     """Each strategy on both references against the causal bound (the larger error)."""
     strategies = _strategies(f)
-    lines = ["| preset | experiment | limit | causal bound: max abs(e1), t ≥ 0.5 s, on both "
-             "references (per reference) | full-preview benchmark | " + " | ".join(
+    lines = ["| preset | experiment | limit | causal bound: max abs(e1), "
+             f"{AFTER_TRANSIENT}, on both references (per reference) | full-preview "
+             "benchmark | " + " | ".join(
                  f"{LABELS[s]}: on both (× causal bound)" for s in strategies) + " |",
              "|---|---|---|---|---|" + "---|" * len(strategies)]
     for p in f.presets:
@@ -193,7 +229,7 @@ def _strategies(f: Findings) -> list[str]:
 
 def robustness_table(f: Findings) -> list[str]:
     lines = ["| preset | experiment | strategy | plants | unstable | worst max abs(e1), "
-             "t ≥ 0.5 s | nominal | worst RMS e1 |", "|---|---|---|---|---|---|---|---|"]
+             f"{AFTER_TRANSIENT} | nominal | worst RMS e1 |", "|---|---|---|---|---|---|---|---|"]
     lines += [f"| {p.name} | {r.experiment} | {LABELS[r.strategy]} | {r.plants} | "
               f"{r.unstable} | {_fmt(r.worst_max_e1)} | {_fmt(r.nominal_max_e1)} | "
               f"{_fmt(r.worst_rms_e1)} |" for p in f.presets for r in p.robustness]
@@ -259,7 +295,8 @@ def summary(f: Findings) -> list[str]:
             ratios = [f"{LABELS[s]} {m.max_after / b.max_e1:.2g}×" for (ee, s), m in
                       p.metrics.items() if ee == e]
             lines.append(f"- {p.name}, {e}: the best open-loop torque history within "
-                         f"{p.limit} reaches max abs(e1) = {b.max_e1:.3g} rad after 0.5 s; "
+                         f"{p.limit} reaches max abs(e1) = {b.max_e1:.3g} rad after "
+                         f"{TRANSIENT_S} s; "
                          f"the controllers: {', '.join(ratios)} that.")
             c = p.causal.get(e)
             if c is not None:
@@ -280,13 +317,13 @@ def markdown(f: Findings) -> str:
             f"`{p.name}` ({p.source}, sha256 `{p.digest[:12]}`, {p.limit})"
             for p in f.presets) + ".", "",
         "## Summary", "", *summary(f), "",
-        "## The paper's claims under each preset", "", paper.__doc__.strip().split("\n\n", 1)[1],
+        "## The paper's claims under each preset", "", CLAIMS_INTRO,
         "", *claims_table(f), "",
         "The last column comes from the checked-in torque-limit sweep (`ehbfta limits`, "
         "`validate/results/limits.md`), where it was run for this very model.", "",
         "### Sensitivity to the window", "",
         "The windows the paper's words allow, beside the primary one:", "", *window_table(f), "",
-        "## The physical benchmark", "", optimal.__doc__.strip().split("\n\n")[-1], "",
+        "## The physical benchmark", "", BENCHMARK_INTRO, "",
         *benchmark_table(f), "",
         "### The causal bound", "", optimal.CAUSAL_NOTE, "", *causal_table(f), "",
         *sweep_section(f),
@@ -315,3 +352,9 @@ def markdown(f: Findings) -> str:
             "sample, and the benchmark where there is a limit; `ehbfta view` opens one.", ""]
     out += [f"- `{name}`" for p in f.presets for name in p.recordings.values()]
     return "\n".join(out) + "\n"
+
+
+def recording_info(title: str, model: Model, spec: Spec) -> str:
+    """The text a recording of one experiment opens with: the model and its values."""
+    gains = ", ".join(f"{k} = {v:g}" for k, v in spec.values.items())
+    return f"# {title}\n\nModel `{model.name}` (sha256 `{spec.model_digest}`).\n\n{gains}\n"

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ehbfta.base.names import TRANSIENT_S
 from ehbfta.codegen.binding import SUMMARY, Library
 from ehbfta.derivation.spec import Spec
 
@@ -68,7 +69,7 @@ def robustness(lib: Library, spec: Spec, experiment: Experiment, strategy: str) 
     p_p = np.array([parameter_vectors(spec, values, p)[1] for p in plants])
     cfg = np.tile([1.0, 0.0, 0.0, 0.0, 1.0], (len(plants), 1))
     summary = lib.sampled_batch(strategy, False, np.tile(p_c, (len(plants), 1)), p_p, y, yd,
-                                dt, cfg, round(0.5 / dt))
+                                dt, cfg, round(TRANSIENT_S / dt))
     after, rms, max_all, status = (summary[:, SUMMARY.index(k)] for k in (
         "max_e1_after", "rms_e1", "max_e1", "status"))
     stable = (status == 0) & (max_all <= 2 * float(np.ptp(y)))  # not blown up, not lost

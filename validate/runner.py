@@ -1,93 +1,30 @@
 """Running the compiled generated code on an experiment.
 
-``build`` generates the C for a spec into a build folder and compiles it
-(``generated/`` itself changes only through ``make regen``); ``run`` drives
-one experiment with one strategy through ``<strategy>_simulate``.
+``run`` drives one experiment with one strategy through ``<strategy>_simulate`` of a
+library that :func:`ehbfta.codegen.library.build` compiled.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
-import shutil
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from ehbfta.base.errors import UserError
+from ehbfta.base.names import SATURATED
 from ehbfta.codegen.binding import Library
-from ehbfta.codegen.build import LIBRARY, compile_command, compile_library
-from ehbfta.codegen.emit import generate
-from ehbfta.derivation.errors import UserError
-from ehbfta.derivation.files import Lock
-from ehbfta.derivation.spec import Spec, to_json
+from ehbfta.derivation.model import Model
+from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
-
-
-def structure_key(spec: Spec) -> str:
-    """What the generated C depends on besides the values: presets that share it share
-    one compiled library (their values are runtime parameters), in a build folder of this
-    name."""
-    data = to_json(spec)
-    text = json.dumps({k: data[k] for k in ("plant", "strategies")}, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-STAMP = "compiled-with"
-"""File beside the library: the compiler command that built it from ``generated/``."""
+from .metrics import Metrics, metrics
 
 
 class SimulationError(UserError):
     """A run whose state became non-finite."""
-
-
-def _up_to_date(folder: Path, files: Mapping[str, str], stamp: str) -> bool:
-    """The folder holds exactly these sources and a library compiled from them by this
-    compiler command."""
-    generated = folder / "generated"
-    try:
-        return ((folder / STAMP).read_text() == stamp and (folder / LIBRARY).is_file()
-                and sorted(p.name for p in generated.iterdir()) == sorted(files)
-                and all((generated / n).read_text() == t for n, t in files.items()))
-    except OSError:
-        return False
-
-
-def build(spec: Spec, folder: str | Path) -> Library:
-    """Generate and compile the C for ``spec`` in ``folder``; load the double build.
-
-    The folder is locked while it is written; the sources are written to a staging folder
-    and the library compiled under a temporary name, both renamed into place only when the
-    compile succeeds, so two processes never load a library half written or mixed from two
-    models, and a failed compile leaves the last good sources and library as they were.
-    A folder that already holds these sources, compiled by the same command, is loaded as
-    it is.  The loaded library must say it holds ``spec``'s model (its embedded digest)."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    files = generate(spec)
-    stamp = " ".join(compile_command(Path("generated"), Path(LIBRARY)))
-    with Lock(folder / "library", wait=True):
-        if not _up_to_date(folder, files, stamp):
-            staging = folder / f".generated.{os.getpid()}"
-            shutil.rmtree(staging, ignore_errors=True)
-            try:
-                staging.mkdir()
-                for name, text in files.items():
-                    (staging / name).write_text(text)
-                # no stamp while library and sources may disagree (a crash in between
-                # leaves a folder that is compiled again, never one that looks current)
-                (folder / STAMP).unlink(missing_ok=True)
-                compile_library(staging, folder)
-                shutil.rmtree(folder / "generated", ignore_errors=True)
-                os.replace(staging, folder / "generated")
-                (folder / STAMP).write_text(stamp)
-            finally:
-                shutil.rmtree(staging, ignore_errors=True)
-        return Library(folder / LIBRARY, "double", digest=spec.model_digest)
 
 
 @dataclass(frozen=True)
@@ -111,6 +48,11 @@ class Result:
     def e1(self) -> np.ndarray:
         """Tracking error of the load angle, x1 − y_r (the paper's z1)."""
         return self.x[:, 0] - self.y_r
+
+    @cached_property
+    def metrics(self) -> Metrics:
+        """The run's :func:`~.metrics.metrics`, computed once."""
+        return metrics(self)
 
     @property
     def lost(self) -> bool:
@@ -148,9 +90,37 @@ def parameter_vectors(spec: Spec, values: Mapping[str, float] | None = None,
 def run(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
         dt: float | None = None, values: Mapping[str, float] | None = None,
         plant_values: Mapping[str, float] | None = None, stride: int = 1) -> Result:
-    """Simulate one experiment from rest at the step dt (default: the model's), keeping
-    every ``stride``-th sample (the result's dt is then their spacing, dt · stride);
-    raises :class:`SimulationError` on a blow-up."""
+    """Simulate one experiment from rest through the compiled ``<strategy>_simulate``.
+
+    Parameters
+    ----------
+    lib : Library
+        The compiled library of ``spec``'s structure.
+    spec : Spec
+        The model's spec.
+    experiment : Experiment
+        The reference and the duration.
+    strategy : str
+        A strategy of :data:`ehbfta.base.names.STRATEGIES`.
+    dt : float | None, optional
+        The integration step, s (default: the model's).
+    values : Mapping[str, float] | None, optional
+        The controller's parameter values (default: the model's).
+    plant_values : Mapping[str, float] | None, optional
+        The true plant's parameter values (default: ``values``): a mismatched plant.
+    stride : int, optional
+        Keep every ``stride``-th sample; the result's dt is then dt · stride.
+
+    Returns
+    -------
+    Result
+        The run, sampled at t_k = k · dt · stride.
+
+    Raises
+    ------
+    SimulationError
+        The state became non-finite.
+    """
     dt = spec.values["dt"] if dt is None else dt
     p_c, p_p = parameter_vectors(spec, values, plant_values)
     t = experiment.times(dt)
@@ -174,3 +144,24 @@ def run(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
         y_r=y_all[::stride], yd_r=yd_all[::stride], x=x,
         c=out.states[:, len(x0):], u=out.u, alpha=out.alpha, state_names=names,
         u_max=float(p_p[[p.name for p in spec.plant.params].index("u_max")]))
+
+
+def try_run(lib: Library, spec: Spec, experiment: Experiment, strategy: str,
+            **options: Any) -> Result | None:
+    """:func:`run`, or None where the run blows up (:class:`SimulationError`)."""
+    try:
+        return run(lib, spec, experiment, strategy, **options)
+    except SimulationError:
+        return None
+
+
+def run_each(lib: Library, spec: Spec, experiment: Experiment, strategies: Iterable[str],
+             **options: Any) -> dict[str, Result | None]:
+    """:func:`try_run` of every strategy on one experiment (strategy -> result or None)."""
+    return {s: try_run(lib, spec, experiment, s, **options) for s in strategies}
+
+
+def strategies(model: Model, spec: Spec) -> tuple[str, ...]:
+    """The strategies run on a model: the saturation-aware one only where there is a
+    limit (without one it is the finite-time strategy, step for step)."""
+    return tuple(s for s in spec.strategies if s != SATURATED or model.plant.limited)

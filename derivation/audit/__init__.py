@@ -18,13 +18,14 @@ from fractions import Fraction
 import numpy as np
 import sympy as sp
 
-from .. import processes
+from ehbfta.base import processes
+from ehbfta.base.progress import Say, counter, quiet
+
 from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
-from ..progress import Say, counter, quiet
 from . import identities, inequalities, lemma, saturation, theorem
-from .formulas import MU, Bound, best_mu, corrected, p_of, printed
+from .formulas import KAPPA, MU, Bound, best_mu, corrected, p_of, printed
 from .trajectory import Along, along_run, filter_errors, v4dot_function
 from .verdicts import (
     CORRECTED,
@@ -40,7 +41,6 @@ from .verdicts import (
 __all__ = ["CORRECTED", "NOT_CHECKABLE", "REFUTED", "RESTS", "VERIFIED", "Audit", "Item",
            "run_audit"]
 
-KAPPA_PRINTED = Fraction("0.2785")
 REFERENCE_GAINS = {"k1": 4.0, "k2": 4.0, "k3": 40.0, "k4": 40.0, "l1": 0.05, "l2": 0.05,
                    "l3": 0.05, "l4": 0.05, "s1": 0.4, "s2": 0.4, "s3": 4.0, "s4": 4.0, "r": 0.5,
                    "c2": 0.01, "c4": 0.01, "gamma": 1.0, "lambda1": 1.0, "lambda2": 1.0,
@@ -110,16 +110,38 @@ def model_values(deriv: Derivation, ctrl: Controller, gains: dict[str, float]
 
 def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = None,
               saturated_run: LimitedRun | None = None,
-              kappa: Fraction = KAPPA_PRINTED, controller: Controller | None = None,
+              kappa: sp.Rational = KAPPA, controller: Controller | None = None,
               printed_bound: Bound | None = None, corrected_bound: Bound | None = None,
               say: Say = quiet, search_samples: int = 100000) -> Audit:
-    """Audit every step.
+    """Audit every step of the paper's proof (eqs. 20-64) for one model.
 
-    ``run``: (trajectory, y_r) of Exp. 1 without a torque limit, for the along-run checks;
-    ``saturated_run``: the saturation-aware strategy under a limit (Exp. 1).
+    Parameters
+    ----------
+    deriv : Derivation
+        The model's derivation; its finite-time controller is audited.
+    run : tuple[Trajectory, np.ndarray] | None, optional
+        (trajectory, y_r) of a run without a torque limit, for the along-run checks
+        (None: those items are left out).
+    saturated_run : LimitedRun | None, optional
+        The saturation-aware strategy under a limit, for the input-to-state items.
+    kappa : sp.Rational, optional
+        κ of (31) (default: the printed 0.2785); a mutant passes another value.
+    controller : Controller | None, optional
+        The controller to audit instead of the derived finite-time one (mutants).
+    printed_bound, corrected_bound : Bound | None, optional
+        The printed and the corrected (56) (default: as derived); mutants pass others.
+    say : Say, optional
+        Progress lines.
+    search_samples : int, optional
+        Start points of the reachable-state search for a witness against (56).
+
+    Returns
+    -------
+    Audit
+        Every item with its verdict, evidence and premises.
     """
     ctrl = controller or deriv.controllers["finite_time"]
-    k = sp.Rational(kappa.numerator, kappa.denominator)
+    k = sp.Rational(kappa)
     values = model_values(deriv, ctrl, deriv.model.gain_values())
     pb = printed_bound or printed(ctrl, k)
     mu, _ = best_mu(ctrl, values, k)
@@ -133,7 +155,7 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
         group("(20)-(54), the Lyapunov identities")
         items += identities.lyapunov_steps(ctrl)
         group("(31), (55), (57) and (56)")
-        items += [inequalities.tanh_inequality(kappa), inequalities.young(),
+        items += [inequalities.tanh_inequality(Fraction(int(k.p), int(k.q))), inequalities.young(),
                   inequalities.completion(), inequalities.first_inequality(ctrl, pb, k),
                   inequalities.printed_56(ctrl, pb, values),
                   inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]

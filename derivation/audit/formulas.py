@@ -30,6 +30,7 @@ import sympy as sp
 from ..backstepping import Controller
 
 KAPPA = sp.Rational("0.2785")
+"""κ as (31) prints it (W(1/e) = 0.27846... is the sharp constant)."""
 MU = sp.Symbol("mu", positive=True)
 ETA = sp.Rational(1, 2)  # η of Lemma 1 where a number is needed
 

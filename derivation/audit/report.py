@@ -57,6 +57,13 @@ def summary(audit: Audit) -> str:
     return ", ".join(f"{audit.count(v)} {v}" for v in VERDICTS if audit.count(v))
 
 
+def section(audit: Audit) -> list[str]:
+    """The pipeline report's paragraph on the audit."""
+    refuted = [f"{i.eq}" for i in audit.items if i.verdict == REFUTED]
+    return [f"{summary(audit)} (see `audit.md` and `errata.md`).  Refuted: "
+            f"{'; '.join(refuted) or 'nothing'}."]
+
+
 def _verdict(item: Item) -> str:
     text = f"**{item.verdict}**"
     if item.chain:

@@ -20,6 +20,8 @@ import numpy as np
 import sympy as sp
 import z3
 
+from ehbfta.base.names import AFTER_TRANSIENT_ASCII, TRANSIENT_S
+
 from ..backstepping import Controller
 from ..lyapunov import identity_residual
 from .tools import z3_prove
@@ -82,17 +84,43 @@ def along(ctrl: Controller, t: np.ndarray, xi: np.ndarray, excess: np.ndarray,
           eta: dict[str, float], g: list[float], k_min: float, u_max: float,
           experiment: str) -> Item:
     """‖ξ‖ along a saturated run against the input-to-state bound, sample by sample of
-    the running maximum of the excess (after the filters' start-up); ``eta``: the run's own
-    filter errors."""
+    the running maximum of the excess (after the filters' start-up).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The saturation-aware controller.
+    t : np.ndarray
+        Sample times, s, shape (N,).
+    xi : np.ndarray
+        The compensation signals ξ_1..ξ_n along the run, shape (N, n).
+    excess : np.ndarray
+        u − u_c, the part of the command the limit cut, N m, shape (N,).
+    eta : dict[str, float]
+        The run's own filter errors η_i (keys ``eta1``...).
+    g : list[float]
+        The input gains g_1..g_n of the ξ dynamics.
+    k_min : float
+        The smallest decay rate of the ξ dynamics.
+    u_max : float
+        The torque limit, N m (for the item's text).
+    experiment : str
+        The experiment's name (for the item's text).
+
+    Returns
+    -------
+    Item
+        ``sat-along``: verified if ‖ξ‖ stays within the bound after the transient.
+    """
     norm = np.linalg.norm(xi, axis=1)
     filt = sum(gi * eta[f"eta{i}"] for i, gi in enumerate(g[:-1], start=1))
     bound = (filt + g[-1] * np.maximum.accumulate(np.abs(excess))) / k_min
-    start = max(1, int(np.searchsorted(t, 0.5)))
+    start = max(1, int(np.searchsorted(t, TRANSIENT_S)))
     ratio = float(np.max(norm[start:-1] / np.maximum(bound[start - 1:-1], 1e-300)))
     return Item("sat-along", "ξ while saturated, along a run", "‖ξ‖ within the input-to-state "
                 "bound", f"{experiment}, saturation-aware strategy at ±{u_max:g} N m: max over "
-                "t >= 0.5 s of ‖ξ(t)‖ / bound(t), the bound with the largest excess so far "
-                "(a conservative ultimate bound: the transient may exceed it)",
+                f"{AFTER_TRANSIENT_ASCII} of ‖ξ(t)‖ / bound(t), the bound with the largest "
+                "excess so far (a conservative ultimate bound: the transient may exceed it)",
                 VERIFIED if ratio <= 1 else REFUTED,
                 {"max ‖xi‖ / bound": ratio, "time saturated": float(np.mean(excess != 0))},
                 premises=("sat-iss",), basis=SAMPLED)

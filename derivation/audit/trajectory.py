@@ -15,14 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from ehbfta.base.names import TRANSIENT_S
+
 from ..backstepping import Controller
 from ..derive import Derivation
 from ..lyapunov import canonical_rate
 from ..numeric import Trajectory
 from .formulas import Bound, p_of
 
-TRANSIENT_S = 0.5
-"""The filter errors η_i are taken after this (the filters' start-up)."""
 SETTLED_S = 1.0
 """|χ_i| is compared with the residual set after this."""
 
@@ -88,7 +88,8 @@ def v4dot_function(deriv: Derivation, ctrl: Controller, values: dict[str, float]
 
 
 def filter_errors(run: Trajectory, n: int) -> dict[str, float]:
-    """η_i measured on a run: max |ᾱ_{i+1} − α_{i+1}| for t >= TRANSIENT_S."""
+    """η_i measured on a run: max |ᾱ_{i+1} − α_{i+1}| for t >= TRANSIENT_S (after the
+    filters' start-up)."""
     after = run.t[:-1] >= TRANSIENT_S
     return {f"eta{i - 1}": float(np.max(np.abs(run.c[:-1, i - 2] - run.alpha[:, i - 2])[after]))
             for i in range(2, n + 1)}

@@ -35,12 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ehbfta.base.errors import UserError
+from ehbfta.base.names import FINITE_TIME, SATURATED
 from ehbfta.codegen.build import compiler
 from ehbfta.codegen.emit import CFLAGS, generate
-from ehbfta.derivation.errors import UserError
+from ehbfta.codegen.library import build
 from ehbfta.derivation.spec import Spec
 from ehbfta.validate.experiments import BY_NAME
-from ehbfta.validate.runner import build, run
+from ehbfta.validate.runner import run
 
 TOOLS = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
 """Command -> Debian package (newlib, for rdimon.specs: libnewlib-arm-none-eabi)."""
@@ -49,7 +51,7 @@ QEMU = ("qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none",
         "none", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0")
 SOURCES = ("ehb_controller_f32.c", "ehb_api_f32.c")
 EVERY = 1000
-STRATEGIES = {"saturated": ["-DEHB_SAT"], "finite_time": []}
+HARNESS_FLAGS = {SATURATED: ["-DEHB_SAT"], FINITE_TIME: []}
 """The strategies the harness runs, with the flag that selects each."""
 
 
@@ -128,8 +130,8 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
     """Build and run both with ``strategy`` ("finite_time" or "saturated"), compare.
     ``k1_factor`` != 1 scales k1 in the M4 build only: a deliberately wrong firmware that
     the check must reject."""
-    if strategy not in STRATEGIES:
-        raise FirmwareError(f"--strategy {strategy}: allowed {', '.join(STRATEGIES)}")
+    if strategy not in HARNESS_FLAGS:
+        raise FirmwareError(f"--strategy {strategy}: allowed {', '.join(HARNESS_FLAGS)}")
     _tools()
     start = time.perf_counter()
     src = work / "src"
@@ -139,7 +141,7 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
     harness, startup, script, libm = (_harness(n) for n in (
         "exp1_f32.c", "startup_m4.c", "m4.ld", "portable_libm.c"))
     sources = [src / s for s in SOURCES]
-    flags = [*CFLAGS.split(), f"-I{src}", *STRATEGIES[strategy]]
+    flags = [*CFLAGS.split(), f"-I{src}", *HARNESS_FLAGS[strategy]]
     cc = shlex.split(compiler())
     broken = [] if k1_factor == 1.0 else [f"-DEHB_K1_FACTOR={k1_factor!r}f"]
     m4 = ["arm-none-eabi-gcc", *M4_FLAGS, *flags, "-Wdouble-promotion"]

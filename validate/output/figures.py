@@ -4,16 +4,21 @@ overlaid, and the physical benchmark dashed in (a) and (b) where there is one.""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
+
+from ehbfta.base.names import AFTER_TRANSIENT
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..optimal import Trace
 from ..runner import Result
 from .recording import COLORS, LABELS, PANELS, signals
+
+if TYPE_CHECKING:  # a type only: importing it would import casadi
+    from ..optimal import Trace
 
 FIGURE_PANELS = PANELS[:6]  # (a)-(f) of Figures 6-8
 
@@ -57,7 +62,7 @@ def figure(runs: dict[str, Result], n0: float, path: Path, benchmark: Trace | No
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8,
                frameon=False)
     fig.suptitle(f"{first.experiment.title} (paper Figure {first.experiment.figure})")
-    # fixed margins (no y labels, one-line titles): tight_layout costs 0.35 s a figure
+    # fixed margins (no y labels, one-line titles): tight_layout is slow on every figure
     fig.subplots_adjust(left=0.06, right=0.985, top=1 - 0.75 / fig.get_figheight(),
                         bottom=1.0 / fig.get_figheight(), hspace=0.5, wspace=0.15)
     fig.savefig(path, dpi=dpi)
@@ -93,7 +98,7 @@ def sweep_figures(rows: list[dict], bands: dict[str, float], folder: Path) -> li
                        label=f"band {bands[e]:g} rad")
             ax.set_yscale("log")
             ax.set_title(f"{e}: {LABELS.get(s, s)}, {precision}", fontsize=8)
-        axes[i][0].set_ylabel("max abs(e1), t ≥ 0.5 s, rad", fontsize=8)
+        axes[i][0].set_ylabel(f"max abs(e1), {AFTER_TRANSIENT}, rad", fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("sample period, ms")
     axes[0][0].legend(fontsize=7)

@@ -15,20 +15,24 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from rerun.chunk import RrdReader
 
-from ..optimal import Trace
+from ehbfta.base.names import FINITE_TIME, SATURATED, STAR
+
 from ..runner import Result
 
+if TYPE_CHECKING:  # a type only: importing it would import casadi
+    from ..optimal import Trace
+
 TIMELINE = "time"
-COLORS = {"finite_time": [214, 39, 40], "star": [31, 119, 180], "saturated": [44, 160, 44],
+COLORS = {FINITE_TIME: [214, 39, 40], STAR: [31, 119, 180], SATURATED: [44, 160, 44],
           "benchmark": [148, 103, 189], "reference": [40, 40, 40], "gap": [120, 120, 120]}
-LABELS = {"finite_time": "finite-time", "star": "* (no power terms)",
-          "saturated": "saturation-aware", "benchmark": "benchmark (best open loop)"}
+LABELS = {FINITE_TIME: "finite-time", STAR: "* (no power terms)",
+          SATURATED: "saturation-aware", "benchmark": "benchmark (best open loop)"}
 
 PANELS = (  # (title, signal, with the reference?)
     ("(a) load angle x1, rad", "x1", "y_r"),
@@ -160,22 +164,6 @@ def write_recording(path: str | Path, runs: dict[str, Result], n0: float,
     _mesh(rec, runs, gap, n0)
     rec.log("/info", rr.TextDocument(info, media_type=rr.MediaType.MARKDOWN), static=True)
     rec.disconnect()  # writes the footer
-
-
-def read_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
-    """(time in s, values) of one scalar series of a recording, in time order."""
-    import pyarrow as pa
-
-    chunks = RrdReader(str(path)).stream().filter(
-        content=entity, has_timeline=TIMELINE, components="Scalars:scalars").to_chunks()
-    times, values = [], []
-    for chunk in chunks:
-        batch = chunk.to_record_batch()
-        times.append(batch.column(TIMELINE).cast(pa.int64()).to_numpy())
-        values.append(batch.column("Scalars:scalars").flatten().to_numpy())
-    t, v = np.concatenate(times), np.concatenate(values)
-    order = np.argsort(t, kind="stable")
-    return t[order] / 1e9, v[order]
 
 
 def write_cases(path: str | Path, cases: list[tuple[str, np.ndarray, np.ndarray,

@@ -33,13 +33,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ehbfta.base.names import PAPER_STRATEGIES, TRANSIENT_S
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation.spec import Spec
 
 from .. import optimal, paper
 from ..experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS
 from ..metrics import SETTLE_SHARE, tail_error
-from ..runner import Result, SimulationError, run
+from ..runner import Result, run_each
 
 CLAIM_WEIGHT = 10.0
 RMS_WEIGHT = 0.2
@@ -57,15 +58,7 @@ class Score:
 
 def _runs(lib: Library, spec: Spec, values: Mapping[str, float], strategies: tuple[str, ...]
           ) -> dict[str, dict[str, Result | None]]:
-    out: dict[str, dict[str, Result | None]] = {}
-    for e in EXPERIMENTS:
-        out[e.name] = {}
-        for s in strategies:
-            try:
-                out[e.name][s] = run(lib, spec, e, s, values=values)
-            except SimulationError:
-                out[e.name][s] = None
-    return out
+    return {e.name: run_each(lib, spec, e, strategies, values=values) for e in EXPERIMENTS}
 
 
 def shortfall(verdict: paper.Verdict, runs: Mapping[str, Result | None]) -> float:
@@ -91,11 +84,11 @@ def shortfall(verdict: paper.Verdict, runs: Mapping[str, Result | None]) -> floa
 
 def claims(lib: Library, spec: Spec, values: Mapping[str, float]) -> Score:
     """The ``claims`` objective (see the module docstring)."""
-    runs = _runs(lib, spec, values, paper.PAPER_STRATEGIES)
+    runs = _runs(lib, spec, values, PAPER_STRATEGIES)
     verdicts = [paper.judge(c, runs[c.experiment]) for c in paper.SIMULATION_CLAIMS]
     failing = [shortfall(v, runs[v.claim.experiment]) for v in verdicts if not v.reproduced]
     peaks = [float(np.abs(r.u).max()) for e in runs.values() for r in e.values() if r]
-    peak = max(peaks) if len(peaks) == len(EXPERIMENTS) * len(paper.PAPER_STRATEGIES) else math.inf
+    peak = max(peaks) if len(peaks) == len(EXPERIMENTS) * len(PAPER_STRATEGIES) else math.inf
     value = sum(CLAIM_WEIGHT + 5 * f for f in failing) + 0.1 * math.log10(min(peak, 1e30))
     return Score(value, len(verdicts) - len(failing), peak,
                  {f"{v.claim.experiment} {v.claim.kind} {v.claim.strategy}": v.value
@@ -117,7 +110,7 @@ def tracking(lib: Library, spec: Spec, values: Mapping[str, float], strategy: st
             value += LOST
             detail[name] = math.inf
             continue
-        after = r.t >= 0.5
+        after = r.t >= TRANSIENT_S
         rms = float(np.sqrt(np.mean(r.e1 ** 2)))
         if name in ("exp1", "exp2"):
             bound = float(np.abs(r.e1[after]).max())

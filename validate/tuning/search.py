@@ -19,12 +19,11 @@ from dataclasses import dataclass, field
 import cma
 import numpy as np
 
+from ehbfta.base import processes
+from ehbfta.base.progress import Say, counter
 from ehbfta.codegen.binding import Library
-from ehbfta.derivation import processes
-from ehbfta.derivation.derive import derive
 from ehbfta.derivation.model import load_model
-from ehbfta.derivation.progress import Say, counter
-from ehbfta.derivation.spec import Spec, build_spec
+from ehbfta.derivation.spec import Spec, spec_of
 
 from . import objectives
 from .space import Space, space
@@ -44,7 +43,7 @@ class Setup:
 
 
 @dataclass(frozen=True)
-class Result:
+class SearchResult:
     values: dict[str, float]  # every model value, the tuned constants included
     start: objectives.Score
     best: objectives.Score
@@ -57,7 +56,7 @@ _WORKER: dict = {}
 
 
 def _init(model_path: str | None, library: str) -> None:
-    spec = build_spec(derive(load_model(model_path)))
+    spec = spec_of(load_model(model_path))
     _WORKER.update(spec=spec, lib=Library(library))
 
 
@@ -75,7 +74,7 @@ def search_space(spec: Spec, gain_names: tuple[str, ...]) -> Space:
 
 
 def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[str, ...],
-           setup: Setup, say: Say) -> Result:
+           setup: Setup, say: Say) -> SearchResult:
     """Minimise the objective from the model's gains; returns the best point found."""
     begin = time.perf_counter()
     sp = search_space(spec, gain_names)
@@ -105,6 +104,6 @@ def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[s
                 f"{best.peak_u:.3g} N m)" if setup.objective == "claims" else
                 f"tune: {es.countevals}/{setup.evaluations} evaluations, best score "
                 f"{best.value:.4g}")
-    return Result(values=base | sp.decode(best_z), start=start, best=best,
+    return SearchResult(values=base | sp.decode(best_z), start=start, best=best,
                   evaluations=es.countevals + 1, seconds=time.perf_counter() - begin,
                   history=history)

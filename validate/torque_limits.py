@@ -20,14 +20,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ehbfta.base.names import AFTER_TRANSIENT_ASCII, TRANSIENT_S
+from ehbfta.base.progress import Say, counter
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation.model import Model
-from ehbfta.derivation.progress import Say, counter
 from ehbfta.derivation.spec import Spec
 
 from . import paper
 from .experiments import EXPERIMENTS
-from .runner import Result, SimulationError, run
+from .runner import run_each
 
 GRID = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8)
 BENCHMARK_UP_TO = 1e3
@@ -44,15 +45,10 @@ def sweep_model(model: Model, spec: Spec, lib: Library, grid: tuple[float, ...],
         values = dict(spec.values) | {"u_max": u_max}
         verdicts, bounds, peaks = [], {}, {}
         for e in EXPERIMENTS:
-            runs: dict[str, Result | None] = {}
-            for s in spec.strategies:
-                try:
-                    runs[s] = run(lib, spec, e, s, values=values)
-                except SimulationError:
-                    runs[s] = None
-                r = runs[s]
+            runs = run_each(lib, spec, e, spec.strategies, values=values)
+            for s, r in runs.items():
                 bounds[f"{e.name} {s}"] = (math.inf if r is None or r.lost else
-                                           float(np.abs(r.e1[r.t >= 0.5]).max()))
+                                           float(np.abs(r.e1[r.t >= TRANSIENT_S]).max()))
                 peaks[f"{e.name} {s}"] = math.inf if r is None else float(np.abs(r.u).max())
             verdicts += [paper.judge(c, runs) for c in paper.SIMULATION_CLAIMS
                          if c.experiment == e.name]
@@ -87,9 +83,10 @@ def _fmt(v: float) -> str:
 
 def markdown(sweep: dict) -> str:
     lines = ["# Torque-limit sweep", "",
-             "Written by `ehbfta limits`; see `validate/limits.py` for what is run.  "
-             "max abs(e1) is over t >= 0.5 s; the benchmark is the best open-loop torque "
-             "history with full preview (`validate/optimal.py`), replayed on the true plant.",
+             "Written by `ehbfta limits`; see `validate/torque_limits.py` for what is run.  "
+             f"max abs(e1) is over {AFTER_TRANSIENT_ASCII}; the benchmark is the best "
+             "open-loop torque history with full preview (`validate/optimal.py`), replayed "
+             "on the true plant.",
              ""]
     for m in sweep["models"]:
         keys = [c.key for c in paper.SIMULATION_CLAIMS]

@@ -1,6 +1,6 @@
 """Monte Carlo robustness and sampled-data realism at scale: ``ehbfta sweep``.
 
-A sweep file (TOML, :func:`load_sweep`) names the cases, a full grid of experiment ×
+A sweep plan (TOML, :func:`load_sweep`) names the cases, a full grid of experiment ×
 strategy × controller precision × sample period, and the random part: ``plants`` plants
 per case, each parameter of the true plant drawn uniformly in nominal × (1 ± its
 mismatch) (Remark 3's ±20 % by default), and the measurement and torque noise seeds.
@@ -10,7 +10,7 @@ the same plants.  Each run is a sampled-data closed loop in the generated C
 quantised angles and the noisy speeds, u held in between, the torque limit and torque
 noise on the applied u.
 
-Run i is a pure function of (model, sweep file, seed, i): its random numbers come from
+Run i is a pure function of (model, sweep plan, seed, i): its random numbers come from
 ``numpy.random.default_rng([seed, j])`` and a C generator seeded from them, so the table
 is the same whatever the number of workers or their order.  The runs go to Dask in chunks
 of ``chunk`` rows (a LocalCluster on this machine's cores, or ``--scheduler``); each
@@ -30,37 +30,36 @@ from pathlib import Path
 
 import numpy as np
 
+from ehbfta.base.errors import UserError
+from ehbfta.base.names import FLOAT32, PRECISIONS, STRATEGIES, TRANSIENT_S
 from ehbfta.codegen.binding import CONFIG, SUMMARY, Library
-from ehbfta.derivation.derive import derive
-from ehbfta.derivation.errors import UserError
+from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Model, parse_model
-from ehbfta.derivation.spec import Spec, build_spec
+from ehbfta.derivation.spec import Spec, spec_of
 
 from .experiments import BY_NAME
-from .runner import build, parameter_vectors
+from .runner import parameter_vectors
 
 MISMATCH = 0.2  # Remark 3's ±20 %: every plant parameter's default half-range
-PRECISIONS = ("double", "float32")
-WINDOW_S = 0.5  # the bands are taken after the initial transient, as everywhere
 BANDS = {"exp1": 0.1, "exp2": 2.0, "exp3": 0.5}
-"""rad: "within the band" in the findings, by default (the actuator preset's nominal
-bands are 0.031 and 1.38 rad: about 3× and 1.5× that)."""
+"""rad: "within the band" in the findings, by default (a few times the actuator preset's
+nominal bands)."""
 
 
 class SweepError(UserError):
-    """A malformed sweep file: names the field and the allowed range."""
+    """A malformed sweep plan: names the field and the allowed range."""
 
 
 @dataclass(frozen=True)
 class Sweep:
-    """What a sweep file asks for (every field has a default)."""
+    """What a sweep plan asks for (every field has a default)."""
 
     plants: int = 32
     seed: int = 1
     # parameter -> relative half-range; load_sweep's default: every plant parameter ±20 %
     mismatch: dict[str, float] = field(default_factory=dict)
     sample_periods: tuple[float, ...] = (1e-5, 1e-4, 1e-3, 1e-2)
-    precisions: tuple[str, ...] = PRECISIONS
+    precisions: tuple[str, ...] = tuple(PRECISIONS)
     experiments: tuple[str, ...] = ("exp1", "exp2")
     strategies: tuple[str, ...] = ("saturated", "finite_time")
     encoder_counts: int = 0  # per revolution, 0: exact angles
@@ -108,11 +107,11 @@ def mismatchable_parameters(model: Model) -> tuple[str, ...]:
 
 
 def load_sweep(path: Path, model: Model) -> Sweep:
-    """Read and check a sweep file; every error names the field and its allowed range."""
+    """Read and check a sweep plan; every error names the field and its allowed range."""
     try:
         data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise SweepError(f"--spec {path}: {str(exc)[:200]}") from None
+        raise SweepError(f"--plan {path}: {str(exc)[:200]}") from None
     fields = set(Sweep.__dataclass_fields__)
     unknown = sorted(set(data) - fields)
     if unknown:
@@ -153,15 +152,15 @@ def load_sweep(path: Path, model: Model) -> Sweep:
             raise SweepError(f"sample_periods = {periods!r}: allowed a non-empty list of whole "
                              f"multiples of the model's dt = {dt:g} s, up to 0.1 s")
         kw["sample_periods"] = tuple(float(p) for p in periods)
-    for key, allowed in (("precisions", PRECISIONS), ("experiments", tuple(BY_NAME)),
-                         ("strategies", ("finite_time", "star", "saturated"))):
+    for key, allowed in (("precisions", tuple(PRECISIONS)), ("experiments", tuple(BY_NAME)),
+                         ("strategies", STRATEGIES)):
         if key in data:
             kw[key] = _choices(data, key, allowed)
     return Sweep(**kw)
 
 
 @dataclass(frozen=True)
-class Plant:
+class DrawnPlant:
     """One random plant and its noise seed (the same in every case)."""
 
     factors: dict[str, float]  # parameter -> true / nominal
@@ -179,12 +178,12 @@ class Plant:
         return math.sqrt(sum(deviations) / len(deviations)) if deviations else 0.0
 
 
-def plant(sweep: Sweep, j: int) -> Plant:
+def plant(sweep: Sweep, j: int) -> DrawnPlant:
     """Plant j of the sweep: a pure function of (seed, j); plant 0 is the nominal one."""
     rng = np.random.default_rng([sweep.seed, j])
     draws = {k: float(rng.uniform(1 - m, 1 + m)) for k, m in sorted(sweep.mismatch.items())}
     seed = int(rng.integers(1, 2 ** 52))
-    return Plant(dict.fromkeys(draws, 1.0) if j == 0 else draws, seed)
+    return DrawnPlant(dict.fromkeys(draws, 1.0) if j == 0 else draws, seed)
 
 
 def run_row(sweep: Sweep, i: int) -> dict:
@@ -204,17 +203,13 @@ _BUILT: dict[str, tuple[Spec, Library]] = {}
 
 
 def _library(model_text: str, builds: str) -> tuple[Spec, Library]:
-    """The model's spec and compiled library, once per worker process: loaded from
-    ``builds`` (a folder of this code version's builds, on the worker's machine) when a
-    worker before it built the model there, else built there."""
+    """The model's spec and compiled library, once per worker process, from its build
+    folder under ``builds`` (a folder of this code version's builds, on the worker's
+    machine): loaded when a worker before it built the same sources there by the same
+    command, else built there (:func:`ehbfta.codegen.library.build` checks)."""
     if model_text not in _BUILT:
-        spec = build_spec(derive(parse_model(tomllib.loads(model_text))))
-        folder = Path(builds) / spec.model_digest[:16]
-        try:
-            lib = Library(folder / "libehb.so", "double", digest=spec.model_digest)
-        except (OSError, UserError, TypeError):
-            lib = build(spec, folder)
-        _BUILT[model_text] = (spec, lib)
+        spec = spec_of(parse_model(tomllib.loads(model_text)))
+        _BUILT[model_text] = (spec, build(spec, Path(builds) / spec.model_digest[:16]))
     return _BUILT[model_text]
 
 
@@ -255,9 +250,9 @@ def run_chunk(model_text: str, sweep: Sweep, rows: list[int], builds: str) -> li
     for (e, s, precision, _), indices in by_case.items():
         y, yd = _reference(spec, sweep, e)
         inputs = [_case_inputs(spec, sweep, i) for i in indices]
-        summary = lib.sampled_batch(s, precision == "float32", np.tile(p_c, (len(indices), 1)),
+        summary = lib.sampled_batch(s, precision == FLOAT32.name, np.tile(p_c, (len(indices), 1)),
                                     np.array([p for p, _ in inputs]), y, yd, dt,
-                                    np.array([c for _, c in inputs]), round(WINDOW_S / dt))
+                                    np.array([c for _, c in inputs]), round(TRANSIENT_S / dt))
         span = float(np.ptp(y))
         for i, values in zip(indices, summary, strict=True):
             row = run_row(sweep, i) | dict(zip(SUMMARY, values.tolist(), strict=True))
@@ -277,8 +272,8 @@ def replay(model_text: str, sweep: Sweep, i: int, builds: str
     p_p, cfg = _case_inputs(spec, sweep, i)
     y, yd = _reference(spec, sweep, e)
     dt = spec.values["dt"]
-    summary, x, u = lib.sampled(s, precision == "float32", p_c, p_p, y, yd, dt, cfg,
-                                round(WINDOW_S / dt))
+    summary, x, u = lib.sampled(s, precision == FLOAT32.name, p_c, p_p, y, yd, dt, cfg,
+                                round(TRANSIENT_S / dt))
     if summary[5]:  # step summary[5] - 1 made the state non-finite: nothing after it
         x[int(summary[5]):] = np.nan
         u[int(summary[5]) - 1:] = np.nan
@@ -337,12 +332,6 @@ def write_table(rows: list[dict], path: Path) -> None:
     import pyarrow.parquet as pq
 
     pq.write_table(pa.Table.from_pylist(rows), path)
-
-
-def read_table(path: Path) -> list[dict]:
-    import pyarrow.parquet as pq
-
-    return pq.read_table(path).to_pylist()
 
 
 def as_json(sweep: Sweep) -> dict:
@@ -435,7 +424,7 @@ def markdown(found: dict, sweep: Sweep, model: Model, seconds: float, workers: s
         f"{len(sweep.cases)} cases × {sweep.plants} plants (plant 0 nominal), seed "
         f"{sweep.seed}; mismatch {mm}; {noise}.  {seconds:.0f} s on {workers}.", "",
         f"A run is **stable** when it stays finite and |e1| ≤ 2 × the reference's range; its "
-        f"band is max abs(e1) for t ≥ {WINDOW_S} s.  Within the band: ≤ "
+        f"band is max abs(e1) for t ≥ {TRANSIENT_S} s.  Within the band: ≤ "
         + ", ".join(f"{sweep.band[e]:g} rad ({e})" for e in sweep.experiments) + ".", "",
         "## Findings", "", *finding_lines(found, sweep)]
     lines += ["", "## Every case", "",

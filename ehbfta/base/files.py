@@ -24,7 +24,7 @@ import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
-from .errors import UserError
+from ehbfta.base.errors import UserError
 
 MARKER = ".ehbfta-output"
 """Written into every whole-run output folder: what makes it safe to replace."""

@@ -37,7 +37,7 @@ def keep_freed_memory(limit: int = 1 << 30) -> None:
     """Serve allocations up to ``limit`` bytes from the heap and keep what is freed there
     (glibc; a no-op elsewhere).  A run's trajectories are tens of MB each; glibc maps such
     blocks fresh and unmaps them on free, so every run pays page faults to zero new pages
-    (about a sixth of the pipeline's CPU time).  Processes forked afterwards inherit it."""
+    (docs/benchmarks.md: what it saves).  Processes forked afterwards inherit it."""
     if not sys.platform.startswith("linux"):
         return
     mallopt = getattr(ctypes.CDLL(None), "mallopt", None)

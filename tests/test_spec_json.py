@@ -1,0 +1,43 @@
+"""The spec's JSON form (``derivation.json`` under ``spec``) reads back as the same spec."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from ehbfta.derivation.derive import Derivation
+from ehbfta.derivation.spec import FORMAT, Spec, build_spec, from_json, to_json
+
+
+@pytest.fixture(scope="module")
+def spec(deriv: Derivation) -> Spec:
+    """The paper preset's spec."""
+    return build_spec(deriv)
+
+
+def test_round_trip(spec: Spec) -> None:
+    data = json.loads(json.dumps(to_json(spec)))  # through the text a file holds
+    back = from_json(data)
+    assert to_json(back) == to_json(spec)
+    assert back.model_digest == spec.model_digest
+    assert back.model_source == spec.model_source
+    assert back.model_values == spec.model_values
+    assert back.values == spec.values
+    assert back.plant == spec.plant
+    assert back.controller_params == spec.controller_params
+    assert list(back.strategies) == list(spec.strategies)
+    assert {"finite_time", "star"} <= set(spec.strategies)
+    for name, s in spec.strategies.items():
+        b = back.strategies[name]
+        assert b.assignments == s.assignments
+        assert b.output == s.output and b.rates == s.rates and b.init == s.init
+        # the symbols keep their assumptions (a Symbol("x", real=True) is not Symbol("x"))
+        assert [x.assumptions0 for x in b.inputs] == [x.assumptions0 for x in s.inputs]
+    assert back == spec
+
+
+def test_other_format_refused(spec: Spec) -> None:
+    data = to_json(spec) | {"format": FORMAT + "-other"}
+    with pytest.raises(ValueError, match="not a"):
+        from_json(data)

@@ -197,6 +197,43 @@ def sweep_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
             "held until the table is written; no trajectory is kept.")
 
 
+API_FUZZ_ITERATIONS = 1_000_000
+"""Parameter draws per precision of the typed C API's fuzz (tests/test_c_api_safety.py runs
+20,000): each is a prepare, an init and 1-6 updates, about 5 calls."""
+
+
+def api_fuzz(iterations: int = API_FUZZ_ITERATIONS) -> list[tuple[str, float, str, str]]:
+    """bench/fuzz_api.c over the checked-in generated/ (finding 18: the typed API refuses
+    out-of-range parameters, NULL pointers, unprepared q and dt <= 0 with u = 0, and sat
+    keeps |u| <= u_max): its call counts in both precisions, and its contract violations
+    (target 0)."""
+    print("[bench] fuzz: the typed C API, both precisions", file=sys.stderr, flush=True)
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from tests.test_c_api_safety import GENERATED, fuzz_objects, link_fuzz, run_fuzz
+
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = link_fuzz(GENERATED, Path(tmp), fuzz_objects(GENERATED, Path(tmp)))
+        start = time.perf_counter()
+        code, counts, err = run_fuzz(exe, iterations, seed=18, timeout=300)
+        wall = time.perf_counter() - start
+    if code != 0 and not counts:
+        raise BenchError(f"bench: the C API fuzz failed (exit {code}): {err[-500:]}")
+    rows = []
+    for precision in ("double", "float32"):
+        c = counts[precision]
+        rows += [(f"C API fuzz, {precision}: calls ({iterations:,} parameter draws)",
+                  c["calls"], "calls", ""),
+                 (f"C API fuzz, {precision}: EHB_OK calls", c["ok"], "calls", ""),
+                 (f"C API fuzz, {precision}: prepares refused for a parameter out of range",
+                  c["prepare_refused_param"], "calls", ""),
+                 (f"C API fuzz, {precision}: sat updates EHB_OK (at the limit: "
+                  f"{c['update_sat_at_limit']:,})", c["update_sat_ok"], "calls", ""),
+                 (f"C API fuzz, {precision}: contract violations (EHB_OK with a parameter out "
+                  "of range, |u| > u_max, u != 0 on error, ...)", c["violations"], "", "<= 0")]
+    rows.append(("C API fuzz, both precisions (one run)", wall, "s", ""))
+    return rows
+
+
 def main() -> int:
     root = Path.cwd()
     model = load_model()
@@ -305,6 +342,7 @@ def main() -> int:
         fuzz = fuzz_cli(2000, seed=2, folder=Path(tmp))
         rows.append(("fuzz: 2,000 mutated model files through `ehbfta codegen` (one run)",
                      time.perf_counter() - start, "s", ""))
+    rows += api_fuzz()
     base_dir.cleanup()
     ns_c, ghz = c["ft_closed_loop_step"] * 1e9, c["clock_hz"] / 1e9
     notes = [

@@ -11,9 +11,13 @@ For each strategy s (``ft``, ``star``, ``sat``) and precision (double, and
 
 with named struct fields for the parameters (the p_c vector) and the controller
 state (c), so that the header alone explains the call; ``ehb_prepare`` computes the
-derived parameters q_c (:mod:`derivation.prepared`) once, when the parameters change.
-init and update return ``EHB_OK``, or ``EHB_ERR_NONFINITE`` when an input, the state or
-the result is not a finite number: then u = 0 and the state is left as it was.  Zero
+derived parameters q_c (:mod:`derivation.prepared`) once, when the parameters change,
+after checking every field against its admissible range: the C checks are generated from
+:data:`derivation.model.PARAMETER_RANGES`, the table the model file loader checks, so that
+one definition serves both (a field out of range: ``EHB_ERR_PARAM(EHB_PC_<NAME>)``, and q
+stays invalid).  init and update return ``EHB_OK``, or an error code with u = 0 and the
+state left as it was: a NULL pointer, q not from a successful prepare, an input, the state
+or the result not a finite number, dt <= 0 (the contract is in ``ehb_api.h``).  Zero
 torque is the safe output of a brake-by-wire motor: the hydraulic backup then takes
 over, where a held or clipped torque would keep pressing on a failed loop.
 
@@ -24,8 +28,14 @@ change: code written against one layout can ``#error`` on another.
 from __future__ import annotations
 
 import hashlib
+import re
+from fractions import Fraction
 
-from ehbfta.base.names import DOUBLE, PRECISIONS, SHORT
+import numpy as np
+
+from ehbfta.base.names import DOUBLE, PRECISIONS, SHORT, Precision
+from ehbfta.derivation.model import PARAMETER_RANGES, Range
+from ehbfta.derivation.prepared import prepare
 from ehbfta.derivation.spec import Spec
 
 from .banner import c_header, fill, template
@@ -44,7 +54,93 @@ def _struct(name: str, real: str, fields: list[str], what: str) -> list[str]:
             f"}} {name};", ""]
 
 
-DIGEST_FUNCTION = """
+def param_ranges(spec: Spec) -> list[tuple[str, Range]]:
+    """(name, admissible range) of every field of ``ehb_params`` (p_c), in p_c's order,
+    from :data:`derivation.model.PARAMETER_RANGES`; a field without a range is a
+    generator bug (its value would go unchecked)."""
+    names = [p.name for p in spec.controller_params]
+    missing = [n for n in names if n not in PARAMETER_RANGES]
+    if missing:
+        raise KeyError(f"controller parameters without an admissible range in "
+                       f"derivation.model.PARAMETER_RANGES: {missing}")
+    return [(n, PARAMETER_RANGES[n]) for n in names]
+
+
+def _index_macro(name: str) -> str:
+    return f"EHB_PC_{re.sub(r'[^A-Za-z0-9]', '_', name).upper()}"  # as in ehb_params.h
+
+
+def _shortest(value: float, exact) -> str:
+    """The shortest decimal that ``exact`` accepts for ``value``, as a C constant."""
+    for digits in range(1, 18):
+        text = f"{value:.{digits}g}"
+        if exact(text):
+            break
+    return text if any(ch in text for ch in ".e") else text + ".0"
+
+
+def _is_f32(text: str, f: np.float32) -> bool:
+    """``text`` rounds to the float ``f`` in C (correct rounding of the exact decimal)."""
+    x, here = Fraction(text), Fraction(float(f))
+    neighbours = [Fraction(float(np.nextafter(f, np.float32(d)))) for d in (-np.inf, np.inf)]
+    return all(abs(x - here) < abs(x - n) for n in neighbours)
+
+
+def _bound(value: float, closed: bool, lower: bool, precision: Precision) -> tuple[str, str]:
+    """(operator, C constant) of one end of a range in ``precision``: ``x op constant``
+    holds for exactly the values of that type in the real interval.  Double compares with
+    the loader's own double; float with the nearest float inside the interval (a float end
+    rounded outward would admit a value the table does not)."""
+    op = (">=" if closed else ">") if lower else ("<=" if closed else "<")
+    if precision is DOUBLE:
+        return op, _shortest(value, lambda t: float(t) == value)
+    f = np.float32(value)
+    inward = np.float32(np.inf if lower else -np.inf)
+    if closed and (float(f) < value if lower else float(f) > value):
+        f = np.nextafter(f, inward)  # the end itself is no float: the first one inside
+    if not closed and (float(f) > value if lower else float(f) < value):
+        f = np.nextafter(f, -inward)  # x > f then means x > the end
+    return op, _shortest(float(f), lambda t: _is_f32(t, f)) + "f"
+
+
+def range_checks(spec: Spec, precision: Precision) -> str:
+    """The statements of ``ehb_prepare`` that refuse a field of ``p`` outside its range,
+    one line per field, in p_c's order (the first field out of range is the one named)."""
+    lines = []
+    for name, rng in param_ranges(spec):
+        v = f"p->{name}"
+        lo_op, lo = _bound(rng.lo, rng.lo_closed, True, precision)
+        hi_op, hi = _bound(rng.hi, rng.hi_closed, False, precision)
+        test = f"!({v} {lo_op} {lo} && {v} {hi_op} {hi})"
+        if rng.unlimited:
+            test += f" && !(isinf({v}) && {v} > 0)"
+        lines.append(f"  if ({test}) return refuse_{precision.c_type}(q, {_index_macro(name)});"
+                     f"  /* {rng.text(name)} */")
+    return "\n".join(lines)
+
+
+def unlimited_followers(spec: Spec) -> list[int]:
+    """For each derived parameter q_c[j]: the index in p_c of the parameter that may be
+    +inf (``Range.unlimited``: u_max) which q_c[j] depends on, else -1.  ehb_prepare
+    admits an infinite q_c[j] only when that parameter is infinite (q_c = -u_max with no
+    torque limit), and refuses any other infinity as an overflow."""
+    names = [p.name for p in spec.controller_params]
+    unlimited = {n for n, r in param_ranges(spec) if r.unlimited}
+    follows = []
+    for value in prepare(spec).controller.values:
+        found = sorted({s.name for s in value.free_symbols} & unlimited)
+        if len(found) > 1:
+            raise ValueError(f"derived parameter {value} depends on {found}: ehb_prepare "
+                             "checks one unlimited parameter per derived value")
+        follows.append(names.index(found[0]) if found else -1)
+    return follows
+
+
+DIGEST_SOURCE = """
+/* ehb_model_digest, in its own file: each precision's library holds a copy, and a
+ * program that links both static libraries takes one. */
+#include "ehb_api.h"
+
 const char* ehb_model_digest(void)
 {
   return EHB_MODEL_DIGEST;
@@ -57,6 +153,7 @@ def api_sources(spec: Spec) -> dict[str, str]:
     states = [q.name for q in next(iter(spec.strategies.values())).states]
     head = c_header(spec)
     decls, files = [], {}
+    q_follows = ", ".join(map(str, unlimited_followers(spec)))
     for precision in PRECISIONS.values():
         prefix, stem, double = precision.prefix, precision.stem, precision is DOUBLE
         kind = "" if double else "f32_"
@@ -68,12 +165,17 @@ def api_sources(spec: Spec) -> dict[str, str]:
         decls += _struct(names["PARAMS"], real, params,
                          "controller parameters p_c: the plant model, the gains, the torque "
                          "limit (INFINITY: none)")
-        decls += _struct(names["PREPARED"], real, ["q[EHB_NQC]"],
-                         f"derived parameters q_c (1/J_m, -k1, ...): {names['PREPARE']}(&p, &q) "
-                         "once, and again whenever p changes")
+        decls += ["/* derived parameters q_c (1/J_m, -k1, ...): "
+                  f"{names['PREPARE']}(&p, &q) once, and again whenever p changes */",
+                  "typedef struct {", f"  {real} q[EHB_NQC];",
+                  "  int valid; /* EHB_PREPARED_VALID after a successful prepare, else not */",
+                  "  int param; /* after a refused parameter: its index EHB_PC_<NAME>, else -1 */",
+                  f"}} {names['PREPARED']};", ""]
         decls += _struct(names["STATE"], real, states, "controller state c: filter "
                          "outputs abar, compensation signals xi, estimates Dhat")
-        decls.append(f"/* q from p: EHB_OK, or EHB_ERR_NONFINITE if a parameter is NaN */\n"
+        decls.append("/* q from p: EHB_OK; EHB_ERR_NULL, EHB_ERR_NONFINITE (a field is NaN) or "
+                     "EHB_ERR_PARAM(i)\n * (field i out of its range), and q is then invalid "
+                     "(the contract above) */\n"
                      f"int {names['PREPARE']}(const {names['PARAMS']}* p, "
                      f"{names['PREPARED']}* q);\n")
         functions = []
@@ -88,9 +190,17 @@ def api_sources(spec: Spec) -> dict[str, str]:
         name = stem.replace("controller", "api")  # ehb_api.c, ehb_api_f32.c
         files[f"{name}.c"] = fill(
             template("api.c.in"), HEADER=head, STEM=stem, **names,
-            DIGEST_FUNCTION=DIGEST_FUNCTION if double else "",  # defined once per library
             PACK_P="\n".join(f"  pc[{i}] = p->{n};" for i, n in enumerate(params)),
+            CHECK_P=range_checks(spec, precision), Q_FOLLOWS=q_follows,
             FUNCTIONS="".join(functions))
-    files["ehb_api.h"] = fill(template("api.h.in"), HEADER=head, DIGEST=spec.model_digest,
-                              LAYOUT=str(layout_version(spec)), DECLARATIONS="\n".join(decls))
+    files["ehb_digest.c"] = head + DIGEST_SOURCE
+    ranges = param_ranges(spec)
+    width = max(len(_index_macro(n)) for n, _ in ranges)
+    files["ehb_api.h"] = fill(
+        template("api.h.in"), HEADER=head, DIGEST=spec.model_digest,
+        LAYOUT=str(layout_version(spec)), DECLARATIONS="\n".join(decls),
+        RANGES="\n".join(f" *   {_index_macro(n):<{width}}  {r.text(n)}" for n, r in ranges),
+        PARAM_NAMES="\n".join(f'    "{n}",' for n, _ in ranges),
+        PARAM_TEXTS="\n".join(f'    "parameter {n} out of its range: {r.text(n)}",'
+                               for n, r in ranges))
     return files

@@ -29,7 +29,7 @@ def template(name: str) -> str:
     return resources.files("ehbfta.codegen").joinpath("templates", name).read_text()
 
 
-CMAKE_PLACEHOLDERS = ("CMAKE_INSTALL_PREFIX", "CMAKE_INSTALL_LIBDIR", "CMAKE_INSTALL_INCLUDEDIR")
+CMAKE_PLACEHOLDERS = ("EHB_PC_TO_PREFIX", "CMAKE_INSTALL_LIBDIR", "CMAKE_INSTALL_INCLUDEDIR")
 """Left for CMake's configure_file (in the .pc templates)."""
 
 

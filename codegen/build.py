@@ -14,18 +14,29 @@ from ehbfta.base.names import LIBRARY
 from .emit import CFLAGS, FAST_FLAGS
 
 SOURCES = ("ehb_controller.c", "ehb_controller_f32.c", "ehb_api.c", "ehb_api_f32.c",
-           "ehb_simulate.c")
+           "ehb_digest.c", "ehb_simulate.c")
 
 
 class CompilerError(UserError):
     """No usable C compiler, or the generated code does not compile."""
 
 
+def _words(command: str) -> list[str]:
+    """A compiler command ($CC: a compiler and maybe its own words, ``ccache gcc``) split as
+    the shell would; one clear error if it is not a command line (an unbalanced quote)."""
+    try:
+        return shlex.split(command)
+    except ValueError as exc:
+        raise CompilerError(f"CC = {command!r}: not a command line ({exc}); allowed: a C99 "
+                            "compiler command, e.g. gcc or 'ccache gcc'") from None
+
+
 def compiler() -> str:
     """The C compiler: $CC, else gcc, else cc; one clear error if there is none."""
     candidates = [os.environ["CC"]] if os.environ.get("CC") else ["gcc", "cc"]
     for name in candidates:
-        path = shutil.which(shlex.split(name)[0]) if name.strip() else None
+        words = _words(name)
+        path = shutil.which(words[0]) if words and words[0] else None
         if path:
             return name
     raise CompilerError(f"no C compiler found (tried {', '.join(candidates)}): "
@@ -35,7 +46,7 @@ def compiler() -> str:
 def compile_command(source_dir: Path, target: Path, cflags: str = f"{CFLAGS} {FAST_FLAGS}",
                     sources: tuple[str, ...] = SOURCES) -> list[str]:
     """The compiler's command line that builds ``target`` from the sources."""
-    return [*shlex.split(compiler()), *shlex.split(cflags), "-fPIC", "-shared",
+    return [*_words(compiler()), *shlex.split(cflags), "-fPIC", "-shared",
             "-o", str(target), *(str(source_dir / s) for s in sources), "-lm"]
 
 

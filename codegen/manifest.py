@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 
 import casadi as ca
 import sympy as sp
@@ -45,6 +46,11 @@ def manifest(spec: Spec, code: CasadiCode) -> str:
                     "p_c": [p.name for p in spec.controller_params],
                     "p_p": [p.name for p in spec.plant.params],
                     "alpha": [a.name for a in strategy.virtual]},
+        "defaults": {"p_c": {p.name: _json_value(spec.values[p.name])
+                             for p in spec.controller_params},
+                     "p_p": {p.name: _json_value(spec.values[p.name])
+                             for p in spec.plant.params},
+                     "dt": spec.values["dt"]},
         "strategies": {name: {"states": [q.name for q in s.states]}
                        for name, s in spec.strategies.items()},
         "functions": functions,
@@ -52,10 +58,20 @@ def manifest(spec: Spec, code: CasadiCode) -> str:
     return json.dumps(data, indent=1, sort_keys=True) + "\n"
 
 
+def _json_value(v: float) -> float | None:
+    """A default value as JSON has it: null for infinity (u_max: no limit)."""
+    return v if math.isfinite(v) else None
+
+
+def _shown(v: float | None) -> str:
+    return "inf" if v is None else f"{v:g}"
+
+
 def changes(old: dict, new: dict) -> list[str]:
     """What a regeneration changes, one line each: functions whose math changed, vector
     entries added, removed or moved (moved or removed ones break code written against
-    the old index macros: they are marked BREAKING)."""
+    the old index macros: they are marked BREAKING), and default values (EHB_PARAMS_DEFAULT,
+    the model's values) that changed."""
     lines = []
     for name, f in new["functions"].items():
         before = old.get("functions", {}).get(name)
@@ -74,6 +90,12 @@ def changes(old: dict, new: dict) -> list[str]:
                 lines.append(f"BREAKING: {vector}: {n} moved from index {was.index(n)} to {i}")
         lines += [f"BREAKING: {vector}: {n} removed (was index {was.index(n)})"
                   for n in was if n not in names]
+    for vector, values in new.get("defaults", {}).items():
+        was = old.get("defaults", {}).get(vector, {})
+        if not isinstance(values, dict):
+            values, was = {vector: values}, {vector: was} if was != {} else {}
+        lines += [f"default changed: {vector} {n} {_shown(was[n])} -> {_shown(v)}"
+                  for n, v in values.items() if n in was and was[n] != v]
     if old.get("layout_version") not in (None, new["layout_version"]):
         lines.append(f"BREAKING: EHB_LAYOUT_VERSION {old['layout_version']} -> "
                      f"{new['layout_version']}")

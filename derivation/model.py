@@ -143,6 +143,24 @@ class Model:
             values |= {"alpha_l": self.dead_zone.alpha_l, "alpha_r": self.dead_zone.alpha_r}
         return values
 
+    def tuned_for(self) -> str:
+        """The plant and step as ``[provenance] tuned_for`` records them: what the gains of
+        a tuned model file were found for (``name = value`` pairs)."""
+        values = self.plant_values() | {"dt": self.dt}
+        return ", ".join(f"{k} = {v!r}" for k, v in values.items())
+
+    def retuning_needed(self) -> list[str]:
+        """Where the plant differs from the one ``[provenance] tuned_for`` says the gains
+        were tuned for (``name tuned -> now``); empty when it is the same or not recorded."""
+        recorded = self.provenance.get("tuned_for")
+        if not isinstance(recorded, str):
+            return []
+        then = dict(pair.split(" = ", 1) for pair in recorded.split(", ") if " = " in pair)
+        now = self.plant_values() | {"dt": self.dt}
+        return [f"{k} {then.get(k, 'absent')} -> {v!r}" for k, v in now.items()
+                if then.get(k) != repr(v)] + [f"{k} {then[k]} -> absent" for k in then
+                                              if k not in now]
+
     def gain_values(self) -> dict[str, float]:
         """Controller constants by symbol name (k1..k4, ..., eps2..eps4)."""
         g = self.gains
@@ -186,6 +204,45 @@ constant, not a runtime parameter: |χ|^r is then a product of nested square roo
 instructions where exp(r log|χ|) costs two libm calls); see codegen/sx.py."""
 
 
+@dataclass(frozen=True)
+class Range:
+    """The admissible values of one parameter: lo..hi, each end closed or open, and +inf
+    too where ``unlimited`` (u_max: no torque limit, the field absent from the file)."""
+
+    lo: float
+    hi: float
+    lo_closed: bool = True
+    hi_closed: bool = True
+    unlimited: bool = False
+
+    def admits(self, value: float) -> bool:
+        if self.unlimited and value == math.inf:
+            return True
+        return ((value >= self.lo) if self.lo_closed else (value > self.lo)) and (
+            (value <= self.hi) if self.hi_closed else (value < self.hi))
+
+    def text(self, name: str) -> str:
+        return (f"{self.lo:g} {'<=' if self.lo_closed else '<'} {name} "
+                f"{'<=' if self.hi_closed else '<'} {self.hi:g}"
+                + (" or inf (no limit)" if self.unlimited else ""))
+
+
+_POSITIVE = Range(*MAGNITUDE)  # what _Reader.positive admits
+PARAMETER_RANGES: dict[str, Range] = {
+    **dict.fromkeys(("J_l", "J_m", "C_l", "C_m", "N0", "h"), _POSITIVE),
+    "u_max": Range(*MAGNITUDE, unlimited=True),
+    **dict.fromkeys(("alpha", "alpha_l", "alpha_r"), _POSITIVE),
+    **{f"{key}{i}": _POSITIVE for key, n in CONTROLLER_VECTORS.items()
+       for i in range(2 if key == "eps" else 1, n + (2 if key == "eps" else 1))},
+    "r": Range(MAGNITUDE[0], 1.0, hi_closed=False),  # _exponent: 0 < r < 1, and MAGNITUDE
+    **dict.fromkeys(("c2", "c4", "gamma", "lambda1", "lambda2"), _POSITIVE),
+    "dt": Range(*DT_RANGE),
+}
+"""The admissible range of every number of a model file, by symbol name: what the loader's
+field checks admit (the generated C's ``ehb_prepare`` checks the same table, see
+codegen/api.py).  Beyond the ranges the loader also demands l_i < 2 k_i and dt < min eps."""
+
+
 def preset_path(name: str = "paper") -> Path:
     """Path of a model preset shipped with the package."""
     return Path(str(resources.files("ehbfta.derivation.presets").joinpath(f"{name}.toml")))
@@ -195,15 +252,40 @@ def load_model(path: str | Path | None = None) -> Model:
     """Read and validate a model file (default: the paper preset)."""
     path = Path(path) if path is not None else preset_path()
     try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+        text = path.read_bytes().decode("utf-8")
     except OSError as exc:
         raise ModelError(f"{path}: cannot read model file ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
         raise ModelError(f"{path}: not UTF-8 text (byte {exc.start}); allowed: a TOML "
                          "file") from None
+    return parse_model(read_toml(text, str(path)), source=str(path))
+
+
+MAX_DEPTH = 16
+"""How deep the tables and arrays of a model file or a sweep plan may nest (they need 3):
+deeper input is refused before anything recurses through it (tomllib's parser itself
+recurses per level, and gives up with a RecursionError a few hundred levels down)."""
+
+
+def read_toml(text: str, source: str, error: type[UserError] = ModelError) -> dict:
+    """TOML text as data, or ``error`` in one line naming ``source``: malformed, or nested
+    deeper than :data:`MAX_DEPTH`."""
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{path}: malformed TOML ({exc})") from None
-    return parse_model(data, source=str(path))
+        raise error(f"{source}: malformed TOML ({exc})") from None
+    except RecursionError:
+        raise error(f"{source}: tables or arrays nested too deep to read; allowed: at most "
+                    f"{MAX_DEPTH} levels") from None
+    stack: list[tuple[object, int]] = [(data, 1)]
+    while stack:  # iterative: the check must not recurse either
+        value, level = stack.pop()
+        if level > MAX_DEPTH:
+            raise error(f"{source}: tables or arrays nested more than {MAX_DEPTH} levels deep; "
+                        f"allowed: at most {MAX_DEPTH}")
+        children = value.values() if isinstance(value, dict) else value
+        stack += [(c, level + 1) for c in children if isinstance(c, dict | list)]  # type: ignore[union-attr]
+    return data
 
 
 def parse_model(data: dict, source: str = "<model>") -> Model:
@@ -251,7 +333,13 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
             isinstance(v, str | int | float) and not isinstance(v, bool)
             for v in provenance.values()):
         raise reader.error("provenance", provenance, "a table of strings and numbers")
-    return Model(plant, dead_zone, gains, dt, source, dict(provenance))
+    model = Model(plant, dead_zone, gains, dt, source, dict(provenance))
+    # implied by the checks above (which word the message per field); checked here so that
+    # every model the loader accepts is one the generated ehb_prepare accepts too
+    for name, value in (model.plant_values() | model.gain_values() | {"dt": dt}).items():
+        if not PARAMETER_RANGES[name].admits(value):
+            raise reader.error(name, value, PARAMETER_RANGES[name].text(name))
+    return model
 
 
 def _exponent(reader: _Reader, ctl: dict) -> float | Fraction:

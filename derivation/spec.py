@@ -59,7 +59,7 @@ class Spec:
     """The derivation's output for one model."""
 
     model_digest: str
-    model_source: str  # the model file, relative to the project (else its name)
+    model_source: str  # the model file, relative to the project (else absolute)
     model_values: dict  # the model file's canonical values
     values: dict[str, float]  # every parameter by symbol name, and "dt"
     plant: PlantSpec
@@ -124,13 +124,14 @@ def spec_of(model: Model) -> Spec:
 
 
 def project_path(source: str) -> str:
-    """A model file's path relative to the project, or its name when it lies elsewhere: the
-    same text from any working directory, so generated banners stay reproducible."""
+    """A model file's path relative to the project, or its absolute path when it lies
+    elsewhere: the same text from any working directory (generated banners stay
+    reproducible), and one that finds the file (the banner's regenerate command works)."""
     path = Path(source).resolve()
     try:
         return path.relative_to(PROJECT).as_posix()
     except ValueError:
-        return path.name
+        return path.as_posix()
 
 
 def _sreprs(symbols: tuple[sp.Symbol, ...]) -> list[str]:

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ehbfta.base.errors import UserError
 from ehbfta.base.files import write_files
+from ehbfta.base.names import STRATEGIES
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.emit import generate as generate_files
 from ehbfta.codegen.library import build as build_library
@@ -77,8 +79,9 @@ def generate(model: Model, out: str | Path | None = None) -> dict[str, str]:
     model : Model
         The model, from :func:`load_model`.
     out : str | Path | None, optional
-        A folder to write the files into (created if need be; files of the same name
-        are replaced, each one atomically).  Default ``None``: nothing is written.
+        A folder to write the files into (created if need be; a file ehbfta wrote there
+        before is replaced, atomically; any other file of the same name is refused, see
+        :mod:`ehbfta.base.files`).  Default ``None``: nothing is written.
 
     Returns
     -------
@@ -101,8 +104,9 @@ def build(model: Model, folder: str | Path = "build") -> Library:
     """Generate, compile and load the C (double precision) for a model.
 
     The sources and ``libehb.so`` go into ``folder/<model.name>``; a folder that
-    already holds these sources, compiled by the same command, is loaded without
-    compiling again.
+    already holds these sources and the library the same command compiled from them
+    (its sha256, recorded when compiled) is loaded without compiling again.  Anything
+    else there (another model of the same name, a library changed since) is built again.
 
     Parameters
     ----------
@@ -120,8 +124,9 @@ def build(model: Model, folder: str | Path = "build") -> Library:
     ------
     CompilerError
         No C compiler ($CC, gcc, cc) is found, or the generated code does not compile.
-    BindingError
-        The library in the folder holds another model's code.
+    LoadError
+        The library, just compiled, cannot be loaded (e.g. a folder on a file system
+        mounted noexec).
     """
     return build_library(build_spec(derive_model(model)), Path(folder) / model.name)
 
@@ -164,9 +169,15 @@ def simulate(model: Model, experiment: str = "exp1", strategy: str = "finite_tim
         The state became non-finite during the run.
     CompilerError
         No C compiler is found, or the generated code does not compile.
-    KeyError
-        ``experiment`` or ``strategy`` is not one of the names above.
+    UserError
+        ``experiment`` or ``strategy`` is not one of the names above (checked before
+        anything is built; the message names the allowed ones).
     """
+    if experiment not in BY_NAME:
+        raise UserError(f"experiment = {experiment!r}: allowed "
+                        f"{', '.join(map(repr, BY_NAME))}")
+    if strategy not in STRATEGIES:
+        raise UserError(f"strategy = {strategy!r}: allowed {', '.join(map(repr, STRATEGIES))}")
     spec = build_spec(derive_model(model))
     check_step(spec)
     return run(build(model, folder), spec, BY_NAME[experiment], strategy)

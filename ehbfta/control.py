@@ -7,20 +7,30 @@
 >>> L = ec.loop_gain(model)                        # linearised, broken at the torque input
 >>> gm, pm, wcg, wcp = ec.margins(L)
 
-The plant is integrated at the model's dt unless ``dt`` is given.  slycot is not
+The plant is integrated at the model's dt unless ``dt`` is given: a finite step in the
+range of ``simulation.dt``, and, where the controller is in the system, one the
+linearised sampled loop is stable at (the step check of ``ehbfta.derivation.stepsize``);
+any other is refused with one line naming what is allowed.  ``closed_loop`` and
+``loop_gain`` take ``plant=other_model`` for a mismatched loop: the controller of
+``model``, the plant of ``other_model`` (same structure, other values).  slycot is not
 needed: nothing here calls the routines that use it.
 """
 
 from __future__ import annotations
 
+import math
+import numbers
 from pathlib import Path
 
 import control as ct
 import numpy as np
 
+from ehbfta.base.errors import UserError
 from ehbfta.codegen.library import build as build_library
-from ehbfta.derivation.model import Model
+from ehbfta.derivation.model import DT_RANGE, Model, ModelError
 from ehbfta.derivation.spec import Spec, spec_of
+from ehbfta.derivation.stepsize import check_step, continuous_abscissa, max_stable_step
+from ehbfta.derivation.stepsize import linear_loop as linear_parts
 from ehbfta.validate import systems
 
 __all__ = ["closed_loop", "controller_nlsys", "crossings", "frequencies", "loop_gain",
@@ -29,6 +39,60 @@ __all__ = ["closed_loop", "controller_nlsys", "crossings", "frequencies", "loop_
 
 def _spec(model: Model) -> Spec:
     return spec_of(model)
+
+
+def _step(spec: Spec, dt: float | None, loop: bool) -> float:
+    """The sample period: the model's (``dt`` None) or ``dt``, a finite number in the
+    range of simulation.dt; with the controller in the system (``loop``), one the
+    linearised sampled loop is stable at (:func:`~ehbfta.derivation.stepsize.check_step`).
+    Anything else is a UserError (a ModelError for the step check) naming what is allowed."""
+    lo, hi = DT_RANGE
+    if dt is not None and (isinstance(dt, bool) or not isinstance(dt, numbers.Real)
+                           or not math.isfinite(dt) or dt <= 0):
+        raise UserError(f"dt = {dt!r}: allowed a finite sample period in seconds, "
+                        f"{lo:g} <= dt <= {hi:g} s")
+    step = float(spec.values["dt"] if dt is None else dt)
+    if loop:
+        try:
+            check_step(spec, step)
+        except ModelError as exc:  # "simulation.dt = ..." unless it is the model's own
+            message = str(exc)
+            if dt is not None:
+                message = message.replace("simulation.dt = ", "dt = ", 1)
+            raise ModelError(message) from None
+    if not lo <= step <= hi:
+        raise UserError(f"dt = {dt!r}: allowed a finite sample period in seconds, "
+                        f"{lo:g} <= dt <= {hi:g} s")
+    return step
+
+
+def _strategy(spec: Spec, strategy: str) -> str:
+    if strategy not in spec.strategies:
+        raise UserError(f"strategy = {strategy!r}: allowed {', '.join(map(repr, spec.strategies))}")
+    return strategy
+
+
+def _structure(spec: Spec) -> str:
+    p = spec.plant
+    return (f"{p.dead_zone_model} dead zone, states {', '.join(q.name for q in p.states)}, "
+            f"parameters {', '.join(q.name for q in p.params)}")
+
+
+def _plant_spec(spec: Spec, plant: Model | None) -> Spec:
+    """The true plant's spec: ``spec`` itself (``plant`` None), or that of ``plant``, which
+    must be a Model whose plant has the structure of ``spec``'s (the same states, parameters
+    and equations, the dead-zone model among them): only its values may differ."""
+    if plant is None:
+        return spec
+    if not isinstance(plant, Model):
+        raise UserError(f"plant = {plant!r:.60}: allowed a Model (ehbfta.load_model) or None")
+    other = _spec(plant)
+    if other.plant != spec.plant:
+        raise UserError(f"plant = {other.model_source!r} ({_structure(other)}): not the "
+                        f"structure of the controller's model {spec.model_source!r} "
+                        f"({_structure(spec)}); allowed: a model with the same states, "
+                        "parameters and dead-zone model, other values")
+    return other
 
 
 def plant_nlsys(model: Model, dt: float | None = None) -> ct.NonlinearIOSystem:
@@ -43,8 +107,8 @@ def plant_nlsys(model: Model, dt: float | None = None) -> ct.NonlinearIOSystem:
     model : Model
         The model, from :func:`ehbfta.load_model`: the plant's parameters.
     dt : float | None, optional
-        The sample period in seconds.  Default ``None``: the model's
-        ``simulation.dt``.
+        The sample period in seconds, finite and in the range of ``simulation.dt``
+        (1e-7 to 1e-2).  Default ``None``: the model's ``simulation.dt``.
 
     Returns
     -------
@@ -52,9 +116,14 @@ def plant_nlsys(model: Model, dt: float | None = None) -> ct.NonlinearIOSystem:
         The system ``"plant"``, sampled at ``dt``: input ``u`` (the motor torque,
         N m); states and outputs ``x1..x4`` = (θ_l, θ̇_l, θ_m, θ̇_m), the load's and
         the motor's angle (rad) and speed (rad/s).
+
+    Raises
+    ------
+    UserError
+        ``dt`` is not a finite number in that range (0, nan and inf are refused).
     """
     spec = _spec(model)
-    return systems.plant_system(spec, dt or spec.values["dt"])
+    return systems.plant_system(spec, _step(spec, dt, loop=False))
 
 
 def controller_nlsys(model: Model, strategy: str = "finite_time", dt: float | None = None,
@@ -71,8 +140,9 @@ def controller_nlsys(model: Model, strategy: str = "finite_time", dt: float | No
     strategy : str, optional
         ``"finite_time"`` (default), ``"star"`` or ``"saturated"``.
     dt : float | None, optional
-        The sample period in seconds.  Default ``None``: the model's
-        ``simulation.dt``.
+        The sample period in seconds: finite, in the range of ``simulation.dt`` (1e-7
+        to 1e-2) and stable for the linearised sampled loop.  Default ``None``: the
+        model's ``simulation.dt`` (checked the same way).
     build : str | Path, optional
         The build folder the C is generated and compiled in (default ``"build"``);
         a folder already holding the same sources is loaded without compiling.
@@ -86,36 +156,50 @@ def controller_nlsys(model: Model, strategy: str = "finite_time", dt: float | No
 
     Raises
     ------
+    UserError
+        ``strategy`` is not one of the names above, or ``dt`` is not a finite number
+        in that range.
+    ModelError
+        The linearised sampled loop is unstable at ``dt`` (the one-line message says
+        which steps are allowed), or at any step.
     CompilerError
         No C compiler is found, or the generated code does not compile.
-    KeyError
-        ``strategy`` is not one of the names above.
     """
     spec = _spec(model)
-    return systems.controller_system(spec, build_library(spec, build), strategy,
-                                     dt or spec.values["dt"])
+    strategy, step = _strategy(spec, strategy), _step(spec, dt, loop=True)
+    return systems.controller_system(spec, build_library(spec, build), strategy, step)
 
 
 def closed_loop(model: Model, strategy: str = "finite_time", dt: float | None = None,
-                build: str | Path = "build") -> ct.InterconnectedSystem:
+                build: str | Path = "build", plant: Model | None = None
+                ) -> ct.InterconnectedSystem:
     """Plant and generated controller interconnected: inputs y_r, yd_r; outputs x, u.
 
     :func:`plant_nlsys` and :func:`controller_nlsys` closed through the measured
     state and the torque, for ``control.input_output_response`` (initial state: the
-    plant's, then the controller's).
+    plant's, then the controller's).  With ``plant``, the loop is mismatched: the
+    controller is built from ``model``, the plant from ``plant`` (what
+    ``ehbfta.validate.runner.run(..., plant_values=...)`` simulates in C).
 
     Parameters
     ----------
     model : Model
-        The model, from :func:`ehbfta.load_model`.
+        The model, from :func:`ehbfta.load_model`: the controller's (and, without
+        ``plant``, the plant's).
     strategy : str, optional
         ``"finite_time"`` (default), ``"star"`` or ``"saturated"``.
     dt : float | None, optional
-        The sample period in seconds.  Default ``None``: the model's
-        ``simulation.dt``.
+        The sample period in seconds: finite, in the range of ``simulation.dt`` (1e-7
+        to 1e-2) and stable for the linearised sampled loop.  Default ``None``: the
+        model's ``simulation.dt`` (checked the same way).
     build : str | Path, optional
         The build folder of the controller's C, as for :func:`controller_nlsys`
         (default ``"build"``).
+    plant : Model | None, optional
+        The true plant: a model of the same structure as ``model`` (the same states,
+        parameters and dead-zone model; its values, such as J_l, may differ), whose
+        plant parameters are used and nothing else (not its gains nor its dt).
+        Default ``None``: ``model``'s plant (``plant=model`` gives the same loop).
 
     Returns
     -------
@@ -125,17 +209,31 @@ def closed_loop(model: Model, strategy: str = "finite_time", dt: float | None = 
 
     Raises
     ------
+    UserError
+        ``strategy`` is not one of the names above, ``dt`` is not a finite number in
+        that range, or ``plant`` is not a Model of ``model``'s structure (the one-line
+        message names both model files).
+    ModelError
+        The linearised sampled loop of ``model`` is unstable at ``dt`` (the one-line
+        message says which steps are allowed), or at any step.  A mismatched loop is
+        not checked: it may be simulated unstable.
     CompilerError
         No C compiler is found, or the generated code does not compile.
-    KeyError
-        ``strategy`` is not one of the names above.
     """
     spec = _spec(model)
-    return systems.loop_system(spec, build_library(spec, build), strategy,
-                               dt or spec.values["dt"])
+    strategy, true = _strategy(spec, strategy), _plant_spec(spec, plant)
+    step = _step(spec, dt, loop=True)
+    lib = build_library(spec, build)
+    if true is spec:
+        return systems.loop_system(spec, lib, strategy, step)
+    return ct.interconnect([systems.plant_system(true, step),
+                            systems.controller_system(spec, lib, strategy, step)],
+                           inputs=["y_r", "yd_r"],
+                           outputs=[*(q.name for q in spec.plant.states), "u"], name="loop")
 
 
-def loop_gain(model: Model, dt: float | None = None) -> ct.StateSpace:
+def loop_gain(model: Model, dt: float | None = None, plant: Model | None = None
+              ) -> ct.StateSpace:
     """L(z) of the sampled loop linearised at rest, broken at the torque input.
 
     The linearisation is that of the "*" strategy with l_i = 0 and the mesh in
@@ -143,22 +241,70 @@ def loop_gain(model: Model, dt: float | None = None) -> ct.StateSpace:
     sampled by RK4 with the torque held.  L is for negative feedback, u = −L u: its
     input is the torque entering the plant, its output the torque commanded.
 
+    The controller's model is also, by default, the plant's, and the matched loop's
+    margins do not see a plant that differs from it.  With ``plant``, L is that of
+    the mismatched loop: the controller built from ``model``, the plant's rows from
+    ``plant``.  Both are linearised at the same point, rest (x = 0, controller state
+    0, y_r = 0, u = 0): it is the controller's and every such plant's equilibrium,
+    whatever the values (at θ = 0 the mesh transmits no torque).
+
     Parameters
     ----------
     model : Model
-        The model, from :func:`ehbfta.load_model`.
+        The model, from :func:`ehbfta.load_model`: the controller's (and, without
+        ``plant``, the plant's).
     dt : float | None, optional
-        The sample period in seconds.  Default ``None``: the model's
-        ``simulation.dt``.
+        The sample period in seconds: finite, in the range of ``simulation.dt`` (1e-7
+        to 1e-2) and stable for the linearised sampled loop (of ``model``, and with
+        ``plant`` the mismatched one too).  Default ``None``: ``model``'s
+        ``simulation.dt`` (checked the same way).
+    plant : Model | None, optional
+        The true plant, as for :func:`closed_loop`: a model of ``model``'s structure
+        whose plant parameters are used.  Default ``None``: ``model``'s plant
+        (``plant=model`` gives the same L, number for number).
 
     Returns
     -------
     ct.StateSpace
         The discrete SISO loop gain L(z), sampled at ``dt`` (states: the plant's,
         then the controller's); for :func:`margins`, :func:`crossings` or a Bode plot.
+        Only for a step the loop is stable at: margins of a loop that cannot take its
+        step would be meaningless (python-control reports infinite ones).
+
+    Raises
+    ------
+    UserError
+        ``dt`` is not a finite number in that range, or ``plant`` is not a Model of
+        ``model``'s structure (the one-line message names both model files).
+    ModelError
+        The linearised sampled loop, of ``model`` or the mismatched one, is unstable at
+        ``dt`` (the one-line message says which steps are allowed), or at any step.
     """
     spec = _spec(model)
-    return systems.linear_loop(spec, dt or spec.values["dt"])
+    true = _plant_spec(spec, plant)
+    step = _step(spec, dt, loop=True)
+    matched = systems.linear_loop(spec, step)
+    if true is spec:
+        return matched
+    # the state is (x, c): the plant's rows [P 0] and B = [Q; 0] depend on the plant only,
+    # the controller's rows [dt F_x, I + dt F_c] and C = −K on the controller only
+    n = len(spec.plant.states)
+    own = systems.linear_loop(true, step)
+    a = np.vstack([np.asarray(own.A)[:n], np.asarray(matched.A)[n:]])
+    loop = ct.ss(a, np.asarray(own.B), np.asarray(matched.C), np.asarray(matched.D), step)
+    radius = float(np.max(np.abs(np.linalg.eigvals(a - np.asarray(own.B) @ loop.C))))
+    if radius >= 1:
+        A, B, _, _ = linear_parts(true)
+        _, _, K, F = linear_parts(spec)
+        abscissa = continuous_abscissa((A, B, K, F))
+        allowed = (f"any step: an eigenvalue has real part {abscissa:+.3g} 1/s; allowed: a "
+                   "plant the gains stabilise" if abscissa >= 0 else
+                   f"dt = {step!r} (spectral radius {radius:.6g}); allowed 0 < dt < "
+                   f"{max_stable_step((A, B, K, F), step):.3g}")
+        raise ModelError(f"plant = {true.model_source!r}: the linearised loop of this plant "
+                         f"with the controller of {spec.model_source!r} is unstable at "
+                         f"{allowed}")
+    return loop
 
 
 def frequencies(loop: ct.StateSpace, n: int = 20000) -> np.ndarray:
@@ -196,7 +342,9 @@ def margins(loop: ct.StateSpace) -> tuple[float, float, float, float]:
     Parameters
     ----------
     loop : ct.StateSpace
-        The discrete SISO loop gain L(z), as from :func:`loop_gain`.
+        The discrete SISO loop gain L(z), as from :func:`loop_gain` (which refuses a
+        step the sampled loop is unstable at: the margins of such a loop, often
+        ``(inf, inf, nan, nan)``, would say nothing).
 
     Returns
     -------

@@ -15,8 +15,13 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
-from ehbfta.base.cache import Cache
-from ehbfta.base.names import FINITE_TIME, PAPER_STRATEGIES, build_folder
+from ehbfta.base.cache import Cache, Items, dataclass_schema, register
+from ehbfta.base.names import (
+    FINITE_TIME,
+    PAPER_STRATEGIES,
+    build_folder,
+)
+from ehbfta.base.progress import Say, quiet
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.audit.report import report_files as audit_files
@@ -27,17 +32,20 @@ from ehbfta.derivation.report import build_report, ehb_complexity, report_files
 from ehbfta.derivation.spec import Spec, spec_of
 from ehbfta.validate import optimal, paper
 from ehbfta.validate.experiments import BY_NAME
-from ehbfta.validate.paper import claims_at
+from ehbfta.validate.paper import SIMULATION_CLAIMS, claims_at
 from ehbfta.validate.reference import (
+    Agreement,
+    Convergence,
     convergence,
     derivation_reference,
     peer,
     plant_integration,
     single_precision,
 )
-from ehbfta.validate.robustness import robustness
+from ehbfta.validate.robustness import Robustness, robustness
 from ehbfta.validate.runner import run
 
+from .options import Checked
 from .proof import audit
 
 PEER_RUNS = ("exp1",)
@@ -53,15 +61,47 @@ def _loaded(model_path: str, library: LibraryRef) -> tuple[Spec, Library]:
     return _spec(model_path), library_of(library)
 
 
+def distinct(checked: list[Checked], say: Say = quiet) -> list[Checked]:
+    """The models, each once: a model is its content (its digest), whatever the file; one
+    given again (the same values, from any file) is run once, under its first file."""
+    first: dict[str, Checked] = {}
+    for c in checked:
+        known = first.setdefault(c.model.digest(), c)
+        if known is not c:
+            say(f"{c.model.source}: the same model as {known.model.source} (sha256 "
+                f"{c.model.digest()[:12]}): run once")
+    return list(first.values())
+
+
+def labels(models: list[Model]) -> dict[str, str]:
+    """Model digest -> the name its results go under (its output folder, its report column),
+    for models of different digests (:func:`distinct`): the file's stem, or, where
+    different models share a stem, ``<stem>-<digest prefix>`` (8 hex digits, more if 8 do
+    not tell them apart)."""
+    stems: dict[str, set[str]] = {}
+    for m in models:
+        stems.setdefault(m.name, set()).add(m.digest())
+    out: dict[str, str] = {}
+    for stem, digests in stems.items():
+        n = 8
+        while len(digests) > 1 and len({d[:n] for d in digests}) < len(digests):
+            n += 4
+        out |= {d: stem if len(digests) == 1 else f"{stem}-{d[:n]}" for d in digests}
+    if len(set(out.values())) < len(out):  # a stem that reads like another's label
+        out = {d: f"{name}-{d}" for d, name in out.items()}
+    return out
+
+
 def library_refs(models: list[Model], specs: dict[str, Spec], build_dir: Path
                  ) -> dict[str, LibraryRef]:
-    """Each model's library: one per structure (:func:`structure_key`), built from the
-    first model that has it; the others pass their values at run time."""
+    """Each model's library, by model digest (``specs``: the models' specs by digest): one
+    per structure (:func:`structure_key`), built from the first model that has it; the
+    others pass their values at run time."""
     owner: dict[str, str] = {}
     for m in models:
-        owner.setdefault(structure_key(specs[m.name]), m.source)
-    return {m.name: (str(build_folder(build_dir, structure_key(specs[m.name])).path),
-                     owner[structure_key(specs[m.name])]) for m in models}
+        owner.setdefault(structure_key(specs[m.digest()]), m.source)
+    return {m.digest(): (str(build_folder(build_dir, structure_key(specs[m.digest()])).path),
+                         owner[structure_key(specs[m.digest()])]) for m in models}
 
 
 def library_of(library: LibraryRef) -> Library:
@@ -91,6 +131,15 @@ class _Replays:
         return library_of(self.library).plant_run(*args)
 
 
+# --- the jobs, each with the schema of what it returns (checked on every cache read) -----
+
+VERDICTS = frozenset({paper.REPRODUCED, paper.DIRECTION, paper.NOT_REPRODUCED, paper.DIVERGED})
+"""What :func:`ehbfta.validate.paper.judge` says of a simulation claim."""
+AGREEMENT = dataclass_schema(Agreement)
+
+# benchmark and causal: registered beside their types, in ehbfta.validate.optimal
+
+
 def benchmark_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
     return optimal.benchmark(_Replays(library), _spec(model_path), BY_NAME[experiment],
                              u_max).to_json()
@@ -101,9 +150,15 @@ def causal_job(model_path: str, library: LibraryRef, experiment: str, u_max: flo
                                 u_max).to_json()
 
 
+register("reference", AGREEMENT)
+
+
 def reference_job(model_path: str, library: LibraryRef, experiment: str, strategy: str) -> dict:
     spec, lib = _loaded(model_path, library)
     return asdict(derivation_reference(spec, run(lib, spec, BY_NAME[experiment], strategy)))
+
+
+register("robustness", dataclass_schema(Robustness))
 
 
 def robustness_job(model_path: str, library: LibraryRef, experiment: str, strategy: str) -> dict:
@@ -111,9 +166,15 @@ def robustness_job(model_path: str, library: LibraryRef, experiment: str, strate
     return asdict(robustness(lib, spec, BY_NAME[experiment], strategy))
 
 
+register("claims-at", {c.key: VERDICTS for c in SIMULATION_CLAIMS})  # every claim judged
+
+
 def claims_job(model_path: str, library: LibraryRef, factor: float) -> dict:
     spec, lib = _loaded(model_path, library)
     return claims_at(lib, spec, factor)
+
+
+register("checks", Items(AGREEMENT, 2, 2 + len(PAPER_STRATEGIES)))  # see checks_job
 
 
 def checks_job(model_path: str, library: LibraryRef, experiment: str) -> list[dict]:
@@ -126,15 +187,25 @@ def checks_job(model_path: str, library: LibraryRef, experiment: str) -> list[di
     return [asdict(c) for c in checks]
 
 
+register("convergence", dataclass_schema(Convergence))
+
+
 def convergence_job(model_path: str, library: LibraryRef, experiment: str) -> dict:
     spec, lib = _loaded(model_path, library)
     return asdict(convergence(lib, spec, BY_NAME[experiment], paper.narrowest_band(experiment)))
+
+
+register("derivation", {"derivation.md": str, "derivation.json": str})  # names of files
 
 
 def derivation_job(model_path: str) -> dict[str, str]:
     """derivation.md and derivation.json."""
     deriv = derive(load_model(model_path))
     return report_files(build_report(deriv, ehb_complexity(deriv, 1.0)))
+
+
+register("audit", {"files": {"audit.md": str, "audit.json": str, "errata.md": str},
+                   "section": Items(str)})
 
 
 def audit_job(model_path: str, build_dir: str) -> dict:
@@ -152,7 +223,13 @@ class Jobs:
         self.pending: dict[tuple, tuple[Future | None, Callable, tuple]] = {}
 
     def submit(self, kind: str, parts: tuple, func: Callable, *args: object) -> tuple:
+        """Start the job ``func(*args)`` unless its result, cached under (kind, *parts), is
+        stored or already submitted; returns the handle for :meth:`result`.  The kind must
+        have a schema (:func:`ehbfta.base.cache.register`; else a LookupError)."""
+        self.cache.schema(kind)
         handle = (kind, *parts)
+        if handle in self.pending:  # the same result asked for twice: computed once
+            return handle
         if self.cache.load(kind, *parts) is not None:
             self.pending[handle] = (None, func, args)
         else:

@@ -16,7 +16,7 @@ from ehbfta.base.progress import Say
 from ehbfta.validate import optimal, torque_limits
 from ehbfta.validate.experiments import EXPERIMENTS
 
-from .jobs import Jobs, benchmark_job, library_of, library_refs
+from .jobs import Jobs, benchmark_job, distinct, labels, library_of, library_refs
 from .options import Checked, Options
 
 
@@ -29,19 +29,23 @@ def limits_command(options: Options, checked: list[Checked], say: Say, results: 
                    ) -> list[Path]:
     """Run the sweep for every checked model; write ``limits.json`` and ``limits.md`` into
     ``options.out``, or with ``results`` into the checked-in :func:`results_folder`."""
+    checked = distinct(checked, say)  # a model is its content: the same one is swept once
     models = [c.model for c in checked]
+    names = labels(models)  # where different models share a file stem: <stem>-<digest>
     grid = [u for u in torque_limits.GRID if u <= torque_limits.BENCHMARK_UP_TO]
     out = results_folder() if results else options.out
     with processes.pool(max(1, options.jobs)) as pool:
         jobs = Jobs(Cache(cache_folder(options.build)), pool)
-        specs = {c.model.name: c.spec for c in checked}
+        specs = {c.model.digest(): c.spec for c in checked}
         refs = library_refs(models, specs, options.build)
         plants = {m.plant_digest(): m for m in models}
         handles = {(digest, e.name, u): jobs.submit(
-            *benchmark_key(digest, e.name, u), benchmark_job, m.source, refs[m.name], e.name, u)
+            *benchmark_key(digest, e.name, u), benchmark_job, m.source, refs[m.digest()],
+            e.name, u)
             for digest, m in plants.items() for e in EXPERIMENTS for u in grid}
-        sweeps = [torque_limits.sweep_model(m, specs[m.name], library_of(refs[m.name]),
-                                            torque_limits.GRID, say) for m in models]
+        sweeps = [torque_limits.sweep_model(m, specs[m.digest()], library_of(refs[m.digest()]),
+                                            torque_limits.GRID, say)
+                  | {"model": names[m.digest()]} for m in models]
         bench: dict[str, dict[str, float]] = {digest: {} for digest in plants}
         for (digest, e, u), handle in handles.items():
             b = optimal.Benchmark.from_json(jobs.result(handle))

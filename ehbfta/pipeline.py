@@ -58,6 +58,8 @@ from .jobs import (
     claims_job,
     convergence_job,
     derivation_job,
+    distinct,
+    labels,
     library_refs,
     reference_job,
     robustness_job,
@@ -82,7 +84,7 @@ class PresetJobs:
 
 
 def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending: PresetJobs,
-                    folder: Path, options: Options, say: Say) -> PresetFindings:
+                    folder: Path, name: str, options: Options, say: Say) -> PresetFindings:
     """Every experiment with every strategy of one model: metrics, verdicts, files.
 
     Parameters
@@ -97,6 +99,9 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending:
         This model's benchmarks, causal bounds, robustness and step studies.
     folder : Path
         Where the model's recordings and figures go (in the staging folder).
+    name : str
+        The model's name in the run (:func:`~ehbfta.jobs.labels`): its report column, and
+        its folder's name in the output (``folder`` in the staging folder).
     options : Options
         The run's options (the recording stride).
     say : Say
@@ -109,10 +114,10 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending:
     """
     values = spec.values
     gap = (-values.get("alpha_l", 0.0), values.get("alpha", values.get("alpha_r")))
-    found = PresetFindings(name=model.name, source=model.source, digest=spec.model_digest,
+    found = PresetFindings(name=name, source=model.source, digest=spec.model_digest,
                            u_max=model.plant.u_max, provenance=model.provenance)
     folder.mkdir(parents=True, exist_ok=True)
-    step = counter(say, model.name, len(EXPERIMENTS))
+    step = counter(say, name, len(EXPERIMENTS))
     for exp in EXPERIMENTS:
         start = time.perf_counter()
         runs = run_each(lib, spec, exp, strategies(model, spec))
@@ -132,14 +137,14 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending:
                 found.continued[(exp.name, s)] = optimal.on_continuation(lib, spec, exp, s)
         finite = {s: r for s, r in runs.items() if r is not None}
         trace = optimal.trace(lib, spec, exp, best) if best else None
-        rrd = f"{model.name}/{exp.name}.rrd"
+        rrd = f"{name}/{exp.name}.rrd"
         write_recording(folder / f"{exp.name}.rrd", finite, values["N0"], gap,
                         recording_info(exp.title, model, spec), options.stride, benchmark=trace)
         found.recordings[exp.name] = rrd
         png = f"fig{exp.figure}_{exp.name}.png"
         figure(finite, values["N0"], folder / png, benchmark=trace)
-        found.figures[exp.name] = f"{model.name}/{png}"
-        say(f"{model.name} {exp.name}: simulated, recorded and plotted in "
+        found.figures[exp.name] = f"{name}/{png}"
+        say(f"{name} {exp.name}: simulated, recorded and plotted in "
             f"{time.perf_counter() - start:.1f} s")
         step()
     found.robustness = [Robustness(**jobs.result(h)) for h in pending.robust]
@@ -155,56 +160,65 @@ def submit_all(jobs: Jobs, models: list[Model], specs: dict[str, Spec], options:
                ) -> tuple[dict[str, PresetJobs], dict[str, list[tuple]]]:
     """Every pooled result of the run, the longest first (the pool runs them in order; the
     optimal-control problems first: they need the compiled C only at the end):
-    per preset, and the primary model's ("audit", "derivation", "checks",
-    "convergence", "references")."""
+    per preset (by model digest, as ``specs`` is), and the primary model's ("audit",
+    "derivation", "checks", "convergence", "references")."""
     primary, lib = models[0], library_refs(models, specs, options.build)
     first: dict[str, list[tuple]] = {k: [] for k in ("audit", "derivation", "checks",
                                                       "convergence", "references")}
-    per = {m.name: PresetJobs() for m in models}
+    per = {m.digest(): PresetJobs() for m in models}
     for k, e in enumerate(EXPERIMENTS):  # the first experiment's problems before the audit
         for m in (m for m in models if m.plant.limited):
             limit = (m.plant_digest(), m.plant.u_max)
-            per[m.name].bench[e.name] = jobs.submit(
+            per[m.digest()].bench[e.name] = jobs.submit(
                 *benchmark_key(limit[0], e.name, limit[1]), benchmark_job, m.source,
-                lib[m.name], e.name, m.plant.u_max)
+                lib[m.digest()], e.name, m.plant.u_max)
             if e.name in ALTERNATIVES:
-                per[m.name].causal[e.name] = jobs.submit(
+                per[m.digest()].causal[e.name] = jobs.submit(
                     *causal_key(limit[0], e.name, limit[1]), causal_job, m.source,
-                    lib[m.name], e.name, m.plant.u_max)
+                    lib[m.digest()], e.name, m.plant.u_max)
         if k == 0 and options.audit:
             first["audit"].append(jobs.submit("audit", (primary.digest(), primary.source),
                                               audit_job, primary.source, str(options.build)))
     for m in models:
-        per[m.name].robust = [jobs.submit("robustness", (m.digest(), e, s), robustness_job,
-                                          m.source, lib[m.name], e, s)
-                              for e, s in ROBUSTNESS if s in strategies(m, specs[m.name])]
-        per[m.name].steps = {f: jobs.submit("claims-at", (m.digest(), f), claims_job, m.source,
-                                            lib[m.name], f) for f in paper.STEP_FACTORS}
+        d = m.digest()
+        per[d].robust = [jobs.submit("robustness", (d, e, s), robustness_job, m.source, lib[d],
+                                     e, s)
+                         for e, s in ROBUSTNESS if s in strategies(m, specs[d])]
+        per[d].steps = {f: jobs.submit("claims-at", (d, f), claims_job, m.source, lib[d], f)
+                        for f in paper.STEP_FACTORS}
     if options.audit:
         first["derivation"].append(jobs.submit("derivation", (primary.digest(), primary.source),
                                                derivation_job, primary.source))
     for e, s in REFERENCE_RUNS:
-        m = next((m for m in models if s in strategies(m, specs[m.name])), None)
+        m = next((m for m in models if s in strategies(m, specs[m.digest()])), None)
         if m is not None:
             first["references"].append(jobs.submit("reference", (m.digest(), e, s),
-                                                   reference_job, m.source, lib[m.name], e, s))
+                                                   reference_job, m.source, lib[m.digest()], e, s))
     for e in CONVERGENCE_RUNS:
         first["checks"].append(jobs.submit("checks", (primary.digest(), e), checks_job,
-                                           primary.source, lib[primary.name], e))
+                                           primary.source, lib[primary.digest()], e))
         first["convergence"].append(jobs.submit("convergence", (primary.digest(), e),
                                                 convergence_job, primary.source,
-                                                lib[primary.name], e))
+                                                lib[primary.digest()], e))
     return per, first
 
 
 def pipeline(options: Options, checked: list[Checked], say: Say = quiet) -> Findings:
     """``ehbfta pipeline`` (and ``validate``) of the checked models of ``options``
-    (:func:`ehbfta.options.checked`): outputs replacing ``options.out`` at the end."""
+    (:func:`ehbfta.options.checked`): its files are moved into ``options.out`` at the end,
+    replacing only files an earlier run of it wrote (:mod:`ehbfta.base.files`)."""
     processes.keep_freed_memory()
+    checked = distinct(checked, say)  # a model is its content: the same one is run once
     models = [c.model for c in checked]
-    specs = {c.model.name: c.spec for c in checked}
+    specs = {c.model.digest(): c.spec for c in checked}
+    names = labels(models)
+    for m in models:
+        if names[m.digest()] != m.name:
+            say(f"{m.source}: another model is named {m.name} too; this one's results go "
+                f"under {names[m.digest()]}")
     cache = Cache(cache_folder(options.build))
-    with StagedFolder(options.out, replace=True) as staging:
+    with StagedFolder(options.out, replace=True, command="pipeline" if options.audit else
+                      "validate", supersedes=("pipeline", "validate")) as staging:
         findings = Findings(limits=torque_limits.load_results(), sweep=montecarlo.load_results(),
                             stride=options.stride)
         pool = processes.pool(options.jobs) if options.jobs > 0 else None
@@ -213,17 +227,17 @@ def pipeline(options: Options, checked: list[Checked], say: Say = quiet) -> Find
             per, first = submit_all(jobs, models, specs, options)
             libs: dict[str, Library] = {}
             for m in models:
-                key = structure_key(specs[m.name])
+                key = structure_key(specs[m.digest()])
                 if key not in libs:
                     start = time.perf_counter()
-                    libs[key] = build(specs[m.name], build_folder(options.build, key).path)
+                    libs[key] = build(specs[m.digest()], build_folder(options.build, key).path)
                     say(f"codegen + compile: {libs[key].path} in "
                         f"{time.perf_counter() - start:.1f} s")
-            lib_of = {m.name: libs[structure_key(specs[m.name])] for m in models}
             for m in models:
+                d = m.digest()
                 findings.presets.append(validate_preset(
-                    m, specs[m.name], lib_of[m.name], jobs, per[m.name], staging / m.name,
-                    options, say))
+                    m, specs[d], libs[structure_key(specs[d])], jobs, per[d],
+                    staging / names[d], names[d], options, say))
             for h in first["derivation"]:
                 for name, text in jobs.result(h).items():
                     (staging / name).write_text(text)

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import os
+import socket
 import tempfile
 import time
 from importlib import resources
 from pathlib import Path
+from urllib.parse import urlsplit
 
-from ehbfta.base.cache import code_digest
+from ehbfta.base.errors import UserError
 from ehbfta.base.progress import Say, counter
 from ehbfta.derivation.model import Model
 from ehbfta.validate import montecarlo
@@ -17,6 +20,48 @@ from ehbfta.validate.output.recording import write_cases
 
 WORST = 3
 """How many of the worst runs are replayed into ``worst.rrd``."""
+CONNECT_TIMEOUT = 5.0
+"""Seconds to reach a --scheduler before it is called unreachable."""
+STEP_SECONDS = 1e-7
+"""Assumed cost of one simulated step (the plant at the model's dt) of a sweep run on one
+worker: about what the default plan measures (5e5 steps a run, 25-60 ms)."""
+
+
+def check_scheduler(address: str) -> None:
+    """Refuse, before any work, a ``--scheduler`` that nothing listens at (Dask's own
+    client would retry for its whole timeout, then fail with a traceback's worth)."""
+    try:
+        parts = urlsplit(address)
+        host, port = parts.hostname, parts.port or 8786  # Dask's default port
+    except ValueError as exc:
+        raise UserError(f"--scheduler {address}: {exc}; allowed: tcp://HOST:PORT") from None
+    if not host:
+        raise UserError(f"--scheduler {address}: no host; allowed: tcp://HOST:PORT")
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT):
+            pass
+    except OSError as exc:
+        raise UserError(f"--scheduler {address}: unreachable ({exc.strerror or exc}); "
+                        "allowed: the address of a running Dask scheduler") from None
+
+
+def estimate(model: Model, sweep: montecarlo.Sweep, workers: int | None,
+             scheduler: bool = False) -> str:
+    """How long the sweep should take, from :data:`STEP_SECONDS` (said before it starts;
+    ``workers`` None: one per core, or with a ``scheduler`` its own, unknown here)."""
+    from ehbfta.validate.experiments import BY_NAME
+
+    def shown(seconds: float) -> str:
+        return (f"{seconds / 3600:.1f} h" if seconds >= 3600 else
+                f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.0f} s")
+
+    steps = sum((sweep.duration or BY_NAME[e].duration) / model.dt
+                for e in sweep.experiments) / len(sweep.experiments)
+    work = sweep.runs * steps * STEP_SECONDS
+    if scheduler:
+        return f"about {shown(work)} of work for one worker (the scheduler's workers share it)"
+    count = workers or os.cpu_count() or 1
+    return f"about {shown(work / count)} on {count} workers (estimated)"
 
 
 def default_plan() -> Path:
@@ -28,17 +73,21 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
     """Every file ``ehbfta sweep`` writes, by name."""
     start = time.perf_counter()
     where = scheduler or f"a local Dask cluster ({workers or 'all'} workers)"
-    say(f"sweep: {sweep.runs} runs in {-(-sweep.runs // sweep.chunk)} chunks on {where}")
+    say(f"sweep: {sweep.runs} runs in {-(-sweep.runs // sweep.chunk)} chunks on {where}: "
+        + estimate(model, sweep, workers, scheduler=scheduler is not None))
     step = counter(say, "sweep", -(-sweep.runs // sweep.chunk))
-    builds = str(Path(tempfile.gettempdir()) / f"ehbfta-sweep-{code_digest()[:12]}")
-    rows = montecarlo.run_sweep(model, sweep, builds, scheduler, workers, step)
-    seconds = time.perf_counter() - start
-    found = montecarlo.findings(rows, sweep)
-    text = Path(model.source).read_text(encoding="utf-8")
-    worst = sorted(rows, key=lambda r: (r["stable"], -r["max_e1_after"]))[:WORST]
-    cases = [(f"run {r['run']}: {r['experiment']} {r['strategy']} {r['precision']} "
-              f"{r['sample_period'] * 1e3:g} ms, mismatch {r['mismatch']:.0%}",
-              *montecarlo.replay(text, sweep, r["run"], builds)) for r in worst]
+    # the builds go into a new private folder (0700, this user's) made for this sweep and
+    # removed after it: no library is loaded but the ones its workers built (a remote
+    # worker creates the folder on its machine, checked the same way: private_folder)
+    with tempfile.TemporaryDirectory(prefix="ehbfta-sweep-") as builds:
+        rows = montecarlo.run_sweep(model, sweep, builds, scheduler, workers, step)
+        seconds = time.perf_counter() - start
+        found = montecarlo.findings(rows, sweep)
+        text = Path(model.source).read_text(encoding="utf-8")
+        worst = sorted(rows, key=lambda r: (r["stable"], -r["max_e1_after"]))[:WORST]
+        cases = [(f"run {r['run']}: {r['experiment']} {r['strategy']} {r['precision']} "
+                  f"{r['sample_period'] * 1e3:g} ms, mismatch {r['mismatch']:.0%}",
+                  *montecarlo.replay(text, sweep, r["run"], builds)) for r in worst]
     info = "# The worst runs of the sweep\n\n" + "\n".join(f"- {c[0]}" for c in cases)
     files: dict[str, str | bytes] = {
         "sweep.md": montecarlo.markdown(found, sweep, model, seconds, where),

@@ -102,6 +102,7 @@ def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: P
         "objective": setup.objective, "seed": setup.seed, "evaluations": result.evaluations,
         "score": result.best.value, "code": code_date(),
         "started_from": f"{model.name} (sha256 {model.digest()[:12]})",
+        "tuned_for": model.tuned_for(),
     }
     if setup.objective == "claims":
         provenance |= {"claims_reproduced": result.best.reproduced,

@@ -5,7 +5,10 @@
 # directories and -lm): ehb::controller (double), ehb::controller_f32 (single
 # precision, for an FPU without double), ehb::simulate (closed-loop runs, both).
 # Use it three ways: add_subdirectory(this folder); or cmake --install it and
-# find_package(ehb) (exported targets); or pkg-config (ehb.pc, ehb_f32.pc).
+# find_package(ehb 0.2.0) (exported targets); or pkg-config (ehb.pc, ehb_f32.pc),
+# which are relocatable: `cmake --install build --prefix P` works for any P.
+# -DEHB_WERROR=ON treats the library's own warnings as errors (off by default, so
+# that a newer compiler's new warnings never break a consumer's build).
 cmake_minimum_required(VERSION 3.13)
 project(ehb_controller VERSION 0.2.0 LANGUAGES C)
 
@@ -13,6 +16,8 @@ set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
 include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+option(EHB_WERROR "treat warnings in the generated sources as errors" OFF)
 
 find_library(MATH_LIBRARY m)
 set(EHB_HEADERS ehb_controller.h ehb_controller_f32.h ehb_params.h ehb_api.h ehb_simulate.h)
@@ -25,15 +30,15 @@ function(ehb_library name)
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ehb>)
   set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
   if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${name} PRIVATE -pedantic -Wall -Wextra -Werror)
+    target_compile_options(${name} PRIVATE -pedantic -Wall -Wextra $<$<BOOL:${EHB_WERROR}>:-Werror>)
   endif()
   if(MATH_LIBRARY)
     target_link_libraries(${name} PUBLIC ${MATH_LIBRARY})
   endif()
 endfunction()
 
-ehb_library(controller ehb_controller.c ehb_api.c)
-ehb_library(controller_f32 ehb_controller_f32.c ehb_api_f32.c)
+ehb_library(controller ehb_controller.c ehb_api.c ehb_digest.c)
+ehb_library(controller_f32 ehb_controller_f32.c ehb_api_f32.c ehb_digest.c)
 ehb_library(simulate ehb_simulate.c)
 target_link_libraries(simulate PUBLIC controller controller_f32)
 set_target_properties(controller PROPERTIES OUTPUT_NAME ehb_controller)
@@ -53,8 +58,14 @@ install(FILES ${EHB_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ehb)
 install(EXPORT ehbTargets NAMESPACE ehb:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehb)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/ehbConfig.cmake
      "include(\"\${CMAKE_CURRENT_LIST_DIR}/ehbTargets.cmake\")\n")
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ehbConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ehbConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/ehbConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehb)
+# the .pc files find the prefix from their own place, whatever --prefix the install gets
+file(RELATIVE_PATH EHB_PC_TO_PREFIX "/prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/prefix")
+string(REGEX REPLACE "/$" "" EHB_PC_TO_PREFIX "${EHB_PC_TO_PREFIX}")
 foreach(pc ehb ehb_f32)
   configure_file(${pc}.pc.in ${CMAKE_CURRENT_BINARY_DIR}/${pc}.pc @ONLY)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/${pc}.pc

@@ -2,8 +2,9 @@
  * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
  * Source model: derivation/presets/paper.toml, sha256 d45b76ac6847d13307be1178dd2dc5b06452a432d94d5cae95f60f009c14562a.
  */
-/* The typed controller API in float (see ehb_api.h): packs the named structs into the
- * vectors of the casadi functions, checks every input and output for finiteness. */
+/* The typed controller API in float (see ehb_api.h for the contract): packs the named
+ * structs into the vectors of the casadi functions, checks every pointer for NULL, every
+ * parameter against its admissible range and every input and output for finiteness. */
 #include <math.h>
 
 #include "ehb_api.h"
@@ -20,14 +21,29 @@ static int all_finite_float(const float* v, int n)
   return 1;
 }
 
+/* q_c[i] follows the parameter q_follows[i] that may be +INFINITY (no limit: q_c[i] may
+ * be infinite then), or -1 (q_c[i] must be finite) */
+static const signed char q_follows[EHB_NQC] = {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 26, 26, -1};
+
+/* parameter i is outside its range: q stays invalid, the code names i */
+static int refuse_float(ehb_f32_prepared* q, int i)
+{
+  q->param = i;
+  return EHB_ERR_PARAM(i);
+}
+
 int ehb_f32_prepare(const ehb_f32_params* p, ehb_f32_prepared* q)
 {
   const casadi_float* arg[MAX2(ehb_f32_controller_prepare_SZ_ARG, 1)];
   casadi_float* res[MAX2(ehb_f32_controller_prepare_SZ_RES, 1)];
   casadi_int iw[MAX2(ehb_f32_controller_prepare_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_controller_prepare_SZ_W, 1)];
-  casadi_float pc[EHB_NPC];
+  casadi_float pc[EHB_NPC], next[EHB_NQC];
   int i;
+  if (!q) return EHB_ERR_NULL;
+  q->valid = 0;  /* until every check below has passed */
+  q->param = -1;
+  if (!p) return EHB_ERR_NULL;
   pc[0] = p->J_l;
   pc[1] = p->J_m;
   pc[2] = p->C_l;
@@ -56,11 +72,50 @@ int ehb_f32_prepare(const ehb_f32_params* p, ehb_f32_prepared* q)
   pc[25] = p->eps4;
   pc[26] = p->u_max;
   for (i = 0; i < EHB_NPC; ++i) {
-    if (isnan(pc[i])) return EHB_ERR_NONFINITE;
+    if (isnan(pc[i])) {
+      q->param = i;
+      return EHB_ERR_NONFINITE;
+    }
   }
+  /* the admissible ranges: derivation/model.py PARAMETER_RANGES, as the model loader */
+  if (!(p->J_l >= 1.0000001e-12f && p->J_l <= 1e+12f)) return refuse_float(q, EHB_PC_J_L);  /* 1e-12 <= J_l <= 1e+12 */
+  if (!(p->J_m >= 1.0000001e-12f && p->J_m <= 1e+12f)) return refuse_float(q, EHB_PC_J_M);  /* 1e-12 <= J_m <= 1e+12 */
+  if (!(p->C_l >= 1.0000001e-12f && p->C_l <= 1e+12f)) return refuse_float(q, EHB_PC_C_L);  /* 1e-12 <= C_l <= 1e+12 */
+  if (!(p->C_m >= 1.0000001e-12f && p->C_m <= 1e+12f)) return refuse_float(q, EHB_PC_C_M);  /* 1e-12 <= C_m <= 1e+12 */
+  if (!(p->N0 >= 1.0000001e-12f && p->N0 <= 1e+12f)) return refuse_float(q, EHB_PC_N0);  /* 1e-12 <= N0 <= 1e+12 */
+  if (!(p->h >= 1.0000001e-12f && p->h <= 1e+12f)) return refuse_float(q, EHB_PC_H);  /* 1e-12 <= h <= 1e+12 */
+  if (!(p->k1 >= 1.0000001e-12f && p->k1 <= 1e+12f)) return refuse_float(q, EHB_PC_K1);  /* 1e-12 <= k1 <= 1e+12 */
+  if (!(p->k2 >= 1.0000001e-12f && p->k2 <= 1e+12f)) return refuse_float(q, EHB_PC_K2);  /* 1e-12 <= k2 <= 1e+12 */
+  if (!(p->k3 >= 1.0000001e-12f && p->k3 <= 1e+12f)) return refuse_float(q, EHB_PC_K3);  /* 1e-12 <= k3 <= 1e+12 */
+  if (!(p->k4 >= 1.0000001e-12f && p->k4 <= 1e+12f)) return refuse_float(q, EHB_PC_K4);  /* 1e-12 <= k4 <= 1e+12 */
+  if (!(p->l1 >= 1.0000001e-12f && p->l1 <= 1e+12f)) return refuse_float(q, EHB_PC_L1);  /* 1e-12 <= l1 <= 1e+12 */
+  if (!(p->l2 >= 1.0000001e-12f && p->l2 <= 1e+12f)) return refuse_float(q, EHB_PC_L2);  /* 1e-12 <= l2 <= 1e+12 */
+  if (!(p->l3 >= 1.0000001e-12f && p->l3 <= 1e+12f)) return refuse_float(q, EHB_PC_L3);  /* 1e-12 <= l3 <= 1e+12 */
+  if (!(p->l4 >= 1.0000001e-12f && p->l4 <= 1e+12f)) return refuse_float(q, EHB_PC_L4);  /* 1e-12 <= l4 <= 1e+12 */
+  if (!(p->s1 >= 1.0000001e-12f && p->s1 <= 1e+12f)) return refuse_float(q, EHB_PC_S1);  /* 1e-12 <= s1 <= 1e+12 */
+  if (!(p->s2 >= 1.0000001e-12f && p->s2 <= 1e+12f)) return refuse_float(q, EHB_PC_S2);  /* 1e-12 <= s2 <= 1e+12 */
+  if (!(p->s3 >= 1.0000001e-12f && p->s3 <= 1e+12f)) return refuse_float(q, EHB_PC_S3);  /* 1e-12 <= s3 <= 1e+12 */
+  if (!(p->s4 >= 1.0000001e-12f && p->s4 <= 1e+12f)) return refuse_float(q, EHB_PC_S4);  /* 1e-12 <= s4 <= 1e+12 */
+  if (!(p->c2 >= 1.0000001e-12f && p->c2 <= 1e+12f)) return refuse_float(q, EHB_PC_C2);  /* 1e-12 <= c2 <= 1e+12 */
+  if (!(p->c4 >= 1.0000001e-12f && p->c4 <= 1e+12f)) return refuse_float(q, EHB_PC_C4);  /* 1e-12 <= c4 <= 1e+12 */
+  if (!(p->gamma >= 1.0000001e-12f && p->gamma <= 1e+12f)) return refuse_float(q, EHB_PC_GAMMA);  /* 1e-12 <= gamma <= 1e+12 */
+  if (!(p->lambda1 >= 1.0000001e-12f && p->lambda1 <= 1e+12f)) return refuse_float(q, EHB_PC_LAMBDA1);  /* 1e-12 <= lambda1 <= 1e+12 */
+  if (!(p->lambda2 >= 1.0000001e-12f && p->lambda2 <= 1e+12f)) return refuse_float(q, EHB_PC_LAMBDA2);  /* 1e-12 <= lambda2 <= 1e+12 */
+  if (!(p->eps2 >= 1.0000001e-12f && p->eps2 <= 1e+12f)) return refuse_float(q, EHB_PC_EPS2);  /* 1e-12 <= eps2 <= 1e+12 */
+  if (!(p->eps3 >= 1.0000001e-12f && p->eps3 <= 1e+12f)) return refuse_float(q, EHB_PC_EPS3);  /* 1e-12 <= eps3 <= 1e+12 */
+  if (!(p->eps4 >= 1.0000001e-12f && p->eps4 <= 1e+12f)) return refuse_float(q, EHB_PC_EPS4);  /* 1e-12 <= eps4 <= 1e+12 */
+  if (!(p->u_max >= 1.0000001e-12f && p->u_max <= 1e+12f) && !(isinf(p->u_max) && p->u_max > 0)) return refuse_float(q, EHB_PC_U_MAX);  /* 1e-12 <= u_max <= 1e+12 or inf (no limit) */
   arg[0] = pc;
-  res[0] = q->q;
+  res[0] = next;
   if (ehb_f32_controller_prepare(arg, res, iw, w, 0)) return EHB_ERR_INTERNAL;
+  for (i = 0; i < EHB_NQC; ++i) {  /* NaN or an overflow; +-u_max is infinite without a limit */
+    const int k = q_follows[i];
+    if (isnan(next[i]) || (isinf(next[i]) && !(k >= 0 && isinf(pc[k])))) {
+      return EHB_ERR_NONFINITE;
+    }
+  }
+  for (i = 0; i < EHB_NQC; ++i) q->q[i] = next[i];
+  q->valid = EHB_PREPARED_VALID;
   return EHB_OK;
 }
 
@@ -72,6 +127,8 @@ int ehb_f32_ft_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r,
   casadi_int iw[MAX2(ehb_f32_ft_controller_init_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_ft_controller_init_SZ_W, 1)];
   casadi_float next[EHB_NC];
+  if (!q || !x || !c) return EHB_ERR_NULL;
+  if (q->valid != EHB_PREPARED_VALID) return EHB_ERR_UNPREPARED;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r)) {
     return EHB_ERR_NONFINITE;
   }
@@ -99,10 +156,14 @@ int ehb_f32_ft_update(const ehb_f32_prepared* q, const float x[EHB_NX], float y_
   casadi_int iw[MAX2(ehb_f32_ft_controller_update_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_ft_controller_update_SZ_W, 1)];
   casadi_float cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
+  if (!u) return EHB_ERR_NULL;
   *u = 0;
+  if (!q || !x || !c) return EHB_ERR_NULL;
+  if (q->valid != EHB_PREPARED_VALID) return EHB_ERR_UNPREPARED;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r) || !isfinite(dt)) {
     return EHB_ERR_NONFINITE;
   }
+  if (!(dt > 0)) return EHB_ERR_DT;
   cc[0] = c->abar2;
   cc[1] = c->abar3;
   cc[2] = c->abar4;
@@ -138,6 +199,8 @@ int ehb_f32_star_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_
   casadi_int iw[MAX2(ehb_f32_star_controller_init_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_star_controller_init_SZ_W, 1)];
   casadi_float next[EHB_NC];
+  if (!q || !x || !c) return EHB_ERR_NULL;
+  if (q->valid != EHB_PREPARED_VALID) return EHB_ERR_UNPREPARED;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r)) {
     return EHB_ERR_NONFINITE;
   }
@@ -165,10 +228,14 @@ int ehb_f32_star_update(const ehb_f32_prepared* q, const float x[EHB_NX], float 
   casadi_int iw[MAX2(ehb_f32_star_controller_update_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_star_controller_update_SZ_W, 1)];
   casadi_float cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
+  if (!u) return EHB_ERR_NULL;
   *u = 0;
+  if (!q || !x || !c) return EHB_ERR_NULL;
+  if (q->valid != EHB_PREPARED_VALID) return EHB_ERR_UNPREPARED;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r) || !isfinite(dt)) {
     return EHB_ERR_NONFINITE;
   }
+  if (!(dt > 0)) return EHB_ERR_DT;
   cc[0] = c->abar2;
   cc[1] = c->abar3;
   cc[2] = c->abar4;
@@ -204,6 +271,8 @@ int ehb_f32_sat_init(const ehb_f32_prepared* q, const float x[EHB_NX], float y_r
   casadi_int iw[MAX2(ehb_f32_sat_controller_init_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_sat_controller_init_SZ_W, 1)];
   casadi_float next[EHB_NC];
+  if (!q || !x || !c) return EHB_ERR_NULL;
+  if (q->valid != EHB_PREPARED_VALID) return EHB_ERR_UNPREPARED;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r)) {
     return EHB_ERR_NONFINITE;
   }
@@ -231,10 +300,14 @@ int ehb_f32_sat_update(const ehb_f32_prepared* q, const float x[EHB_NX], float y
   casadi_int iw[MAX2(ehb_f32_sat_controller_update_SZ_IW, 1)];
   casadi_float w[MAX2(ehb_f32_sat_controller_update_SZ_W, 1)];
   casadi_float cc[EHB_NC], next[EHB_NC], alpha[EHB_NALPHA], u_next;
+  if (!u) return EHB_ERR_NULL;
   *u = 0;
+  if (!q || !x || !c) return EHB_ERR_NULL;
+  if (q->valid != EHB_PREPARED_VALID) return EHB_ERR_UNPREPARED;
   if (!all_finite_float(x, EHB_NX) || !isfinite(y_r) || !isfinite(yd_r) || !isfinite(dt)) {
     return EHB_ERR_NONFINITE;
   }
+  if (!(dt > 0)) return EHB_ERR_DT;
   cc[0] = c->abar2;
   cc[1] = c->abar3;
   cc[2] = c->abar4;

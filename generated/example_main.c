@@ -63,15 +63,23 @@ int main(void)
   double x[EHB_NX] = {0}, u = 0, y, yd;
   ehb_state c;
   long k;
+  int rc;
 
-  if (plant_prepare(p_p, q_p) || ehb_prepare(&p, &q) != EHB_OK) return 1;
+  if (plant_prepare(p_p, q_p)) return 1;
+  if ((rc = ehb_prepare(&p, &q)) != EHB_OK) {  /* e.g. a parameter out of its range */
+    fprintf(stderr, "ehb_prepare: %s\n", ehb_strerror(rc));
+    return 1;
+  }
   ramp(0.0, &y, &yd);
   if (ehb_sat_init(&q, x, y, yd, &c) != EHB_OK) return 1;
   printf("t,y_r,x1,x2,x3,x4,u\n");
   for (k = 0; k < n_steps; ++k) {
     const double t = (double)k * dt;
     ramp(t, &y, &yd);
-    if (ehb_sat_update(&q, x, y, yd, dt, &c, &u) != EHB_OK) return 1;
+    if ((rc = ehb_sat_update(&q, x, y, yd, dt, &c, &u)) != EHB_OK) {  /* u is 0 */
+      fprintf(stderr, "ehb_sat_update: %s\n", ehb_strerror(rc));
+      return 1;
+    }
     if (k % EHB_EXAMPLE_EVERY == 0) {
       printf("%.5f,%.6f,%.9f,%.9f,%.9f,%.9f,%.9f\n", t, y, x[0], x[1], x[2], x[3], u);
     }

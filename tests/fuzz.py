@@ -71,3 +71,61 @@ def fuzz_cli(cases: int, seed: int, folder: Path) -> Counter:
             assert left == ["model.toml"], (k, left)
             outcomes["refused"] += 1
     return outcomes
+
+
+OPTION_VALUES = ("nan", "-nan", "inf", "-inf", "1e400", "-1e400", "-5", "-1", "0", "-0",
+                 "0.0", "1e-320", "1", "2", "64", "65", "600", "601", "65535", "65536",
+                 "99999", "1e6", "4294967296", "1" + "0" * 40, "-" + "9" * 30, "0x10", "",
+                 "1e", "五", "3.5")
+"""Values tried for every numeric option: NaN, infinities, negatives, huge, at and just
+past every bound of :data:`ehbfta.cli.BOUNDS`, and not numbers at all."""
+
+
+def numeric_options() -> dict[str, list[str]]:
+    """Every command's options that take a number (int or float), by command."""
+    import argparse
+
+    found: dict[str, list[str]] = {}
+    sub = next(a for a in cli.parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for name, p in sub.choices.items():
+        found[name] = [a.option_strings[0] for a in p._actions
+                       if a.type in (int, float) and a.option_strings]
+    return found
+
+
+def fuzz_options(cases: int, seed: int, folder: Path) -> Counter:
+    """Run ``cases`` random (command, numeric option, value) triples in process, with a
+    model file that does not exist: a value the option's bounds refuse must be named in
+    one line (exit 2) before anything else is looked at, any other must get as far as the
+    model file's error (exit 2 too); never exit 3, never a traceback, nothing written."""
+    rng = random.Random(seed)
+    commands = {c: opts for c, opts in numeric_options().items() if opts}
+    outcomes: Counter = Counter()
+    missing = folder / "no-such-model.toml"
+    for k in range(cases):
+        command = rng.choice(sorted(commands))
+        option = rng.choice(commands[command])
+        value = rng.choice((*OPTION_VALUES, repr(rng.uniform(-1e3, 1e3)),
+                            str(rng.randint(-10 ** 6, 10 ** 6))))
+        out = folder / f"out{k}" / ("tuned.toml" if command == "tune" else "")
+        extra = ["exp1"] if command == "view" else []
+        err = io.StringIO()
+        with redirect_stderr(err), redirect_stdout(io.StringIO()):
+            try:
+                code = cli.main([command, *extra, f"{option}={value}", "--model", str(missing),
+                                 "--out", str(out)])
+            except SystemExit as exc:  # argparse: not a number at all
+                code = exc.code
+        lines = err.getvalue().strip().splitlines()
+        assert code == cli.EXIT_USER, (command, option, value, code, err.getvalue()[-1500:])
+        assert len(lines) == 1 and lines[0].startswith("ehbfta: error:"), (
+            command, option, value, lines)
+        assert "Traceback" not in err.getvalue()
+        assert not (folder / f"out{k}").exists(), (command, option, value)
+        if option in lines[0]:
+            outcomes["refused"] += 1
+        else:  # in bounds: it got as far as the next check (the model file, or view's file)
+            assert "no-such-model.toml" in lines[0] or "no such recording" in lines[0], (
+                command, option, value, lines[0])
+            outcomes["accepted"] += 1
+    return outcomes

@@ -66,7 +66,7 @@ def test_jobs_no_worker_started_are_computed_by_the_waiting_process(tmp_path: Pa
     log = str(tmp_path / "log")
     pool = processes.pool(1)
     try:
-        jobs = Jobs(Cache(tmp_path), pool)
+        jobs = Jobs(Cache(tmp_path, schemas={"t": [int]}), pool)
         slow = jobs.submit("t", ("slow",), _slow, 2.0, log)
         while not jobs.pending[slow][0].running():
             time.sleep(0.01)

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehbfta.base.files import write_files
+from ehbfta.base.files import MARKER, write_files
 from ehbfta.base.names import STRATEGIES
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.build import SOURCES, CompilerError, compile_library, compiler
@@ -63,7 +63,8 @@ def built_runtime_r(paper_model, tmp_path_factory) -> Built:
 
 def stale(folder: Path, files: dict[str, str]) -> list[str]:
     """Differences between a folder and freshly generated files, as readable lines."""
-    present = {p.name: p.read_text() for p in folder.iterdir() if p.is_file()}
+    present = {p.name: p.read_text() for p in folder.iterdir()
+               if p.is_file() and p.name != MARKER}  # ehbfta's record of what it wrote
     problems = [f"extra file {n}" for n in sorted(set(present) - set(files))]
     problems += [f"missing file {n}" for n in sorted(set(files) - set(present))]
     for name in sorted(set(files) & set(present)):
@@ -161,7 +162,9 @@ def test_makefile_builds_and_example_is_clean_under_sanitizers(built: Built,
     folder = tmp_path / "src"
     shutil.copytree(built.folder, folder, ignore=shutil.ignore_patterns("build"))
     subprocess.run(["make", "-s", "-C", str(folder)], check=True, capture_output=True)
-    assert (folder / "libehb.a").exists() and (folder / "libehb.so").exists()
+    # the libraries CMake builds, under CMake's names (one library, one name)
+    for lib in ("libehb_controller", "libehb_controller_f32", "libehb_simulate"):
+        assert (folder / f"{lib}.a").exists() and (folder / f"{lib}.so").exists(), lib
     out = subprocess.run([str(folder / "example_main")], capture_output=True, text=True,
                          check=True).stdout.splitlines()
     assert out[0] == "t,y_r,x1,x2,x3,x4,u" and len(out) == 501

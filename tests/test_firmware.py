@@ -33,7 +33,13 @@ def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
     # a casadi update is straight-line code of a few hundred operations plus libm calls
     assert 500 < check["insn_ft"] < 20000 and 500 < check["insn_sat"] < 20000
     assert 5000 < check["text_bytes"] < 200000
-    assert "**Verdict: matches**" in (tmp_path / "o" / "firmware.md").read_text()
+    # the typed API's frame plus the casadi function's work arrays; only the C library's
+    # frames (expf, and sqrtf's errno path without -fno-math-errno) are not counted
+    assert 64 < check["stack_ft"] < 4096 and 64 < check["stack_sat"] < 4096
+    assert "expf" in check["stack_unknown"]
+    assert set(check["stack_unknown"]) <= {"expf", "logf", "sqrtf"}
+    report = (tmp_path / "o" / "firmware.md").read_text()
+    assert "**Verdict: matches**" in report and f"saturation-aware {check['stack_sat']} B" in report
 
 
 def test_a_wrong_gain_on_the_m4_is_caught(tmp_path: Path) -> None:
@@ -67,3 +73,26 @@ def test_missing_cross_tools_are_named(tmp_path: Path, monkeypatch) -> None:
     spec = spec_of(load_model(preset_path("actuator")))
     with pytest.raises(firmware.FirmwareError, match="gcc-arm-none-eabi, qemu-system-arm"):
         firmware.firmware_check(spec, tmp_path)
+
+
+CALL_GRAPH = """graph: { title: "a.c"
+node: { title: "update" label: "update\\na.c:1:5\\n184 bytes (static)" }
+node: { title: "work" label: "work\\na.c:9:5\\n144 bytes (static)" }
+node: { title: "small" label: "small\\na.c:20:5\\n16 bytes (static)" }
+node: { title: "expf" label: "expf\\nmath.h:1:1" shape : ellipse }
+edge: { sourcename: "update" targetname: "work" label: "a.c:3:7" }
+edge: { sourcename: "update" targetname: "small" label: "a.c:4:7" }
+edge: { sourcename: "work" targetname: "expf" label: "a.c:12:7" }
+}
+"""
+
+
+def test_the_stack_is_the_deepest_path() -> None:
+    """184 + max(144, 16): the deeper callee counts, not the sum of all; a frame that is
+    not compiled here is named, not counted; recursion is refused."""
+    frames, calls = firmware.call_graph(CALL_GRAPH)
+    assert firmware.deepest_stack(frames, calls, "update") == (328, ["expf"])
+    assert firmware.deepest_stack(frames, calls, "work") == (144, ["expf"])
+    calls["work"].add("update")
+    with pytest.raises(firmware.FirmwareError, match="recursion"):
+        firmware.deepest_stack(frames, calls, "update")

@@ -105,13 +105,14 @@ def test_an_existing_file_as_out_is_refused_and_kept(command: str, tmp_path: Pat
 
 
 def test_a_folder_of_other_files_is_not_replaced(tmp_path: Path) -> None:
+    """A file of the user's at a name the run writes is refused before the work (files at
+    other names are left alone: tests/test_outputs.py)."""
     out = tmp_path / "out"
     out.mkdir()
-    (out / "thesis.tex").write_text("years of work\n")
+    (out / "report.md").write_text("years of work\n")
     one_line_error(run_cli("pipeline", "--out", out, "--build", tmp_path / "b"),
-                   "holds files ehbfta did not write")
-    assert (out / "thesis.tex").read_text() == "years of work\n"
-    (out / MARKER).write_text("")  # an earlier ehbfta output may be replaced
+                   f"{out / 'report.md'} was not written by ehbfta")
+    assert (out / "report.md").read_text() == "years of work\n"
     assert not (tmp_path / "b").exists()
 
 

@@ -41,3 +41,20 @@ def test_other_format_refused(spec: Spec) -> None:
     data = to_json(spec) | {"format": FORMAT + "-other"}
     with pytest.raises(ValueError, match="not a"):
         from_json(data)
+
+
+def test_a_model_outside_the_project_is_named_by_its_full_path(tmp_path) -> None:
+    """The banner's regenerate command must find the file from anywhere: a user's model
+    is recorded with its absolute path, a preset relative to the project."""
+    from ehbfta.codegen.banner import header_lines
+    from ehbfta.derivation.model import load_model, preset_path
+    from ehbfta.derivation.spec import spec_of
+
+    mine = tmp_path / "sub" / "mine.toml"
+    mine.parent.mkdir()
+    mine.write_text(preset_path().read_text())
+    lines = header_lines(spec_of(load_model(mine)))
+    assert f"--model {mine.resolve().as_posix()} --out" in lines[0]
+    assert f"Source model: {mine.resolve().as_posix()}, sha256" in lines[2]
+    assert "Source model: derivation/presets/paper.toml," in header_lines(
+        spec_of(load_model()))[2]

@@ -95,7 +95,7 @@ def test_smallest_limit_is_the_start_of_the_last_reproducing_run() -> None:
 def test_tune_refuses_bad_options(tmp_path: Path) -> None:
     out = tmp_path / "t.toml"
     result = run_cli("tune", "--evaluations", "0", "--out", out)
-    assert result.returncode == 2 and "--evaluations = 0: allowed >= 1" in result.stderr
+    assert result.returncode == 2 and "--evaluations = 0: allowed 1 <= evaluations" in result.stderr
     result = run_cli("tune", "--objective", "tracking", "--out", out, "--build", tmp_path / "b")
     assert result.returncode == 2 and "plant.u_max is absent" in result.stderr
     assert not out.exists() and load_model().provenance["objective"] == "claims"
@@ -105,3 +105,17 @@ def test_the_registry_lists_the_derived_strategies() -> None:
     from ehbfta.base.names import STRATEGIES
     from ehbfta.derivation.derive import derive
     assert tuple(derive(load_model()).controllers) == STRATEGIES
+
+
+def test_codegen_warns_when_the_gains_were_tuned_for_another_plant(tmp_path: Path) -> None:
+    """The presets record the plant their gains were tuned for; J_l doubled is named in a
+    warning (the command still works: the gains may still be usable)."""
+    from .helpers import preset_with, run_cli
+
+    same = run_cli("codegen", "--out", tmp_path / "a")
+    assert same.returncode == 0 and "warning" not in same.stderr
+    heavy = preset_with(tmp_path, "heavy.toml", plant__J_l="1.0")
+    result = run_cli("codegen", "--model", heavy, "--out", tmp_path / "b")
+    assert result.returncode == 0, result.stderr
+    warning = next(line for line in result.stderr.splitlines() if "warning" in line)
+    assert "tuned for another plant (J_l 0.5 -> 1.0)" in warning and "re-tune" in warning

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shlex
 import shutil
 import subprocess
 import sys
@@ -43,6 +44,13 @@ def test_pipeline_writes_everything_and_says_where(pipeline_out) -> None:
         assert f"{RERUN} {out / preset / 'exp1.rrd'}" in result.stdout
     assert f"report: {out / 'report.md'}" in result.stdout
     assert not [p for p in root.iterdir() if p.name.startswith(".out-")]
+    # the web-viewer hint opens a recording of this run, named in full
+    hint = shlex.split(next(line for line in result.stdout.splitlines() if " view " in line)
+                       .strip().removeprefix("(or: ").removesuffix(")"))
+    assert hint[1] == "view" and hint[3] == "--web"
+    args = dict(zip(hint[4::2], hint[5::2], strict=True))
+    assert args["--out"] == str(out) and args["--preset"] in PRESETS
+    assert (out / args["--preset"] / f"{hint[2]}.rrd").is_file()
 
 
 def test_report_checks_all_pass(pipeline_out) -> None:

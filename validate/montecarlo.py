@@ -23,6 +23,9 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import os
+import stat
+import sys
 import tomllib
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
@@ -30,11 +33,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ehbfta.base import processes
 from ehbfta.base.errors import UserError
 from ehbfta.base.names import FLOAT32, PRECISIONS, STRATEGIES, TRANSIENT_S
 from ehbfta.codegen.binding import CONFIG, SUMMARY, Library
 from ehbfta.codegen.library import build
-from ehbfta.derivation.model import Model, parse_model
+from ehbfta.derivation.model import Model, parse_model, read_toml
 from ehbfta.derivation.spec import Spec, spec_of
 
 from .experiments import BY_NAME
@@ -94,11 +98,47 @@ def _number(data: dict, key: str, low: float, high: float, kind: type = float,
     return kind(value)
 
 
+def _shown(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else f"{text[:77]}..."
+
+
 def _choices(data: dict, key: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
     value = data[key]
     if not isinstance(value, list) or not value or any(v not in allowed for v in value):
-        raise SweepError(f"{key} = {value!r}: allowed a non-empty list of {', '.join(allowed)}")
+        raise SweepError(f"{key} = {_shown(value)}: allowed a non-empty list of "
+                         f"{', '.join(allowed)}")
+    _unique(key, value)
     return tuple(value)
+
+
+def _unique(key: str, values: list) -> None:
+    """A case twice would run (and count) twice: refused."""
+    twice = next((v for i, v in enumerate(values) if v in values[:i]), None)
+    if twice is not None:
+        raise SweepError(f"{key}: {twice!r} is listed twice; allowed: each value once")
+
+
+MAX_RUNS = 1_000_000
+"""The most runs one sweep may ask for (about 14 CPU hours at the default plan's cost)."""
+MAX_CHUNKS = 20_000
+"""The most Dask tasks one sweep may make (runs / chunk): the scheduler's overhead per
+task would outweigh the work of smaller chunks."""
+
+
+def _check_size(sweep: Sweep) -> None:
+    """Refuse a sweep beyond :data:`MAX_RUNS` or :data:`MAX_CHUNKS`, naming the fields."""
+    if sweep.runs > MAX_RUNS:
+        raise SweepError(
+            f"plants × experiments × strategies × precisions × sample_periods = "
+            f"{sweep.plants} × {len(sweep.experiments)} × {len(sweep.strategies)} × "
+            f"{len(sweep.precisions)} × {len(sweep.sample_periods)} = {sweep.runs} runs; "
+            f"allowed at most {MAX_RUNS} runs")
+    tasks = -(-sweep.runs // sweep.chunk)
+    if tasks > MAX_CHUNKS:
+        raise SweepError(f"{sweep.runs} runs / chunk = {sweep.chunk} gives {tasks} tasks; "
+                         f"allowed at most {MAX_CHUNKS} (chunk >= "
+                         f"{-(-sweep.runs // MAX_CHUNKS)})")
 
 
 def mismatchable_parameters(model: Model) -> tuple[str, ...]:
@@ -109,9 +149,10 @@ def mismatchable_parameters(model: Model) -> tuple[str, ...]:
 def load_sweep(path: Path, model: Model) -> Sweep:
     """Read and check a sweep plan; every error names the field and its allowed range."""
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
         raise SweepError(f"--plan {path}: {str(exc)[:200]}") from None
+    data = read_toml(text, f"--plan {path}", SweepError)
     fields = set(Sweep.__dataclass_fields__)
     unknown = sorted(set(data) - fields)
     if unknown:
@@ -147,16 +188,20 @@ def load_sweep(path: Path, model: Model) -> Sweep:
         periods = data["sample_periods"]
         dt = model.dt
         if not isinstance(periods, list) or not periods or any(
-                isinstance(p, bool) or not isinstance(p, (int, float)) or p < dt or p > 0.1
-                or abs(p / dt - round(p / dt)) > 1e-6 for p in periods):
-            raise SweepError(f"sample_periods = {periods!r}: allowed a non-empty list of whole "
-                             f"multiples of the model's dt = {dt:g} s, up to 0.1 s")
+                isinstance(p, bool) or not isinstance(p, (int, float)) or not math.isfinite(p)
+                or p < dt or p > 0.1 or abs(p / dt - round(p / dt)) > 1e-6 for p in periods):
+            raise SweepError(f"sample_periods = {_shown(periods)}: allowed a non-empty list of "
+                             f"whole multiples of the model's dt = {dt:g} s, up to 0.1 s")
+        steps = [round(p / dt) for p in periods]  # the same period, however written
+        _unique("sample_periods", [periods[steps.index(k)] for k in steps])
         kw["sample_periods"] = tuple(float(p) for p in periods)
     for key, allowed in (("precisions", tuple(PRECISIONS)), ("experiments", tuple(BY_NAME)),
                          ("strategies", STRATEGIES)):
         if key in data:
             kw[key] = _choices(data, key, allowed)
-    return Sweep(**kw)
+    sweep = Sweep(**kw)
+    _check_size(sweep)
+    return sweep
 
 
 @dataclass(frozen=True)
@@ -202,14 +247,41 @@ def run_row(sweep: Sweep, i: int) -> dict:
 _BUILT: dict[str, tuple[Spec, Library]] = {}
 
 
+def private_folder(path: str | Path) -> Path:
+    """``path``, a folder only this user can use: created (mode 0700) if there is none,
+    else checked to be a folder (not a symbolic link) owned by this user that no one else
+    may read, write or enter.  Anything else is a UserError: a library in a folder another
+    local user can write could be theirs, and loading it would run their code here."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.mkdir(mode=0o700)
+    except FileExistsError:
+        pass
+    except OSError as exc:
+        raise UserError(f"{path}: cannot create the sweep's build folder ({exc.strerror})"
+                        ) from None
+    info = os.lstat(path)
+    if (not stat.S_ISDIR(info.st_mode) or info.st_uid != os.getuid()
+            or stat.S_IMODE(info.st_mode) & 0o077):
+        raise UserError(f"{path}: not a private build folder (owner uid {info.st_uid}, mode "
+                        f"{stat.filemode(info.st_mode)}); allowed: a folder of this user "
+                        f"(uid {os.getuid()}) that only they can use (mode 0700), or none "
+                        "(it is created)")
+    return path
+
+
 def _library(model_text: str, builds: str) -> tuple[Spec, Library]:
     """The model's spec and compiled library, once per worker process, from its build
-    folder under ``builds`` (a folder of this code version's builds, on the worker's
-    machine): loaded when a worker before it built the same sources there by the same
-    command, else built there (:func:`ehbfta.codegen.library.build` checks)."""
+    folder under ``builds`` (the sweep's private folder, :func:`private_folder`, on the
+    worker's machine: created there if need be, refused if another user could write it):
+    loaded when a worker before it built the same sources there by the same command,
+    else built there (:func:`ehbfta.codegen.library.build` checks the sources and the
+    library's sha256)."""
     if model_text not in _BUILT:
         spec = spec_of(parse_model(tomllib.loads(model_text)))
-        _BUILT[model_text] = (spec, build(spec, Path(builds) / spec.model_digest[:16]))
+        folder = private_folder(builds) / spec.model_digest[:16]
+        _BUILT[model_text] = (spec, build(spec, folder))
     return _BUILT[model_text]
 
 
@@ -290,7 +362,8 @@ def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = N
               client: object | None = None) -> list[dict]:
     """Every row, in run order, computed on Dask (a LocalCluster unless ``scheduler`` or
     ``client`` is given); ``builds``: where each worker keeps its build of the model (a
-    folder per code version: the workers' machines must be able to create it);
+    private folder, :func:`private_folder`: the workers' machines must be able to create
+    it, and a folder there that another user could write is refused);
     ``step`` is called once per finished chunk."""
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -298,7 +371,11 @@ def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = N
     own = None
     if client is None:
         if scheduler:
-            own = Client(scheduler, timeout="20s")
+            try:  # (ehbfta sweep has tried the address already: this is for the API)
+                own = Client(scheduler, timeout="5s")
+            except (OSError, TimeoutError) as exc:
+                raise UserError(f"--scheduler {scheduler}: unreachable ({str(exc)[:120]}); "
+                                "allowed: the address of a running Dask scheduler") from None
         else:
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                    dashboard_address=":0", silence_logs=50)
@@ -317,13 +394,29 @@ def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = N
     finally:
         if own is not None:
             cluster = getattr(own, "cluster", None)
-            own.close()
-            if cluster is not None:
-                cluster.close()
+            if processes.interrupted() or isinstance(sys.exc_info()[1], KeyboardInterrupt):
+                # interrupted: the cluster's processes are killed, not closed (a graceful
+                # close waits seconds for every worker)
+                if cluster is not None:
+                    processes.kill_tree([p.pid for p in _cluster_processes(cluster)])
+            else:
+                own.close()
+                if cluster is not None:
+                    cluster.close()
     missing = sorted(set(range(sweep.runs)) - set(table))
     if missing:
         raise RuntimeError(f"sweep: {len(missing)} runs missing (first {missing[0]})")
     return [table[i] for i in range(sweep.runs)]
+
+
+def _cluster_processes(cluster: object) -> list:
+    """The worker processes (nannies) of a LocalCluster, as far as they are known."""
+    found = []
+    for worker in getattr(cluster, "workers", {}).values():
+        process = getattr(getattr(worker, "process", None), "process", None)
+        if process is not None and getattr(process, "pid", None):
+            found.append(process)
+    return found
 
 
 def write_table(rows: list[dict], path: Path) -> None:
@@ -352,6 +445,13 @@ def _worst(rows: list[dict]) -> float:
     return max((r["max_e1_after"] if r["stable"] else math.inf) for r in rows)
 
 
+def _median_stable(rows: list[dict]) -> float | None:
+    """The median band of the stable runs (None: no run is stable; an unstable run has no
+    band, and counting it as 0 would read as perfect tracking)."""
+    stable = [r["max_e1_after"] for r in rows if r["stable"]]
+    return float(np.median(stable)) if stable else None
+
+
 def findings(rows: list[dict], sweep: Sweep) -> dict:
     """Per experiment, strategy and precision: the largest sample period up to which every
     run is stable and within the experiment's band; per experiment and strategy: how many
@@ -363,7 +463,7 @@ def findings(rows: list[dict], sweep: Sweep) -> dict:
         out["cases"].append({"experiment": e, "strategy": s, "precision": precision,
                              "sample_period": period, "runs": len(group),
                              "stable": sum(r["stable"] for r in group), "worst": _worst(group),
-                             "median": float(np.median([r["max_e1_after"] for r in group]))})
+                             "median": _median_stable(group)})
     for (e, s, precision), group in _group(rows, "experiment", "strategy", "precision").items():
         largest = None  # "stays within" up to a period: every period up to it passes
         for p in sorted(sweep.sample_periods):
@@ -428,11 +528,12 @@ def markdown(found: dict, sweep: Sweep, model: Model, seconds: float, workers: s
         + ", ".join(f"{sweep.band[e]:g} rad ({e})" for e in sweep.experiments) + ".", "",
         "## Findings", "", *finding_lines(found, sweep)]
     lines += ["", "## Every case", "",
-              "| experiment | strategy | precision | sample period | stable | median band | "
-              "worst band |", "|---|---|---|---|---|---|---|"]
+              "| experiment | strategy | precision | sample period | stable | median band "
+              "(stable runs) | worst band |", "|---|---|---|---|---|---|---|"]
     lines += [f"| {c['experiment']} | {c['strategy']} | {c['precision']} | "
               f"{c['sample_period'] * 1e3:g} ms | {c['stable']}/{c['runs']} | "
-              f"{c['median']:.3g} | {c['worst']:.3g} |" for c in found["cases"]]
+              f"{'—' if c['median'] is None else format(c['median'], '.3g')} | "
+              f"{c['worst']:.3g} |" for c in found["cases"]]
     return "\n".join(lines) + "\n"
 
 

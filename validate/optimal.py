@@ -51,6 +51,8 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
+from ehbfta.base.cache import Items, dataclass_schema, register
+from ehbfta.base.names import BENCHMARK, CAUSAL
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.build import compiler
 from ehbfta.codegen.sx import to_sx
@@ -301,6 +303,12 @@ class CausalBound(_Torques):
     status: str
     iterations: int
     seconds: float
+
+
+# what a cached benchmark or causal bound must hold (ehbfta.base.cache), checked for
+# every reader: the pipeline's jobs, limits and tune; u: one torque history (per reference)
+register(BENCHMARK, dataclass_schema(Benchmark, u=Items(float)))
+register(CAUSAL, dataclass_schema(CausalBound, u=Items(Items(float), 2, 2)))
 
 
 def causal_bound(lib: Library, spec: Spec, experiment: Experiment, u_max: float

@@ -66,12 +66,25 @@ class Audit:
     mu: float
     printed: Bound
     corrected: Bound
+    conditions: list[theorem.Condition]  # of the corrected Theorem 1, at the model's gains
 
     def count(self, verdict: str) -> int:
         return sum(i.verdict == verdict for i in self.items)
 
     def item(self, key: str) -> Item:
         return next(i for i in self.items if i.id == key)
+
+    @property
+    def gate_failures(self) -> list[str]:
+        """Why the corrected theorem does not cover this design (empty: it does): each
+        condition that fails at the model's gains or could not be evaluated, and a run that
+        leaves the theorem's residual bound."""
+        failed = [f"{c.text} fails" if c.holds is False else c.text
+                  for c in self.conditions if not c.holds]
+        along = next((i for i in self.items if i.id == "residual-along"), None)
+        if along is not None and along.verdict in (REFUTED, RESTS):
+            failed.append(f"the run leaves the residual bound ({along.verdict})")
+        return failed
 
     @property
     def unproven(self) -> bool:
@@ -190,7 +203,9 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
         group("(56) against V̇4 over the reachable states")
         items.insert(searched_at, reachable.result())
     group(None)
-    return Audit(resolve(items), along, mu, pb, cb)
+    conditions = theorem.conditions_at(ctrl, values, mu, float(cb.beta.xreplace(values)),
+                                       along.filter_error if along else None)
+    return Audit(resolve(items), along, mu, pb, cb, conditions)
 
 
 def _reachable(deriv: Derivation, ctrl: Controller, k: sp.Expr, samples: int) -> Item:

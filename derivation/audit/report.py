@@ -100,12 +100,21 @@ def markdown(audit: Audit, source: str) -> str:
              "| id | eq. | the paper claims | method | basis | verdict | evidence | correction "
              "| under each reading of the extracted text |",
              "|---|---|---|---|---|---|---|---|---|"]
+    gate = audit.gate_failures
     for item in audit.items:
         readings = "; ".join(f"{r}: {v}" for r, v in item.readings)
         cells = [item.id, _cell(item.eq), _cell(item.claim), _cell(item.method), item.basis,
                  _verdict(item), _evidence(item.evidence), _cell(item.correction),
                  _cell(readings)]
         lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "## The corrected Theorem 1 at this model's gains", "",
+              "Does the proof cover this controller?  "
+              + ("**Yes**: every condition below holds." if not gate else
+                 "**No**: " + "; ".join(gate) + " (`ehbfta audit --gate` exits 1)."), "",
+              "| condition | holds | margin (left / right) |", "|---|---|---|"]
+    lines += [f"| {c.text} | {'—' if c.holds is None else 'yes' if c.holds else '**no**'} | "
+              f"{'—' if c.holds is None else format(c.margin, '.3g')} |"
+              for c in audit.conditions]
     return "\n".join(lines) + "\n"
 
 
@@ -115,6 +124,10 @@ def to_json(audit: Audit, source: str) -> str:
             "graph": {"nodes": [i.id for i in audit.items],
                       "edges": [[p, i.id] for i in audit.items for p in i.premises]},
             "items": [_plain(asdict(item)) for item in audit.items]}
+    data["conditions_at_the_gains"] = [
+        {"condition": c.text, "holds": c.holds, "margin": c.margin if c.holds is not None
+         else None} for c in audit.conditions]
+    data["covered_by_the_theorem"] = not audit.gate_failures
     if audit.along is not None:
         data["along_run"] = {"samples": len(audit.along.t),
                              "max_violation_printed": audit.along.violation_printed,

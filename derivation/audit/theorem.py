@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import sympy as sp
+
 from ..backstepping import Controller
 from .verdicts import (
     CORRECTED,
@@ -25,6 +29,40 @@ CONDITIONS = (
     "boundedness the theorem is to prove (circular unless the initial state and reference lie "
     "in that set)",
 )
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One condition of the corrected Theorem 1 evaluated at the model's gains."""
+
+    text: str  # the condition, with the model's numbers
+    holds: bool | None  # None: not evaluated (no run to measure the filter errors on)
+    margin: float  # left side over right side (> 1: holds); nan where not evaluated
+
+
+def conditions_at(ctrl: Controller, values: dict, mu: float, beta: float,
+                  eta: dict[str, float] | None) -> list[Condition]:
+    """The checkable conditions of the corrected theorem (:data:`CONDITIONS`) at the model's
+    gains: 2 k_i > l_i, λ_m > μ β for the μ chosen, l_i > g_i η_i (i < n) with the filter
+    errors η_i measured along the audit run, and l_n > 0."""
+    G, n = ctrl.gains, ctrl.n
+
+    def cond(text: str, left: float, right: float) -> Condition:
+        return Condition(f"{text}: {left:.4g} > {right:.4g}", left > right,
+                         left / right if right else float("inf"))
+    out = [cond(f"2 k{i} > l{i}", 2 * values[G[f"k{i}"]], values[G[f"l{i}"]])
+           for i in range(1, n + 1)]
+    out += [cond(f"lambda{m} > mu beta", values[G[f"lambda{m}"]], mu * beta)
+            for m in range(1, len(ctrl.Dhat) + 1)]
+    for i in range(1, n):
+        g = float(sp.sympify(ctrl.system.g[i - 1]).xreplace(values))
+        text = f"l{i} > g{i} eta{i}" if g != 1 else f"l{i} > eta{i}"
+        if eta is None:
+            out.append(Condition(f"{text}: not measured (no run)", None, float("nan")))
+        else:
+            out.append(cond(text, values[G[f"l{i}"]], g * eta[f"eta{i}"]))
+    out.append(cond(f"l{n} > 0", values[G[f"l{n}"]], 0.0))
+    return out
 
 
 def filter_assumption(eta: dict[str, float] | None, values: dict, ctrl: Controller) -> Item:

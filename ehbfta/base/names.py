@@ -59,7 +59,8 @@ LIBRARY = "libehb.so"
 SOURCES_DIR = "generated"
 """Beside the library: the sources it was compiled from."""
 STAMP = "compiled-with"
-"""Beside the library: the compiler command that built it from the sources."""
+"""Beside the library: the compiler command that built it from the sources, and the
+library's sha256 (checked before it is loaded)."""
 CACHE_DIR = "cache"
 """Under the build folder: the result cache (:mod:`ehbfta.base.cache`)."""
 
@@ -95,12 +96,16 @@ def cache_folder(build: Path) -> Path:
 
 # --- cache keys ----------------------------------------------------------------------
 
+BENCHMARK, CAUSAL = "benchmark", "causal"
+"""Cache kinds of the physical benchmark and of the causal bound."""
+
+
 def benchmark_key(plant_digest: str, experiment: str, u_max: float) -> tuple[str, tuple]:
     """(kind, parts) of the physical benchmark of one experiment at one torque limit: a
     function of the plant alone, shared by the pipeline, ``limits`` and ``tune``."""
-    return "benchmark", (plant_digest, experiment, u_max)
+    return BENCHMARK, (plant_digest, experiment, u_max)
 
 
 def causal_key(plant_digest: str, experiment: str, u_max: float) -> tuple[str, tuple]:
     """(kind, parts) of the causal bound of one experiment at one torque limit."""
-    return "causal", (plant_digest, experiment, u_max)
+    return CAUSAL, (plant_digest, experiment, u_max)

@@ -5,7 +5,7 @@ project(ehb_consumer C CXX)
 if(EHB_SOURCE)
   add_subdirectory(${EHB_SOURCE} ehb)
 else()
-  find_package(ehb REQUIRED)
+  find_package(ehb ${EHB_VERSION} REQUIRED)  # -DEHB_VERSION=0.2: a version check
 endif()
 add_executable(consumer_c main.c)
 target_link_libraries(consumer_c ehb::controller)

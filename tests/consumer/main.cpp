@@ -1,5 +1,6 @@
 // The same from C++: the headers declare extern "C".
 #include <cstdio>
+#include <cstring>
 
 #include "ehb_api.h"
 
@@ -10,6 +11,11 @@ int main()
   ehb_f32_state c;
   const float x[EHB_NX] = {0.0f, 0.0f, 0.0f, 0.0f};
   float u = 1.0f;
+  p.u_max = -5.0f;  // refused by name: a negative limit would command reverse torque
+  const int refused = ehb_f32_prepare(&p, &q);
+  if (refused != EHB_ERR_PARAM(EHB_PC_U_MAX) || !std::strstr(ehb_strerror(refused), "u_max")) {
+    return 5;
+  }
   p.u_max = 20.0f;
   if (ehb_f32_prepare(&p, &q) != EHB_OK) return 4;
   if (ehb_f32_sat_init(&q, x, 0.0f, 1.0f, &c) != EHB_OK) return 1;

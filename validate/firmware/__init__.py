@@ -25,6 +25,7 @@ bound on the cycles.
 
 from __future__ import annotations
 
+import re
 import shlex
 import shutil
 import subprocess
@@ -36,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ehbfta.base.errors import UserError
-from ehbfta.base.names import FINITE_TIME, SATURATED
+from ehbfta.base.names import FINITE_TIME, FLOAT32, SATURATED, SHORT
 from ehbfta.codegen.build import compiler
 from ehbfta.codegen.emit import CFLAGS, generate
 from ehbfta.codegen.library import build
@@ -49,7 +50,7 @@ TOOLS = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-syst
 M4_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16")
 QEMU = ("qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial",
         "none", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0")
-SOURCES = ("ehb_controller_f32.c", "ehb_api_f32.c")
+SOURCES = ("ehb_controller_f32.c", "ehb_api_f32.c", "ehb_digest.c")
 EVERY = 1000
 HARNESS_FLAGS = {SATURATED: ["-DEHB_SAT"], FINITE_TIME: []}
 """The strategies the harness runs, with the flag that selects each."""
@@ -75,6 +76,9 @@ class FirmwareCheck:
     insn_ft: int  # instructions per finite-time update on the M4
     insn_sat: int  # and per saturation-aware update
     text_bytes: int  # .text of the controller objects (three strategies, plant, typed API)
+    stack_ft: int  # bytes of stack of one typed-API finite-time update, deepest call path
+    stack_sat: int  # and of one saturation-aware update
+    stack_unknown: list[str]  # functions on those paths whose frames are not counted (libm)
     seconds: float
 
     @property
@@ -109,6 +113,38 @@ def _sh(*command: str | Path, cwd: Path | None = None) -> str:
 
 def _harness(name: str) -> Path:
     return Path(str(resources.files(__package__) / name))
+
+
+def call_graph(text: str) -> tuple[dict[str, int | None], dict[str, set[str]]]:
+    """Frames (bytes; None: not compiled here, e.g. libm) and callees of every function in
+    GCC's ``-fcallgraph-info=su`` output (one or more .ci files, concatenated)."""
+    frames: dict[str, int | None] = {}
+    calls: dict[str, set[str]] = {}
+    for m in re.finditer(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
+        size = re.search(r"\\n(\d+) bytes \((static|dynamic|bounded)", m.group(2))
+        if size or m.group(1) not in frames:
+            frames[m.group(1)] = int(size.group(1)) if size else None
+    for m in re.finditer(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
+        calls.setdefault(m.group(1), set()).add(m.group(2))
+    return frames, calls
+
+
+def deepest_stack(frames: dict[str, int | None], calls: dict[str, set[str]], entry: str
+                  ) -> tuple[int, list[str]]:
+    """Stack bytes of the deepest call path from ``entry`` (counting the known frames), and
+    the functions reachable from it whose frames are unknown.  The generated code does not
+    recurse; a cycle is an error."""
+    unknown: set[str] = set()
+
+    def depth(name: str, path: tuple[str, ...]) -> int:
+        if name in path:
+            raise FirmwareError(f"recursion through {name}: the stack is unbounded")
+        frame = frames.get(name)
+        if frame is None:
+            unknown.add(name)
+        return (frame or 0) + max((depth(c, (*path, name)) for c in calls.get(name, ())),
+                                  default=0)
+    return depth(entry, ()), sorted(unknown)
 
 
 def _parse(text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, int]]:
@@ -156,8 +192,12 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
     objects = []
     for s in sources:
         obj = work / f"{s.stem}.o"
-        _sh(*m4, "-c", s, "-o", obj)
+        _sh(*m4, "-fcallgraph-info=su", "-c", s, "-o", obj)
         objects.append(obj)
+    frames, calls = call_graph("".join(o.with_suffix(".ci").read_text() for o in objects))
+    (stack_ft, unknown_ft), (stack_sat, unknown_sat) = (
+        deepest_stack(frames, calls, f"{FLOAT32.prefix}_{SHORT[s]}_update")
+        for s in (FINITE_TIME, SATURATED))
     text_bytes = sum(int(line.split()[0]) for line in
                      _sh("arm-none-eabi-size", *objects).splitlines()[1:])
     k_h, raw_h, f_h, _ = _parse(_sh(binaries["host"]))
@@ -179,7 +219,9 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
         f32_vs_double=np.abs(f_h[:, 1:] - x_double).max(axis=0).tolist(),
         u_m4_vs_host=float(np.abs(f_m[:, 0] - f_h[:, 0]).max()),
         insn_ft=insn.get("ft_update", -1), insn_sat=insn.get("sat_update", -1),
-        text_bytes=text_bytes, seconds=time.perf_counter() - start)
+        text_bytes=text_bytes, stack_ft=stack_ft, stack_sat=stack_sat,
+        stack_unknown=sorted(set(unknown_ft) | set(unknown_sat)),
+        seconds=time.perf_counter() - start)
 
 
 def markdown(check: FirmwareCheck, clock_mhz: float = 168.0) -> str:
@@ -216,4 +258,9 @@ update takes at least {us:.1f} µs: at the paper's dt = 10 µs (100 kHz) the con
 alone would take {us / 10:.0%} of the core; at 10 kHz it takes {us / 100:.0%} of the
 period, at 1 kHz {us / 1000:.1%}.  Code: {check.text_bytes} bytes of .text for the
 controller objects (three strategies, the plant step and the typed API, -O2, Thumb-2).
+
+**Stack per update** (GCC's `-fcallgraph-info=su`, the deepest call path from the typed
+API's update): finite-time {check.stack_ft} B, saturation-aware {check.stack_sat} B, not
+counting {', '.join(f'`{n}`' for n in check.stack_unknown) or 'nothing'} (the C
+library's, not compiled here).
 """

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import rerun as rr
@@ -39,7 +39,7 @@ PANELS = (  # (title, signal, with the reference?)
     ("(b) x1 tracking error, rad", "e1", "benchmark"),
     ("(c) load speed x2, rad/s", "x2", "yd_r"),
     ("(d) x2 tracking error, rad/s", "e2", None),
-    ("(e) compensation signal ξ1", "xi1", None),
+    ("(e) compensation signal ξ1, rad", "xi1", None),
     ("(f) command filter output ᾱ2, rad/s", "abar2", None),
     ("motor torque u (applied; limit dashed), N m", "u", "limit"),
     ("estimate D̂1", "Dhat1", None),
@@ -49,11 +49,13 @@ PANELS = (  # (title, signal, with the reference?)
 
 
 def signals(r: Result, n0: float) -> dict[str, np.ndarray]:
-    """Every recorded series of one run at t_0..t_N (u and α repeat their last value)."""
+    """Every recorded series of one run at t_0..t_N (u and α repeat their last value):
+    ``u`` is the torque the motor applies (the command clipped to ±u_max, eq. (1) with
+    the limit), ``u_c`` the controller's command."""
     u = np.append(r.u, r.u[-1])
     return {
         "x1": r.x[:, 0], "x2": r.x[:, 1], "x3": r.x[:, 2], "x4": r.x[:, 3],
-        "e1": r.e1, "e2": r.x[:, 1] - r.yd_r, "u": u,
+        "e1": r.e1, "e2": r.x[:, 1] - r.yd_r, "u": np.clip(u, -r.u_max, r.u_max), "u_c": u,
         "theta": r.x[:, 2] - n0 * r.x[:, 0],
         **{name: r.column(name) for name in r.state_names[r.x.shape[1]:]},
     }
@@ -63,7 +65,116 @@ def _nanoseconds(t: np.ndarray) -> np.ndarray:
     return np.round(t * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
-def blueprint(strategies: Sequence[str]) -> rrb.Blueprint:
+FAR = 30.0
+"""A run whose values leave the other curves' range by more than FAR times that range's
+span (the others would be a flat line) does not set the panel's y-scale.  Runs that both
+track differ by up to about 14 times (ξ1 in the paper's Exp. 3: the finite-time strategy's
+is larger); a soft mesh's D̂2 winding up (the actuator's Exp. 2, * strategy), 280 times."""
+MARGIN = 0.05
+"""The y-scale extends this share of its span beyond the curves that set it."""
+COLOR_NAMES = {FINITE_TIME: "red", STAR: "blue", SATURATED: "green", "benchmark": "purple",
+               "reference": "black", "gap": "grey"}
+
+
+class Scale(NamedTuple):
+    """A panel's y-range (None: the viewer's automatic one) and the runs left out of it."""
+
+    range: tuple[float, float] | None
+    left_out: tuple[str, ...]
+
+
+def _extent(values: np.ndarray) -> tuple[float, float] | None:
+    finite = values[np.isfinite(values)]
+    return (float(finite.min()), float(finite.max())) if finite.size else None
+
+
+def _union(extents: Sequence[tuple[float, float] | None]) -> tuple[float, float] | None:
+    found = [e for e in extents if e is not None]
+    return (min(e[0] for e in found), max(e[1] for e in found)) if found else None
+
+
+def scales(runs: dict[str, Result], n0: float, gap: tuple[float, float],
+           benchmark: Trace | None = None) -> dict[str, Scale]:
+    """Each panel's y-scale (signal name -> :class:`Scale`), from the curves it draws except
+    the runs that diverged: a :attr:`Result.lost` run, and a run whose values leave the
+    other curves' range (the other runs' and the reference, benchmark, gap or limit lines)
+    by more than :data:`FAR` times its span.  If every run is left out, all of them set it.
+    The runs left out are still drawn, clipped by the range (the plots still zoom)."""
+    first = next(iter(runs.values()))
+    series = {s: signals(r, n0) for s, r in runs.items()}
+    found = {}
+    for _, name, extra in PANELS:
+        lines = []  # the reference, benchmark, gap and limit lines of the panel
+        if extra in ("y_r", "yd_r"):
+            lines.append(_extent(getattr(first, extra)))
+        if extra == "gap":
+            lines.append((min(gap), max(gap)))
+        if extra == "limit" and np.isfinite(first.u_max):
+            lines.append((-first.u_max, first.u_max))
+        if benchmark is not None and name in ("x1", "e1", "u"):
+            lines.append(_extent({"x1": benchmark.x1, "e1": benchmark.e1,
+                                  "u": np.asarray(benchmark.u)}[name]))
+        extents = {s: _extent(v[name]) for s, v in series.items()}
+        kept = [s for s in runs if not runs[s].lost] or list(runs)
+        far = []
+        for s in kept:
+            others = _union([extents[o] for o in kept if o != s] + lines)
+            if (extents[s] is None or others is None
+                    or others[1] - others[0] <= 1e-9 * max(map(abs, (*others, *extents[s])))):
+                continue  # the others are flat (a constant): nothing to compare with
+            reach = FAR * (others[1] - others[0])
+            if extents[s][0] < others[0] - reach or extents[s][1] > others[1] + reach:
+                far.append(s)
+        kept = [s for s in kept if s not in far] or kept
+        lo, hi = _union([extents[s] for s in kept] + lines) or (0.0, 0.0)
+        pad = MARGIN * (hi - lo)
+        found[name] = Scale((lo - pad, hi + pad) if hi > lo else None,
+                            tuple(s for s in runs if s not in kept))
+    return found
+
+
+def key_text(runs: dict[str, Result], found: dict[str, Scale], benchmark: bool = False
+             ) -> str:
+    """The colour key, shown as a strip above the panels (which have no legends of their
+    own: 2-4 entries would cover a third of a panel), and the runs left out of the
+    y-scales."""
+    def md(text: str) -> str:
+        return text.replace("*", "\\*")
+
+    first = next(iter(runs.values()))
+    entries = [(s, md(LABELS[s])) for s in runs]
+    if benchmark:
+        entries.append(("benchmark", LABELS["benchmark"]))
+    entries += [("reference", "reference y_r, dy_r/dt"),
+                ("gap", "gap edges" + (", torque limit" if np.isfinite(first.u_max) else ""))]
+    text = "**Colours:** " + " · ".join(f"**{COLOR_NAMES[k]}** {label}" for k, label in entries)
+    out = []
+    for s, r in runs.items():
+        panels = [title.split(",")[0] for title, name, _ in PANELS
+                  if s in found[name].left_out]
+        if panels:
+            out.append(f"{md(LABELS[s])} in "
+                       + ("every panel" if len(panels) == len(PANELS) else ", ".join(panels))
+                       + (" (it lost the reference)" if r.lost else " (far beyond the others)"))
+    if out:
+        text += ("  \n**Not in the y-scale**, drawn clipped (zoom out to see): "
+                 + "; ".join(out))
+    return text
+
+
+VIEW_TITLES = {"u": "motor torque u (applied), N m", "theta": "dead-zone θ = x3 − N0 x1, rad"}
+"""Shorter titles than :data:`PANELS` where a quarter of the window cuts those (the limit
+and the gap edges are grey lines, as the colour key says)."""
+
+
+def blueprint(strategies: Sequence[str], found: dict[str, Scale] | None = None,
+              mesh: tuple[tuple[float, float], tuple[float, float]] | None = None
+              ) -> rrb.Blueprint:
+    """The layout: a strip with the colour key (:func:`key_text`) above a grid of 4 columns
+    x 3 rows: the ten panels, the gear mesh (shown over ``mesh``, (x range, y range):
+    :func:`mesh_bounds`) and the run's text.  The time-series panels have no legends; each
+    has its y-scale from ``found`` (:func:`scales`; without it the viewer's automatic one).
+    """
     views = []
     for title, name, extra in PANELS:
         contents = [f"/{s}/{name}" for s in strategies]
@@ -75,18 +186,24 @@ def blueprint(strategies: Sequence[str]) -> rrb.Blueprint:
             contents.append(f"/reference/{extra}")
         if name in ("x1", "u"):
             contents.append(f"/benchmark/{name}")
-        # the legend in the right-hand corner: the transients the paper zooms into are at
-        # 0-1 s, on the left
-        views.append(rrb.TimeSeriesView(name=title, origin="/", contents=contents,
-                                        plot_legend=rrb.PlotLegend(rrb.components.Corner2D.RightBottom)))
+        scale = (found or {}).get(name)
+        axis = (rrb.ScalarAxis(range=scale.range, zoom_lock=False)
+                if scale is not None and scale.range is not None else None)
+        views.append(rrb.TimeSeriesView(name=VIEW_TITLES.get(name, title), origin="/",
+                                        contents=contents, axis_y=axis,
+                                        plot_legend=rrb.PlotLegend(visible=False)))
+    mesh_view = rrb.Spatial2DView(  # the driven gears' labels would cover the teeth
+        name="gear mesh (driving tooth in the gap)", origin="/mesh",
+        visual_bounds=rrb.VisualBounds2D(x_range=mesh[0], y_range=mesh[1]) if mesh else None,
+        overrides={f"/mesh/{s}/driven": rr.Boxes2D.from_fields(show_labels=False)
+                   for s in strategies})
     return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Grid(*views, grid_columns=2, name="signals"),
-            rrb.Vertical(rrb.Spatial2DView(name="gear mesh (driving tooth in the gap)",
-                                           origin="/mesh"),
-                         rrb.TextDocumentView(name="run", origin="/info"), row_shares=[2, 1]),
-            column_shares=[3, 1]),
-        rrb.TimePanel(timeline=TIMELINE), collapse_panels=True)
+        rrb.Vertical(
+            rrb.TextDocumentView(name="colours", origin="/key", titlebar=False),
+            rrb.Grid(*views, mesh_view, rrb.TextDocumentView(name="run", origin="/info"),
+                     grid_columns=4, name="signals"),
+            row_shares=[1, 14]),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"), collapse_panels=True)
 
 
 def _series(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarray,
@@ -108,6 +225,27 @@ def mesh_position(theta: np.ndarray, gap: tuple[float, float]) -> np.ndarray:
     return center + np.sign(d) * (np.minimum(np.abs(d), half) + width * np.log1p(beyond / width))
 
 
+def _mesh_reach(r: Result, gap: tuple[float, float], n0: float, frames: int
+                ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The frames' sample indices, the tooth's positions there and their reach."""
+    lower, upper = gap
+    index = np.linspace(0, len(r.t) - 1, frames).astype(int)
+    shown = mesh_position(r.x[index, 2] - n0 * r.x[index, 0], gap)
+    reach = max(float(np.max(np.abs(shown - (lower + upper) / 2))), max(upper - lower, 1e-3))
+    return index, shown, reach
+
+
+def mesh_bounds(runs: dict[str, Result], gap: tuple[float, float], n0: float,
+                frames: int = 500) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The mesh view's (x range, y range): every row of :func:`_mesh` (the view's y axis
+    points down: the first row is at the bottom) with the teeth's labels below it."""
+    lower, upper = gap
+    width = max(upper - lower, 1e-3)
+    reach = max(_mesh_reach(r, gap, n0, frames)[2] for r in runs.values())
+    return ((lower - reach - 1.2 * width, upper + reach + 1.2 * width),
+            (-1.5 * (len(runs) - 1) - 0.7, 1.3))
+
+
 def _mesh(rec: rr.RecordingStream, runs: dict[str, Result], gap: tuple[float, float],
           n0: float, frames: int = 500) -> None:
     """The driving tooth at θ between the driven gear's flanks at −α_l and α_r
@@ -116,10 +254,7 @@ def _mesh(rec: rr.RecordingStream, runs: dict[str, Result], gap: tuple[float, fl
     width = max(upper - lower, 1e-3)
     for row, (strategy, r) in enumerate(runs.items()):
         y = -1.5 * row
-        index = np.linspace(0, len(r.t) - 1, frames).astype(int)
-        theta = r.x[index, 2] - n0 * r.x[index, 0]
-        shown = mesh_position(theta, gap)
-        reach = max(float(np.max(np.abs(shown - (lower + upper) / 2))), width)
+        index, shown, reach = _mesh_reach(r, gap, n0, frames)
         rec.log(f"/mesh/{strategy}/driven", rr.Boxes2D(
             mins=[[lower - reach - width, y - 0.5], [upper, y - 0.5]],
             sizes=[[reach + width, 1.0]] * 2, colors=COLORS["gap"],
@@ -141,7 +276,9 @@ def write_recording(path: str | Path, runs: dict[str, Result], n0: float,
     first = next(iter(runs.values()))
     rec = rr.RecordingStream(f"ehbfta_{first.experiment.name}",
                              recording_id=f"ehbfta-{first.experiment.name}")
-    rec.save(str(path), default_blueprint=blueprint(list(runs)))
+    found = scales(runs, n0, gap, benchmark)
+    rec.save(str(path), default_blueprint=blueprint(list(runs), found,
+                                                    mesh_bounds(runs, gap, n0)))
     t = first.t[::stride]
     _series(rec, "/reference/y_r", t, first.y_r[::stride], "y_r", COLORS["reference"])
     _series(rec, "/reference/yd_r", t, first.yd_r[::stride], "dy_r/dt", COLORS["reference"])
@@ -163,6 +300,8 @@ def write_recording(path: str | Path, runs: dict[str, Result], n0: float,
                     f"{name} {LABELS['benchmark']}", COLORS["benchmark"])
     _mesh(rec, runs, gap, n0)
     rec.log("/info", rr.TextDocument(info, media_type=rr.MediaType.MARKDOWN), static=True)
+    key = key_text(runs, found, benchmark is not None)
+    rec.log("/key", rr.TextDocument(key, media_type=rr.MediaType.MARKDOWN), static=True)
     rec.disconnect()  # writes the footer
 
 

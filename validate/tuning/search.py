@@ -89,21 +89,27 @@ def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[s
         evaluate = functools.partial(_evaluate, setup)
         start = pool.submit(evaluate, base | sp.decode(x0)).result()
         best_z, best = x0, start
-        step = counter(say, f"tune {setup.objective}", -(-setup.evaluations // es.popsize))
-        while not es.stop():
-            zs = es.ask()
+        done = 1  # the start counts: the budget is every simulation the search runs
+        step = counter(say, f"tune {setup.objective}",
+                       -(-(setup.evaluations - 1) // es.popsize))
+        while done < setup.evaluations and not es.stop():
+            # a generation that would overrun the budget is cut to it, and not told to
+            # CMA-ES (it learns from whole generations only): the search ends with it
+            zs = es.ask()[:setup.evaluations - done]
             scores = list(pool.map(evaluate, [base | sp.decode(z) for z in zs]))
-            es.tell(zs, [s.value if math.isfinite(s.value) else 1e9 for s in scores])
+            done += len(zs)
+            if len(zs) == es.popsize:
+                es.tell(zs, [s.value if math.isfinite(s.value) else 1e9 for s in scores])
             for z, s in zip(zs, scores, strict=True):
                 if s.value < best.value:
                     best_z, best = z, s
             history.append(best.value)
             step()
-            say(f"tune: {es.countevals}/{setup.evaluations} evaluations, best score "
+            say(f"tune: {done}/{setup.evaluations} evaluations, best score "
                 f"{best.value:.4g} (claims reproduced {best.reproduced}, peak abs(u) "
                 f"{best.peak_u:.3g} N m)" if setup.objective == "claims" else
-                f"tune: {es.countevals}/{setup.evaluations} evaluations, best score "
+                f"tune: {done}/{setup.evaluations} evaluations, best score "
                 f"{best.value:.4g}")
     return SearchResult(values=base | sp.decode(best_z), start=start, best=best,
-                  evaluations=es.countevals + 1, seconds=time.perf_counter() - begin,
+                  evaluations=done, seconds=time.perf_counter() - begin,
                   history=history)

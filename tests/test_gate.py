@@ -1,0 +1,57 @@
+"""``ehbfta audit --gate``: does the corrected Theorem 1 cover a user's gains?  It exits 0
+where every condition holds at the gains and 1 where one fails, and says which."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+from ehbfta.derivation.audit.theorem import conditions_at
+from ehbfta.derivation.model import preset_path
+
+from .helpers import run_cli
+
+pytestmark = pytest.mark.slow  # two audits: `make test` runs them, `make quick` skips them
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_a_design_the_theorem_covers_passes(tmp_path: Path) -> None:
+    result = run_cli("audit", "--model", ROOT / "examples" / "theorem_covered.toml",
+                     "--gate", "--out", tmp_path / "o", "--build", tmp_path / "b")
+    assert result.returncode == 0, result.stderr[-2000:]
+    data = json.loads((tmp_path / "o" / "audit.json").read_text())
+    assert data["covered_by_the_theorem"] is True
+    assert all(c["holds"] for c in data["conditions_at_the_gains"])
+    assert "**Yes**" in (tmp_path / "o" / "audit.md").read_text()
+
+
+def test_the_presets_gains_are_not_covered_and_the_gate_says_why(tmp_path: Path) -> None:
+    """At the actuator preset's gains the filter errors of the ramp's corner exceed l_1..l_3
+    (η1 ≈ 1 rad/s against l1 = 2.7e-4): exit 1, with the failing conditions named."""
+    result = run_cli("audit", "--model", preset_path("actuator"), "--gate", "--out",
+                     tmp_path / "o", "--build", tmp_path / "b")
+    assert result.returncode == 1, result.stderr[-2000:]
+    line = next(x for x in result.stderr.splitlines() if "does not cover" in x)
+    assert "l1 > eta1" in line and "fails" in line
+    without = run_cli("audit", "--model", preset_path("actuator"), "--out", tmp_path / "p",
+                      "--build", tmp_path / "b")
+    assert without.returncode == 0  # only --gate turns the finding into an exit code
+
+
+def test_each_condition_is_computed(deriv) -> None:
+    """A gain set breaking one condition fails exactly that one (not a fixed verdict)."""
+    ctrl = deriv.controllers["finite_time"]
+    G = ctrl.gains
+    values = {G[f"k{i}"]: 1.0 for i in range(1, 5)} | {G[f"l{i}"]: 1.5 for i in range(1, 5)}
+    values |= {G["lambda1"]: 1.0, G["lambda2"]: 1.0, sp.Symbol("a3", real=True): 2.0}
+    eta = {"eta1": 1.0, "eta2": 0.5, "eta3": 1.0}
+    assert all(c.holds for c in conditions_at(ctrl, values, 0.1, 1.0, eta))
+    broken = conditions_at(ctrl, values | {G["l2"]: 2.5}, 0.1, 1.0, eta)
+    assert [c.text.split(":")[0] for c in broken if not c.holds] == ["2 k2 > l2"]
+    slow = conditions_at(ctrl, values, 0.1, 1.0, eta | {"eta2": 0.8})  # 1.5 < 2 * 0.8
+    assert [c.text.split(":")[0] for c in slow if not c.holds] == ["l2 > g2 eta2"]
+    assert [c.holds for c in conditions_at(ctrl, values, 0.1, 1.0, None)].count(None) == 3

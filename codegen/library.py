@@ -25,7 +25,7 @@ from ehbfta.base.names import DOUBLE, LIBRARY, BuildFolder
 from ehbfta.derivation.spec import Spec, to_json
 
 from .binding import BindingError, Library
-from .build import compile_command, compile_library
+from .build import CompilerError, compile_command, compile_library
 from .emit import generate
 
 
@@ -78,7 +78,10 @@ def _compile(folder: BuildFolder, files: Mapping[str, str], command: str) -> str
         # no stamp while library and sources may disagree (a crash in between
         # leaves a folder that is compiled again, never one that looks current)
         folder.stamp.unlink(missing_ok=True)
-        compile_library(staging, folder.path)
+        try:
+            compile_library(staging, folder.path)
+        except CompilerError as exc:  # name the build folder, not the staging folder
+            raise CompilerError(str(exc).replace(str(staging), str(folder.path))) from None
         shutil.rmtree(folder.sources, ignore_errors=True)
         os.replace(staging, folder.sources)
         sha = _sha256(folder.library)

@@ -329,10 +329,11 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
         raise reader.error("simulation.dt", dt,
                            f"0 < dt < min(eps) = {min(gains.eps):g} (filter step)")
     provenance = data.get("provenance", {})
-    if not isinstance(provenance, dict) or not all(
-            isinstance(v, str | int | float) and not isinstance(v, bool)
-            for v in provenance.values()):
+    if not isinstance(provenance, dict):
         raise reader.error("provenance", provenance, "a table of strings and numbers")
+    for key, v in provenance.items():  # the key that is wrong, not the whole table
+        if not isinstance(v, str | int | float) or isinstance(v, bool):
+            raise reader.error(f"provenance.{key}", v, "a string or a number")
     model = Model(plant, dead_zone, gains, dt, source, dict(provenance))
     # implied by the checks above (which word the message per field); checked here so that
     # every model the loader accepts is one the generated ehb_prepare accepts too

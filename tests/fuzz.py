@@ -8,6 +8,7 @@ Each case is one random mutation of a preset (a value, a type, a key, a byte) ru
 from __future__ import annotations
 
 import io
+import math
 import os
 import random
 from collections import Counter
@@ -93,6 +94,14 @@ def numeric_options() -> dict[str, list[str]]:
     return found
 
 
+def _types(command: str, option: str) -> set[type]:
+    """The type a command's option converts its value with, as a set."""
+    import argparse
+
+    sub = next(a for a in cli.parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {a.type for a in sub.choices[command]._actions if option in a.option_strings}
+
+
 def fuzz_options(cases: int, seed: int, folder: Path) -> Counter:
     """Run ``cases`` random (command, numeric option, value) triples in process, with a
     model file that does not exist: a value the option's bounds refuse must be named in
@@ -122,7 +131,19 @@ def fuzz_options(cases: int, seed: int, folder: Path) -> Counter:
             command, option, value, lines)
         assert "Traceback" not in err.getvalue()
         assert not (folder / f"out{k}").exists(), (command, option, value)
-        if option in lines[0]:
+        kind = _types(command, option).pop()
+        try:
+            number = kind(value)
+        except ValueError:
+            number = None  # argparse refuses it, naming the option
+        low, high, open_low, _ = cli.BOUNDS[option]
+        inside = number is not None and (kind is int or math.isfinite(number)) and (
+            low < number if open_low else low <= number) and number <= high
+        if number is not None and (number != number or abs(number) == math.inf
+                                   or number < 0):
+            inside = False  # no count, size, time or port is negative, infinite or NaN
+        if not inside:
+            assert option in lines[0], (command, option, value, lines[0])
             outcomes["refused"] += 1
         else:  # in bounds: it got as far as the next check (the model file, or view's file)
             assert "no-such-model.toml" in lines[0] or "no such recording" in lines[0], (

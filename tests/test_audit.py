@@ -227,9 +227,18 @@ def test_tools_can_fail() -> None:
 
 
 @pytest.mark.slow
+def test_the_paper_presets_gains_are_not_covered(result) -> None:
+    """The filter errors of the ramp's corner exceed l_1 (η1 ≈ 1 rad/s against l1 = 0.048):
+    the corrected theorem does not cover these gains, and says which condition fails."""
+    failures = result.gate_failures
+    assert any(f.startswith("l1 > eta1") and f.endswith("fails") for f in failures)
+    assert all(c.holds for c in result.conditions if c.text.startswith("2 k"))
+
+
 def test_audit_command_writes_the_errata(tmp_path: Path) -> None:
-    out = run_cli("audit", "--out", tmp_path, "--build", tmp_path / "b", "--strict")
-    assert out.returncode == 1  # the paper's proof has refuted steps
+    out = run_cli("audit", "--out", tmp_path, "--build", tmp_path / "b", "--strict", "--gate")
+    assert out.returncode == 1  # the paper's proof has refuted steps; its gains fail the gate
+    assert "the corrected Theorem 1 does not cover these gains: " in out.stderr
     assert "[ehbfta] audit: (20)-(54)" in out.stderr  # progress as it goes
     data = json.loads((tmp_path / "audit.json").read_text())
     assert data["summary"][REFUTED] >= 1 and ["56c", "58-runs"] in data["graph"]["edges"]

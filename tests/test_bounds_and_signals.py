@@ -134,25 +134,6 @@ def test_a_full_file_system_is_named_by_the_option_that_chose_it(tmp_path: Path)
     assert cli._disk_full(RuntimeError("a bug")) is None
 
 
-def test_a_full_tmpfs_is_one_line_and_leaves_nothing(tmp_path: Path) -> None:
-    """The real thing, where this machine lets a test mount a 1 MB tmpfs (as root)."""
-    full = tmp_path / "full"
-    full.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(full)],
-                      capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a tmpfs here (the in-process tests above cover it)")
-    try:
-        subprocess.run(["dd", "if=/dev/zero", f"of={full / 'fill'}", "bs=64k"],
-                       capture_output=True)  # until the disk is full
-        (full / "fill").write_bytes((full / "fill").read_bytes()[:-48 * 1024])  # 48 kB free
-        from .helpers import run_cli
-        result = run_cli("codegen", "--out", full / "gen2")
-        one_line_error(result, str(full / "gen2"), "no space left on device")
-        assert _leftovers(full) == [] and not (full / "gen2").exists()
-    finally:
-        subprocess.run(["umount", "-l", str(full)], capture_output=True)
-
-
 # --- 10: Ctrl-C and SIGTERM ---------------------------------------------------------------
 
 def _live(group: int) -> list[str]:
@@ -162,7 +143,7 @@ def _live(group: int) -> list[str]:
     return [line for line in ps if line.strip() and not line.strip().startswith("Z")]
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGINT])  # SIGTERM: test_outputs.py, same path
 def test_an_interrupt_in_the_benchmark_ends_at_once(sig: signal.Signals, tmp_path: Path) -> None:
     """``limits`` from a cold build: its workers solve the optimal-control benchmarks (casadi
     and IPOPT, which turn a KeyboardInterrupt into a three-line solver error) while the

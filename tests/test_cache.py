@@ -6,6 +6,8 @@ import os
 import shutil
 from pathlib import Path
 
+import pytest
+
 from ehbfta.base.cache import Cache, source_digest
 from ehbfta.derivation.model import load_model
 
@@ -82,3 +84,20 @@ def test_jobs_no_worker_started_are_computed_by_the_waiting_process(tmp_path: Pa
             ["2.0", "0.0", "0.01", "0.02", "0.03"])
     finally:
         pool.shutdown()
+
+
+def test_a_failed_write_leaves_no_partial_entry(tmp_path, monkeypatch) -> None:
+    """A full disk while an entry is written: the error goes up, no .tmp-* file stays."""
+    import errno
+    import os
+
+    from ehbfta.base.cache import Cache
+
+    cache = Cache(tmp_path)
+
+    def full(*_args: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(os, "replace", full)
+    with pytest.raises(OSError):
+        cache.store({"a": 1}, "anything", "key")
+    assert not [p for p in tmp_path.rglob("*") if p.is_file()]

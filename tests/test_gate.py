@@ -10,16 +10,16 @@ import pytest
 import sympy as sp
 
 from ehbfta.derivation.audit.theorem import conditions_at
-from ehbfta.derivation.model import preset_path
 
 from .helpers import run_cli
 
-pytestmark = pytest.mark.slow  # two audits: `make test` runs them, `make quick` skips them
+pytestmark = pytest.mark.slow  # an audit: `make test` runs it, `make quick` skips it
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_a_design_the_theorem_covers_passes(tmp_path: Path) -> None:
+    """(The presets, whose gains it does not cover, are in test_audit.py.)"""
     result = run_cli("audit", "--model", ROOT / "examples" / "theorem_covered.toml",
                      "--gate", "--out", tmp_path / "o", "--build", tmp_path / "b")
     assert result.returncode == 0, result.stderr[-2000:]
@@ -27,19 +27,6 @@ def test_a_design_the_theorem_covers_passes(tmp_path: Path) -> None:
     assert data["covered_by_the_theorem"] is True
     assert all(c["holds"] for c in data["conditions_at_the_gains"])
     assert "**Yes**" in (tmp_path / "o" / "audit.md").read_text()
-
-
-def test_the_presets_gains_are_not_covered_and_the_gate_says_why(tmp_path: Path) -> None:
-    """At the actuator preset's gains the filter errors of the ramp's corner exceed l_1..l_3
-    (η1 ≈ 1 rad/s against l1 = 2.7e-4): exit 1, with the failing conditions named."""
-    result = run_cli("audit", "--model", preset_path("actuator"), "--gate", "--out",
-                     tmp_path / "o", "--build", tmp_path / "b")
-    assert result.returncode == 1, result.stderr[-2000:]
-    line = next(x for x in result.stderr.splitlines() if "does not cover" in x)
-    assert "l1 > eta1" in line and "fails" in line
-    without = run_cli("audit", "--model", preset_path("actuator"), "--out", tmp_path / "p",
-                      "--build", tmp_path / "b")
-    assert without.returncode == 0  # only --gate turns the finding into an exit code
 
 
 def test_each_condition_is_computed(deriv) -> None:

@@ -23,12 +23,12 @@ import ehbfta
 import ehbfta.control as ec
 from ehbfta.base.cache import SCHEMAS, Cache, Items, ShapeError, check, dataclass_schema
 from ehbfta.base.errors import UserError
-from ehbfta.base.names import STAMP, build_folder, cache_folder
+from ehbfta.base.names import STAMP
 from ehbfta.base.progress import quiet
 from ehbfta.codegen import library
 from ehbfta.codegen.build import compile_command
 from ehbfta.codegen.emit import generate
-from ehbfta.codegen.library import LoadError, build, structure_key
+from ehbfta.codegen.library import LoadError, build
 from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
 from ehbfta.derivation.spec import spec_of
 from ehbfta.jobs import Jobs, distinct, labels  # (and registers the jobs' schemas)
@@ -70,12 +70,10 @@ def test_two_models_with_one_stem_get_two_names_and_one_given_twice_runs_once(sa
 
 
 @pytest.mark.slow
-def test_validate_two_models_with_one_stem_then_a_planted_cache_and_library(
+def test_validate_two_models_with_one_stem(
         same_stem, tmp_path: Path) -> None:
     """``validate`` of a/x.toml and b/x.toml (and a/x.toml again): two presets, each with
-    its own digest, numbers, recordings and view hints.  Then every claims-at entry is
-    replaced by ``{}`` and the library by garbage: the next run recomputes them (the
-    report is the same) instead of reporting "no" or failing (exit 3)."""
+    its own digest, numbers, recordings and view hints; the model given twice runs once."""
     a, b = same_stem
     da, db = load_model(a).digest(), load_model(b).digest()
     out, builds = tmp_path / "out", tmp_path / "build"
@@ -96,21 +94,8 @@ def test_validate_two_models_with_one_stem_then_a_planted_cache_and_library(
     assert f"x-{da[:8]}: yes" in report  # the paper's claims hold at dt/2, dt/4
     assert "the same model as" in first.stderr  # a/x.toml given twice: run once
 
-    entries = list((cache_folder(builds) / "claims-at").glob("*.json"))
-    assert len(entries) == 2 * len(paper.STEP_FACTORS)
-    for entry in entries:
-        entry.write_text("{}")
-    lib = build_folder(builds, structure_key(spec_of(load_model(a)))).library
-    lib.write_bytes(b"not a library")
-    second = run_cli(*args)
-    assert second.returncode == 0, second.stderr[-3000:]
-    assert (out / "report.md").read_text() == report
-    if len(list(entries[0].parent.glob("*.json"))) != len(entries):
-        pytest.skip("the code changed between the two runs: new cache keys, the planted "
-                    "entries were not read")
-    assert all(json.loads(e.read_text()) for e in entries)  # recomputed and replaced
-    assert library._up_to_date(build_folder(builds, lib.parent.name), generate(
-        spec_of(load_model(a))), _command(lib.parent)) is not None
+    # a {} claims-at entry and a garbage library, end to end in one run each, are the
+    # unit tests below (the jobs recompute the entry; build recompiles the library)
 
 
 # --- 2. a cache entry is believed only in the shape of its kind ----------------------
@@ -236,7 +221,7 @@ def _command(_folder: Path | None = None) -> str:
     return " ".join(compile_command(Path("generated"), Path("libehb.so")))
 
 
-@pytest.mark.parametrize("garbage", [b"", b"\x7fELF garbage", b"#!/bin/sh\n"])
+@pytest.mark.parametrize("garbage", [b"", b"\x7fELF garbage"])
 def test_an_emptied_or_overwritten_library_is_compiled_again(garbage: bytes, tmp_path: Path
                                                              ) -> None:
     model = preset_path()

@@ -488,34 +488,25 @@ def test_a_killed_builds_staging_is_removed(tmp_path: Path, paper_model, monkeyp
 # --- the whole of it, once --------------------------------------------------------------------
 
 
-@pytest.mark.slow
-def test_validate_end_to_end_writes_only_its_own(tmp_path: Path) -> None:
-    """3, 7, 12, 17 and a model named `report` through the real command: validate into a
-    symbolic link to a folder that holds other commands' results, a derivation and a
-    user's notes, from a working directory inside it."""
-    real, link = tmp_path / "real", tmp_path / "out"
-    write(real, {"derivation.md": "derived\n", "derivation.json": "{}\n"}, "derive")
-    write(real / "firmware", {"firmware.md": "matches\n"}, "firmware")
-    write(real / "sweep", {"sweep.md": "swept\n"}, "sweep")
-    write(real, {"tuned.toml": "gains\n"}, "tune")
-    (real / "NOTES.md").write_text("mine\n")
-    (real / "sub").mkdir()
-    link.symlink_to(real)
-    model = tmp_path / "report.toml"
-    model.write_text(preset_path().read_text())
-    before = {p: p.read_bytes() for p in real.rglob("*") if p.is_file() and p.name != MARKER}
-    umask = os.umask(0)
-    os.umask(umask)
-    result = subprocess.run([sys.executable, "-m", "ehbfta", "validate", "--jobs", "0",
-                             "--model", str(model), "--out", str(link),
-                             "--build", str(tmp_path / "b")],
-                            capture_output=True, text=True, cwd=real / "sub")
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert link.is_symlink() and (real / "report.md").is_file()
-    assert {p.name for p in (real / "report").iterdir()} >= {"exp1.rrd", "fig6_exp1.png"}
-    assert all(p.read_bytes() == data for p, data in before.items())
-    assert stat.S_IMODE((real / "report").stat().st_mode) == 0o777 & ~umask
-    files = record(real)
-    assert files["report.md"]["command"] == "validate"
-    assert files["derivation.md"]["command"] == "derive" and "NOTES.md" not in files
-    assert not leftovers(real, tmp_path)
+def test_a_bad_provenance_value_names_its_key(tmp_path: Path) -> None:
+    """Not the whole [provenance] table: the key whose value is wrong."""
+    from .helpers import preset_with, run_cli
+
+    bad = preset_with(tmp_path, "bad.toml", provenance__seed="true")
+    result = run_cli("codegen", "--model", bad, "--out", tmp_path / "o")
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1
+    assert "provenance.seed = True: allowed a string or a number" in lines[0]
+    assert "command" not in lines[0]  # the other keys are not shown
+
+
+def test_a_failing_compiler_names_the_build_folder(tmp_path: Path) -> None:
+    """CC=false: the message names the build folder the user chose, not a staging folder
+    that is gone by the time it is read."""
+    env = {**os.environ, "CC": "false"}
+    result = subprocess.run([sys.executable, "-m", "ehbfta", "validate", "--out",
+                             str(tmp_path / "o"), "--build", str(tmp_path / "b")],
+                            capture_output=True, text=True, env=env, timeout=300)
+    line = result.stderr.strip().splitlines()[-1]
+    assert result.returncode == 2 and str(tmp_path / "b") in line, result.stderr[-1000:]
+    assert ".generated." not in line

@@ -14,7 +14,7 @@ import pytest
 
 from ehbfta.base.errors import UserError
 from ehbfta.base.files import MARKER, Lock
-from ehbfta.derivation.model import ModelError, parse_model, preset_path
+from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
 from ehbfta.derivation.spec import spec_of
 
 from .fuzz import fuzz_cli, mutate
@@ -192,6 +192,27 @@ def test_fuzzed_model_files_load_or_give_one_clear_error() -> None:
             assert "\n" not in str(exc) and len(str(exc)) < 400
             outcomes["refused"] += 1
     assert outcomes["refused"] > FUZZ_CASES / 2 and outcomes["loaded"] > 0
+
+
+def test_fuzzed_sweep_plans_load_or_give_one_clear_error(tmp_path: Path) -> None:
+    """The same fuzz on the default sweep plan: every mutant loads or is refused in one
+    line (a UserError; never another exception)."""
+    from ehbfta.sweep import default_plan
+    from ehbfta.validate.montecarlo import load_sweep
+
+    rng = random.Random(3)
+    text, model = default_plan().read_text(), load_model(preset_path("actuator"))
+    outcomes = {"loaded": 0, "refused": 0}
+    for k in range(FUZZ_CASES):
+        path = tmp_path / f"plan{k}.toml"
+        path.write_text(mutate(text, rng))
+        try:
+            load_sweep(path, model)
+            outcomes["loaded"] += 1
+        except UserError as exc:
+            assert "\n" not in str(exc) and len(str(exc)) < 600, str(exc)
+            outcomes["refused"] += 1
+    assert outcomes["refused"] > FUZZ_CASES / 3 and outcomes["loaded"] > 0, outcomes
 
 
 def test_fuzzed_model_files_through_the_command_line(tmp_path: Path) -> None:

@@ -263,9 +263,13 @@ class Cache:
         path = self.path(kind, *parts)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
+        try:
+            with os.fdopen(fd, "w") as f:
+                f.write(text)
+            os.replace(tmp, path)
+        except BaseException:  # a full disk or an interrupt leaves no partial entry behind
+            Path(tmp).unlink(missing_ok=True)
+            raise
 
     def get(self, compute: Callable[[], Any], kind: str, *parts: object) -> Any:
         """The stored result, else ``compute()`` stored and returned."""

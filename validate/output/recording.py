@@ -6,8 +6,10 @@ torque u, the estimates D̂1, D̂2, the dead-zone displacement θ with the gap
 marked, and a 2D view of the mesh: the driving tooth moving in the gap of the
 driven gear.  Where the run has a torque limit, the u panel draws it, and the
 physical benchmark (the best open-loop torque history, :mod:`..optimal`) is
-drawn beside the strategies in the x1, e1 and u panels.  Series are sent with
-``send_columns`` on the duration timeline ``time``, at every ``stride``-th
+drawn beside the strategies in the x1, e1 and u panels.  The panels have no legends (a
+strip above them, :func:`key_text`, names the colours), and each y-scale comes from the
+runs that did not diverge (:func:`scales`: the others are drawn clipped).  Series are
+sent with ``send_columns`` on the duration timeline ``time``, at every ``stride``-th
 simulated sample (bit-exact values).
 """
 

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shlex
 import shutil
+import stat
 import subprocess
 from pathlib import Path
 
@@ -60,10 +62,45 @@ def compile_library(source_dir: str | Path, build_dir: str | Path | None = None,
     target = build_dir / LIBRARY
     partial = build_dir / f".{LIBRARY}.{os.getpid()}"  # renamed into place when complete
     command = compile_command(source_dir, partial, cflags, sources)
+    cached = _cache_entry(command, source_dir, sources)
+    if cached is not None and cached.is_file():
+        shutil.copyfile(cached, partial)
+        os.replace(partial, target)
+        return target
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0 or not partial.is_file():
         partial.unlink(missing_ok=True)
         first = (result.stderr.strip().splitlines() or ["(no output, no library)"])[0]
         raise CompilerError(f"compiling {source_dir} failed: {first}")
+    if cached is not None:  # atomically: a reader sees the whole library or none
+        spare = cached.with_name(f".{cached.name}.{os.getpid()}")
+        shutil.copyfile(partial, spare)
+        os.replace(spare, cached)
     os.replace(partial, target)
     return target
+
+
+COMPILE_CACHE = "EHBFTA_COMPILE_CACHE"
+"""Environment variable: a private folder (0700, this user's) of libraries by the sha256 of
+their compiler command and sources; a compile of the same sources by the same command is
+a copy (the test suite sets it: it builds the same library in many fresh folders)."""
+
+
+def _cache_entry(command: list[str], source_dir: Path, sources: tuple[str, ...]
+                 ) -> Path | None:
+    """Where the library of this command and these sources (and the headers beside them)
+    is kept, or None without a usable cache (unset, or not a private folder of this user:
+    then nothing is read or written there)."""
+    folder = os.environ.get(COMPILE_CACHE)
+    if not folder:
+        return None
+    try:
+        info = os.stat(folder)
+    except OSError:
+        return None
+    if not stat.S_ISDIR(info.st_mode) or info.st_uid != os.getuid() or info.st_mode & 0o077:
+        return None
+    key = hashlib.sha256(" ".join(command[:command.index("-o")]).encode())
+    for name in (*sources, *sorted(p.name for p in source_dir.glob("*.h"))):
+        key.update(f"\0{name}\0".encode() + (source_dir / name).read_bytes())
+    return Path(folder) / f"{key.hexdigest()}.so"

@@ -484,3 +484,31 @@ def test_a_model_change_touches_only_the_functions_whose_math_changed(
         # the banner hash, and the sparsity tables of p_p and q_p (one entry longer each:
         # define and array, old and new), one of which moves past the table of c: 2 + 8 + 2
         assert len(shared) <= 12, shared
+
+
+def test_the_compile_cache_copies_only_what_the_same_command_compiled(tmp_path: Path,
+                                                                      monkeypatch) -> None:
+    """A second compile of the same sources is a copy; a changed source or flag compiles
+    again; a cache folder others can write to is not used."""
+    import ehbfta.codegen.build as build_module
+
+    cache = tmp_path / "cache"
+    cache.mkdir(mode=0o700)
+    monkeypatch.setenv(build_module.COMPILE_CACHE, str(cache))
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "a.c").write_text("int f(void) { return 1; }\n")
+    first = compile_library(src, tmp_path / "b1", sources=("a.c",))
+    assert len(list(cache.glob("*.so"))) == 1
+    monkeypatch.setattr(build_module.subprocess, "run", None)  # a compile would fail now
+    again = compile_library(src, tmp_path / "b2", sources=("a.c",))
+    assert again.read_bytes() == first.read_bytes()
+    monkeypatch.undo()
+    monkeypatch.setenv(build_module.COMPILE_CACHE, str(cache))
+    (src / "a.c").write_text("int f(void) { return 2; }\n")
+    compile_library(src, tmp_path / "b3", sources=("a.c",))
+    compile_library(src, tmp_path / "b4", cflags="-O0", sources=("a.c",))
+    assert len(list(cache.glob("*.so"))) == 3
+    cache.chmod(0o777)
+    compile_library(src, tmp_path / "b5", cflags="-O1", sources=("a.c",))
+    assert len(list(cache.glob("*.so"))) == 3  # not written to (nor read from)

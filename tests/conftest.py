@@ -50,3 +50,16 @@ def pytest_unconfigure(config: pytest.Config) -> None:
     folder = getattr(config, "_ehbfta_compile_cache", None)
     if folder is not None:
         shutil.rmtree(folder, ignore_errors=True)
+
+
+LONGEST_FIRST = ("test_validate.py", "test_viewer.py", "test_firmware.py", "test_limits.py",
+                 "test_keys_and_caches.py", "test_install.py", "test_types.py",
+                 "test_complexity.py", "test_optimal.py", "test_codegen.py")
+"""Files whose tests take longest (tens of seconds each, `--durations`): handed out first,
+so that the two workers finish together instead of one running a long file alone at
+the end (`--dist loadfile` hands out files in collection order)."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: order kept

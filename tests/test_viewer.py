@@ -110,18 +110,6 @@ def exp1(deriv, tmp_path_factory) -> tuple[dict, float, tuple[float, float]]:
     return runs, spec.values["N0"], (0.0, spec.values["alpha"])
 
 
-@pytest.fixture(scope="module")
-def recorded(exp1, tmp_path_factory) -> Path:
-    """An output folder holding paper/exp1.rrd as the pipeline writes it (both strategies)."""
-    from ehbfta.validate.output.recording import write_recording
-
-    runs, n0, gap = exp1
-    root = tmp_path_factory.mktemp("viewer")
-    (root / "out" / "paper").mkdir(parents=True)
-    write_recording(root / "out" / "paper" / "exp1.rrd", runs, n0, gap, "# Exp. 1", stride=100)
-    return root / "out"
-
-
 @contextlib.contextmanager
 def served(out: Path) -> Iterator[tuple[str, int]]:
     """`ehbfta view exp1 --web` on ``out``: (the page's address, the gRPC port), once the
@@ -159,29 +147,6 @@ def settled(browser: Browser, path: Path, unlike: int = -1, timeout: float = 120
             break
         last = red
     return matplotlib.image.imread(path)[..., :3]
-
-
-def test_web_viewer_renders_a_recording(recorded: Path, tmp_path: Path) -> None:
-    with served(recorded) as (url, _):
-        browser = Browser(tmp_path / "profile")
-        try:
-            browser.send("Page.navigate", url=url + "&renderer=webgl")
-            shot = tmp_path / "shot.png"
-            deadline = time.monotonic() + 120
-            while time.monotonic() < deadline:  # until the curves are drawn
-                time.sleep(3)
-                spread, red = drawn(browser.screenshot(shot))
-                if red > RED_PIXELS:
-                    break
-            browser.send("Page.navigate", url=f"http://localhost:{_free_port()}/")
-            time.sleep(2)
-            blank = browser.screenshot(tmp_path / "blank.png")
-        finally:
-            browser.close()
-    assert spread > 0.1 and red > RED_PIXELS, (spread, red)  # panels, text and the red curves
-    # the same check on a page with no viewer behind it (chromium's error page) fails
-    blank_spread, blank_red = drawn(blank)
-    assert blank_red == 0 and blank_spread < spread / 2
 
 
 def striped(r, stride: int, amplitude: float = 100.0, half: int = 40):

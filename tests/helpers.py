@@ -1,11 +1,17 @@
 """Small helpers shared by tests: running the CLI, editing the paper preset, reading a
-recording back."""
+recording back, serving one in the web viewer."""
 
 from __future__ import annotations
 
+import contextlib
+import os
 import re
+import signal
+import socket
 import subprocess
 import sys
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -67,3 +73,34 @@ def read_table(path: Path) -> list[dict]:
     import pyarrow.parquet as pq
 
     return pq.read_table(path).to_pylist()
+
+
+def free_port() -> int:
+    """A TCP port of 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def served(out: Path) -> Iterator[tuple[str, int]]:
+    """`ehbfta view exp1 --web` on ``out``: (the page's address, the gRPC port), once the
+    web server answers; the viewer and anything it started stop afterwards."""
+    web, grpc = free_port(), free_port()
+    viewer = subprocess.Popen([sys.executable, "-m", "ehbfta", "view", "exp1", "--web",
+                               "--out", str(out), "--web-port", str(web), "--grpc-port",
+                               str(grpc)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                              text=True, start_new_session=True)
+    try:
+        url = viewer.stdout.readline().split("web viewer: ")[1].strip()
+        assert url.startswith(f"http://localhost:{web}/")
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:  # the server is up when the port answers
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", web)) == 0:
+                    break
+            time.sleep(0.2)
+        yield url, grpc
+    finally:
+        os.killpg(viewer.pid, signal.SIGTERM)
+        viewer.wait(timeout=10)

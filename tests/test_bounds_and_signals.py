@@ -22,15 +22,10 @@ from ehbfta.derivation.model import MAX_DEPTH, load_model, preset_path
 from ehbfta.validate import montecarlo
 
 from .fuzz import fuzz_options, numeric_options
+from .helpers import free_port, served
 from .test_robustness import one_line_error, run_main
 
 ACTUATOR = load_model(preset_path("actuator"))
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture
@@ -234,7 +229,7 @@ def test_a_pool_shut_down_by_an_interrupt_does_not_wait_for_its_jobs() -> None:
 def test_an_unreachable_scheduler_is_one_line_at_once(tmp_path: Path) -> None:
     from .helpers import run_cli
 
-    port = _free_port()  # nothing listens there
+    port = free_port()  # nothing listens there
     start = time.monotonic()
     result = run_cli("sweep", "--scheduler", f"tcp://127.0.0.1:{port}", "--out", tmp_path / "o")
     one_line_error(result, f"--scheduler tcp://127.0.0.1:{port}", "unreachable")
@@ -342,13 +337,13 @@ def test_a_corrupt_recording_is_refused(recording: Path, tmp_path: Path) -> None
         out = tmp_path / name
         (out / "paper").mkdir(parents=True)
         (out / "paper" / "exp1.rrd").write_bytes(content)
-        web, grpc = _free_port(), _free_port()
+        web, grpc = free_port(), free_port()
         one_line_error(_view("--web", "--out", out, "--web-port", web, "--grpc-port", grpc),
                        "not a readable Rerun recording")
 
 
 def test_bad_busy_or_equal_ports_are_refused(recording: Path) -> None:
-    web, grpc = _free_port(), _free_port()
+    web, grpc = free_port(), free_port()
     one_line_error(_view("--web", "--out", recording, "--web-port", 99999), "--web-port = 99999",
                    "allowed 1 <= web-port <= 65535")
     one_line_error(_view("--web", "--out", recording, "--web-port", web, "--grpc-port", web),
@@ -383,18 +378,10 @@ def _listening(ports: set[int]) -> dict[int, str]:
 
 
 def test_the_web_viewer_listens_on_localhost_only(recording: Path) -> None:
-    web, grpc = _free_port(), _free_port()
-    viewer = subprocess.Popen([sys.executable, "-m", "ehbfta", "view", "exp1", "--web",
-                               "--out", str(recording), "--web-port", str(web), "--grpc-port",
-                               str(grpc)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                              text=True, start_new_session=True)
-    try:
-        assert viewer.stdout.readline().startswith(f"web viewer: http://localhost:{web}/")
+    with served(recording) as (url, grpc):
+        web = int(url.split("localhost:")[1].split("/")[0])
         deadline, found = time.monotonic() + 12, {}
         while time.monotonic() < deadline and len(found) < 2:
             time.sleep(0.2)
             found = _listening({web, grpc})
-    finally:
-        os.killpg(viewer.pid, signal.SIGKILL)
-        viewer.wait(timeout=10)
     assert found == {web: "127.0.0.1", grpc: "127.0.0.1"}, found

@@ -4,18 +4,12 @@ which `make test` installs when it is missing), and the mesh view's scale."""
 from __future__ import annotations
 
 import base64
-import contextlib
 import dataclasses
 import json
-import os
 import shutil
-import signal
-import socket
 import subprocess
-import sys
 import time
 import urllib.request
-from collections.abc import Iterator
 from pathlib import Path
 
 import matplotlib.image
@@ -25,15 +19,11 @@ import websocket
 
 from ehbfta.validate.output.recording import COLORS, mesh_position
 
+from .helpers import served
+
 pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Browser:
@@ -108,30 +98,6 @@ def exp1(deriv, tmp_path_factory) -> tuple[dict, float, tuple[float, float]]:
     lib = build(spec, tmp_path_factory.mktemp("viewer_build"))
     runs = {s: run(lib, spec, BY_NAME["exp1"], s) for s in ("finite_time", "star")}
     return runs, spec.values["N0"], (0.0, spec.values["alpha"])
-
-
-@contextlib.contextmanager
-def served(out: Path) -> Iterator[tuple[str, int]]:
-    """`ehbfta view exp1 --web` on ``out``: (the page's address, the gRPC port), once the
-    web server answers; the viewer and anything it started stop afterwards."""
-    web, grpc = _free_port(), _free_port()
-    viewer = subprocess.Popen([sys.executable, "-m", "ehbfta", "view", "exp1", "--web",
-                               "--out", str(out), "--web-port", str(web), "--grpc-port",
-                               str(grpc)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                              text=True, start_new_session=True)
-    try:
-        url = viewer.stdout.readline().split("web viewer: ")[1].strip()
-        assert url.startswith(f"http://localhost:{web}/")
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:  # the server is up when the port answers
-            with socket.socket() as s:
-                if s.connect_ex(("127.0.0.1", web)) == 0:
-                    break
-            time.sleep(0.2)
-        yield url, grpc
-    finally:
-        os.killpg(viewer.pid, signal.SIGTERM)
-        viewer.wait(timeout=10)
 
 
 def settled(browser: Browser, path: Path, unlike: int = -1, timeout: float = 120

@@ -13,7 +13,7 @@ with named struct fields for the parameters (the p_c vector) and the controller
 state (c), so that the header alone explains the call; ``ehb_prepare`` computes the
 derived parameters q_c (:mod:`derivation.prepared`) once, when the parameters change,
 after checking every field against its admissible range: the C checks are generated from
-:data:`derivation.model.PARAMETER_RANGES`, the table the model file loader checks, so that
+:meth:`derivation.model.Model.ranges`, the table the model file loader checks, so that
 one definition serves both (a field out of range: ``EHB_ERR_PARAM(EHB_PC_<NAME>)``, and q
 stays invalid).  init and update return ``EHB_OK``, or an error code with u = 0 and the
 state left as it was: a NULL pointer, q not from a successful prepare, an input, the state
@@ -34,7 +34,7 @@ from fractions import Fraction
 import numpy as np
 
 from ehbfta.base.names import DOUBLE, PRECISIONS, SHORT, Precision
-from ehbfta.derivation.model import PARAMETER_RANGES, Range
+from ehbfta.derivation.model import Range
 from ehbfta.derivation.prepared import prepare
 from ehbfta.derivation.spec import Spec
 
@@ -56,14 +56,13 @@ def _struct(name: str, real: str, fields: list[str], what: str) -> list[str]:
 
 def param_ranges(spec: Spec) -> list[tuple[str, Range]]:
     """(name, admissible range) of every field of ``ehb_params`` (p_c), in p_c's order,
-    from :data:`derivation.model.PARAMETER_RANGES`; a field without a range is a
-    generator bug (its value would go unchecked)."""
+    from the model's ranges (``spec.ranges``, :meth:`derivation.model.Model.ranges`); a
+    field without a range is a generator bug (its value would go unchecked)."""
     names = [p.name for p in spec.controller_params]
-    missing = [n for n in names if n not in PARAMETER_RANGES]
+    missing = [n for n in names if n not in spec.ranges]
     if missing:
-        raise KeyError(f"controller parameters without an admissible range in "
-                       f"derivation.model.PARAMETER_RANGES: {missing}")
-    return [(n, PARAMETER_RANGES[n]) for n in names]
+        raise KeyError(f"controller parameters without an admissible range: {missing}")
+    return [(n, spec.ranges[n]) for n in names]
 
 
 def _index_macro(name: str) -> str:

@@ -129,6 +129,13 @@ def _initializer(values: list[float]) -> str:
     return "{ " + ", ".join(_c_number(v) for v in values) + " }"
 
 
+def _state_names(spec: Spec) -> str:
+    """The plant state in the header's comment: names, and for the gear train what they are."""
+    if spec.plant.gear_train:
+        return "x1 load angle, x2 load speed, x3 motor angle, x4 motor speed"
+    return ", ".join(q.name for q in spec.plant.states)
+
+
 def params_header(spec: Spec, z: Sizes) -> str:
     """Vector layouts (index macros) and the source model's values."""
     s = spec.strategies[FINITE_TIME]
@@ -136,8 +143,7 @@ def params_header(spec: Spec, z: Sizes) -> str:
     pp = [p.name for p in spec.plant.params]
     lines = [c_header(spec), "#ifndef EHB_PARAMS_H", "#define EHB_PARAMS_H", "",
              "#include <math.h> /* INFINITY: a parameter without a limit */", "",
-             f"#define EHB_NX {z.n_x}    /* plant state x = (x1 load angle, x2 load speed, "
-             "x3 motor angle, x4 motor speed) */",
+             f"#define EHB_NX {z.n_x}    /* plant state x = ({_state_names(spec)}) */",
              f"#define EHB_NC {z.n_c}    /* controller state c */",
              f"#define EHB_NS {z.n_x + z.n_c}   /* closed-loop state s = (x, c) */",
              f"#define EHB_NALPHA {z.n_alpha} /* virtual controls alpha_2..alpha_{z.n_x} */",
@@ -149,10 +155,11 @@ def params_header(spec: Spec, z: Sizes) -> str:
              "ehb_plant_prepare(p_p) */", ""]
     lines += _define_block(f"controller state c ({', '.join(q.name for q in s.states)})",
                            "EHB_C", [q.name for q in s.states])
-    lines += _define_block("controller parameters p_c: the controller's plant model "
-                           "(Table 1 symbols), then the gains; the \"*\" strategy ignores "
-                           "s1..s4 and r", "EHB_PC", pc)
-    lines += _define_block(f"plant parameters p_p (dead zone: {spec.plant.dead_zone_model})",
+    symbols = "Table 1 symbols" if spec.plant.gear_train else "the model file's parameters"
+    lines += _define_block(f"controller parameters p_c: the controller's plant model "
+                           f"({symbols}), then the gains; the \"*\" strategy ignores "
+                           f"s1..s{z.n_x} and r", "EHB_PC", pc)
+    lines += _define_block(f"plant parameters p_p ({spec.plant.summary})",
                            "EHB_PP", pp)
     lines += ["/* The source model's values, as initializers: double p_c[EHB_NPC] = "
               "EHB_PC_DEFAULT; */",
@@ -163,6 +170,16 @@ def params_header(spec: Spec, z: Sizes) -> str:
               "#define EHB_PARAMS_DEFAULT EHB_PC_DEFAULT", "",
               "#endif /* EHB_PARAMS_H */", ""]
     return "\n".join(lines)
+
+
+def _measurements(n_x: int, real: str) -> str:
+    """The sampled loop's measurement of each state: x1, x3, ... quantised to the encoder
+    step q, x2, x4, ... with Gaussian noise (the gear train's angles and speeds; the
+    sweep's sensor model)."""
+    quantised = "      xm[{i}] = ({real})(q > 0 ? q * floor(x[{i}] / q + 0.5) : x[{i}]);\n"
+    noisy = ("      xm[{i}] = ({real})(x[{i}] + (sigma_speed > 0 ? sigma_speed * ehb_gauss(&rng) "
+             ": 0.0));\n")
+    return "".join((noisy if i % 2 else quantised).format(i=i, real=real) for i in range(n_x))
 
 
 def _prototypes(block: str) -> list[str]:
@@ -183,7 +200,8 @@ def simulate_sources(spec: Spec) -> dict[str, str]:
             # sampled-data runs: the controller in this precision, the plant in double
             loop = fill(template("sampled_function.c.in"), NAME=name, REAL=real,
                         UPDATE=f"{name}_controller_update", INIT=f"{name}_controller_init",
-                        PREFIX=prefix, PLANT="ehb_plant_step")
+                        PREFIX=prefix, PLANT="ehb_plant_step",
+                        MEASURE=_measurements(len(spec.plant.states), real))
             functions += [block, loop]
             prototypes += _prototypes(block)
             sampled += _prototypes(loop)

@@ -39,7 +39,8 @@ def manifest(spec: Spec, code: CasadiCode) -> str:
         "format": "ehbfta-manifest/1",
         "generator": {"ehbfta": __version__, "casadi": ca.__version__, "sympy": sp.__version__},
         "model": {"source": spec.model_source, "sha256": spec.model_digest,
-                  "dead_zone": spec.plant.dead_zone_model},
+                  **({"dead_zone": spec.plant.gear_train} if spec.plant.gear_train
+                     else {"plant": spec.plant.summary})},
         "layout_version": layout_version(spec),
         "layouts": {"x": [q.name for q in spec.plant.states],
                     "c": [q.name for q in strategy.states],

@@ -103,6 +103,10 @@ _FUNCTIONS: dict[type, Callable[..., ca.SX]] = {
     sp.tanh: ca.tanh,
     sp.exp: ca.exp,
     sp.log: ca.log,
+    sp.sin: ca.sin,  # the functions a model file's equations may use (derivation/equations.py)
+    sp.cos: ca.cos,
+    sp.tan: ca.tan,
+    sp.atan: ca.atan,
     sp.Max: _fold(ca.fmax),
     sp.Min: _fold(ca.fmin),
     sp.StrictLessThan: ca.lt,
@@ -184,8 +188,8 @@ def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX],
             out = symbols[e]
         elif e is sp.true or e is sp.false:
             out = bool(e)
-        elif e.is_Integer or e.is_Rational or e.is_Float:
-            out = ca.SX(float(e))
+        elif e.is_Integer or e.is_Rational or e.is_Float or e.is_NumberSymbol:
+            out = ca.SX(float(e))  # a number symbol: pi, which equations may use
         elif isinstance(e, sp.Pow):
             base, exp = e.args
             if exp.is_Integer:

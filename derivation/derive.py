@@ -36,14 +36,16 @@ class Derivation:
         its coefficients a_i, b_i are made of), the gains in the model file's order, and
         the torque limit.  The same vector serves every strategy: "*" ignores s_i and r,
         only the saturation-aware strategy reads u_max."""
-        physical = set().union(*(c.free_symbols for c in self.plant.coefficients.values()))
+        system = self.plant.system
+        physical = set().union(*(c.free_symbols for c in self.plant.coefficients.values()),
+                               *(e.free_symbols for e in (*system.f, *system.g)))
         model = tuple(p for p in self.plant.params if p in physical)
         return (*model, *self.controllers["finite_time"].gains.values(), U_MAX)
 
 
 def derive(model: Model) -> Derivation:
-    """Derive the plant (eqs. 1-8) and both controllers (eqs. 9-51) for a model."""
-    plant = build_plant(model.dead_zone.model)
+    """Derive the plant (eqs. 1-8) and the controllers (eqs. 9-51) for a model."""
+    plant = build_plant(model.plant)
     controllers = {name: design(plant.system, **options)
                    for name, options in DESIGN_OPTIONS.items()}
     return Derivation(model=model, plant=plant, controllers=controllers)

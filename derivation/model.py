@@ -1,101 +1,121 @@
-"""The model file: plant (Table 1), dead zone, controller constants and step.
+"""The model file: the plant, the controller constants, the step and the experiments.
 
-Every command reads one TOML file with this layout (see ``presets/paper.toml``)::
+Every command reads one TOML file.  The plant is written as equations or in the paper's
+tables (:mod:`.plantfile`); the rest is::
 
-    [plant]      J_l J_m C_l C_m N0 h (all > 0), u_max (> 0, optional:
-                 absent means no torque limit, as in the paper)
-    [dead_zone]  model = "unilateral", alpha               (alpha > 0)
-                 model = "asymmetric", alpha_l, alpha_r    (both > 0)
-    [controller] k l s (4 values each), r, c2, c4, gamma,
-                 lambda1, lambda2, eps (3 values: eps2..eps4); r is a number
-                 (a runtime parameter) or an exact fraction "p/q", q = 2, 4, 8
-                 or 16 (fixed at generation time, see :data:`R_DENOMINATORS`)
+    [controller] k l s (n values each: step i = 1..n), eps (n − 1 values: ε2..εn), r;
+                 for each step i that carries a disturbance, c<i>; if there is one,
+                 gamma and lambda<m> (m = 1, 2, ... by disturbed step).  The gear
+                 train: k l s (4), eps (3), r, c2, c4, gamma, lambda1, lambda2.
+                 r is a number (a runtime parameter) or an exact fraction "p/q",
+                 q = 2, 4, 8 or 16 (fixed at generation time, see R_DENOMINATORS)
     [simulation] dt
+    [experiments] optional: references on x_1 by name (see :class:`Reference`); the
+                 paper's gear train runs the paper's three when there are none
     [provenance] optional: where the values came from (strings and numbers,
                  recorded but not part of the model's digest)
 
-Loading checks types, ranges and the sufficient conditions the paper's proof
-states, and raises :class:`ModelError` with one line naming the field and the
-allowed range.
+Loading checks types, ranges, the plant's form and the sufficient conditions the
+paper's proof states, and raises :class:`ModelError` with one line naming the field
+and the allowed range.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import math
-import tomllib
 from dataclasses import dataclass, field
 from fractions import Fraction
 from importlib import resources
 from pathlib import Path
 
-from ehbfta.base.errors import UserError
+from .plant import PlantModel, build_plant
+from .plantfile import EQUATION_TABLES, PAPER_TABLES, read_plant
+from .reading import MAGNITUDE, MAX_DEPTH, ModelError, Range, Reader, read_toml
 
-ORDER = 4
-"""Order of the gear-train model (states x1..x4, eq. 6)."""
+__all__ = [
+    "DT_RANGE",
+    "MAGNITUDE",
+    "MAX_DEPTH",
+    "R_DENOMINATORS",
+    "Gains",
+    "Model",
+    "ModelError",
+    "Range",
+    "Reference",
+    "load_model",
+    "parse_model",
+    "preset_path",
+    "read_toml",
+]
 
-
-class ModelError(UserError):
-    """A model file that cannot be used; the message is one line for the user."""
-
-
-@dataclass(frozen=True)
-class PlantParameters:
-    """Physical parameters of eq. (1), Table 1."""
-
-    J_l: float
-    J_m: float
-    C_l: float
-    C_m: float
-    N0: float
-    h: float
-    u_max: float = math.inf  # the actuator's torque limit; inf: none (the paper's set-up)
-
-    @property
-    def limited(self) -> bool:
-        return math.isfinite(self.u_max)
-
-
-@dataclass(frozen=True)
-class DeadZone:
-    """Backlash gap: D[θ] = 0 for −alpha_l < θ < alpha_r (eq. 2 has alpha_l = 0).
-
-    ``unilateral`` is the paper's eq. (2) closed by contact at the starting
-    flank, D = hθ for θ ≤ 0 (the paper leaves θ ≤ 0 undefined, Remark 1).
-    """
-
-    model: str
-    alpha_l: float
-    alpha_r: float
+DT_RANGE = (1e-7, 1e-2)
+"""simulation.dt: below 1e-7 s a 5-s run is over 5e7 steps; above 1e-2 no filter is stable."""
+R_DENOMINATORS = (2, 4, 8, 16)
+"""controller.r written as a fraction "p/q" with one of these q is a generation-time
+constant, not a runtime parameter: |χ|^r is then a product of nested square roots (a few
+instructions where exp(r log|χ|) costs two libm calls); see codegen/sx.py."""
+VECTORS = ("k", "l", "s", "eps")
 
 
 @dataclass(frozen=True)
 class Gains:
-    """Design constants of eqs. (13)-(51); index i of k, l, s is step i = 1..4."""
+    """Design constants of eqs. (13)-(51); index i of k, l, s is step i = 1..n."""
 
     k: tuple[float, ...]
     l: tuple[float, ...]
     s: tuple[float, ...]
     r: float | Fraction  # a Fraction is fixed at generation time (see R_DENOMINATORS)
-    c2: float
-    c4: float
-    gamma: float
-    lambda1: float
-    lambda2: float
-    eps: tuple[float, ...]  # ε2, ε3, ε4 of the command filters (10)
+    eps: tuple[float, ...]  # ε2..εn of the command filters (10)
+    adaptive: tuple[tuple[str, float], ...] = ()  # c<i>, gamma, lambda<m>, in file order
+
+    def values(self) -> dict[str, float]:
+        """Every constant by symbol name (k1..kn, ..., eps2..epsn, c<i>, gamma, ...)."""
+        values: dict[str, float] = {}
+        for name in ("k", "l", "s"):
+            values |= {f"{name}{i + 1}": v for i, v in enumerate(getattr(self, name))}
+        values |= {"r": float(self.r)} | dict(self.adaptive)
+        return values | {f"eps{i + 2}": v for i, v in enumerate(self.eps)}
+
+
+def adaptive_names(disturbed: tuple[int, ...]) -> tuple[str, ...]:
+    """The adaptive laws' constants of a plant with these disturbed steps (eqs. 50-51)."""
+    if not disturbed:
+        return ()
+    return (*(f"c{i}" for i in disturbed), "gamma",
+            *(f"lambda{m}" for m in range(1, len(disturbed) + 1)))
+
+
+SHAPES = {"ramp": ("slope", "hold"), "ramp_continued": ("slope",),
+          "abs_sine": ("amplitude", "frequency"), "sine": ("amplitude", "frequency"),
+          "steps": ("levels", "hold")}
+"""Reference shapes on x_1 and their fields (see validate/experiments.py)."""
+
+
+@dataclass(frozen=True)
+class Reference:
+    """One experiment of a model file: y_r(t) on the output x_1 for ``duration`` s.
+
+    ``ramp``: slope·min(t, hold); ``ramp_continued``: slope·t; ``abs_sine``:
+    |amplitude·sin(frequency·t)|; ``sine``: amplitude·sin(frequency·t); ``steps``: the
+    levels in turn, each held ``hold`` s, repeated."""
+
+    name: str
+    shape: str
+    fields: tuple[tuple[str, float | tuple[float, ...]], ...]
+    duration: float
 
 
 @dataclass(frozen=True)
 class Model:
     """A validated model file."""
 
-    plant: PlantParameters
-    dead_zone: DeadZone
+    plant: PlantModel
     gains: Gains
     dt: float
     source: str
     provenance: dict = field(default_factory=dict)
+    experiments: tuple[Reference, ...] = ()
 
     @property
     def name(self) -> str:
@@ -103,25 +123,23 @@ class Model:
         return Path(self.source).stem
 
     def canonical(self) -> dict:
-        """The values as plain data, independent of comments and formatting."""
-        dz = {"model": self.dead_zone.model}
-        if self.dead_zone.model == "unilateral":
-            dz["alpha"] = self.dead_zone.alpha_r
-        else:
-            dz |= {"alpha_l": self.dead_zone.alpha_l, "alpha_r": self.dead_zone.alpha_r}
+        """The model as plain data, independent of comments and formatting: a model file in
+        the equations layout (:func:`parse_model` loads it as it is)."""
         g = self.gains
-        plant = {k: v for k, v in vars(self.plant).items() if math.isfinite(v)}
-        return {
-            "plant": plant,
-            "dead_zone": dz,
+        data = {
+            **self.plant.canonical(),
             "controller": {
                 "k": list(g.k), "l": list(g.l), "s": list(g.s),
                 "r": str(g.r) if isinstance(g.r, Fraction) else g.r,
-                "c2": g.c2, "c4": g.c4, "gamma": g.gamma,
-                "lambda1": g.lambda1, "lambda2": g.lambda2, "eps": list(g.eps),
+                **dict(g.adaptive), "eps": list(g.eps),
             },
             "simulation": {"dt": self.dt},
         }
+        if self.experiments:
+            data["experiments"] = {e.name: {"shape": e.shape, **{k: list(v) if isinstance(
+                v, tuple) else v for k, v in e.fields}, "duration": e.duration}
+                for e in self.experiments}
+        return data
 
     def digest(self) -> str:
         """SHA-256 of the canonical values (what generated headers cite)."""
@@ -129,19 +147,20 @@ class Model:
 
     def plant_digest(self) -> str:
         """SHA-256 of what the plant's response to a torque depends on: the plant without
-        its limit, the dead zone and the step (not the controller)."""
+        its limit and the step (not the controller)."""
         data = self.canonical()
-        data["plant"].pop("u_max", None)
-        return _sha256({k: data[k] for k in ("plant", "dead_zone", "simulation")})
+        data["input"].pop("limit", None)
+        return _sha256({k: v for k, v in data.items()
+                        if k not in ("controller", "experiments")})
 
     def plant_values(self) -> dict[str, float]:
-        """Plant parameter values by symbol name, including the gap."""
-        values = vars(self.plant).copy()
-        if self.dead_zone.model == "unilateral":
-            values["alpha"] = self.dead_zone.alpha_r
-        else:
-            values |= {"alpha_l": self.dead_zone.alpha_l, "alpha_r": self.dead_zone.alpha_r}
-        return values
+        """Plant parameter values by symbol name, and u_max."""
+        return self.plant.values()
+
+    def with_plant(self, **values: float) -> Model:
+        """The same model with some plant parameters (or u_max) changed."""
+        return Model(self.plant.with_values(**values), self.gains, self.dt, self.source,
+                     self.provenance, self.experiments)
 
     def tuned_for(self) -> str:
         """The plant and step as ``[provenance] tuned_for`` records them: what the gains of
@@ -162,85 +181,25 @@ class Model:
                                               if k not in now]
 
     def gain_values(self) -> dict[str, float]:
-        """Controller constants by symbol name (k1..k4, ..., eps2..eps4)."""
-        g = self.gains
-        values: dict[str, float] = {}
-        for name in ("k", "l", "s"):
-            values |= {f"{name}{i + 1}": v for i, v in enumerate(getattr(g, name))}
-        values |= {"r": float(g.r), "c2": g.c2, "c4": g.c4, "gamma": g.gamma,
-                   "lambda1": g.lambda1, "lambda2": g.lambda2}
-        values |= {f"eps{i + 2}": v for i, v in enumerate(g.eps)}
-        return values
+        """Controller constants by symbol name (k1..kn, ..., eps2..epsn)."""
+        return self.gains.values()
+
+    def ranges(self) -> dict[str, Range]:
+        """The admissible range of every number of the model, by symbol name: the plant's
+        declared ranges, the gains' and the step's (what the generated C's
+        ``ehb_prepare`` checks, see codegen/api.py).  Beyond the ranges the loader also
+        demands l_i < 2 k_i and dt < min eps."""
+        positive = Range(*MAGNITUDE)
+        ranges = {p.name: Range(p.lo, p.hi) for p in self.plant.parameters}
+        ranges["u_max"] = Range(*MAGNITUDE, unlimited=True)
+        ranges |= dict.fromkeys(self.gains.values(), positive)
+        ranges["r"] = Range(MAGNITUDE[0], 1.0, hi_closed=False)  # 0 < r < 1, and MAGNITUDE
+        return ranges | {"dt": Range(*DT_RANGE)}
 
 
 def _sha256(data: dict) -> str:
     text = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
-
-
-PLANT_FIELDS = {
-    "J_l": "moment of inertia of the load end, kg m^2",
-    "J_m": "moment of inertia of the driving end, kg m^2",
-    "C_l": "viscous friction of the load end, N m s/rad",
-    "C_m": "viscous friction of the driving end, N m s/rad",
-    "N0": "transmission ratio",
-    "h": "mesh stiffness (rigidity coefficient), N m/rad",
-    "u_max": "peak motor torque, N m (the plant receives u clipped to ±u_max)",
-}
-OPTIONAL_PLANT_FIELDS = {"u_max"}
-MAGNITUDE = (1e-12, 1e12)
-"""Every number of a model file lies in this range (or is 0, where 0 is allowed)."""
-DT_RANGE = (1e-7, 1e-2)
-"""simulation.dt: below 1e-7 s a 5-s run is over 5e7 steps; above 1e-2 no filter is stable."""
-DEAD_ZONE_FIELDS = {
-    "unilateral": {"alpha": "backlash width, rad"},
-    "asymmetric": {"alpha_l": "gap below zero, rad", "alpha_r": "gap above zero, rad"},
-}
-CONTROLLER_VECTORS = {"k": ORDER, "l": ORDER, "s": ORDER, "eps": ORDER - 1}
-CONTROLLER_SCALARS = ("r", "c2", "c4", "gamma", "lambda1", "lambda2")
-R_DENOMINATORS = (2, 4, 8, 16)
-"""controller.r written as a fraction "p/q" with one of these q is a generation-time
-constant, not a runtime parameter: |χ|^r is then a product of nested square roots (a few
-instructions where exp(r log|χ|) costs two libm calls); see codegen/sx.py."""
-
-
-@dataclass(frozen=True)
-class Range:
-    """The admissible values of one parameter: lo..hi, each end closed or open, and +inf
-    too where ``unlimited`` (u_max: no torque limit, the field absent from the file)."""
-
-    lo: float
-    hi: float
-    lo_closed: bool = True
-    hi_closed: bool = True
-    unlimited: bool = False
-
-    def admits(self, value: float) -> bool:
-        if self.unlimited and value == math.inf:
-            return True
-        return ((value >= self.lo) if self.lo_closed else (value > self.lo)) and (
-            (value <= self.hi) if self.hi_closed else (value < self.hi))
-
-    def text(self, name: str) -> str:
-        return (f"{self.lo:g} {'<=' if self.lo_closed else '<'} {name} "
-                f"{'<=' if self.hi_closed else '<'} {self.hi:g}"
-                + (" or inf (no limit)" if self.unlimited else ""))
-
-
-_POSITIVE = Range(*MAGNITUDE)  # what _Reader.positive admits
-PARAMETER_RANGES: dict[str, Range] = {
-    **dict.fromkeys(("J_l", "J_m", "C_l", "C_m", "N0", "h"), _POSITIVE),
-    "u_max": Range(*MAGNITUDE, unlimited=True),
-    **dict.fromkeys(("alpha", "alpha_l", "alpha_r"), _POSITIVE),
-    **{f"{key}{i}": _POSITIVE for key, n in CONTROLLER_VECTORS.items()
-       for i in range(2 if key == "eps" else 1, n + (2 if key == "eps" else 1))},
-    "r": Range(MAGNITUDE[0], 1.0, hi_closed=False),  # _exponent: 0 < r < 1, and MAGNITUDE
-    **dict.fromkeys(("c2", "c4", "gamma", "lambda1", "lambda2"), _POSITIVE),
-    "dt": Range(*DT_RANGE),
-}
-"""The admissible range of every number of a model file, by symbol name: what the loader's
-field checks admit (the generated C's ``ehb_prepare`` checks the same table, see
-codegen/api.py).  Beyond the ranges the loader also demands l_i < 2 k_i and dt < min eps."""
 
 
 def preset_path(name: str = "paper") -> Path:
@@ -261,60 +220,23 @@ def load_model(path: str | Path | None = None) -> Model:
     return parse_model(read_toml(text, str(path)), source=str(path))
 
 
-MAX_DEPTH = 16
-"""How deep the tables and arrays of a model file or a sweep plan may nest (they need 3):
-deeper input is refused before anything recurses through it (tomllib's parser itself
-recurses per level, and gives up with a RecursionError a few hundred levels down)."""
-
-
-def read_toml(text: str, source: str, error: type[UserError] = ModelError) -> dict:
-    """TOML text as data, or ``error`` in one line naming ``source``: malformed, or nested
-    deeper than :data:`MAX_DEPTH`."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{source}: malformed TOML ({exc})") from None
-    except RecursionError:
-        raise error(f"{source}: tables or arrays nested too deep to read; allowed: at most "
-                    f"{MAX_DEPTH} levels") from None
-    stack: list[tuple[object, int]] = [(data, 1)]
-    while stack:  # iterative: the check must not recurse either
-        value, level = stack.pop()
-        if level > MAX_DEPTH:
-            raise error(f"{source}: tables or arrays nested more than {MAX_DEPTH} levels deep; "
-                        f"allowed: at most {MAX_DEPTH}")
-        children = value.values() if isinstance(value, dict) else value
-        stack += [(c, level + 1) for c in children if isinstance(c, dict | list)]  # type: ignore[union-attr]
-    return data
-
-
 def parse_model(data: dict, source: str = "<model>") -> Model:
     """Validate parsed TOML data and build a :class:`Model`."""
-    reader = _Reader(source)
-    reader.keys("", data, {"plant", "dead_zone", "controller", "simulation", "provenance"})
-    plant_t = reader.section(data, "plant")
-    reader.keys("plant", plant_t, set(PLANT_FIELDS))
-    plant = PlantParameters(**{key: reader.positive(plant_t, "plant", key) for key in PLANT_FIELDS
-                     if key in plant_t or key not in OPTIONAL_PLANT_FIELDS})
-
-    dz_t = reader.section(data, "dead_zone")
-    kind = dz_t.get("model", "unilateral")
-    if not isinstance(kind, str) or kind not in DEAD_ZONE_FIELDS:
-        raise reader.error("dead_zone.model", kind, '"unilateral" or "asymmetric"')
-    reader.keys("dead_zone", dz_t, {"model", *DEAD_ZONE_FIELDS[kind]})
-    if kind == "unilateral":
-        dead_zone = DeadZone(kind, 0.0, reader.positive(dz_t, "dead_zone", "alpha"))
-    else:
-        dead_zone = DeadZone(kind, reader.positive(dz_t, "dead_zone", "alpha_l"),
-                             reader.positive(dz_t, "dead_zone", "alpha_r"))
+    reader = Reader(source)
+    reader.keys("", data, {*EQUATION_TABLES, *PAPER_TABLES, "controller", "simulation",
+                           "experiments", "provenance"})
+    plant = read_plant(data, reader)
+    system = build_plant(plant).system
+    n = system.n
 
     ctl = reader.section(data, "controller")
-    reader.keys("controller", ctl, set(CONTROLLER_VECTORS) | set(CONTROLLER_SCALARS))
-    vectors = {key: reader.vector(ctl, key, n) for key, n in CONTROLLER_VECTORS.items()}
-    r = _exponent(reader, ctl)
-    scalars = {key: reader.positive(ctl, "controller", key) for key in CONTROLLER_SCALARS
-               if key != "r"}
-    gains = Gains(**{key: tuple(v) for key, v in vectors.items()}, r=r, **scalars)
+    adaptive = adaptive_names(system.disturbed)
+    reader.keys("controller", ctl, {*VECTORS, "r", *adaptive})
+    vectors = {key: tuple(reader.vector(ctl, key, n - 1 if key == "eps" else n))
+               for key in VECTORS}
+    gains = Gains(**vectors, r=_exponent(reader, ctl),
+                  adaptive=tuple((key, reader.positive(ctl, "controller", key))
+                                 for key in adaptive))
     for i, (k, l) in enumerate(zip(gains.k, gains.l, strict=True), start=1):
         if not 2 * k > l:
             raise reader.error(f"controller.l[{i}]", l,
@@ -334,16 +256,59 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
     for key, v in provenance.items():  # the key that is wrong, not the whole table
         if not isinstance(v, str | int | float) or isinstance(v, bool):
             raise reader.error(f"provenance.{key}", v, "a string or a number")
-    model = Model(plant, dead_zone, gains, dt, source, dict(provenance))
+    experiments = _experiments(reader, data.get("experiments"), plant, dt)
+    model = Model(plant, gains, dt, source, dict(provenance), experiments)
     # implied by the checks above (which word the message per field); checked here so that
     # every model the loader accepts is one the generated ehb_prepare accepts too
+    ranges = model.ranges()
     for name, value in (model.plant_values() | model.gain_values() | {"dt": dt}).items():
-        if not PARAMETER_RANGES[name].admits(value):
-            raise reader.error(name, value, PARAMETER_RANGES[name].text(name))
+        if not ranges[name].admits(value):
+            raise reader.error(name, value, ranges[name].text(name))
     return model
 
 
-def _exponent(reader: _Reader, ctl: dict) -> float | Fraction:
+def _experiments(reader: Reader, table: object, plant: PlantModel, dt: float
+                 ) -> tuple[Reference, ...]:
+    """[experiments]: name = { shape = "...", <its fields>, duration = s [, output = x1] }."""
+    if table is None:
+        return ()
+    if not isinstance(table, dict) or not table:
+        raise reader.error("experiments", table, "a table of references by name")
+    out, first = [], plant.states[0][0]
+    for name, e in table.items():
+        where = f"experiments.{name}"
+        if not isinstance(e, dict) or e.get("shape") not in SHAPES:
+            raise reader.error(f"{where}.shape", e.get("shape") if isinstance(e, dict) else e,
+                               " or ".join(f'"{s}"' for s in SHAPES))
+        output = e.get("output", first)
+        if output != first:
+            raise reader.error(f"{where}.output", output,
+                               f'"{first}" (the references apply to the output x_1 of the '
+                               "strict-feedback chain; another state has no reference the "
+                               "design can follow)")
+        shape = e["shape"]
+        reader.keys(where, e, {"shape", "duration", "output", *SHAPES[shape]})
+        fields = []
+        for key in SHAPES[shape]:
+            if key == "levels":
+                levels = e.get("levels")
+                if not isinstance(levels, list) or not levels:
+                    raise reader.error(f"{where}.levels", levels, "a list of numbers")
+                fields.append((key, tuple(reader.number({"levels": v}, where, "levels")
+                                          for v in levels)))
+            elif key in ("hold", "frequency"):
+                fields.append((key, reader.positive(e, where, key)))
+            else:
+                fields.append((key, reader.number(e, where, key)))
+        duration = reader.positive(e, where, "duration")
+        if not 10 * dt <= duration <= 1e3:
+            raise reader.error(f"{where}.duration", duration, f"{10 * dt:g} <= duration "
+                               "<= 1000 s")
+        out.append(Reference(name, shape, tuple(fields), duration))
+    return tuple(out)
+
+
+def _exponent(reader: Reader, ctl: dict) -> float | Fraction:
     """controller.r: a number in (0, 1), or a fraction "p/q" in (0, 1) with q in
     R_DENOMINATORS (fixed at generation time)."""
     allowed = ('0 < r < 1 (finite-time power): a number, or an exact fraction "p/q" with '
@@ -363,56 +328,3 @@ def _exponent(reader: _Reader, ctl: dict) -> float | Fraction:
     return number
 
 
-class _Reader:
-    """Field access that turns every problem into a one-line :class:`ModelError`."""
-
-    def __init__(self, source: str) -> None:
-        self.source = source
-
-    def error(self, field: str, value: object, allowed: str) -> ModelError:
-        shown = repr(value)
-        shown = shown if len(shown) <= 60 else shown[:57] + "..."
-        return ModelError(f"{self.source}: {field} = {shown}: allowed {allowed}")
-
-    def keys(self, where: str, table: dict, allowed: set[str]) -> None:
-        unknown = sorted(set(table) - allowed)
-        if unknown:
-            place = f"[{where}] " if where else ""
-            raise ModelError(f"{self.source}: unknown key {place}{unknown[0]!r}; "
-                             f"allowed keys: {', '.join(sorted(allowed))}")
-
-    def section(self, data: dict, name: str) -> dict:
-        table = data.get(name)
-        if not isinstance(table, dict):
-            raise ModelError(f"{self.source}: missing table [{name}]")
-        return table
-
-    def number(self, table: dict, where: str, key: str) -> float:
-        if key not in table:
-            raise ModelError(f"{self.source}: missing key {where}.{key}")
-        value = table[key]
-        finite = (isinstance(value, float) and math.isfinite(value)) or (
-            isinstance(value, int) and not isinstance(value, bool) and abs(value) <= 1e300)
-        if not finite:
-            raise self.error(f"{where}.{key}", value, "a finite number")
-        value = float(value)
-        if value != 0 and not MAGNITUDE[0] <= abs(value) <= MAGNITUDE[1]:
-            raise self.error(f"{where}.{key}", value, f"{MAGNITUDE[0]:g} <= |value| <= "
-                             f"{MAGNITUDE[1]:g} (physical sizes in SI units; beyond that "
-                             "the double-precision simulation has no digits left)")
-        return value
-
-    def positive(self, table: dict, where: str, key: str) -> float:
-        value = self.number(table, where, key)
-        if not value > 0:
-            raise self.error(f"{where}.{key}", value, "> 0")
-        return value
-
-    def vector(self, table: dict, key: str, n: int) -> list[float]:
-        if key not in table:
-            raise ModelError(f"{self.source}: missing key controller.{key}")
-        values = table[key]
-        if not isinstance(values, list) or len(values) != n:
-            raise self.error(f"controller.{key}", values, f"a list of {n} numbers")
-        return [self.positive({f"{key}[{i}]": v}, "controller", f"{key}[{i}]")
-                for i, v in enumerate(values, start=1 if key != "eps" else 2)]

@@ -175,9 +175,11 @@ def _sample_function(loop: ClosedLoop, n_x: int, dt: float) -> Callable:
 
 def simulate(spec: Spec, strategy: str, y_r: np.ndarray, yd_r: np.ndarray, dt: float,
              values: Mapping[str, float] | None = None,
-             x0: Sequence[float] = (0.0,) * 4) -> Trajectory:
-    """Run the sampled-data loop for len(y_r) steps (y_r[k] at t_k = k dt)."""
+             x0: Sequence[float] | None = None) -> Trajectory:
+    """Run the sampled-data loop for len(y_r) steps (y_r[k] at t_k = k dt), from rest
+    unless ``x0`` is given."""
     values = spec.values if values is None else values
+    x0 = (0.0,) * len(spec.plant.states) if x0 is None else x0
     loop = closed_loop(spec, strategy, values, dt)
     sample = _sample_function(loop, len(x0), dt)
     x = tuple(float(v) for v in x0)

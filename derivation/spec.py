@@ -16,7 +16,8 @@ from pathlib import Path
 import sympy as sp
 
 from .derive import Derivation, derive
-from .model import Model
+from .model import Model, Range
+from .plant import gear_train_kind
 
 FORMAT = "ehbfta-derivation/1"
 
@@ -45,13 +46,22 @@ class StrategySpec:
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """ẋ = rhs(x, u; params), eq. (1) with the dead zone (2)."""
+    """ẋ = rhs(x, u; params): eq. (1) with the dead zone (2) for the gear train, the model
+    file's equations with their elements as they are for any plant."""
 
     states: tuple[sp.Symbol, ...]
     input: sp.Symbol
     params: tuple[sp.Symbol, ...]
     rhs: tuple[sp.Expr, ...]
-    dead_zone_model: str
+    gear_train: str  # the dead-zone kind if this is the paper's gear train, else ""
+    descriptions: dict[str, str]  # state and input name -> what it is, with its unit
+
+    @property
+    def summary(self) -> str:
+        """One phrase for comments and reports: the gear train's dead zone, or the order."""
+        if self.gear_train:
+            return f"dead zone: {self.gear_train}"
+        return f"{len(self.states)} states, from the model file's equations"
 
 
 @dataclass(frozen=True)
@@ -62,6 +72,7 @@ class Spec:
     model_source: str  # the model file, relative to the project (else absolute)
     model_values: dict  # the model file's canonical values
     values: dict[str, float]  # every parameter by symbol name, and "dt"
+    ranges: dict[str, Range]  # the admissible range of every value, by name
     plant: PlantSpec
     strategies: dict[str, StrategySpec]
 
@@ -106,12 +117,12 @@ def build_spec(deriv: Derivation) -> Spec:
         )
     p = deriv.plant
     plant = PlantSpec(states=p.x, input=p.u, params=p.params, rhs=p.rhs,
-                      dead_zone_model=deriv.model.dead_zone.model)
+                      gear_train=gear_train_kind(p), descriptions=p.descriptions)
     model = deriv.model
     values = model.plant_values() | model.gain_values() | {"dt": model.dt}
     return Spec(model_digest=model.digest(), model_source=project_path(model.source),
-                model_values=model.canonical(), values=values, plant=plant,
-                strategies=strategies)
+                model_values=model.canonical(), values=values, ranges=model.ranges(),
+                plant=plant, strategies=strategies)
 
 
 PROJECT = Path(__file__).resolve().parent.parent
@@ -149,8 +160,10 @@ def to_json(spec: Spec) -> dict:
         "plant": {
             "states": _sreprs(spec.plant.states), "input": sp.srepr(spec.plant.input),
             "params": _sreprs(spec.plant.params), "rhs": [sp.srepr(e) for e in spec.plant.rhs],
-            "dead_zone_model": spec.plant.dead_zone_model,
+            "gear_train": spec.plant.gear_train, "descriptions": spec.plant.descriptions,
         },
+        "ranges": {k: [r.lo, r.hi, r.lo_closed, r.hi_closed, r.unlimited]
+                   for k, r in spec.ranges.items()},
         "strategies": {
             name: {
                 "inputs": _sreprs(s.inputs), "states": _sreprs(s.states),
@@ -180,7 +193,7 @@ def from_json(data: dict) -> Spec:
     p = data["plant"]
     plant = PlantSpec(states=_exprs(p["states"]), input=_parse(p["input"]),
                       params=_exprs(p["params"]), rhs=_exprs(p["rhs"]),
-                      dead_zone_model=p["dead_zone_model"])
+                      gear_train=p["gear_train"], descriptions=p["descriptions"])
     strategies = {
         name: StrategySpec(
             name=name, inputs=_exprs(s["inputs"]), states=_exprs(s["states"]),
@@ -193,4 +206,6 @@ def from_json(data: dict) -> Spec:
     }
     return Spec(model_digest=data["model_digest"], model_source=data["model_source"],
                 model_values=data["model"],
-                values=data["values"], plant=plant, strategies=strategies)
+                values=data["values"],
+                ranges={k: Range(*v) for k, v in data["ranges"].items()}, plant=plant,
+                strategies=strategies)

@@ -2,7 +2,8 @@
 
 The sampled loop (Euler controller, RK4 plant with u held, see
 :mod:`derivation.numeric`) is linearised at rest (x = 0, c = 0, y_r = 0) for
-the "*" design with l_i = 0 and the mesh in contact (D = hθ): the smooth part
+the "*" design with l_i = 0 and the mesh in contact (D = hθ; for any plant every
+Piecewise by its last branch, Coulomb friction F sign(v) by 0): the smooth part
 of the loop, whose fastest modes set the step limit.  dt is stable when the
 spectral radius of that linear map is below 1.  The finite-time terms
 (infinite gain at χ = 0) and the switching terms l_i sign(ξ_i) are left out:
@@ -32,8 +33,9 @@ def linear_loop(spec: Spec) -> tuple[np.ndarray, ...]:
         env[target] = expr.xreplace(env)
     u = env[s.output].xreplace(values)
     rates = [r.xreplace(env).xreplace(values) for r in s.rates]
-    contact = [e.replace(sp.Piecewise, lambda *pieces: pieces[-1][0]).xreplace(values)
-               for e in spec.plant.rhs]
+    contact = [e.replace(sp.Piecewise, lambda *pieces: pieces[-1][0])
+               .replace(sp.sign, lambda _: sp.S.Zero).xreplace(values)
+               for e in spec.plant.rhs]  # in contact; Coulomb friction by its known part, 0
     x, c = s.inputs[:len(spec.plant.states)], s.states
 
     def jac(exprs: list[sp.Expr], wrt) -> np.ndarray:

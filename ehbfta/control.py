@@ -74,7 +74,7 @@ def _strategy(spec: Spec, strategy: str) -> str:
 
 def _structure(spec: Spec) -> str:
     p = spec.plant
-    return (f"{p.dead_zone_model} dead zone, states {', '.join(q.name for q in p.states)}, "
+    return (f"{p.summary}, states {', '.join(q.name for q in p.states)}, "
             f"parameters {', '.join(q.name for q in p.params)}")
 
 

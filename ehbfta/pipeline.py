@@ -24,6 +24,7 @@ from pathlib import Path
 
 from ehbfta.base import processes
 from ehbfta.base.cache import Cache
+from ehbfta.base.errors import UserError
 from ehbfta.base.files import StagedFolder
 from ehbfta.base.names import (
     FINITE_TIME,
@@ -209,6 +210,14 @@ def pipeline(options: Options, checked: list[Checked], say: Say = quiet) -> Find
     replacing only files an earlier run of it wrote (:mod:`ehbfta.base.files`)."""
     processes.keep_freed_memory()
     checked = distinct(checked, say)  # a model is its content: the same one is run once
+    other = [c for c in checked if not c.spec.plant.gear_train]
+    if other:
+        if len(other) < len(checked):
+            raise UserError(f"--model {other[0].model.source}: its plant is not the paper's "
+                            "gear train, which the other models are; allowed: run them "
+                            "apart (the two kinds share no report)")
+        from .plant_pipeline import plant_pipeline
+        return plant_pipeline(options, checked, say)
     models = [c.model for c in checked]
     specs = {c.model.digest(): c.spec for c in checked}
     names = labels(models)

@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen (ehbfta codegen --model derivation/presets/paper.toml --out generated)`.
  * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
- * Source model: derivation/presets/paper.toml, sha256 d45b76ac6847d13307be1178dd2dc5b06452a432d94d5cae95f60f009c14562a.
+ * Source model: derivation/presets/paper.toml, sha256 5194a7039f3813fec3f136d54c82c02ace322179e1bd39a52a55bfc94f0def8d.
  */
 /* The typed controller API: named parameters and state, one call per sample.
  *
@@ -54,14 +54,14 @@
  * run time): l_i < 2 k_i (sigma > 0 in the paper's proof), dt < min(eps2, eps3, eps4)
  * (the command filters' Euler step) and dt within 1e-07..0.01 s.
  *
- * Admissible parameter ranges (derivation/model.py PARAMETER_RANGES, the table the
+ * Admissible parameter ranges (the model file's ranges, derivation/model.py Model.ranges, the table the
  * model file loader checks; a float field must lie in the same real interval):
- *   EHB_PC_J_L      1e-12 <= J_l <= 1e+12
- *   EHB_PC_J_M      1e-12 <= J_m <= 1e+12
- *   EHB_PC_C_L      1e-12 <= C_l <= 1e+12
- *   EHB_PC_C_M      1e-12 <= C_m <= 1e+12
- *   EHB_PC_N0       1e-12 <= N0 <= 1e+12
- *   EHB_PC_H        1e-12 <= h <= 1e+12
+ *   EHB_PC_J_L      0.05 <= J_l <= 5
+ *   EHB_PC_J_M      0.001 <= J_m <= 0.1
+ *   EHB_PC_C_L      0.012 <= C_l <= 1.2
+ *   EHB_PC_C_M      0.01 <= C_m <= 1
+ *   EHB_PC_N0       0.5 <= N0 <= 50
+ *   EHB_PC_H        0.02 <= h <= 2
  *   EHB_PC_K1       1e-12 <= k1 <= 1e+12
  *   EHB_PC_K2       1e-12 <= k2 <= 1e+12
  *   EHB_PC_K3       1e-12 <= k3 <= 1e+12
@@ -95,7 +95,7 @@ extern "C" {
 
 #define EHB_LAYOUT_VERSION 143059729 /* changes with the order or names of any vector */
 #define EHB_API_VERSION 2 /* 2: parameter ranges, NULL, dt and EHB_PREPARED_VALID checked */
-#define EHB_MODEL_DIGEST "d45b76ac6847d13307be1178dd2dc5b06452a432d94d5cae95f60f009c14562a" /* sha256 of the source model */
+#define EHB_MODEL_DIGEST "5194a7039f3813fec3f136d54c82c02ace322179e1bd39a52a55bfc94f0def8d" /* sha256 of the source model */
 #define EHB_OK 0
 #define EHB_ERR_NONFINITE 1  /* an input, the state, a parameter or a result is NaN/inf */
 #define EHB_ERR_INTERNAL 2   /* a casadi function failed */
@@ -151,12 +151,12 @@ static inline const char* ehb_param_name(int code)
 static inline const char* ehb_strerror(int code)
 {
   static const char* const ranges[EHB_NPC] = {
-    "parameter J_l out of its range: 1e-12 <= J_l <= 1e+12",
-    "parameter J_m out of its range: 1e-12 <= J_m <= 1e+12",
-    "parameter C_l out of its range: 1e-12 <= C_l <= 1e+12",
-    "parameter C_m out of its range: 1e-12 <= C_m <= 1e+12",
-    "parameter N0 out of its range: 1e-12 <= N0 <= 1e+12",
-    "parameter h out of its range: 1e-12 <= h <= 1e+12",
+    "parameter J_l out of its range: 0.05 <= J_l <= 5",
+    "parameter J_m out of its range: 0.001 <= J_m <= 0.1",
+    "parameter C_l out of its range: 0.012 <= C_l <= 1.2",
+    "parameter C_m out of its range: 0.01 <= C_m <= 1",
+    "parameter N0 out of its range: 0.5 <= N0 <= 50",
+    "parameter h out of its range: 0.02 <= h <= 2",
     "parameter k1 out of its range: 1e-12 <= k1 <= 1e+12",
     "parameter k2 out of its range: 1e-12 <= k2 <= 1e+12",
     "parameter k3 out of its range: 1e-12 <= k3 <= 1e+12",

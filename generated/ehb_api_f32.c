@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen (ehbfta codegen --model derivation/presets/paper.toml --out generated)`.
  * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
- * Source model: derivation/presets/paper.toml, sha256 d45b76ac6847d13307be1178dd2dc5b06452a432d94d5cae95f60f009c14562a.
+ * Source model: derivation/presets/paper.toml, sha256 5194a7039f3813fec3f136d54c82c02ace322179e1bd39a52a55bfc94f0def8d.
  */
 /* The typed controller API in float (see ehb_api.h for the contract): packs the named
  * structs into the vectors of the casadi functions, checks every pointer for NULL, every
@@ -77,13 +77,13 @@ int ehb_f32_prepare(const ehb_f32_params* p, ehb_f32_prepared* q)
       return EHB_ERR_NONFINITE;
     }
   }
-  /* the admissible ranges: derivation/model.py PARAMETER_RANGES, as the model loader */
-  if (!(p->J_l >= 1.0000001e-12f && p->J_l <= 1e+12f)) return refuse_float(q, EHB_PC_J_L);  /* 1e-12 <= J_l <= 1e+12 */
-  if (!(p->J_m >= 1.0000001e-12f && p->J_m <= 1e+12f)) return refuse_float(q, EHB_PC_J_M);  /* 1e-12 <= J_m <= 1e+12 */
-  if (!(p->C_l >= 1.0000001e-12f && p->C_l <= 1e+12f)) return refuse_float(q, EHB_PC_C_L);  /* 1e-12 <= C_l <= 1e+12 */
-  if (!(p->C_m >= 1.0000001e-12f && p->C_m <= 1e+12f)) return refuse_float(q, EHB_PC_C_M);  /* 1e-12 <= C_m <= 1e+12 */
-  if (!(p->N0 >= 1.0000001e-12f && p->N0 <= 1e+12f)) return refuse_float(q, EHB_PC_N0);  /* 1e-12 <= N0 <= 1e+12 */
-  if (!(p->h >= 1.0000001e-12f && p->h <= 1e+12f)) return refuse_float(q, EHB_PC_H);  /* 1e-12 <= h <= 1e+12 */
+  /* the admissible ranges: the model file's (Model.ranges), as the model loader */
+  if (!(p->J_l >= 0.05f && p->J_l <= 5.0f)) return refuse_float(q, EHB_PC_J_L);  /* 0.05 <= J_l <= 5 */
+  if (!(p->J_m >= 0.001f && p->J_m <= 0.099999994f)) return refuse_float(q, EHB_PC_J_M);  /* 0.001 <= J_m <= 0.1 */
+  if (!(p->C_l >= 0.012f && p->C_l <= 1.1999999f)) return refuse_float(q, EHB_PC_C_L);  /* 0.012 <= C_l <= 1.2 */
+  if (!(p->C_m >= 0.010000001f && p->C_m <= 1.0f)) return refuse_float(q, EHB_PC_C_M);  /* 0.01 <= C_m <= 1 */
+  if (!(p->N0 >= 0.5f && p->N0 <= 5e+01f)) return refuse_float(q, EHB_PC_N0);  /* 0.5 <= N0 <= 50 */
+  if (!(p->h >= 0.020000001f && p->h <= 2.0f)) return refuse_float(q, EHB_PC_H);  /* 0.02 <= h <= 2 */
   if (!(p->k1 >= 1.0000001e-12f && p->k1 <= 1e+12f)) return refuse_float(q, EHB_PC_K1);  /* 1e-12 <= k1 <= 1e+12 */
   if (!(p->k2 >= 1.0000001e-12f && p->k2 <= 1e+12f)) return refuse_float(q, EHB_PC_K2);  /* 1e-12 <= k2 <= 1e+12 */
   if (!(p->k3 >= 1.0000001e-12f && p->k3 <= 1e+12f)) return refuse_float(q, EHB_PC_K3);  /* 1e-12 <= k3 <= 1e+12 */

@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen (ehbfta codegen --model derivation/presets/paper.toml --out generated)`.
  * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
- * Source model: derivation/presets/paper.toml, sha256 d45b76ac6847d13307be1178dd2dc5b06452a432d94d5cae95f60f009c14562a.
+ * Source model: derivation/presets/paper.toml, sha256 5194a7039f3813fec3f136d54c82c02ace322179e1bd39a52a55bfc94f0def8d.
  */
 #ifndef EHB_PARAMS_H
 #define EHB_PARAMS_H

@@ -4,6 +4,7 @@ recording back, serving one in the web viewer."""
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import re
 import signal
@@ -16,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ehbfta.derivation.model import preset_path
+from ehbfta.derivation.model import MAGNITUDE, Model, preset_path
+from ehbfta.derivation.plant import Plant, build_plant, gear_train
 
 
 def run_cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess:
@@ -25,19 +27,29 @@ def run_cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedP
                           capture_output=True, text=True, cwd=cwd, check=False)
 
 
-def preset_with(tmp_path: Path, name: str = "model.toml", **edits: str) -> Path:
-    """The paper preset with ``key = value`` lines replaced (``key=None`` deletes the line).
+def preset_with(tmp_path: Path, name: str = "model.toml", source: Path | None = None,
+                **edits: str | None) -> Path:
+    """The paper preset (or ``source``) with ``key = value`` lines replaced (``key=None``
+    deletes the line).
 
-    Keys are written ``section__key``, e.g. ``plant__J_l="0.0"``.
+    Keys are written ``section__key``, e.g. ``plant__J_l="0.0"``; in a file that writes
+    the plant as equations, ``plant__<name>`` edits the value of parameter <name> and
+    ``plant__u_max`` the input's limit.
     """
-    text = preset_path().read_text()
+    text = (source or preset_path()).read_text()
+    equations = not re.search(r"^\[plant\]", text, re.M)
     for dotted, value in edits.items():
         section, key = dotted.split("__")
+        if equations and section == "plant":
+            section, key = ("input", "limit") if key == "u_max" else ("parameters", key)
         block = re.search(rf"^\[{section}\]\n(.*?)(?=^\[|\Z)", text, re.M | re.S)
         assert block, section
         body = block.group(1)
         line = re.compile(rf"^{re.escape(key)}\s*=.*$", re.M)
-        if value is None:
+        if section == "parameters" and value is not None:
+            new = re.sub(rf"^({re.escape(key)} = {{ value = )[^,]*", rf"\g<1>{value}", body,
+                         flags=re.M)
+        elif value is None:
             new = line.sub("", body)
         elif line.search(body):
             new = line.sub(f"{key} = {value}", body)
@@ -47,6 +59,10 @@ def preset_with(tmp_path: Path, name: str = "model.toml", **edits: str) -> Path:
     path = tmp_path / name
     path.write_text(text)
     return path
+
+
+TABLES = Path(__file__).parent / "paper_tables.toml"
+"""The paper preset in the paper's [plant]/[dead_zone] layout."""
 
 
 def read_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
@@ -104,3 +120,24 @@ def served(out: Path) -> Iterator[tuple[str, int]]:
     finally:
         os.killpg(viewer.pid, signal.SIGTERM)
         viewer.wait(timeout=10)
+
+
+def asymmetric(model: Model, alpha_l: float, alpha_r: float) -> Model:
+    """``model`` (a gear train) with the asymmetric dead zone, gap (−alpha_l, alpha_r), as
+    the paper's ``[dead_zone] model = "asymmetric"`` table writes it."""
+    values = {k: v for k, v in model.plant_values().items() if k not in ("alpha", "u_max")}
+    values |= {"alpha_l": alpha_l, "alpha_r": alpha_r}
+    plant = gear_train("asymmetric", values, dict.fromkeys(values, MAGNITUDE),
+                       model.plant.u_max)
+    return dataclasses.replace(model, plant=plant)
+
+
+TABLE_1 = {"J_l": 0.5, "J_m": 0.01, "C_l": 0.12, "C_m": 0.1, "N0": 5.0, "h": 0.2}
+"""The paper's plant parameters (Table 1)."""
+
+
+def gear_plant(kind: str = "unilateral") -> Plant:
+    """The paper's gear train (eq. 1) with a dead zone of ``kind`` (eq. 2), derived."""
+    values = TABLE_1 | ({"alpha": 0.05} if kind == "unilateral" else
+                        {"alpha_l": 0.02, "alpha_r": 0.05})
+    return build_plant(gear_train(kind, values, dict.fromkeys(values, MAGNITUDE)))

@@ -1,7 +1,7 @@
 """The typed C API's safety contract (red-team finding 18): ``ehb_prepare`` refuses every
-parameter outside the range the model loader admits (one table, derivation/model.py
-PARAMETER_RANGES), init and update refuse a NULL pointer, an unprepared q, dt <= 0 and
-non-finite numbers with u = 0, and sat's EHB_OK means |u| <= u_max.
+parameter outside the range the model loader admits (one table, the model's ranges,
+derivation/model.py Model.ranges), init and update refuse a NULL pointer, an unprepared q,
+dt <= 0 and non-finite numbers with u = 0, and sat's EHB_OK means |u| <= u_max.
 
 A C fuzz (bench/fuzz_api.c) drives the generated sources in generated/ in both precisions;
 each check is shown to matter by a mutant of the generated source without it, which the
@@ -26,7 +26,9 @@ from ehbfta.base.names import DOUBLE, FLOAT32
 from ehbfta.codegen.api import param_ranges, range_checks
 from ehbfta.codegen.build import compiler
 from ehbfta.codegen.emit import CFLAGS, FAST_FLAGS
-from ehbfta.derivation.model import PARAMETER_RANGES, ModelError, load_model, parse_model
+from ehbfta.derivation.model import ModelError, load_model, parse_model
+
+from .helpers import TABLES
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
@@ -38,17 +40,22 @@ ITERATIONS = 20000  # per precision: about 0.1 s for both
 
 # --- the harness (also used by bench/bench.py) ----------------------------------------
 
+RANGES = load_model().ranges()
+"""The paper preset's admissible ranges, by name (Model.ranges)."""
+
+
 def ranges_header(names: list[str]) -> str:
-    """fuzz_ranges.h: the admissible range of every p_c field from PARAMETER_RANGES (the
+    """fuzz_ranges.h: the admissible range of every p_c field from the paper preset's
+    ranges (generated/ is its code; the
     fuzz's own copy of the table, independent of the generated checks), and the packing
     of a vector into the struct by field name."""
     rows = [f'  {{"{n}", {r.lo!r}, {r.hi!r}, {int(r.lo_closed)}, {int(r.hi_closed)}, '
-            f'{int(r.unlimited)}}},' for n, r in ((n, PARAMETER_RANGES[n]) for n in names)]
+            f'{int(r.unlimited)}}},' for n, r in ((n, RANGES[n]) for n in names)]
     index = [f"typedef char fuzz_index_{i}[EHB_PC_{re.sub(r'[^A-Za-z0-9]', '_', n).upper()} "
              f"== {i} ? 1 : -1];" for i, n in enumerate(names)]
     pack = " ".join(f"(p).{n} = (v)[{i}];" for i, n in enumerate(names))
     return "\n".join([
-        "/* written by tests/test_c_api_safety.py from derivation/model.py PARAMETER_RANGES */",
+        "/* written by tests/test_c_api_safety.py from the paper preset's ranges */",
         "struct fuzz_range {", "  const char* name;", "  double lo, hi;",
         "  int lo_closed, hi_closed, unlimited;", "};",
         "static const struct fuzz_range RANGES[EHB_NPC] = {", *rows, "};", *index,
@@ -108,7 +115,7 @@ def run_fuzz(exe: Path, iterations: int, seed: int = 1, timeout: float = 120
 
 def test_every_api_parameter_has_the_loaders_range() -> None:
     names = json.loads((GENERATED / "ehb_manifest.json").read_text())["layouts"]["p_c"]
-    assert {n for n in names} <= set(PARAMETER_RANGES)
+    assert {n for n in names} <= set(RANGES)
     for name in API:
         text = (GENERATED / name).read_text()
         checked = re.findall(r"return refuse_\w+\(q, (EHB_PC_\w+)\);", text)
@@ -117,9 +124,11 @@ def test_every_api_parameter_has_the_loaders_range() -> None:
 
 def _edit(data: dict, name: str, value: float) -> dict:
     data = json.loads(json.dumps(data))
-    plant, ctl = data["plant"], data["controller"]
-    if name in plant or name == "u_max":
-        plant[name] = value
+    params, ctl = data["parameters"], data["controller"]
+    if name == "u_max":
+        data["input"]["limit"] = value
+    elif name in params:
+        params[name]["value"] = value
     elif name[:-1] in ("k", "l", "s", "eps"):
         key, i = name[:-1], int(name[-1]) - (2 if name.startswith("eps") else 1)
         ctl[key][i] = value
@@ -132,7 +141,7 @@ def test_the_loader_refuses_what_the_table_refuses() -> None:
     """Just beyond each end of each p_c range (and at an open end) the loader refuses
     the model file too: the table is what the loader admits, not a looser copy."""
     data = load_model().canonical()
-    for name, rng in param_ranges(types.SimpleNamespace(controller_params=tuple(
+    for name, rng in param_ranges(types.SimpleNamespace(ranges=RANGES, controller_params=tuple(
             sp.Symbol(n) for n in json.loads((GENERATED / "ehb_manifest.json").read_text())[
                 "layouts"]["p_c"]))):
         beyond = [rng.lo if not rng.lo_closed else math.nextafter(rng.lo, -math.inf),
@@ -149,7 +158,8 @@ def test_float_bounds_are_rounded_inward() -> None:
     """A float end is the nearest float inside the real interval: 1e-12 is no float and
     the nearest one lies below it; r < 1 stays strict."""
     spec = types.SimpleNamespace(controller_params=(sp.Symbol("J_m"), sp.Symbol("r"),
-                                                    sp.Symbol("u_max")))
+                                                    sp.Symbol("u_max")),
+                                 ranges=load_model(TABLES).ranges())
     single, double = range_checks(spec, FLOAT32), range_checks(spec, DOUBLE)
     assert "p->J_m >= 1.0000001e-12f && p->J_m <= 1e+12f" in single
     assert "p->r >= 1.0000001e-12f && p->r < 1.0f" in single

@@ -20,9 +20,10 @@ from ehbfta.base.names import STRATEGIES
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.build import SOURCES, CompilerError, compile_library, compiler
 from ehbfta.codegen.emit import CFLAGS, generate
-from ehbfta.derivation.model import DeadZone
 from ehbfta.derivation.numeric import closed_loop, rk4
 from ehbfta.derivation.spec import Spec, build_spec, spec_of
+
+from .helpers import asymmetric
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -50,7 +51,7 @@ def built(deriv, tmp_path_factory) -> Built:
 
 @pytest.fixture(scope="module")
 def built_asymmetric(paper_model, tmp_path_factory) -> Built:
-    model = dataclasses.replace(paper_model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
+    model = asymmetric(paper_model, 0.02, 0.05)
     return _build(spec_of(model), tmp_path_factory.mktemp("gen_asym"))
 
 

@@ -4,6 +4,7 @@ with a direct evaluation of the loop gain."""
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import control as ct
 import numpy as np
@@ -12,7 +13,7 @@ import pytest
 import ehbfta.control as ec
 from ehbfta.base.errors import UserError
 from ehbfta.codegen.library import build
-from ehbfta.derivation.model import DeadZone, Gains, ModelError, PlantParameters
+from ehbfta.derivation.model import Gains, ModelError
 from ehbfta.derivation.numeric import closed_loop as numeric_loop
 from ehbfta.derivation.spec import spec_of
 from ehbfta.validate.experiments import BY_NAME
@@ -20,8 +21,12 @@ from ehbfta.validate.reference import reference_tolerance, state_difference
 from ehbfta.validate.runner import run
 from ehbfta.validate.systems import loop_system
 
+from .helpers import asymmetric
+
 MODERATE = Gains(k=(4.0, 4.0, 40.0, 40.0), l=(0.05,) * 4, s=(0.4, 0.4, 4.0, 4.0), r=0.5,
-                 c2=0.01, c4=0.01, gamma=1.0, lambda1=1.0, lambda2=1.0, eps=(0.02, 0.008, 0.008))
+                 eps=(0.02, 0.008, 0.008),
+                 adaptive=(("c2", 0.01), ("c4", 0.01), ("gamma", 1.0), ("lambda1", 1.0),
+                           ("lambda2", 1.0)))
 DT = 1e-3  # Exp. 1 in 5000 samples: moderate gains, so a 1 ms step is stable
 
 
@@ -40,8 +45,7 @@ def folder(tmp_path_factory):
 def heavier(moderate):
     """The plant of ``moderate`` with twice the load inertia J_l (the gains still those of
     ``moderate``: a controller that does not know the heavier load)."""
-    return dataclasses.replace(moderate, plant=dataclasses.replace(moderate.plant,
-                                                                   J_l=2 * moderate.plant.J_l))
+    return moderate.with_plant(J_l=2 * moderate.plant_values()["J_l"])
 
 
 def _loop_against_c(spec, lib, strategy: str, loop_spec=None) -> float:
@@ -125,7 +129,7 @@ def test_rest_is_the_equilibrium_of_the_mismatched_loop(moderate, heavier) -> No
         assert u == 0.0 and c1 == c0
 
 
-def _hand_plant(p: PlantParameters, w: float) -> np.ndarray:
+def _hand_plant(p: SimpleNamespace, w: float) -> np.ndarray:
     """(x1..x4)/u at s = jω: eq. (1) in contact, D = h (x3 − N0 x1), written out by hand,
     J_l ẍ1 = N0 D − C_l ẋ1 and J_m ẍ3 = u − D − C_m ẋ3."""
     a = np.array([[0, 1, 0, 0],
@@ -135,7 +139,7 @@ def _hand_plant(p: PlantParameters, w: float) -> np.ndarray:
     return np.linalg.solve(1j * w * np.eye(4) - a, np.array([0, 0, 0, 1 / p.J_m]))
 
 
-def _hand_loop(matched: ct.StateSpace, p: PlantParameters, w: float) -> complex:
+def _hand_loop(matched: ct.StateSpace, p: SimpleNamespace, w: float) -> complex:
     """L(e^{jωT}) of the controller of ``matched`` (its controller rows and output, which do
     not depend on the plant) with the plant ``p`` of :func:`_hand_plant`, the torque held
     over each sample (the zero-order hold's factor (1 − e^{−jωT})/(jωT))."""
@@ -156,7 +160,8 @@ def test_the_mismatched_margins_follow_a_hand_calculation(moderate, heavier) -> 
     crosses −180°.)"""
     matched, mismatched = ec.loop_gain(moderate), ec.loop_gain(moderate, plant=heavier)
     (gm0, pm0, _, w0), (gm1, pm1, _, w1) = ec.margins(matched), ec.margins(mismatched)
-    hand0, hand1 = _hand_loop(matched, moderate.plant, w0), _hand_loop(matched, heavier.plant, w1)
+    hand0, hand1 = (_hand_loop(matched, SimpleNamespace(**moderate.plant_values()), w0),
+                    _hand_loop(matched, SimpleNamespace(**heavier.plant_values()), w1))
     assert abs(hand0) == pytest.approx(1, abs=1e-3) and abs(hand1) == pytest.approx(1, abs=1e-3)
     predicted = [np.degrees(np.angle(h)) % 360 - 180 for h in (hand0, hand1)]
     assert pm0 == pytest.approx(predicted[0], abs=0.05)
@@ -180,7 +185,7 @@ def test_plant_model_gives_exactly_the_matched_loop(moderate, folder) -> None:
 
 
 def test_a_plant_of_another_structure_is_refused_in_one_line(moderate, tmp_path) -> None:
-    other = dataclasses.replace(moderate, dead_zone=DeadZone("asymmetric", 0.01, 0.02))
+    other = asymmetric(moderate, 0.01, 0.02)
     for make in (lambda: ec.loop_gain(moderate, plant=other),
                  lambda: ec.closed_loop(moderate, "star", DT, build=tmp_path, plant=other)):
         with pytest.raises(UserError) as err:
@@ -188,7 +193,7 @@ def test_a_plant_of_another_structure_is_refused_in_one_line(moderate, tmp_path)
         message = str(err.value)
         assert "\n" not in message and message.startswith("plant = ")
         assert message.count(spec_of(moderate).model_source) == 2  # both model files named
-        assert "asymmetric dead zone" in message and "unilateral dead zone" in message
+        assert "dead zone: asymmetric" in message and "dead zone: unilateral" in message
     assert not any(tmp_path.iterdir())  # refused before building anything
     with pytest.raises(UserError, match=r"^plant = 'x\.toml': allowed a Model"):
         ec.loop_gain(moderate, plant="x.toml")
@@ -196,8 +201,7 @@ def test_a_plant_of_another_structure_is_refused_in_one_line(moderate, tmp_path)
 
 def test_an_unstable_mismatched_loop_has_no_margins(moderate) -> None:
     """J_m / 100: the matched loop takes 1 ms, the mismatched one needs a shorter step."""
-    light = dataclasses.replace(moderate, plant=dataclasses.replace(moderate.plant,
-                                                                    J_m=moderate.plant.J_m / 100))
+    light = moderate.with_plant(J_m=moderate.plant_values()["J_m"] / 100)
     with pytest.raises(ModelError, match=r"^plant = .* is unstable at dt = 0\.001 \(spectral "
                                          r"radius 1\.5\d+\); allowed 0 < dt < 0\.000687$"):
         ec.loop_gain(moderate, plant=light)

@@ -11,7 +11,8 @@ import sympy as sp
 from ehbfta.derivation.backstepping import Controller, StrictFeedback, design, sig
 from ehbfta.derivation.complexity import linear_chain
 from ehbfta.derivation.lyapunov import chi_dynamics, identity_residual
-from ehbfta.derivation.plant import build_plant
+
+from .helpers import gear_plant
 
 
 def nonlinear_chain() -> StrictFeedback:
@@ -25,7 +26,7 @@ def nonlinear_chain() -> StrictFeedback:
 
 SYSTEMS = {
     "chain2": linear_chain(2), "chain3": linear_chain(3), "chain4": linear_chain(4),
-    "nonlinear3": nonlinear_chain(), "ehb": build_plant().system,
+    "nonlinear3": nonlinear_chain(), "ehb": gear_plant().system,
 }
 
 
@@ -62,7 +63,7 @@ def test_saturation_compensation_is_what_keeps_the_identity(name: str) -> None:
 
 
 def test_saturated_input_is_bounded_and_nan_safe() -> None:
-    ctrl = design(build_plant().system, saturation=True)
+    ctrl = design(gear_plant().system, saturation=True)
     u_c, u_max = ctrl.virtual[5], sp.Symbol("u_max", positive=True)
     applied = sp.lambdify((u_c, u_max), ctrl.applied)
     assert [applied(v, 20.0) for v in (5.0, 25.0, -1e9, float("nan"))] == [5.0, 20.0, -20.0, 0]
@@ -78,7 +79,7 @@ def _flip_k_term(ctrl: Controller, step: int) -> Controller:
 
 
 def test_flipped_sign_in_alpha3_breaks_the_identity() -> None:
-    ctrl = _flip_k_term(design(build_plant().system), step=2)
+    ctrl = _flip_k_term(design(gear_plant().system), step=2)
     residual = identity_residual(ctrl)
     assert residual != 0
     # By hand: α3 enters χ̇2 once, as a3 α3, so the extra term in V̇ is χ2 · 2 k2 z2.
@@ -87,14 +88,14 @@ def test_flipped_sign_in_alpha3_breaks_the_identity() -> None:
 
 
 def test_wrong_compensation_breaks_the_identity() -> None:
-    ctrl = design(build_plant().system)
+    ctrl = design(gear_plant().system)
     xi1 = ctrl.xi[1]
     rates = dict(ctrl.rates) | {xi1: ctrl.rates[xi1] + 2 * ctrl.xi[2]}  # + ξ2 -> + 3 ξ2
     assert identity_residual(dataclasses.replace(ctrl, rates=rates)) != 0
 
 
 def test_closed_loop_chi_dynamics() -> None:
-    ctrl = design(build_plant().system)
+    ctrl = design(gear_plant().system)
     chi, xi, G = ctrl.chi_symbols, ctrl.xi, ctrl.gains
     a3 = sp.Symbol("a3", real=True)
     g = {0: 0, 1: 1, 2: a3, 3: 1, 4: 0}
@@ -151,7 +152,7 @@ def test_derived_controller_equals_equations_md() -> None:
     They agree once "s_i χ_i^r" is read as s_i sig^r(χ_i) and eq. (23) is grouped
     as a3(ᾱ3 − α3 + ξ3), the two readings equations.md states.
     """
-    ctrl = design(build_plant().system)
+    ctrl = design(gear_plant().system)
     paper = Paper(ctrl)
     derived = {"alpha2": ctrl.laws[2], "alpha3": ctrl.laws[3], "alpha4": ctrl.laws[4],
                "u": ctrl.laws[5]}
@@ -163,13 +164,13 @@ def test_derived_controller_equals_equations_md() -> None:
 
 def test_paper_comparison_detects_a_difference() -> None:
     """The comparison above is not vacuous: the "*" design differs from eq. (29)."""
-    star = design(build_plant().system, finite_time=False)
-    paper = Paper(design(build_plant().system))
+    star = design(gear_plant().system, finite_time=False)
+    paper = Paper(design(gear_plant().system))
     assert sp.expand(star.laws[3] - paper.alpha3) != 0
 
 
 def test_star_design_has_no_power_terms() -> None:
-    star = design(build_plant().system, finite_time=False)
+    star = design(gear_plant().system, finite_time=False)
     for law in star.laws.values():
         assert not law.has(sp.Abs) and "r" not in {s.name for s in law.free_symbols}
 

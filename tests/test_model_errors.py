@@ -8,8 +8,9 @@ import pytest
 import sympy as sp
 
 from ehbfta.derivation.model import ModelError, load_model
+from ehbfta.derivation.spec import spec_of
 
-from .helpers import preset_with, run_cli
+from .helpers import TABLES, preset_with, run_cli
 
 BAD = {
     "malformed": ({}, "malformed TOML"),
@@ -39,7 +40,7 @@ BAD = {
 @pytest.mark.parametrize("case", BAD)
 def test_bad_model_file(case: str, tmp_path: Path) -> None:
     edits, message = BAD[case]
-    path = preset_with(tmp_path, **edits)
+    path = preset_with(tmp_path, source=TABLES, **edits)
     if case == "malformed":
         path.write_text(path.read_text().replace("[plant]", "[plant"))
     with pytest.raises(ModelError) as err:
@@ -61,7 +62,7 @@ def test_missing_model_file(tmp_path: Path) -> None:
 
 
 def test_the_preset_is_accepted(paper_model) -> None:
-    assert paper_model.gains.r < 1 and paper_model.dead_zone.model == "unilateral"
+    assert paper_model.gains.r < 1 and spec_of(paper_model).plant.gear_train == "unilateral"
 
 
 def test_a_fraction_r_is_fixed_in_the_code_and_a_number_is_a_parameter(paper_model) -> None:
@@ -70,7 +71,7 @@ def test_a_fraction_r_is_fixed_in_the_code_and_a_number_is_a_parameter(paper_mod
     import dataclasses
     from fractions import Fraction
 
-    from ehbfta.derivation.spec import spec_of
+
     assert paper_model.gains.r == Fraction(1, 2)
     runtime = dataclasses.replace(paper_model, gains=dataclasses.replace(paper_model.gains,
                                                                          r=0.5))

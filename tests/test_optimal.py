@@ -20,8 +20,7 @@ U_MAX = 20.0
 
 @pytest.fixture(scope="module")
 def limited(paper_model):
-    model = dataclasses.replace(paper_model, plant=dataclasses.replace(paper_model.plant,
-                                                                        u_max=U_MAX))
+    model = paper_model.with_plant(u_max=U_MAX)
     return spec_of(model)
 
 

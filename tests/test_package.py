@@ -14,8 +14,9 @@ from ehbfta.base.files import write_files
 from ehbfta.codegen.banner import header_lines
 from ehbfta.codegen.emit import generate
 from ehbfta.codegen.manifest import changes
-from ehbfta.derivation.model import DeadZone
 from ehbfta.derivation.spec import build_spec, spec_of
+
+from .helpers import asymmetric
 
 pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
 
@@ -114,9 +115,8 @@ def test_headers_have_include_guards(folder: Path) -> None:
 
 
 def test_a_model_change_reports_what_changed_and_what_breaks(deriv, paper_model) -> None:
-    import dataclasses
     old = json.loads(generate(build_spec(deriv))["ehb_manifest.json"])
-    asym = dataclasses.replace(paper_model, dead_zone=DeadZone("asymmetric", 0.02, 0.05))
+    asym = asymmetric(paper_model, 0.02, 0.05)
     new = json.loads(generate(spec_of(asym))["ehb_manifest.json"])
     lines = changes(old, new)
     changed = {line.split(": ")[1] for line in lines if line.startswith("function changed")}
@@ -130,13 +130,10 @@ def test_a_model_change_reports_what_changed_and_what_breaks(deriv, paper_model)
 def test_a_parameter_change_lists_the_changed_defaults(deriv, paper_model) -> None:
     """J_l doubled changes no function and no layout, only EHB_PARAMS_DEFAULT: ehbfta codegen
     says which values changed, so that a user sees the model change took effect."""
-    import dataclasses
     old = json.loads(generate(build_spec(deriv))["ehb_manifest.json"])
-    heavy = dataclasses.replace(paper_model, plant=dataclasses.replace(paper_model.plant,
-                                                                       J_l=1.0))
+    heavy = paper_model.with_plant(J_l=1.0)
     lines = changes(old, json.loads(generate(spec_of(heavy))["ehb_manifest.json"]))
     assert lines == ["default changed: p_c J_l 0.5 -> 1", "default changed: p_p J_l 0.5 -> 1"]
-    limited = dataclasses.replace(paper_model, plant=dataclasses.replace(paper_model.plant,
-                                                                         u_max=60.0))
+    limited = paper_model.with_plant(u_max=60.0)
     lines = changes(old, json.loads(generate(spec_of(limited))["ehb_manifest.json"]))
     assert "default changed: p_c u_max inf -> 60" in lines

@@ -18,7 +18,7 @@ from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_
 from ehbfta.derivation.spec import spec_of
 
 from .fuzz import fuzz_cli, mutate
-from .helpers import preset_with, run_cli
+from .helpers import TABLES, preset_with, run_cli
 
 COMMANDS = {  # command -> extra arguments that keep it short
     "derive": ["--classic-budget", "0.1"],
@@ -44,7 +44,7 @@ def one_line_error(result: subprocess.CompletedProcess, *needles: str) -> str:
 
 
 def _bad_models(tmp_path: Path) -> dict[str, tuple[Path, str]]:
-    text = preset_path().read_text()
+    text = TABLES.read_text()  # the paper's layout; the equations layout: test_any_plant.py
     cases = {}
 
     def write(name: str, content: bytes | str) -> Path:

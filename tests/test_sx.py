@@ -115,8 +115,8 @@ def _asymmetric(model):
     the symbolic exponent is converted too."""
     import dataclasses
 
-    from ehbfta.derivation.model import DeadZone
-    return dataclasses.replace(model, dead_zone=DeadZone("asymmetric", 0.02, 0.05),
+    from .helpers import asymmetric
+    return dataclasses.replace(asymmetric(model, 0.02, 0.05),
                                gains=dataclasses.replace(model.gains, r=0.6))
 
 

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ehbfta.derivation.model import Model, ModelError, Reference
+
 Signal = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
@@ -84,3 +86,42 @@ ALTERNATIVES: dict[str, Signal] = {"exp1": ramp_continued, "exp2": sine}
 """Experiment -> a reference that y_r(t), ẏ_r(t) cannot tell from the experiment's until
 its first corner (1 s; 0.4π s), smooth after it: the second scenario of the causal bound
 (:func:`ehbfta.validate.optimal.causal_bound`)."""
+
+
+def signal(reference: Reference) -> Signal:
+    """y_r(t), ẏ_r(t) of a model file's reference (shapes: :class:`~ehbfta.derivation.model.
+    Reference`); ẏ_r is the right derivative at corners, as for the paper's."""
+    f = dict(reference.fields)
+    if reference.shape == "ramp":
+        slope, hold = f["slope"], f["hold"]
+        return lambda t: (slope * np.minimum(t, hold), np.where(t < hold, slope, 0.0))
+    if reference.shape == "ramp_continued":
+        slope = f["slope"]
+        return lambda t: (slope * np.asarray(t, dtype=float), np.full_like(t, slope, float))
+    if reference.shape in ("sine", "abs_sine"):
+        a, w = f["amplitude"], f["frequency"]
+        if reference.shape == "sine":
+            return lambda t: (a * np.sin(w * t), a * w * np.cos(w * t))
+        return lambda t: (abs(a) * np.sin(np.mod(w * t, np.pi)),
+                          abs(a) * w * np.cos(np.mod(w * t, np.pi)))
+    levels, hold = np.asarray(f["levels"], dtype=float), f["hold"]
+
+    def steps(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        index = np.floor_divide(np.asarray(t, dtype=float), hold).astype(int) % len(levels)
+        return levels[index], np.zeros_like(t, dtype=float)
+    return steps
+
+
+def experiments_of(model: Model, gear_train: bool) -> tuple[Experiment, ...]:
+    """The experiments a model runs: its file's references, else (the paper's gear train
+    only) the paper's three, :data:`EXPERIMENTS`."""
+    if not model.experiments:
+        if not gear_train:
+            raise ModelError(f"{model.source}: no [experiments]; a plant other than the "
+                             "paper's gear train needs its references (e.g. exp1 = { shape "
+                             '= "ramp", slope = 1.0, hold = 1.0, duration = 5.0 })')
+        return EXPERIMENTS
+    return tuple(Experiment(r.name, f"{r.name}: {r.shape} "
+                            + ", ".join(f"{k} = {v if isinstance(v, float) else list(v)}"
+                                        for k, v in r.fields), "", signal(r), r.duration)
+                 for r in model.experiments)

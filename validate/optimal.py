@@ -108,7 +108,7 @@ class Benchmark(_Torques):
 def _smooth_rhs(spec: Spec) -> ca.Function:
     """ẋ(x, u) of eq. (1) with the smoothed dead zone, at the model's values, u unclipped."""
     delta = sp.Symbol("delta", positive=True)
-    rhs = motion(smoothed_torque(spec.plant.dead_zone_model, PLANT_THETA, delta), U)
+    rhs = motion(smoothed_torque(spec.plant.gear_train, PLANT_THETA, delta), U)
     x, u = ca.SX.sym("x", len(X)), ca.SX.sym("u")
     values = {p: ca.SX(spec.values[p.name]) for p in spec.plant.params}
     env = {s: x[i] for i, s in enumerate(X)} | {U: u, delta: ca.SX(DELTA)} | values

@@ -15,13 +15,25 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..runner import Result
-from .recording import COLORS, LABELS, PANELS, signals
+from .recording import COLORS, LABELS, PANELS, plant_panels, signals
 
-if TYPE_CHECKING:  # a type only: importing it would import casadi
+if TYPE_CHECKING:  # types only: importing them would import casadi, sympy
+    from ehbfta.derivation.spec import Spec
+
     from ..optimal import Trace
 
 FIGURE_PANELS = (*PANELS[:6], PANELS[6])
 """(a)-(f) of Figures 6-8, and the torque: what a reviewer asks for under a limit."""
+
+
+def panels_of(spec: Spec) -> tuple:
+    """The figure's panels for a model: :data:`FIGURE_PANELS` for the gear train, else the
+    output, its error, the second state, the input, ξ1 and ᾱ2 (:func:`plant_panels`)."""
+    if spec.plant.gear_train:
+        return FIGURE_PANELS
+    second = spec.plant.states[1].name
+    return tuple(p for p in plant_panels(spec)
+                 if p[1] in (spec.plant.states[0].name, "e1", second, "u", "xi1", "abar2"))
 
 
 def same_runs(runs: dict[str, Result]) -> dict[str, str]:
@@ -40,24 +52,26 @@ def _color(strategy: str) -> tuple[float, ...]:
     return tuple(c / 255 for c in COLORS[strategy])
 
 
-def figure(runs: dict[str, Result], n0: float, path: Path, benchmark: Trace | None = None,
-           dpi: int = 90) -> Path:
+def figure(runs: dict[str, Result], n0: float | None, path: Path, benchmark: Trace | None = None,
+           panels: tuple = FIGURE_PANELS, dpi: int = 90) -> Path:
     """One figure for one experiment (:func:`draw`), saved to ``path``."""
-    fig = draw(runs, n0, benchmark)
+    fig = draw(runs, n0, benchmark, panels)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
 
 
-def draw(runs: dict[str, Result], n0: float, benchmark: Trace | None = None) -> plt.Figure:
-    """One experiment's panels (:data:`FIGURE_PANELS`) with every strategy overlaid.
+def draw(runs: dict[str, Result], n0: float | None, benchmark: Trace | None = None,
+         panels: tuple = FIGURE_PANELS) -> plt.Figure:
+    """One experiment's panels (:data:`FIGURE_PANELS`, or another model's :func:`panels_of`)
+    with every strategy overlaid.
 
     The legend sits below the panels, off the data (the first second holds the
     transients the paper zooms into).  A strategy whose run repeats another's is drawn
     dotted and says so in the legend.
     """
     first = next(iter(runs.values()))
-    rows = (len(FIGURE_PANELS) + 1) // 2
+    rows = (len(panels) + 1) // 2
     fig, axes = plt.subplots(rows, 2, figsize=(11, 3 * rows + 0.6), squeeze=False)
     series = {s: signals(r, n0) for s, r in runs.items()}
     same = same_runs(runs)
@@ -65,7 +79,7 @@ def draw(runs: dict[str, Result], n0: float, benchmark: Trace | None = None) -> 
                  for s in runs}
     # thin the lines for drawing only: 1 ms is finer than the figure's pixels
     step = max(1, round(1e-3 / first.dt))
-    for ax, (title, name, reference) in zip(axes.flat, FIGURE_PANELS, strict=False):
+    for ax, (title, name, reference) in zip(axes.flat, panels, strict=False):
         if reference and reference in ("y_r", "yd_r"):
             ax.plot(first.t[::step], getattr(first, reference)[::step], color="k", lw=1,
                     ls="--", label="reference")
@@ -82,7 +96,7 @@ def draw(runs: dict[str, Result], n0: float, benchmark: Trace | None = None) -> 
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("t (s)")
         ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(FIGURE_PANELS):]:
+    for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     handles, labels = [], []
     for ax in axes.flat:
@@ -92,7 +106,8 @@ def draw(runs: dict[str, Result], n0: float, benchmark: Trace | None = None) -> 
                 labels.append(label)
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8,
                frameon=False)
-    fig.suptitle(f"{first.experiment.title} (paper Figure {first.experiment.figure})")
+    figure_no = first.experiment.figure
+    fig.suptitle(first.experiment.title + (f" (paper Figure {figure_no})" if figure_no else ""))
     # fixed margins (no y labels, one-line titles): tight_layout is slow on every figure
     fig.subplots_adjust(left=0.06, right=0.985, top=1 - 0.75 / fig.get_figheight(),
                         bottom=1.0 / fig.get_figheight(), hspace=0.5, wspace=0.15)

@@ -27,7 +27,9 @@ from ehbfta.base.names import FINITE_TIME, SATURATED, STAR
 
 from ..runner import Result
 
-if TYPE_CHECKING:  # a type only: importing it would import casadi
+if TYPE_CHECKING:  # types only: importing them would import casadi, sympy
+    from ehbfta.derivation.spec import Spec
+
     from ..optimal import Trace
 
 TIMELINE = "time"
@@ -50,17 +52,37 @@ PANELS = (  # (title, signal, with the reference?)
 )
 
 
-def signals(r: Result, n0: float) -> dict[str, np.ndarray]:
+def plant_panels(spec: Spec) -> tuple[tuple[str, str, str | None], ...]:
+    """The panels of a model: the gear train's :data:`PANELS`, or for any other plant the
+    output and its error, every further state, the input, the first compensation signal
+    and filter output, and each estimate, titled by the model file's descriptions."""
+    if spec.plant.gear_train:
+        return PANELS
+    states, about = spec.plant.states, spec.plant.descriptions
+    controller = spec.strategies[FINITE_TIME].states
+    first = states[0].name
+    panels = [(f"output {first} ({about[first]}) and y_r", first, "y_r"),
+              (f"tracking error e1 = {first} − y_r", "e1", None)]
+    panels += [(f"{q.name}: {about[q.name]}", q.name, None) for q in states[1:]]
+    panels.append((f"input {spec.plant.input.name} (applied; limit dashed): "
+                   f"{about[spec.plant.input.name]}", "u", "limit"))
+    panels += [(f"controller state {q.name}", q.name, None) for q in controller
+               if q.name in ("xi1", "abar2") or q.name.startswith("Dhat")]
+    return tuple(panels)
+
+
+def signals(r: Result, n0: float | None) -> dict[str, np.ndarray]:
     """Every recorded series of one run at t_0..t_N (u and α repeat their last value):
     ``u`` is the torque the motor applies (the command clipped to ±u_max, eq. (1) with
-    the limit), ``u_c`` the controller's command."""
+    the limit), ``u_c`` the controller's command; θ = x3 − N0 x1 for the gear train
+    (``n0`` given)."""
     u = np.append(r.u, r.u[-1])
-    return {
-        "x1": r.x[:, 0], "x2": r.x[:, 1], "x3": r.x[:, 2], "x4": r.x[:, 3],
-        "e1": r.e1, "e2": r.x[:, 1] - r.yd_r, "u": np.clip(u, -r.u_max, r.u_max), "u_c": u,
-        "theta": r.x[:, 2] - n0 * r.x[:, 0],
-        **{name: r.column(name) for name in r.state_names[r.x.shape[1]:]},
-    }
+    n_x = r.x.shape[1]
+    out = {name: r.x[:, i] for i, name in enumerate(r.state_names[:n_x])}
+    out |= {"e1": r.e1, "e2": r.x[:, 1] - r.yd_r, "u": np.clip(u, -r.u_max, r.u_max), "u_c": u}
+    if n0 is not None:
+        out["theta"] = r.x[:, 2] - n0 * r.x[:, 0]
+    return out | {name: r.column(name) for name in r.state_names[n_x:]}
 
 
 def _nanoseconds(t: np.ndarray) -> np.ndarray:
@@ -95,8 +117,8 @@ def _union(extents: Sequence[tuple[float, float] | None]) -> tuple[float, float]
     return (min(e[0] for e in found), max(e[1] for e in found)) if found else None
 
 
-def scales(runs: dict[str, Result], n0: float, gap: tuple[float, float],
-           benchmark: Trace | None = None) -> dict[str, Scale]:
+def scales(runs: dict[str, Result], n0: float | None, gap: tuple[float, float] | None,
+           benchmark: Trace | None = None, panels: tuple = PANELS) -> dict[str, Scale]:
     """Each panel's y-scale (signal name -> :class:`Scale`), from the curves it draws except
     the runs that diverged: a :attr:`Result.lost` run, and a run whose values leave the
     other curves' range (the other runs' and the reference, benchmark, gap or limit lines)
@@ -105,11 +127,11 @@ def scales(runs: dict[str, Result], n0: float, gap: tuple[float, float],
     first = next(iter(runs.values()))
     series = {s: signals(r, n0) for s, r in runs.items()}
     found = {}
-    for _, name, extra in PANELS:
+    for _, name, extra in panels:
         lines = []  # the reference, benchmark, gap and limit lines of the panel
         if extra in ("y_r", "yd_r"):
             lines.append(_extent(getattr(first, extra)))
-        if extra == "gap":
+        if extra == "gap" and gap is not None:
             lines.append((min(gap), max(gap)))
         if extra == "limit" and np.isfinite(first.u_max):
             lines.append((-first.u_max, first.u_max))
@@ -135,8 +157,8 @@ def scales(runs: dict[str, Result], n0: float, gap: tuple[float, float],
     return found
 
 
-def key_text(runs: dict[str, Result], found: dict[str, Scale], benchmark: bool = False
-             ) -> str:
+def key_text(runs: dict[str, Result], found: dict[str, Scale], benchmark: bool = False,
+             panels: tuple = PANELS) -> str:
     """The colour key, shown as a strip above the panels (which have no legends of their
     own: 2-4 entries would cover a third of a panel), and the runs left out of the
     y-scales."""
@@ -147,16 +169,18 @@ def key_text(runs: dict[str, Result], found: dict[str, Scale], benchmark: bool =
     entries = [(s, md(LABELS[s])) for s in runs]
     if benchmark:
         entries.append(("benchmark", LABELS["benchmark"]))
+    limit = ", torque limit" if np.isfinite(first.u_max) else ""
     entries += [("reference", "reference y_r, dy_r/dt"),
-                ("gap", "gap edges" + (", torque limit" if np.isfinite(first.u_max) else ""))]
+                ("gap", "gap edges" + limit if panels is PANELS else limit.lstrip(", "))]
+    entries = [e for e in entries if e[1]]
     text = "**Colours:** " + " · ".join(f"**{COLOR_NAMES[k]}** {label}" for k, label in entries)
     out = []
     for s, r in runs.items():
-        panels = [title.split(",")[0] for title, name, _ in PANELS
-                  if s in found[name].left_out]
-        if panels:
+        left = [title.split(",")[0] for title, name, _ in panels
+                if s in found[name].left_out]
+        if left:
             out.append(f"{md(LABELS[s])} in "
-                       + ("every panel" if len(panels) == len(PANELS) else ", ".join(panels))
+                       + ("every panel" if len(left) == len(panels) else ", ".join(left))
                        + (" (it lost the reference)" if r.lost else " (far beyond the others)"))
     if out:
         text += ("  \n**Not in the y-scale**, drawn clipped (zoom out to see): "
@@ -170,15 +194,17 @@ and the gap edges are grey lines, as the colour key says)."""
 
 
 def blueprint(strategies: Sequence[str], found: dict[str, Scale] | None = None,
-              mesh: tuple[tuple[float, float], tuple[float, float]] | None = None
-              ) -> rrb.Blueprint:
+              mesh: tuple[tuple[float, float], tuple[float, float]] | None = None,
+              panels: tuple = PANELS) -> rrb.Blueprint:
     """The layout: a strip with the colour key (:func:`key_text`) above a grid of 4 columns
     x 3 rows: the ten panels, the gear mesh (shown over ``mesh``, (x range, y range):
     :func:`mesh_bounds`) and the run's text.  The time-series panels have no legends; each
     has its y-scale from ``found`` (:func:`scales`; without it the viewer's automatic one).
+    A model other than the gear train (``panels`` not :data:`PANELS`) has its own panels
+    and no mesh view.
     """
     views = []
-    for title, name, extra in PANELS:
+    for title, name, extra in panels:
         contents = [f"/{s}/{name}" for s in strategies]
         if extra in ("gap", "limit"):
             contents += [f"/{extra}/**"]
@@ -199,10 +225,11 @@ def blueprint(strategies: Sequence[str], found: dict[str, Scale] | None = None,
         visual_bounds=rrb.VisualBounds2D(x_range=mesh[0], y_range=mesh[1]) if mesh else None,
         overrides={f"/mesh/{s}/driven": rr.Boxes2D.from_fields(show_labels=False)
                    for s in strategies})
+    views += [mesh_view] if panels is PANELS else []
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.TextDocumentView(name="colours", origin="/key", titlebar=False),
-            rrb.Grid(*views, mesh_view, rrb.TextDocumentView(name="run", origin="/info"),
+            rrb.Grid(*views, rrb.TextDocumentView(name="run", origin="/info"),
                      grid_columns=4, name="signals"),
             row_shares=[1, 14]),
         rrb.TimePanel(timeline=TIMELINE, state="collapsed"), collapse_panels=True)
@@ -271,20 +298,23 @@ def _mesh(rec: rr.RecordingStream, runs: dict[str, Result], gap: tuple[float, fl
                                        half_sizes=np.full((frames, 2), [0.25 * width, 0.3])))
 
 
-def write_recording(path: str | Path, runs: dict[str, Result], n0: float,
-                    gap: tuple[float, float], info: str, stride: int,
-                    benchmark: Trace | None = None) -> None:
-    """Write ``runs`` (strategy -> result of one experiment) to ``path``."""
+def write_recording(path: str | Path, runs: dict[str, Result], n0: float | None,
+                    gap: tuple[float, float] | None, info: str, stride: int,
+                    benchmark: Trace | None = None, panels: tuple = PANELS) -> None:
+    """Write ``runs`` (strategy -> result of one experiment) to ``path``; ``n0`` and ``gap``
+    (the gear train's) draw θ and the mesh, ``panels`` (:func:`plant_panels`) the rest."""
     first = next(iter(runs.values()))
     rec = rr.RecordingStream(f"ehbfta_{first.experiment.name}",
                              recording_id=f"ehbfta-{first.experiment.name}")
-    found = scales(runs, n0, gap, benchmark)
-    rec.save(str(path), default_blueprint=blueprint(list(runs), found,
-                                                    mesh_bounds(runs, gap, n0)))
+    found = scales(runs, n0, gap, benchmark, panels)
+    mesh = mesh_bounds(runs, gap, n0) if n0 is not None and gap is not None else None
+    rec.save(str(path), default_blueprint=blueprint(list(runs), found, mesh, panels))
     t = first.t[::stride]
     _series(rec, "/reference/y_r", t, first.y_r[::stride], "y_r", COLORS["reference"])
     _series(rec, "/reference/yd_r", t, first.yd_r[::stride], "dy_r/dt", COLORS["reference"])
-    for edge, value in zip(("lower", "upper"), gap, strict=True):
+    for edge, value in zip(("lower", "upper"), gap or (None, None), strict=True):
+        if value is None:
+            continue
         _series(rec, f"/gap/{edge}", first.t[[0, -1]], np.array([value, value]),
                 f"gap {edge} edge", COLORS["gap"])
     if np.isfinite(first.u_max):
@@ -300,9 +330,10 @@ def write_recording(path: str | Path, runs: dict[str, Result], n0: float,
         for name, values in (("x1", benchmark.x1), ("e1", benchmark.e1), ("u", u)):
             _series(rec, f"/benchmark/{name}", benchmark.t[::stride], values[::stride],
                     f"{name} {LABELS['benchmark']}", COLORS["benchmark"])
-    _mesh(rec, runs, gap, n0)
+    if mesh is not None:
+        _mesh(rec, runs, gap, n0)
     rec.log("/info", rr.TextDocument(info, media_type=rr.MediaType.MARKDOWN), static=True)
-    key = key_text(runs, found, benchmark is not None)
+    key = key_text(runs, found, benchmark is not None, panels)
     rec.log("/key", rr.TextDocument(key, media_type=rr.MediaType.MARKDOWN), static=True)
     rec.disconnect()  # writes the footer
 

@@ -15,7 +15,7 @@ import tomllib
 from collections.abc import Mapping
 from fractions import Fraction
 
-from ehbfta.derivation.model import CONTROLLER_SCALARS, CONTROLLER_VECTORS, parse_model
+from ehbfta.derivation.model import VECTORS, Gains, parse_model
 
 _TABLE = re.compile(r"^\[(?P<name>[A-Za-z_]+)\][^\n]*\n(?P<body>.*?)(?=^\[|\Z)", re.M | re.S)
 
@@ -36,12 +36,16 @@ def _scalar(v: float | Fraction) -> str:
     return f'"{v}"' if isinstance(v, Fraction) else repr(float(v))
 
 
-def controller_table(values: Mapping[str, float | Fraction], comment: str) -> str:
+def controller_table(values: Mapping[str, float | Fraction], comment: str,
+                     layout: Gains) -> str:
+    """The ``[controller]`` table of ``values`` with the keys of ``layout`` (the source
+    model's gains: its order n and its adaptive constants)."""
     lines = ["[controller]", *(f"# {line}" for line in comment.splitlines())]
-    for key, n in CONTROLLER_VECTORS.items():
+    for key in VECTORS:
+        n = len(getattr(layout, key))
         vector = ", ".join(repr(float(values[name])) for name in _vector_names(key, n))
         lines.append(f"{key} = [{vector}]")
-    lines += [f"{key} = {_scalar(values[key])}" for key in CONTROLLER_SCALARS]
+    lines += [f"{key} = {_scalar(values[key])}" for key in ("r", *dict(layout.adaptive))]
     return "\n".join(lines) + "\n"
 
 
@@ -52,9 +56,10 @@ def rewrite(source: str, values: Mapping[str, float | Fraction], comment: str,
     tables = {m.group("name"): m for m in _TABLE.finditer(source)}
     if "controller" not in tables:
         raise ValueError("the source model file has no [controller] table")
-    r = parse_model(tomllib.loads(source), source=name).gains.r
+    gains = parse_model(tomllib.loads(source), source=name).gains
+    r = gains.r
     new = controller_table({**values, **({"r": r} if isinstance(r, Fraction) else {})},
-                           comment)
+                           comment, gains)
     c = tables["controller"]
     text = source[:c.start()] + new + "\n" + source[c.end():].lstrip("\n")
     text = _TABLE.sub(lambda m: "" if m.group("name") == "provenance" else m.group(0), text)

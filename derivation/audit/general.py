@@ -1,0 +1,122 @@
+"""The audit for a model other than the paper's gear train: the generic theorem at its gains.
+
+The paper's printed equations (20)-(64) belong to the paper's plant; their step-by-step
+audit (:func:`~ehbfta.derivation.audit.run_audit`) runs only there.  For any other
+strict-feedback model this answers the user's question, "does the proof cover my
+controller?", in two parts:
+
+1. **The Lyapunov identities, re-derived for this system**: V̇_i along the closed loop
+   equals the canonical right-hand side of (20)/(30)/(41)/(53)-(54) written for order n
+   (:func:`~ehbfta.derivation.lyapunov.identity_residual`, exact: sympy expands the
+   difference to 0, or the residual is shown).
+2. **The corrected theorem's conditions and constants at the model's gains**
+   (:func:`~.theorem.conditions_at`): 2k_i > l_i, λ_m > μβ', l_i > g_i η_i with the
+   command-filter errors η_i measured along a run, l_n > 0; σ', β', b' of the corrected
+   (56) (:func:`~.formulas.corrected`, μ chosen by :func:`~.formulas.best_mu`), the
+   residual set V̄ of Lemma 1 and |χ_i| <= √(2V̄), and the settling-time bound T1 of (60)
+   from the run's V(0).  A failing condition is named with its margin.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from ..backstepping import Controller
+from ..derive import Derivation
+from ..lyapunov import identity_residual
+from ..numeric import Trajectory
+from .formulas import ETA, KAPPA, MU, best_mu, corrected, p_of, residual_V
+from .theorem import Condition, conditions_at
+from .trajectory import filter_errors
+
+
+@dataclass(frozen=True)
+class GeneralAudit:
+    """What :func:`audit_model` found for one model."""
+
+    identities: dict[str, str]  # strategy -> "0" (verified) or the residual
+    conditions: list[Condition]
+    constants: dict[str, float]  # σ', β', b', p, μ, V̄, |χ| bound, V(0), T1
+
+    @property
+    def failures(self) -> list[str]:
+        """The conditions that fail at the gains, and any identity that is not 0."""
+        bad = [f"identity of the {s} design: residual {r}" for s, r in self.identities.items()
+               if r != "0"]
+        return bad + [c.text for c in self.conditions if c.holds is False]
+
+    def markdown(self, run_name: str) -> list[str]:
+        lines = ["The paper's printed proof is the paper's plant's; for this model the audit "
+                 "re-derives the Lyapunov identities and checks the corrected Theorem 1 "
+                 "(docs/findings.md) at the model's gains.", "",
+                 "| design | V̇ identity (sympy, exact) |", "|---|---|"]
+        lines += [f"| {s} | {'verified: V̇ − RHS = 0' if r == '0' else 'REFUTED: ' + r} |"
+                  for s, r in self.identities.items()]
+        lines += ["", f"Conditions at the gains (η_i measured along {run_name}, t ≥ 0.5 s):",
+                  "", "| condition | holds | margin (left/right) |", "|---|---|---|"]
+        lines += [f"| {c.text} | {'yes' if c.holds else 'no' if c.holds is False else '—'} "
+                  f"| {c.margin:.3g} |" for c in self.conditions]
+        k = self.constants
+        lines += ["", "Constants of the corrected (56) at the gains: "
+                  f"σ' = {k['sigma']:.4g}, β' = {k['beta']:.4g}, b' = {k['b']:.4g}, "
+                  f"p = {k['p']:.4g}, μ = {k['mu']:.4g}; residual set V̄ = {k['residual']:.4g}, "
+                  f"so |χ_i| ≤ {k['chi_bound']:.4g} once it is reached; from V(0) = "
+                  f"{k['V0']:.4g} the bound (60) gives T1 ≤ {k['T1']:.4g} s.", ""]
+        failures = self.failures
+        lines.append("**Verdict: the corrected theorem covers this controller at these "
+                     "gains** (its remaining premise is the command-filter lemma, an external "
+                     "result)." if not failures else
+                     f"**Verdict: the theorem does not cover these gains**: {len(failures)} "
+                     f"condition(s) fail: {'; '.join(failures)}.")
+        return lines
+
+    def to_json(self) -> dict:
+        return {"identities": self.identities, "constants": self.constants,
+                "conditions": [{"condition": c.text, "holds": c.holds, "margin": c.margin}
+                               for c in self.conditions],
+                "failures": self.failures}
+
+
+def model_symbols(deriv: Derivation, ctrl: Controller) -> dict[sp.Symbol, float]:
+    """Every symbol the formulas use at the model's values: gains, plant parameters, the
+    named coefficients and the bounds D_m."""
+    plant = deriv.model.plant_values()
+    values = {g: deriv.model.gain_values()[name] for name, g in ctrl.gains.items()}
+    subs = {p: plant[p.name] for p in deriv.plant.params if math.isfinite(plant[p.name])}
+    values |= {ctrl.D[i]: float(deriv.plant.bounds[i].subs(subs)) for i in ctrl.Dhat}
+    values |= dict(subs)
+    return values | {sp.Symbol(k, real=True): float(v.subs(subs))
+                     for k, v in deriv.plant.coefficients.items()}
+
+
+def audit_model(deriv: Derivation, run: Trajectory, y_r0: float) -> GeneralAudit:
+    """The audit of any model (module docstring) along ``run`` of its finite-time design,
+    whose reference starts at ``y_r0``."""
+    identities = {name: str(identity_residual(c)) for name, c in deriv.controllers.items()}
+    ctrl = deriv.controllers["finite_time"]
+    values = model_symbols(deriv, ctrl)
+    mu, residual = best_mu(ctrl, values) if ctrl.Dhat else (1.0, math.nan)
+    bound = corrected(ctrl, KAPPA, sp.Float(mu))
+    sigma, beta, b = bound.at(values)
+    p = float(p_of(ctrl).xreplace(values))
+    if not ctrl.Dhat:
+        residual = residual_V(sigma, beta, b, p)
+    eta = filter_errors(run, ctrl.n)
+    conditions = conditions_at(ctrl, values, mu, beta, eta)
+    n = ctrl.n  # χ_1 = x_1 − y_r, χ_i = x_i − ᾱ_i (ξ(0) = 0, D̂(0) = 0); c = (ᾱ_2.., ξ.., D̂..)
+    chi0 = [run.x[0, 0] - y_r0] + [run.x[0, i] - run.c[0, i - 1] for i in range(1, n)]
+    v0 = sum(c ** 2 for c in chi0) / 2 + (sum(values[ctrl.D[i]] ** 2 for i in ctrl.Dhat) / (
+        2 * values[ctrl.gains["gamma"]]) if ctrl.Dhat else 0.0)
+    eta_l = float(ETA)
+    t1 = (math.log((sigma * v0 ** (1 - p) + eta_l * beta) / (eta_l * beta)) / (sigma * (1 - p))
+          if sigma > 0 else math.inf)
+    constants = {"sigma": sigma, "beta": beta, "b": b, "p": p, "mu": mu, "residual": residual,
+                 "chi_bound": float(np.sqrt(2 * residual)), "V0": v0, "T1": t1}
+    return GeneralAudit(identities, conditions, constants)
+
+
+__all__ = ["MU", "GeneralAudit", "audit_model"]

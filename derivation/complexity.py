@@ -104,15 +104,18 @@ def complexity_table(max_order: int = 8, budget_s: float = 5.0,
 
     The classic design is attempted for the next order only while its time,
     extrapolated from the growth between the last two orders, stays within
-    ``budget_s`` (it grows roughly tenfold per order).
+    ``budget_s`` (it grows roughly tenfold per order).  An ``extra`` system gets the
+    classic design only up to the highest order the linear chains reached within the
+    budget (the gear train's n = 4 does; an order-8 model's would not finish).
     """
-    rows = [compare(sys, name, classic=True) for name, sys in extra]
     times: list[float] = []
+    chains: list[Row] = []
     for n in range(2, max_order + 1):
         growth = times[-1] / times[-2] if len(times) >= 2 else 1.0
         classic = len(times) == n - 2 and (not times or times[-1] * growth <= budget_s)
         row = compare(linear_chain(n), "linear chain", classic)
         if row.classic_seconds is not None:
             times.append(row.classic_seconds)
-        rows.append(row)
-    return rows
+        chains.append(row)
+    reached = 1 + len(times)  # the classic design ran for n = 2..reached
+    return [compare(sys, name, classic=sys.n <= reached) for name, sys in extra] + chains

@@ -163,8 +163,10 @@ def _equations(data: dict, reader: Reader) -> PlantModel:
 
     declared = [s for s, _ in states] + [u[0]] + [p.name for p in parameters] + [
         e.name for e in elements] + [d.name for d in disturbances]
-    folded = [n.lower() for n in declared]
-    twice = sorted({n for n in declared if folded.count(n.lower()) > 1})
+    c_names = [s for s, _ in states] + [u[0]] + [p.name for p in parameters]  # C fields
+    folded = [n.lower() for n in c_names]
+    twice = sorted({n for n in declared if declared.count(n) > 1} |
+                   {n for n in c_names if folded.count(n.lower()) > 1})
     if twice:
         raise ModelError(f"{src}: {twice[0]!r} is declared twice (names that differ only in "
                          "case are one C name); allowed: one meaning per name")

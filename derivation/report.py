@@ -13,6 +13,7 @@ from .backstepping import Controller
 from .complexity import Row, complexity_table, op_counts
 from .derive import Derivation
 from .lyapunov import chi_dynamics, identity_residual
+from .plant import gear_train_kind
 from .spec import build_spec, to_json
 
 _LATEX = {
@@ -84,9 +85,23 @@ def controller_entries(ctrl: Controller) -> dict:
 
 
 def plant_entries(deriv: Derivation) -> list[dict]:
+    """The plant's derived expressions: each element's split (eqs. 2-5 for a dead zone),
+    the coefficients (eq. 6), the disturbances and their bounds (eqs. 7-8), the rates."""
     p = deriv.plant
-    entries = [_entry("eq. (2)", "D[theta]", p.D), _entry("eq. (4)", "d", p.d),
-               _entry("eq. (5)", "sup|d|", p.d_bound)]
+    entries = []
+    for name, split in p.splits.items():
+        d = str(split.symbol)
+        if split.segments:
+            entries += [_entry("eq. (2)", f"{name}[theta]", split.true),
+                        _entry("eq. (4)", d, split.signal),
+                        _entry("eq. (5)", f"sup|{d}|", split.bound)]
+        else:
+            entries += [_entry("Coulomb friction", name, split.true),
+                        _entry("as eq. (4)", d, split.signal),
+                        _entry("as eq. (5)", f"sup|{d}|", split.bound)]
+    entries += [_entry("declared disturbance", str(symbol), value)
+                for symbol, value in p.signals.items()
+                if symbol not in {s.symbol for s in p.splits.values()}]
     entries += [_entry("eq. (6)", name, e) for name, e in p.coefficients.items()]
     for m, step in enumerate(p.bounds, start=1):
         entries.append(_entry("eq. (7)-(8)", f"Delta_d{m}", p.disturbances[step]))
@@ -108,8 +123,10 @@ def build_report(deriv: Derivation, table: list[Row]) -> dict:
 
 
 def ehb_complexity(deriv: Derivation, budget_s: float) -> list[Row]:
-    """The complexity table with the gear-train instance as its first row."""
-    return complexity_table(budget_s=budget_s, extra=(("EHB gear train", deriv.plant.system),))
+    """The complexity table with the model's plant (the gear train: "EHB gear train") as its
+    first row."""
+    name = "EHB gear train" if gear_train_kind(deriv.plant) else deriv.model.name
+    return complexity_table(budget_s=budget_s, extra=((name, deriv.plant.system),))
 
 
 def complexity_markdown(rows: list[Row]) -> str:

@@ -95,6 +95,16 @@ say = Terminal()
 """Progress on the terminal (stderr, so stdout carries only results)."""
 
 
+def _gear_train(found: Checked, command: str, what: str) -> Checked:
+    """``found``, or one line refusing a plant other than the paper's gear train for a
+    command that exists only for it (it would simulate other physics than the model's)."""
+    if not found.spec.plant.gear_train:
+        raise UserError(f"{found.model.source}: ehbfta {command} {what}, which exist only for "
+                        "the paper's gear train; this plant is another (allowed: a gear-train "
+                        "model file such as derivation/presets/actuator.toml)")
+    return found
+
+
 def _checked(path: Path | None) -> Checked:
     """:func:`ehbfta.options.checked`, and a warning where the model's gains were tuned for
     another plant than the one it now describes (its ``[provenance] tuned_for``)."""
@@ -122,7 +132,7 @@ def cmd_derive(args: argparse.Namespace) -> int:
     out = checked_out(args.out, "derive")
     start = time.perf_counter()
     deriv = derive(model)
-    say(f"derived the EHB instance in {time.perf_counter() - start:.2f} s")
+    say(f"derived {model.name} in {time.perf_counter() - start:.2f} s")
     table = ehb_complexity(deriv, budget_s=args.classic_budget)
     report = build_report(deriv, table)
     paths = write_files(out, report_files(report), command="derive")
@@ -170,10 +180,24 @@ def cmd_audit(args: argparse.Namespace) -> int:
 
     from .proof import audit
 
-    model = _checked(args.model).model
+    found = _checked(args.model)
+    model = found.model
     out = checked_out(args.out, "audit")
     checked_build(args.build)
     start = time.perf_counter()
+    if not found.spec.plant.gear_train:  # the printed proof is the paper's plant's
+        from .proof import general_audit, general_files
+
+        deriv = derive(model)
+        general = general_audit(deriv, args.build)
+        paths = write_files(out, general_files(general, deriv), command="audit")
+        say(f"audited in {time.perf_counter() - start:.1f} s at the model's gains")
+        for path in paths:
+            print(f"wrote {path}")
+        say("the corrected Theorem 1 covers these gains" if not general.failures else
+            f"the corrected Theorem 1 does not cover these gains: "
+            f"{'; '.join(general.failures)}")
+        return 1 if args.gate and general.failures else 0
     result = audit(derive(model), args.build, say)
     paths = write_files(out, report_files(result, model.source), command="audit")
     say(f"audited in {time.perf_counter() - start:.1f} s: {summary(result)}")
@@ -270,6 +294,8 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
 def cmd_limits(args: argparse.Namespace) -> int:
     """Sweep the torque limit: which claims reproduce, and the benchmark, against u_max."""
     options, models = _options(args, audit=False, replace_out=False)
+    for found in models:
+        _gear_train(found, "limits", "judges the paper's claims and its benchmark")
     from .limits import limits_command, results_folder
 
     if args.results:  # the package's checked-in results: this command's own, by definition
@@ -432,7 +458,8 @@ def cmd_firmware(args: argparse.Namespace) -> int:
     from ehbfta.derivation.model import preset_path
     from ehbfta.validate.firmware import firmware_check, markdown
 
-    found = _checked(args.model or preset_path("actuator"))
+    found = _gear_train(_checked(args.model or preset_path("actuator")), "firmware",
+                        "runs Exp. 1 through the M4 harness's four states and libm")
     out = checked_out(args.out, "firmware")
     checked_build(args.build)
     start = time.perf_counter()
@@ -467,7 +494,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     from .sweep import check_scheduler, default_plan, sweep_command
 
-    model = _checked(args.model or preset_path("actuator")).model
+    model = _gear_train(_checked(args.model or preset_path("actuator")), "sweep",
+                        "draws Remark 3's mismatch and runs the paper's experiments").model
     sweep = load_sweep(args.plan or default_plan(), model)
     if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://")):
         raise UserError(f"--scheduler {args.scheduler}: allowed a Dask scheduler address "

@@ -38,6 +38,11 @@ NOT_RUN = ("the paper's simulation claims (they are the paper's plant's)",
            "the robustness and step studies of the paper's claims")
 """What the gear train's pipeline runs that this one does not, for the report."""
 
+REFERENCE_SAMPLES = 20000
+"""The C's first samples of each strategy recomputed by the derivation's Python reference
+(at most :data:`~ehbfta.validate.reference.REFERENCE_HORIZON` s): its loop runs in Python,
+a model's step may be 1e-5 s."""
+
 
 def plant_pipeline(options: Options, checked: list[Checked], say: Say = quiet) -> Findings:
     """``ehbfta pipeline`` (and ``validate``) for models that are not the gear train."""
@@ -102,7 +107,8 @@ def _validate(c: Checked, lib: Library, staging: Path, options: Options, say: Sa
             continue
         if first_run is None and FINITE_TIME in finite:
             first_run = finite[FINITE_TIME]
-            section.agreements += [derivation_reference(spec, r) for r in finite.values()]
+            section.agreements += [derivation_reference(spec, r, samples=REFERENCE_SAMPLES)
+                                   for r in finite.values()]
         write_recording(folder / f"{exp.name}.rrd", finite, None, None,
                         recording_info(exp.title, model, spec), options.stride,
                         panels=plant_panels(spec))

@@ -8,22 +8,45 @@ nothing of the pipeline's plotting, recording or reference machinery, so that
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
 from ehbfta.base.progress import Say, quiet
 from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.audit import Audit, LimitedRun, run_audit
+from ehbfta.derivation.audit.general import GeneralAudit, audit_model
 from ehbfta.derivation.derive import Derivation
 from ehbfta.derivation.model import load_model, preset_path
 from ehbfta.derivation.numeric import Trajectory
 from ehbfta.derivation.spec import build_spec, spec_of
-from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.experiments import BY_NAME, experiments_of
 from ehbfta.validate.runner import run
 
 LIMITED = BY_NAME["exp2"]
 """The saturation-aware run under a limit: the reference whose corners the limit cuts (at
 the actuator preset's gains Exp. 1 stays inside ±60 N m)."""
+
+
+def general_audit(deriv: Derivation, build_dir: Path) -> GeneralAudit:
+    """The audit of a model other than the gear train (:mod:`ehbfta.derivation.audit.
+    general`) along its first experiment, finite-time design, without a torque limit."""
+    spec = build_spec(deriv)
+    lib = build(spec, build_dir / structure_key(spec))
+    exp = experiments_of(deriv.model, gear_train=False)[0]
+    r = run(lib, spec, exp, "finite_time", values=spec.values | {"u_max": math.inf})
+    return audit_model(deriv, Trajectory(r.t, r.x, r.c, r.u, r.alpha), float(r.y_r[0]))
+
+
+def general_files(result: GeneralAudit, deriv: Derivation) -> dict[str, str]:
+    """audit.md and audit.json of :func:`general_audit`."""
+    name = experiments_of(deriv.model, gear_train=False)[0].name
+    text = "\n".join([f"# Proof audit: {deriv.model.name}", "",
+                      f"Model `{deriv.model.source}` (sha256 `{deriv.model.digest()}`).", "",
+                      *result.markdown(name), ""])
+    data = json.dumps(result.to_json(), indent=1, sort_keys=True,
+                      default=lambda v: None) + "\n"
+    return {"audit.md": text, "audit.json": data}
 
 
 def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:

@@ -82,11 +82,19 @@ def causal_bounds(lib: Library, spec: Spec, model: Model, cache: Cache, say: Say
 def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: Path,
                  say: Say) -> dict[str, str]:
     """Everything ``ehbfta tune`` writes, by file name (relative to out's folder)."""
-    if setup.objective != "claims" and not model.plant.limited:
+    if not spec.plant.gear_train and setup.objective != "own":
+        raise UserError(f"--objective {setup.objective}: {model.source} is not the paper's gear "
+                        "train, whose claims and optimal-control benchmark that objective "
+                        "uses; allowed: --objective own (the model's experiments)")
+    if setup.objective in ("tracking", "causal") and not model.plant.limited:
         raise UserError(f"{model.source}: plant.u_max is absent: the {setup.objective} "
                         "objective needs a torque limit (allowed: u_max > 0 N m)")
+    if setup.objective == "own" and setup.strategy == "saturated" and not model.plant.limited:
+        raise UserError(f"--strategy {setup.strategy}: {model.source} has no torque limit, "
+                        "so the saturation-aware strategy is the finite-time one; allowed: "
+                        "finite_time or star")
     lib = build(spec, build_dir)
-    if setup.objective != "claims":
+    if setup.objective in ("tracking", "causal"):
         cache = Cache(cache_folder(build_dir))
         bench = {n: (b.max_e1, b.rms_e1)
                  for n, b in benchmarks(lib, spec, model, cache, say).items()}

@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen (ehbfta codegen --model derivation/presets/paper.toml --out generated)`.
  * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
- * Source model: derivation/presets/paper.toml, sha256 5194a7039f3813fec3f136d54c82c02ace322179e1bd39a52a55bfc94f0def8d.
+ * Source model: derivation/presets/paper.toml, sha256 821ad4255d29976435c192a78c483b0856fd17454b2368788ad464711f528137.
  */
 /* The typed controller API: named parameters and state, one call per sample.
  *
@@ -95,7 +95,7 @@ extern "C" {
 
 #define EHB_LAYOUT_VERSION 143059729 /* changes with the order or names of any vector */
 #define EHB_API_VERSION 2 /* 2: parameter ranges, NULL, dt and EHB_PREPARED_VALID checked */
-#define EHB_MODEL_DIGEST "5194a7039f3813fec3f136d54c82c02ace322179e1bd39a52a55bfc94f0def8d" /* sha256 of the source model */
+#define EHB_MODEL_DIGEST "821ad4255d29976435c192a78c483b0856fd17454b2368788ad464711f528137" /* sha256 of the source model */
 #define EHB_OK 0
 #define EHB_ERR_NONFINITE 1  /* an input, the state, a parameter or a result is NaN/inf */
 #define EHB_ERR_INTERNAL 2   /* a casadi function failed */

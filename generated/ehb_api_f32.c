@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make regen (ehbfta codegen --model derivation/presets/paper.toml --out generated)`.
  * Generator: ehbfta 0.2.0, casadi 3.8.2, sympy 1.14.0.
- * Source model: derivation/presets/paper.toml, sha256 5194a7039f3813fec3f136d54c82c02ace322179e1bd39a52a55bfc94f0def8d.
+ * Source model: derivation/presets/paper.toml, sha256 821ad4255d29976435c192a78c483b0856fd17454b2368788ad464711f528137.
  */
 /* The typed controller API in float (see ehb_api.h for the contract): packs the named
  * structs into the vectors of the casadi functions, checks every pointer for NULL, every

@@ -65,12 +65,63 @@ def _bad_models(tmp_path: Path) -> dict[str, tuple[Path, str]]:
     assert 'r = "1/2"' in text
     cases["r not a root"] = (write("third", text.replace('r = "1/2"', 'r = "1/3"')),
                              "controller.r = '1/3': allowed 0 < r < 1")
+    cases |= _bad_equation_models(write)
     cases["unstable gains"] = (preset_with(tmp_path, "unstable.toml",
                                            controller__k="[80.0, 80.0, 80.0, 80.0]",
                                            controller__eps="[0.02, 0.008, 0.008]",
                         controller__l="[0.05, 0.05, 0.05, 0.05]"),
                                "the linearised closed loop is unstable")
     return cases
+
+
+PENDULUM = Path(__file__).resolve().parent.parent / "examples" / "pendulum.toml"
+
+
+def _bad_equation_models(write) -> dict[str, tuple[Path, str]]:
+    """The bad inputs of the equations layout (issue 24), each from the pendulum example:
+    the file and the start of the one line that must name what is wrong."""
+    text = PENDULUM.read_text()
+    eq = 'x2 = "(u + w - m*g0*L*sin(x1) - b*x2)/(m*L^2)"'
+    assert eq in text
+
+    def edit(old: str, new: str) -> str:
+        assert old in text, old
+        return text.replace(old, new)
+    nine = "\n".join(f'x{i} = "state {i}"' for i in range(1, 10))
+    return {
+        "not strict-feedback": (write("sf", edit('x1 = "x2"\n', 'x1 = "x2"\n'.replace(
+            '"x2"', '"x2 + u"'))), "equations.x1: depends on u (strict-feedback form allows "
+                                   "x1..x2)"),
+        "unknown symbol": (write("unknown", edit(eq, eq.replace("b*x2", "q*x2"))),
+                           "equations.x2: unknown symbol 'q'"),
+        "forbidden function": (write("import", edit(eq, 'x2 = "__import__(\'os\')"')),
+                               "equations.x2: '__import__' is not an allowed function"),
+        "forbidden attribute": (write("attr", edit(eq, 'x2 = "x1.real + u"')),
+                                "equations.x2: attribute access 'x1.real' is not allowed"),
+        "g can vanish": (write("vanish", edit('m = { value = 1.0, unit = "kg", range = [0.1, '
+                                              '10.0] }', 'm = { value = 1.0, unit = "kg", '
+                                              'range = [-1.0, 10.0] }')),
+                         "equations.x2: g2 = 1/(L**2*m) may vanish or change sign"),
+        "no range": (write("norange", edit(', range = [0.1, 2.0] }', ' }')),
+                     "parameters.L: no range"),
+        "range excludes the value": (write("outside", edit('range = [9.7, 9.9]',
+                                                           'range = [9.0, 9.5]')),
+                                     "parameters.g0.value = 9.81: allowed 9 <= g0 <= 9.5"),
+        "does not parse": (write("parse", edit(eq, 'x2 = "u +* x1"')),
+                           "equations.x2: 'u +* x1' does not parse"),
+        "disturbance without a bound": (write("bound", edit(', bound = "W" }', ' }')),
+                                        "disturbances.w = {'value': 'W*sin(3*x1)'}: allowed"),
+        "nine states": (write("nine", edit('x1 = "pendulum angle, rad"\nx2 = "pendulum '
+                                           'speed, rad/s"', nine)),
+                        "[states] has 9 states; allowed 2 to 8"),
+        "reference on another state": (write("output", edit('shape = "sine",', 'shape = '
+                                                            '"sine", output = "x2",')),
+                                       "experiments.swing.output = 'x2': allowed \"x1\""),
+        "a parameter named as a gain": (write("gain", edit("\nW = {", "\nK1 = { value = 1.0, "
+                                                           'unit = "1", range = [0.5, 2.0] }\n'
+                                                           "W = {")),
+                                        "parameters.K1: the name is taken in the generated C"),
+    }
 
 
 def run_main(capsys, *args: str | Path) -> subprocess.CompletedProcess:

@@ -98,12 +98,13 @@ loop is far slower a step than the C): the transient and the first corner of eve
 reference (1 s; 0.4π s)."""
 
 
-def derivation_reference(spec: Spec, result: Result) -> Agreement:
-    """The run's first REFERENCE_HORIZON s recomputed from the sympy expressions (same dt,
-    same values)."""
+def derivation_reference(spec: Spec, result: Result, horizon: float = REFERENCE_HORIZON,
+                         samples: int | None = None) -> Agreement:
+    """The run's first ``horizon`` s (at most ``samples`` samples) recomputed from the sympy
+    expressions (same dt, same values)."""
     e = result.experiment
     _, y, yd = e.samples(result.dt)
-    n = min(len(y), round(REFERENCE_HORIZON / result.dt))
+    n = min(len(y), round(horizon / result.dt), samples or len(y))
     y, yd = y[:n], yd[:n]
     ref = simulate(spec, result.strategy, y, yd, result.dt)
     diff = state_difference(np.hstack([result.x[:n + 1], result.c[:n + 1]]),

@@ -22,6 +22,11 @@
   :func:`..optimal.causal_bound`): gains that exploit one reference's corner at
   the other's expense gain nothing.
 
+* ``own`` — any model (the only one for a plant other than the paper's gear train):
+  the model file's own experiments, each error in units of its reference's range
+  (span = max y_r − min y_r): Σ max |e1|(t >= 0.5 s) / span + 0.2 Σ RMS e1 / span,
+  + 10 Σ (share of the samples at ±u_max) where there is a limit.
+
 A run that blows up or loses the reference scores as the worst case.
 """
 
@@ -38,7 +43,7 @@ from ehbfta.codegen.binding import Library
 from ehbfta.derivation.spec import Spec
 
 from .. import optimal, paper
-from ..experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS
+from ..experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS, Experiment
 from ..metrics import SETTLE_SHARE, tail_error
 from ..runner import Result, run_each
 
@@ -59,6 +64,27 @@ class Score:
 def _runs(lib: Library, spec: Spec, values: Mapping[str, float], strategies: tuple[str, ...]
           ) -> dict[str, dict[str, Result | None]]:
     return {e.name: run_each(lib, spec, e, strategies, values=values) for e in EXPERIMENTS}
+
+
+def own(lib: Library, spec: Spec, values: Mapping[str, float], strategy: str,
+        experiments: tuple[Experiment, ...]) -> Score:
+    """The ``own`` objective (see the module docstring)."""
+    value, detail, peak = 0.0, {}, 0.0
+    for e in experiments:
+        r = run_each(lib, spec, e, (strategy,), values=values)[strategy]
+        if r is None or r.lost:
+            value += LOST
+            detail[e.name] = math.inf
+            continue
+        span = max(float(np.ptp(r.y_r)), 1e-9)
+        after = float(np.abs(r.e1[r.t >= TRANSIENT_S]).max())
+        rms = float(np.sqrt(np.mean(r.e1 ** 2)))
+        at_limit = float(np.mean(np.abs(r.u) >= r.u_max))
+        value += after / span + RMS_WEIGHT * rms / span + SATURATION_WEIGHT * at_limit
+        detail |= {f"{e.name} max|e1| / span": after / span, f"{e.name} RMS / span": rms / span,
+                   f"{e.name} share of time at the limit": at_limit}
+        peak = max(peak, float(np.abs(r.u).max()))
+    return Score(value, 0, peak, detail)
 
 
 def shortfall(verdict: paper.Verdict, runs: Mapping[str, Result | None]) -> float:

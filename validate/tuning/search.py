@@ -24,6 +24,7 @@ from ehbfta.base.progress import Say, counter
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation.model import load_model
 from ehbfta.derivation.spec import Spec, spec_of
+from ehbfta.validate.experiments import experiments_of
 
 from . import objectives
 from .space import Space, space
@@ -56,14 +57,18 @@ _WORKER: dict = {}
 
 
 def _init(model_path: str | None, library: str) -> None:
-    spec = spec_of(load_model(model_path))
-    _WORKER.update(spec=spec, lib=Library(library))
+    model = load_model(model_path)
+    spec = spec_of(model)
+    _WORKER.update(spec=spec, lib=Library(library),
+                   experiments=experiments_of(model, bool(spec.plant.gear_train)))
 
 
 def _evaluate(setup: Setup, values: dict[str, float]) -> objectives.Score:
     spec, lib = _WORKER["spec"], _WORKER["lib"]
     if setup.objective == "claims":
         return objectives.claims(lib, spec, values)
+    if setup.objective == "own":
+        return objectives.own(lib, spec, values, setup.strategy, _WORKER["experiments"])
     return objectives.tracking(lib, spec, values, setup.strategy, setup.benchmarks,
                                continued=setup.objective == "causal")
 

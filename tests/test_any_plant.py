@@ -1,0 +1,167 @@
+"""Any strict-feedback plant from its equations (issue 24): the presets as equation files,
+the shipped examples end to end, the order-8 chain, the audit at a model's gains.
+
+Each check is shown to fail on a broken input beside it (a flipped sign, a changed
+constant, a wrong layout)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+import subprocess
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from ehbfta.codegen.library import build
+from ehbfta.derivation.audit.general import audit_model
+from ehbfta.derivation.derive import derive
+from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
+from ehbfta.derivation.numeric import Trajectory
+from ehbfta.derivation.spec import spec_of, to_json
+from ehbfta.validate.experiments import experiments_of
+from ehbfta.validate.reference import derivation_reference
+from ehbfta.validate.runner import run
+
+from .helpers import TABLES, run_cli
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+PLANTS = ("pendulum", "flexible_joint", "gear_train_friction", "chain8")
+
+
+def _closed_loop(spec) -> dict:
+    """The spec's closed loop without what names the file: the physics and the laws."""
+    data = to_json(spec)
+    return {"plant": {k: data["plant"][k] for k in ("states", "input", "params", "rhs")},
+            "strategies": data["strategies"]}
+
+
+@pytest.mark.parametrize("preset", ["paper", "actuator"])
+def test_a_preset_as_equations_is_the_paper_tables_closed_loop(preset: str) -> None:
+    """The presets' equations derive exactly (srepr) the closed loop the paper's tables
+    give, the coefficient names a1..a3, b1..b4 included; a flipped sign in one equation
+    does not."""
+    text = preset_path(preset).read_text()
+    tables = TABLES.read_text()
+    if preset == "actuator":  # the same plant with the actuator's limit and gains
+        tables = tables.split("[controller]")[0].replace("h = 0.2", "h = 0.2\nu_max = 60.0")
+        tables += "[controller]" + text.split("[controller]")[1]
+    equations = spec_of(load_model(preset_path(preset)))
+    paper = spec_of(parse_model(tomllib.loads(tables), "tables"))
+    assert _closed_loop(equations) == _closed_loop(paper)
+    assert [c for c, _ in equations.strategies["finite_time"].assignments][:7] == list(
+        sp.symbols("a1 a2 a3 b1 b2 b3 b4", real=True))
+    flipped = text.replace('x2 = "(N0*D - C_l*x2)/J_l"', 'x2 = "(N0*D + C_l*x2)/J_l"')
+    assert flipped != text
+    broken = spec_of(parse_model(tomllib.loads(flipped), "flipped"))
+    assert _closed_loop(broken) != _closed_loop(paper)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", PLANTS)
+def test_an_example_runs_through_the_pipeline(name: str, tmp_path: Path) -> None:
+    """``ehbfta pipeline --model examples/NAME.toml``: exit 0, a report with the derived
+    plant, the tracking of every experiment, the C against the derivation (agreeing) and
+    the audit at the gains; a recording and a figure per experiment."""
+    out = tmp_path / "out"
+    result = run_cli("pipeline", "--model", EXAMPLES / f"{name}.toml", "--out", out,
+                     "--build", tmp_path / "build")
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = (out / "report.md").read_text()
+    model = load_model(EXAMPLES / f"{name}.toml")
+    for section in ("### The plant as derived", "### Tracking", "### Proof audit",
+                    "### Not run for this plant"):
+        assert section in report, section
+    assert "| NO |" not in report and "| yes |" in report
+    for e in experiments_of(model, gear_train=False):
+        assert (out / name / f"{e.name}.rrd").stat().st_size > 10_000
+        assert (out / name / f"{e.name}.png").stat().st_size > 10_000
+        assert f"| {e.name} | finite_time | " in report
+    audit = json.loads((out / f"{name}_audit.json").read_text())
+    assert set(audit["identities"].values()) == {"0"}
+
+
+@pytest.mark.slow
+def test_every_example_builds_with_cmake(tmp_path: Path) -> None:
+    """The generated package of each example configures and builds with CMake, the
+    example program included (the presets' is tests/test_codegen.py's)."""
+    assert shutil.which("cmake"), "cmake is missing: install it (apt-get install cmake)"
+    for name in PLANTS:
+        src, binary = tmp_path / name, tmp_path / f"{name}-build"
+        result = run_cli("codegen", "--model", EXAMPLES / f"{name}.toml", "--out", src)
+        assert result.returncode == 0, result.stderr
+        header = (src / "ehb_params.h").read_text()
+        n = len(load_model(EXAMPLES / f"{name}.toml").plant.states)
+        assert f"#define EHB_NX {n} " in header
+        subprocess.run(["cmake", "-S", str(src), "-B", str(binary)], check=True,
+                       capture_output=True)
+        subprocess.run(["cmake", "--build", str(binary), "-j", "2"], check=True,
+                       capture_output=True)
+        assert (binary / "example_main").exists()
+
+
+def test_the_order_8_chain_tracks_and_its_c_is_its_derivation(tmp_path: Path) -> None:
+    """derive -> generate -> compile -> run for n = 8: the C follows the sine after its
+    transient and agrees with the sympy expressions' Python loop; the same C driven with
+    a flipped sign in the plant (b < 0, a negative input gain) loses the reference."""
+    model = load_model(EXAMPLES / "chain8.toml")
+    spec = spec_of(model)
+    assert len(spec.plant.states) == 8 and len(spec.strategies["finite_time"].virtual) == 7
+    lib = build(spec, tmp_path / "build")
+    exp = experiments_of(model, gear_train=False)[0]
+    r = run(lib, spec, exp, "finite_time")
+    late = r.t >= 10.0  # half the run: the cascade's start-up is over
+    assert np.abs(r.e1[late]).max() < 0.1 * np.ptp(r.y_r)
+    agreement = derivation_reference(spec, r, samples=5000)
+    assert agreement.ok, agreement
+    wrong = run(lib, spec, exp, "finite_time", plant_values=spec.values | {"b": -2.0})
+    assert wrong.lost
+
+
+def test_the_audit_of_a_model_names_a_failing_condition_and_a_broken_design(
+        tmp_path: Path) -> None:
+    """At the pendulum's gains every condition holds; with l1 below the measured η1 the
+    audit says which condition fails and by how much; with a flipped sign in a virtual
+    control the re-derived Lyapunov identity is not 0."""
+    model = load_model(EXAMPLES / "pendulum.toml")
+    deriv = derive(model)
+    spec = spec_of(model)
+    lib = build(spec, tmp_path / "build")
+    exp = experiments_of(model, gear_train=False)[0]
+    r = run(lib, spec, exp, "finite_time")
+    run_ = Trajectory(r.t, r.x, r.c, r.u, r.alpha)
+    good = audit_model(deriv, run_, float(r.y_r[0]))
+    assert good.failures == [] and good.constants["T1"] > 0
+    low = dataclasses.replace(model, gains=dataclasses.replace(model.gains, l=(1e-4, 0.05)))
+    failing = audit_model(derive(low), run_, float(r.y_r[0]))
+    assert [f for f in failing.failures if f.startswith("l1 > eta1: 0.0001 >")], failing.failures
+    ctrl = deriv.controllers["finite_time"]
+    k1 = ctrl.gains["k1"]
+    flipped = dataclasses.replace(ctrl, laws={**ctrl.laws, 2: ctrl.laws[2].subs(k1, -k1)})
+    broken = dataclasses.replace(deriv, controllers={**deriv.controllers,
+                                                     "finite_time": flipped})
+    assert audit_model(broken, run_, float(r.y_r[0])).identities["finite_time"] != "0"
+
+
+def test_a_model_file_loads_from_its_own_canonical_form() -> None:
+    """canonical() is a model file in the equations layout: it loads to the same model
+    (and a changed value does not)."""
+    for path in (preset_path("actuator"), EXAMPLES / "chain8.toml", TABLES):
+        model = load_model(path)
+        again = parse_model(model.canonical(), str(path))
+        assert again.digest() == model.digest()
+    data = load_model(EXAMPLES / "pendulum.toml").canonical()
+    data["parameters"]["m"]["value"] = 2.0
+    assert parse_model(data, "x").digest() != load_model(EXAMPLES / "pendulum.toml").digest()
+
+
+def test_a_wrong_layout_is_refused_in_one_line() -> None:
+    data = load_model(EXAMPLES / "pendulum.toml").canonical()
+    data["plant"] = {"J_l": 0.5}
+    with pytest.raises(ModelError, match=r"^x: tables \[plant\] and \[states\] mix the paper's "
+                                         r"layout with the equations layout"):
+        parse_model(data, "x")

@@ -33,6 +33,7 @@ from ehbfta.codegen.library import build
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.model import load_model
 from ehbfta.derivation.numeric import simulate
+from ehbfta.derivation.plant import build_plant
 from ehbfta.derivation.spec import build_spec, spec_of
 from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.runner import parameter_vectors
@@ -44,19 +45,26 @@ for it): its step and its audit are timed in the same run as today's, so that th
 the issue sets come from one run."""
 
 
+BEFORE_EQUATIONS = "55bbeed"
+"""The code before issue 24 (the plant as equations in the model file): the gear train's
+finite-time step generated from the equations must be no slower than the one generated
+from the plant in code (<= 1.05x, timed in the same run)."""
+CHAIN8 = Path(__file__).resolve().parent.parent / "examples" / "chain8.toml"
+
+
 class BenchError(RuntimeError):
     """What the bench needs is missing (git history for the baseline)."""
 
 
-def baseline_tree(folder: Path) -> Path:
-    """The BASELINE commit's files in ``folder``, importable as ``ehbfta`` with
+def baseline_tree(folder: Path, commit: str = BASELINE) -> Path:
+    """A commit's files (default: BASELINE) in ``folder``, importable as ``ehbfta`` with
     PYTHONPATH=folder (the stage folders linked into the package, as the install maps
     them)."""
     folder.mkdir(parents=True, exist_ok=True)
-    archive = subprocess.run(["git", "archive", BASELINE], capture_output=True,
+    archive = subprocess.run(["git", "archive", commit], capture_output=True,
                              cwd=Path(__file__).resolve().parent.parent, check=False)
     if archive.returncode != 0:
-        raise BenchError(f"bench: the baseline (commit {BASELINE}) needs the git history: "
+        raise BenchError(f"bench: the baseline (commit {commit}) needs the git history: "
                          f"{archive.stderr.decode().strip()}")
     subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
     for stage in ("derivation", "codegen", "validate"):
@@ -261,6 +269,15 @@ def main() -> int:
         runtime = spec_of(dataclasses.replace(
             model, gains=dataclasses.replace(model.gains, r=RUNTIME_R)))
         c, instructions = c_benchmarks(tmp / "c", baseline, generate(runtime))
+        say(f"C benchmarks against {BEFORE_EQUATIONS} (the plant in code)")
+        write_files(tmp / "c2", generate(spec))
+        before = baseline_tree(Path(base_dir.name) / "before", BEFORE_EQUATIONS)
+        c_before, _ = c_benchmarks(tmp / "c2", before, generate(runtime))
+        say("the order-8 chain: derive + codegen + compile (3 runs)")
+        def chain8_build() -> None:  # from the file: the plant's derivation not cached
+            build_plant.cache_clear()
+            build(spec_of(load_model(CHAIN8)), Path(tempfile.mkdtemp(dir=tmp)))
+        chain8 = median_time(chain8_build, 3)
         lib = build(spec, tmp / "lib")
         p_c, p_p = parameter_vectors(spec)
         _t, y, yd = BY_NAME["exp1"].samples(spec.values["dt"])
@@ -294,6 +311,10 @@ def main() -> int:
          c["base_ft_closed_loop_step"] * 1e9, "ns", ""),
         ("finite-time step / the baseline's (median of per-repeat ratios)",
          c["ft_over_base"], "×", "<= 0.55 ×"),
+        (f"finite-time step / as generated at {BEFORE_EQUATIONS} (the plant in code, before "
+         "issue 24; median of per-repeat ratios)", c_before["ft_over_base"], "×", "<= 1.05 ×"),
+        ("order-8 chain (examples/chain8.toml): derive + codegen + compile", chain8, "s",
+         "<= 30 s"),
         ("\"*\" `closed_loop_step` in a C loop", c["star_closed_loop_step"] * 1e9, "ns", ""),
         (f"same, as generated at {BASELINE}", c["base_star_closed_loop_step"] * 1e9, "ns", ""),
         ("\"*\" step / the baseline's (median of per-repeat ratios)", c["star_over_base"], "×",

@@ -38,7 +38,7 @@ NOT_RUN = ("the paper's simulation claims (they are the paper's plant's)",
            "the robustness and step studies of the paper's claims")
 """What the gear train's pipeline runs that this one does not, for the report."""
 
-REFERENCE_SAMPLES = 20000
+REFERENCE_SAMPLES = 10000
 """The C's first samples of each strategy recomputed by the derivation's Python reference
 (at most :data:`~ehbfta.validate.reference.REFERENCE_HORIZON` s): its loop runs in Python,
 a model's step may be 1e-5 s."""

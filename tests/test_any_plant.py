@@ -61,17 +61,27 @@ def test_a_preset_as_equations_is_the_paper_tables_closed_loop(preset: str) -> N
     assert _closed_loop(broken) != _closed_loop(paper)
 
 
+@pytest.fixture(scope="module")
+def examples_run(tmp_path_factory) -> tuple[Path, str]:
+    """``ehbfta pipeline`` with every example (one run, one report: none is the gear
+    train): the output folder and the report."""
+    tmp = tmp_path_factory.mktemp("examples")
+    out = tmp / "out"
+    result = run_cli("pipeline", *(a for name in PLANTS
+                                   for a in ("--model", EXAMPLES / f"{name}.toml")),
+                     "--out", out, "--build", tmp / "build")
+    assert result.returncode == 0, result.stderr[-2000:]
+    return out, (out / "report.md").read_text()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", PLANTS)
-def test_an_example_runs_through_the_pipeline(name: str, tmp_path: Path) -> None:
+def test_an_example_runs_through_the_pipeline(name: str, examples_run) -> None:
     """``ehbfta pipeline --model examples/NAME.toml``: exit 0, a report with the derived
     plant, the tracking of every experiment, the C against the derivation (agreeing) and
     the audit at the gains; a recording and a figure per experiment."""
-    out = tmp_path / "out"
-    result = run_cli("pipeline", "--model", EXAMPLES / f"{name}.toml", "--out", out,
-                     "--build", tmp_path / "build")
-    assert result.returncode == 0, result.stderr[-2000:]
-    report = (out / "report.md").read_text()
+    out, whole = examples_run
+    report = whole.split(f"## {name}\n", 1)[1].split("\n## ", 1)[0]
     model = load_model(EXAMPLES / f"{name}.toml")
     for section in ("### The plant as derived", "### Tracking", "### Proof audit",
                     "### Not run for this plant"):

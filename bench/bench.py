@@ -171,7 +171,7 @@ def sweep_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
     at every step, mismatched plants) through ``ehbfta sweep``'s Dask path, against the
     single-core throughput of the same batched C loop measured here."""
     from ehbfta.derivation.model import preset_path
-    from ehbfta.validate import sweep as sw
+    from ehbfta.validate import montecarlo as sw
 
     model = load_model(preset_path("actuator"))
     spec = spec_of(model)

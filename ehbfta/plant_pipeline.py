@@ -155,7 +155,7 @@ def _audit(deriv: Derivation, result: Result | None, path: Path) -> list[str]:
         return ["No finite-time run stayed finite: the audit's filter errors cannot be "
                 "measured, and the gains are not covered."]
     run = Trajectory(result.t, result.x, result.c, result.u, result.alpha)
-    audit = audit_model(deriv, run, float(result.y_r[0]))
+    audit = audit_model(deriv, run, result.y_r)
     path.write_text(json.dumps(audit.to_json(), indent=1, default=_json) + "\n")
     return [*audit.markdown(result.experiment.name), "", f"(audit data: `{path.name}`)"]
 

@@ -35,7 +35,7 @@ def general_audit(deriv: Derivation, build_dir: Path) -> GeneralAudit:
     lib = build(spec, build_dir / structure_key(spec))
     exp = experiments_of(deriv.model, gear_train=False)[0]
     r = run(lib, spec, exp, "finite_time", values=spec.values | {"u_max": math.inf})
-    return audit_model(deriv, Trajectory(r.t, r.x, r.c, r.u, r.alpha), float(r.y_r[0]))
+    return audit_model(deriv, Trajectory(r.t, r.x, r.c, r.u, r.alpha), r.y_r)
 
 
 def general_files(result: GeneralAudit, deriv: Derivation) -> dict[str, str]:

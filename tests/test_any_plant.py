@@ -144,17 +144,17 @@ def test_the_audit_of_a_model_names_a_failing_condition_and_a_broken_design(
     exp = experiments_of(model, gear_train=False)[0]
     r = run(lib, spec, exp, "finite_time")
     run_ = Trajectory(r.t, r.x, r.c, r.u, r.alpha)
-    good = audit_model(deriv, run_, float(r.y_r[0]))
+    good = audit_model(deriv, run_, r.y_r)
     assert good.failures == [] and good.constants["T1"] > 0
     low = dataclasses.replace(model, gains=dataclasses.replace(model.gains, l=(1e-4, 0.05)))
-    failing = audit_model(derive(low), run_, float(r.y_r[0]))
+    failing = audit_model(derive(low), run_, r.y_r)
     assert [f for f in failing.failures if f.startswith("l1 > eta1: 0.0001 >")], failing.failures
     ctrl = deriv.controllers["finite_time"]
     k1 = ctrl.gains["k1"]
     flipped = dataclasses.replace(ctrl, laws={**ctrl.laws, 2: ctrl.laws[2].subs(k1, -k1)})
     broken = dataclasses.replace(deriv, controllers={**deriv.controllers,
                                                      "finite_time": flipped})
-    assert audit_model(broken, run_, float(r.y_r[0])).identities["finite_time"] != "0"
+    assert audit_model(broken, run_, r.y_r).identities["finite_time"] != "0"
 
 
 def test_a_model_file_loads_from_its_own_canonical_form() -> None:

@@ -14,6 +14,7 @@ import z3
 from flint import arb
 
 from ehbfta.derivation.audit import (
+    CONDITIONAL,
     CORRECTED,
     NOT_CHECKABLE,
     REFUTED,
@@ -22,6 +23,7 @@ from ehbfta.derivation.audit import (
     run_audit,
 )
 from ehbfta.derivation.audit.formulas import corrected, printed
+from ehbfta.derivation.audit.report import errata
 from ehbfta.derivation.audit.tools import bisect_upper, z3_prove
 from ehbfta.derivation.audit.verdicts import Item, resolve
 from ehbfta.derivation.derive import derive
@@ -103,25 +105,67 @@ def test_lemma_and_xi_steps(result) -> None:
     assert result.item("61-63").verdict == CORRECTED
     assert result.item("64").verdict == REFUTED
     assert {v for _, v in result.item("64").readings} == {REFUTED}
-    assert result.item("64c").verdict == VERIFIED and result.item("T3").verdict == VERIFIED
+    # (64c) and T3 are proved, given the filter lemma [43], which is not checkable here
+    assert result.item("64c").verdict == CONDITIONAL and result.item("T3").verdict == CONDITIONAL
+    assert result.item("64c").chain == ("filter",) == result.item("T3").chain
     assert result.item("filter").verdict == NOT_CHECKABLE
+    # why [43] as stated does not cover the design: sig^r has an unbounded derivative at 0
+    assert "oo" in result.item("filter").evidence.values()
+    assert "Hölder" in result.item("filter").correction
 
 
 def test_theorem_and_omissions(result) -> None:
-    assert result.item("theorem-1").verdict == CORRECTED
+    assert result.item("theorem-1").verdict == CONDITIONAL  # corrected, given [43]
     assert result.item("theorem-conclusion").verdict == REFUTED
-    assert result.item("theorem-corrected").verdict == VERIFIED
+    assert result.item("theorem-corrected").verdict == CONDITIONAL
+    assert result.item("theorem-corrected").chain == ("filter",)
     assert result.item("known-coefficients").verdict == REFUTED
     assert result.item("solutions").verdict == NOT_CHECKABLE
-    assert result.item("residual-along").verdict == VERIFIED
+    assert result.item("residual-along").verdict == CONDITIONAL
 
 
 def test_saturation_section(result) -> None:
     assert result.item("sat-54").verdict == VERIFIED
     assert result.item("sat-64").verdict == REFUTED  # (64) fails while the limit is active
-    assert result.item("sat-iss").verdict == VERIFIED
-    assert result.item("sat-recovery").verdict == VERIFIED
+    assert result.item("sat-iss").verdict == CONDITIONAL  # on the filter lemma [43]
+    assert result.item("sat-recovery").verdict == CONDITIONAL
     assert result.item("sat-along").evidence["time saturated"] > 0  # the run does saturate
+
+
+def test_resolve_makes_what_rests_on_a_not_checkable_step_conditional() -> None:
+    """One rule down the graph: not checkable ⇒ conditional (naming the step), and a
+    refuted premise outweighs it; an item that is itself refuted stays refuted."""
+    items = [Item("lemma", "", "", "", NOT_CHECKABLE), Item("a", "", "", "", REFUTED),
+             Item("b", "", "", "", VERIFIED, premises=("lemma",)),
+             Item("c", "", "", "", CORRECTED, premises=("b",)),
+             Item("d", "", "", "", VERIFIED, premises=("c", "a")),
+             Item("e", "", "", "", REFUTED, premises=("lemma",))]
+    out = {i.id: i for i in resolve(items)}
+    assert out["b"].verdict == CONDITIONAL and out["b"].chain == ("lemma",)
+    assert out["c"].verdict == CONDITIONAL and out["c"].chain == ("lemma",)
+    assert out["d"].verdict == RESTS and out["d"].chain == ("a",)
+    assert out["e"].verdict == REFUTED
+
+
+def test_errata_follow_the_verdicts(result, deriv) -> None:
+    """The note states the corrected theorem as supported only as its verdict allows: at
+    the paper preset conditional on [43], with the conditions that fail at its gains and
+    no residual set; under a refuted adaptive law (γ's sign flipped in eq. 50) not at
+    all, with the steps that fall listed."""
+    note = errata(result)
+    assert "## Theorem 1, as the proof supports it, conditional on (63)-(64), assumption" \
+        in note
+    assert "the theorem does not apply at the audited model: its conditions fail (l1 > eta1" \
+        in note and "no residual set or settling time is quoted" in note
+    assert "residual level V̄ =" not in note
+    ctrl = deriv.controllers["finite_time"]
+    dhat = ctrl.Dhat[2]
+    rates = dict(ctrl.rates) | {dhat: ctrl.rates[dhat].subs(ctrl.gains["gamma"],
+                                                            -ctrl.gains["gamma"])}
+    broken = errata(mutant(deriv, controller=dataclasses.replace(ctrl, rates=rates)))
+    assert "as the proof supports it" not in broken
+    assert "## Theorem 1: the proof supports no corrected statement" in broken
+    assert "## Steps that fall with a refuted premise" in broken and "← 54" in broken
 
 
 def test_resolve_marks_everything_downstream_with_the_chain() -> None:

@@ -28,6 +28,7 @@ from . import identities, inequalities, lemma, saturation, theorem
 from .formulas import KAPPA, MU, Bound, best_mu, corrected, p_of, printed
 from .trajectory import Along, along_run, filter_errors, v4dot_function
 from .verdicts import (
+    CONDITIONAL,
     CORRECTED,
     NOT_CHECKABLE,
     REFUTED,
@@ -38,8 +39,8 @@ from .verdicts import (
     resolve,
 )
 
-__all__ = ["CORRECTED", "NOT_CHECKABLE", "REFUTED", "RESTS", "VERIFIED", "Audit", "Item",
-           "run_audit"]
+__all__ = ["CONDITIONAL", "CORRECTED", "NOT_CHECKABLE", "REFUTED", "RESTS", "VERIFIED", "Audit",
+           "Item", "run_audit"]
 
 REFERENCE_GAINS = {"k1": 4.0, "k2": 4.0, "k3": 40.0, "k4": 40.0, "l1": 0.05, "l2": 0.05,
                    "l3": 0.05, "l4": 0.05, "s1": 0.4, "s2": 0.4, "s3": 4.0, "s4": 4.0, "r": 0.5,
@@ -88,8 +89,10 @@ class Audit:
 
     @property
     def unproven(self) -> bool:
-        """Anything refuted, resting on a refutation, or not checkable (--strict fails)."""
-        return any(i.verdict in (REFUTED, RESTS, NOT_CHECKABLE) for i in self.items)
+        """Anything refuted, resting on a refutation, not checkable or conditional on what
+        is not (--strict fails)."""
+        return any(i.verdict in (REFUTED, RESTS, NOT_CHECKABLE, CONDITIONAL)
+                   for i in self.items)
 
 
 def _groups(say: Say, total: int) -> Callable[[str | None], None]:

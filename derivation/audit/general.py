@@ -61,12 +61,27 @@ class GeneralAudit:
         lines += [f"| {c.text} | {'yes' if c.holds else 'no' if c.holds is False else '—'} "
                   f"| {c.margin:.3g} |" for c in self.conditions]
         k = self.constants
+        failures = self.failures
         lines += ["", "Constants of the corrected (56) at the gains: "
                   f"σ' = {k['sigma']:.4g}, β' = {k['beta']:.4g}, b' = {k['b']:.4g}, "
-                  f"p = {k['p']:.4g}, μ = {k['mu']:.4g}; residual set V̄ = {k['residual']:.4g}, "
-                  f"so |χ_i| ≤ {k['chi_bound']:.4g} once it is reached; from V(0) = "
-                  f"{k['V0']:.4g} the bound (60) gives T1 ≤ {k['T1']:.4g} s.", ""]
-        failures = self.failures
+                  f"p = {k['p']:.4g}, μ = {k['mu']:.4g}.  The design itself puts a floor "
+                  f"under b': b' ≥ Σ l_i/2 = {k['b floor sum l/2']:.4g}, and the conditions "
+                  "need l_i > g_i η_i, so the residual set cannot be made smaller than the "
+                  "filter errors allow.", ""]
+        if failures:
+            lines.append("Where a condition fails the theorem does not apply, so no residual "
+                         "set or settling time is quoted.")
+        else:
+            observed = k["observed max |chi_1| after T"]
+            ratio = (f"{k['chi_bound'] / observed:.3g}× the observed worst |χ_1| = "
+                     f"{observed:.4g}" if observed == observed and observed > 0 else
+                     "no sample of the run lies after T to compare with")
+            t1p = k["T1'"]
+            lines.append(f"Residual set V̄ = {k['residual']:.4g}: |χ_i| ≤ {k['chi_bound']:.4g} "
+                         f"(certified) once it is reached, {ratio}.  From V(0) = "
+                         f"{k['V0']:.4g}: the power set by T1 ≤ {k['T1']:.4g} s (60), the "
+                         f"linear set by T1' ≤ {t1p:.4g} s, both by T = {k['T']:.4g} s.")
+        lines.append("")
         lines.append("**Verdict: the corrected theorem covers this controller at these "
                      "gains** (its remaining premise is the command-filter lemma, an external "
                      "result)." if not failures else
@@ -93,9 +108,9 @@ def model_symbols(deriv: Derivation, ctrl: Controller) -> dict[sp.Symbol, float]
                      for k, v in deriv.plant.coefficients.items()}
 
 
-def audit_model(deriv: Derivation, run: Trajectory, y_r0: float) -> GeneralAudit:
+def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralAudit:
     """The audit of any model (module docstring) along ``run`` of its finite-time design,
-    whose reference starts at ``y_r0``."""
+    whose reference is ``y_r`` (at every sample of ``run.t``)."""
     identities = {name: str(identity_residual(c)) for name, c in deriv.controllers.items()}
     ctrl = deriv.controllers["finite_time"]
     values = model_symbols(deriv, ctrl)
@@ -108,14 +123,26 @@ def audit_model(deriv: Derivation, run: Trajectory, y_r0: float) -> GeneralAudit
     eta = filter_errors(run, ctrl.n)
     conditions = conditions_at(ctrl, values, mu, beta, eta)
     n = ctrl.n  # χ_1 = x_1 − y_r, χ_i = x_i − ᾱ_i (ξ(0) = 0, D̂(0) = 0); c = (ᾱ_2.., ξ.., D̂..)
-    chi0 = [run.x[0, 0] - y_r0] + [run.x[0, i] - run.c[0, i - 1] for i in range(1, n)]
+    chi0 = [run.x[0, 0] - y_r[0]] + [run.x[0, i] - run.c[0, i - 1] for i in range(1, n)]
     v0 = sum(c ** 2 for c in chi0) / 2 + (sum(values[ctrl.D[i]] ** 2 for i in ctrl.Dhat) / (
         2 * values[ctrl.gains["gamma"]]) if ctrl.Dhat else 0.0)
     eta_l = float(ETA)
-    t1 = (math.log((sigma * v0 ** (1 - p) + eta_l * beta) / (eta_l * beta)) / (sigma * (1 - p))
-          if sigma > 0 else math.inf)
+    # Lemma 1: the power set within T1 of (60), the linear set within T1' (outside it
+    # V̇ <= −ησ'V); both invariant, so their intersection by the later of the two
+    t_power = (math.log((sigma * v0 ** (1 - p) + eta_l * beta) / (eta_l * beta))
+               / (sigma * (1 - p)) if sigma > 0 else math.inf)
+    level = b / ((1 - eta_l) * sigma) if sigma > 0 else math.inf
+    t_linear = math.log(v0 / level) / (eta_l * sigma) if v0 > level else 0.0
+    G = ctrl.gains
+    floor = sum(values[G[f"l{i}"]] for i in range(1, n + 1)) / 2
+    xi1 = run.c[:, list(ctrl.states).index(ctrl.xi[1])]
+    chi1 = np.abs(run.x[:, 0] - y_r - xi1)
+    after = run.t >= max(t_power, t_linear)
+    observed = float(chi1[after].max()) if after.any() else math.nan
     constants = {"sigma": sigma, "beta": beta, "b": b, "p": p, "mu": mu, "residual": residual,
-                 "chi_bound": float(np.sqrt(2 * residual)), "V0": v0, "T1": t1}
+                 "chi_bound": float(np.sqrt(2 * residual)), "V0": v0, "T1": t_power,
+                 "T1'": t_linear, "T": max(t_power, t_linear), "b floor sum l/2": floor,
+                 "observed max |chi_1| after T": observed}
     return GeneralAudit(identities, conditions, constants)
 
 

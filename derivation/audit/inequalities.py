@@ -154,8 +154,10 @@ def printed_56(ctrl: Controller, printed: Bound, values: dict) -> Item:
                  "excess / x − (λ_1 − σ), simplified": str(identity),
                  "at the model: x": xw, "lhs (arb)": lhs.str(8), "rhs (arb)": rhs.str(8),
                  "violated in arb": bool(lhs > rhs)},
-                correction="the power terms cannot dominate −λ_m D̃_m²/(2γ) near D̃ = 0: use "
-                           "σ', β', b' of the corrected (56)", premises=("56a",),
+                correction="the right side needs −β V4^p, and V4 holds x = D̃_m²/(2γ), but "
+                           "the left side has no (D̃_m²/(2γ))^p term: only −λ_m x, which "
+                           "cannot dominate −β x^p near x = 0 (x^p >> x for p < 1); use σ', "
+                           "β', b' of the corrected (56)", premises=("56a",),
                 basis=WITNESS)
 
 

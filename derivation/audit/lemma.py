@@ -139,8 +139,9 @@ def xi_printed(ctrl: Controller, values: dict) -> Item:
     G = ctrl.gains
     lower = min(values[G[f"l{i}"]] for i in range(1, ctrl.n))
     return Item("64", "(64)", "V̇5 <= −K_m V5 − d V5^(1/2), K_m = 2 min k_i, d = 2 min(l1 − η1, "
-                "l2 − a3η2, l3 − η3)", "explicit witness ξ = e·e_j, e -> 0 (sympy limit), for "
-                "every admissible parameter; under either reading of the extracted '2'",
+                "l2 − a3η2, l3 − η3)", "explicit witness ξ = e·e_j, e -> 0 (sympy limit): "
+                "under the extracted '2', for every admissible parameter; under '√2' (a lost "
+                "√), where l4 < min(l1 − η1, l2 − a3η2, l3 − η3)",
                 REFUTED if two.is_positive else VERIFIED,
                 {"slope at e = 0, reading 2 min, along e_j, j = argmin": str(two),
                  "slope at e = 0, reading √2 min(m1..m3), along e_4": str(root),
@@ -148,8 +149,11 @@ def xi_printed(ctrl: Controller, values: dict) -> Item:
                 correction="d = √2 min(l1 − η1, l2 − a3 η2, l3 − η3, l4), needing l2 > a3 η2 "
                            "(the stated l_i > η_i is not enough for i = 2)",
                 premises=("61-63",), basis=WITNESS,
-                readings=(("d = 2 min(...) as extracted", REFUTED),
-                          ("d = √2 min(...) with a lost √, still without l4", REFUTED)))
+                readings=(("d = 2 min(...) as extracted: for every admissible parameter",
+                           REFUTED),
+                          ("d = √2 min(...) with a lost √, still without l4: where l4 < "
+                           "min(l1 − η1, l2 − a3η2, l3 − η3), an open set of parameters",
+                           REFUTED)))
 
 
 def xi_corrected(ctrl: Controller) -> Item:

@@ -8,10 +8,20 @@ from dataclasses import asdict
 
 from . import Audit
 from .theorem import CONDITIONS
-from .verdicts import CORRECTED, NOT_CHECKABLE, REFUTED, RESTS, VERDICTS, VERIFIED, Item
+from .verdicts import (
+    CONDITIONAL,
+    CORRECTED,
+    NOT_CHECKABLE,
+    REFUTED,
+    RESTS,
+    VERDICTS,
+    VERIFIED,
+    Item,
+)
 
 _STYLE = {VERIFIED: "fill:#d4f4d4", CORRECTED: "fill:#fff2b3", REFUTED: "fill:#f8c8c8",
-          RESTS: "fill:#f4dede,stroke-dasharray: 4 2", NOT_CHECKABLE: "fill:#e0e0e0"}
+          RESTS: "fill:#f4dede,stroke-dasharray: 4 2", NOT_CHECKABLE: "fill:#e0e0e0",
+          CONDITIONAL: "fill:#e4eef8"}
 
 REFERENCES = (
     "S. Yu, X. Yu, B. Shirinzadeh, Z. Man, \"Continuous finite-time control for robotic "
@@ -67,7 +77,8 @@ def section(audit: Audit) -> list[str]:
 def _verdict(item: Item) -> str:
     text = f"**{item.verdict}**"
     if item.chain:
-        text += " (via " + " ← ".join(item.chain) + ")"
+        text += (" (on " + ", ".join(item.chain) + ")" if item.verdict == CONDITIONAL
+                 else " (via " + " ← ".join(item.chain) + ")")
     return text
 
 
@@ -140,21 +151,15 @@ def errata(audit: Audit) -> str:
     """The errata note: the corrected statement, each erratum with its equation, one line of
     evidence each, the conditions, what the proof leaves out."""
     corrected = audit.item("theorem-corrected")
-    ev = corrected.evidence
-    mu = ev["mu (chosen to minimise the residual set)"]
-    level, bound = ev["residual V4 level V̄ (η = 1/2)"], ev["|chi_i| bound sqrt(2 V̄)"]
     wrong = [i for i in audit.items if i.verdict in (REFUTED, CORRECTED)
              and not i.id.startswith(("sat-", "56-along", "56c-along", "residual"))]
+    fallen = [i for i in audit.items if i.verdict == RESTS]
     lines = ["# Errata: Cao et al., \"Finite-Time Adaptive Control for Electro-Hydraulic "
              "Braking Gear Transmission Mechanism with Unilateral Dead Zone Nonlinearity\", "
              "Machines 2024, 12, 698, Section 3.2", "",
              "Every item below was checked by machine (see `audit.md` for the method and the "
              "full evidence of each); equation numbers are the paper's.", "",
-             "## Theorem 1, as the proof supports it", "", corrected.claim, "",
-             "Conditions, all in one place:", "", *[f"- {c}" for c in CONDITIONS], "",
-             f"At the audited model: μ = {mu:.4g} (chosen to make the residual set "
-             f"smallest), residual level V̄ = {level:.4g}, |χ_i| <= {bound:.4g}.", "",
-             "## Errata", ""]
+             *_theorem(audit, corrected), "## Errata", ""]
     for n, item in enumerate(wrong, start=1):
         fix = item.correction or "see audit.md"
         readings = ("  Under each reading of the extracted text: " +
@@ -162,12 +167,58 @@ def errata(audit: Audit) -> str:
             else ""
         lines.append(f"{n}. **{item.eq}** ({item.verdict}).  Printed: {item.claim}.  "
                      f"Correction: {fix}.  Evidence: {item.method} — {item.basis}.{readings}")
+    if fallen:
+        lines += ["", "## Steps that fall with a refuted premise", ""]
+        lines += [f"- **{i.eq}** ({i.claim}): rests on " + " ← ".join(i.chain) + "."
+                  for i in fallen]
     left = [i for i in audit.items if i.verdict == NOT_CHECKABLE]
     lines += ["", "## What the proof leaves out", ""]
     lines += [f"- **{i.eq}**: {i.claim}.  {i.correction or i.method}." for i in left]
     lines += ["", "## References for the corrected statement", "",
               *[f"- {r}" for r in REFERENCES], ""]
     return "\n".join(lines)
+
+
+def _holds(holds: bool | None) -> str:
+    return "holds" if holds else "fails" if holds is False else "not evaluated"
+
+
+def _theorem(audit: Audit, corrected: Item) -> list[str]:
+    """The corrected Theorem 1 as its verdict allows: supported, conditional on the steps
+    it rests on, or not supported (with the refuted steps); then the conditions at the
+    audited model's gains, and the residual set only where they all hold."""
+    if corrected.verdict in (VERIFIED, CORRECTED):
+        head = ["## Theorem 1, as the proof supports it", "", corrected.claim]
+    elif corrected.verdict == CONDITIONAL:
+        on = [audit.item(k) for k in corrected.chain]
+        head = ["## Theorem 1, as the proof supports it, conditional on "
+                + ", ".join(f"{i.eq} ({i.claim})" for i in on), "", corrected.claim, "",
+                "It is proved here only given those steps, which this audit cannot check: "
+                + " ".join(f"{i.eq}: {i.correction or i.method}." for i in on)]
+    else:
+        head = ["## Theorem 1: the proof supports no corrected statement", "",
+                "The corrected statement rests on a refuted step ("
+                + " ← ".join(corrected.chain) + "); it is not stated as supported."]
+    conditions = audit.conditions
+    failing = [c for c in conditions if c.holds is False]
+    lines = [*head, "", "Conditions, all in one place:", "", *[f"- {c}" for c in CONDITIONS],
+             "", "At the audited model's gains:", "",
+             *[f"- {c.text}: {_holds(c.holds)} (margin {c.margin:.3g})" for c in conditions],
+             ""]
+    if failing or corrected.verdict not in (VERIFIED, CORRECTED, CONDITIONAL):
+        lines += ["So the theorem does not apply at the audited model: "
+                  + ("its conditions fail (" + "; ".join(c.text for c in failing)
+                     + "), so parts (iii)-(iv) (ξ reaching 0, z reaching χ's set) do not "
+                     "hold there" if failing else "its proof does not stand")
+                  + ", and no residual set or settling time is quoted for it.", ""]
+    else:
+        ev = corrected.evidence
+        lines += [f"The theorem applies at the audited model: μ = "
+                  f"{ev['mu (chosen to minimise the residual set)']:.4g} (chosen to make the "
+                  f"residual set smallest), residual level V̄ = "
+                  f"{ev['residual V4 level V̄ (η = 1/2)']:.4g}, |χ_i| <= "
+                  f"{ev['|chi_i| bound sqrt(2 V̄)']:.4g}.", ""]
+    return lines
 
 
 def report_files(audit: Audit, source: str) -> dict[str, str]:

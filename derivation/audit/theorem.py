@@ -68,8 +68,12 @@ def conditions_at(ctrl: Controller, values: dict, mu: float, beta: float,
 def filter_assumption(eta: dict[str, float] | None, values: dict, ctrl: Controller) -> Item:
     """|ᾱ_{i+1} − α_{i+1}| < η_i after T2, with l_i > g_i η_i: rests on [43]."""
     G, g = ctrl.gains, ctrl.system.g
+    chi = sp.Symbol("chi", positive=True)
+    r = sp.nsimplify(values[G["r"]]) if G["r"] in values else sp.Rational(1, 2)
+    slope = sp.limit(sp.diff(chi ** r, chi), chi, 0, "+")  # d/dχ of sig^r at 0+
     evidence: dict = {"reference": "[43] of the paper (command-filter error lemma), not "
-                                   "reproduced"}
+                                   "reproduced",
+                      f"d/dχ sig^r(χ) as χ -> 0+ (r = {r}), sympy": str(slope)}
     if eta is not None:
         a3 = float(g[1].xreplace(values)) if g[1].free_symbols else float(g[1])
         evidence |= eta | {
@@ -78,15 +82,22 @@ def filter_assumption(eta: dict[str, float] | None, values: dict, ctrl: Controll
             "l3 > eta3": values[G["l3"]] > eta["eta3"]}
     return Item("filter", "(63)-(64), assumption", "|ᾱ_{i+1} − α_{i+1}| < η_i in finite time "
                 "T2, with l_i > η_i", "external lemma; the η_i measured along the audit run "
-                "(max over t >= 0.5 s)", NOT_CHECKABLE, evidence, basis=EXTERNAL)
+                "(max over t >= 0.5 s)", NOT_CHECKABLE, evidence, basis=EXTERNAL,
+                correction="the standard filter lemma needs the virtual controls' derivatives "
+                           "bounded; α_{i+1} holds s_i sig^r(χ_i), whose derivative r|χ_i|^(r−1) "
+                           f"χ̇_i is unbounded as χ_i -> 0 (the limit is {slope} for r < 1), so "
+                           "[43] as stated does not cover this design: it needs a filter lemma "
+                           "for Hölder-continuous virtual controls, or a power term that is C¹ "
+                           "at χ = 0")
 
 
 def unknown_coefficients(ctrl: Controller) -> Item:
     """Section 2 calls a1..a3, b1..b4 (and J, C, h, α) unknown; α3 and u use them."""
     used = sorted({s.name for i in (3, ctrl.n + 1) for s in ctrl.laws[i].free_symbols
                    if s.name[0] in "ab" and s.name[1:].isdigit()})
-    return Item("known-coefficients", "(6), (29), (49)", "a1..a3, b1..b4 are unknown (Section "
-                "2, after eq. 6)", "sympy: the free symbols of the derived α3 and u",
+    return Item("known-coefficients", "(6), (29), (49)", "a1..a3, b1..b4 are unknown (Remarks "
+                "2-3: J_l, C_l, J_m, C_m, h, α \"are considered unknown\" and vary)",
+                "sympy: the free symbols of the derived α3 and u",
                 REFUTED if used else VERIFIED, {"coefficients used by α3 and u": used},
                 correction="the controller needs a1..a3, b1..b4 (so J_l, J_m, C_l, C_m, N0, h) "
                            "as known values; only the bounds D1, D2 are estimated",
@@ -128,8 +139,10 @@ def theorem_corrected(values: dict, mu: float, residual: float, chi_bound: float
     statement = (
         "Under the conditions below, for initial states and references in the set where the "
         "filter lemma holds: (i) all closed-loop signals are bounded; (ii) V4 enters "
-        "{V4^p <= b'/((1−η)β')} ∩ {V4 <= b'/((1−η)σ')} within T1 <= ln((σ'V4(0)^(1−p) + "
-        "ηβ')/(ηβ'))/(σ'(1−p)), so |χ_i| <= √(2 V̄) there (practical finite-time stability, "
+        "{V4^p <= b'/((1−η)β')} within T1 <= ln((σ'V4(0)^(1−p) + ηβ')/(ηβ'))/(σ'(1−p)) and "
+        "{V4 <= b'/((1−η)σ')} within T1' <= ln(V4(0)(1−η)σ'/b')/(ησ') (outside it V̇4 <= "
+        "−ησ'V4), each set invariant, so their intersection by max(T1, T1'), where "
+        "|χ_i| <= √(2 V̄) with V̄ the smaller level (practical finite-time stability, "
         "not convergence to 0); (iii) after T2 (filter lemma) ξ reaches 0 within T3 <= "
         "(2/K_m) ln(1 + K_m V5^(1/2)(T2)/d'), d' = √2 min(l1 − η1, l2 − a3η2, l3 − η3, l4); "
         "(iv) so z = χ + ξ reaches χ's residual set (not 0) by T = T1 + T2 + T3.")

@@ -2,9 +2,11 @@
 
 Every step of the proof is an :class:`Item` with the steps it rests on
 (``premises``).  Its own check gives it a verdict; :func:`resolve` then makes
-the verdicts of the whole graph consistent: a step whose check passed but
-which rests on a refuted step (directly or through others) is "rests on a
-refuted step", with the chain down to the refuted one.
+the verdicts of the whole graph consistent by one rule: a step whose check passed but
+which rests on a refuted step (directly or through others) is "rests on a refuted
+step", with the chain down to the refuted one; one that rests on a step that cannot be
+checked here (an external lemma) is "conditional", naming those steps.  No step keeps
+a verdict its premises do not support.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ CORRECTED = "verified with correction"
 REFUTED = "refuted"
 NOT_CHECKABLE = "not checkable"
 RESTS = "rests on a refuted step"
-VERDICTS = (VERIFIED, CORRECTED, REFUTED, NOT_CHECKABLE, RESTS)
+CONDITIONAL = "conditional"  # verified, given premises that are not checkable here
+VERDICTS = (VERIFIED, CORRECTED, CONDITIONAL, REFUTED, NOT_CHECKABLE, RESTS)
 
 # how general a check is (every item says which)
 PROVED = "proved for all admissible parameters"
@@ -41,7 +44,8 @@ class Item:
     premises: tuple[str, ...] = ()  # ids of the steps it rests on
     basis: str = PROVED  # how general the check is
     readings: tuple[tuple[str, str], ...] = ()  # (reading of the extracted text, verdict)
-    chain: tuple[str, ...] = ()  # set by resolve(): down to the refuted step
+    chain: tuple[str, ...] = ()  # set by resolve(): down to the refuted step, or the
+    # not-checkable steps a conditional one rests on
 
     def __post_init__(self) -> None:
         if self.verdict not in VERDICTS:
@@ -49,7 +53,8 @@ class Item:
 
 
 def resolve(items: list[Item]) -> list[Item]:
-    """Propagate refutations down the premises (in the items' order, which is topological)."""
+    """Propagate refutations, then conditions, down the premises (in the items' order,
+    which is topological; see the module docstring)."""
     done: dict[str, Item] = {}
     out = []
     for item in items:
@@ -60,6 +65,12 @@ def resolve(items: list[Item]) -> list[Item]:
                    None)
         if bad is not None and item.verdict not in (REFUTED,):
             item = replace(item, verdict=RESTS, chain=(bad.id, *bad.chain))
+        elif item.verdict in (VERIFIED, CORRECTED):
+            open_ = [q for p in item.premises for q in
+                     ((p,) if done[p].verdict == NOT_CHECKABLE else
+                      done[p].chain if done[p].verdict == CONDITIONAL else ())]
+            if open_:
+                item = replace(item, verdict=CONDITIONAL, chain=tuple(dict.fromkeys(open_)))
         done[item.id] = item
         out.append(item)
     return out

@@ -129,7 +129,7 @@ def _renamed(source: str, prefix: str) -> str:
 
 def _defaults(params_h: str, prefix: str) -> str:
     """The sizes and default parameter vectors of an ehb_params.h, renamed PREFIX_*."""
-    lines = re.findall(r"^#define EHB_(?:NPC|NQC|PC_DEFAULT|PP_DEFAULT) .*$", params_h, re.M)
+    lines = re.findall(r"^#define EHB_(?:NPC|NQC|NQP|PC_DEFAULT|PP_DEFAULT) .*$", params_h, re.M)
     return "\n".join(line.replace("EHB_", f"{prefix.upper()}_", 1) for line in lines) + "\n"
 
 
@@ -137,11 +137,13 @@ RUNTIME_R = 0.6
 """r of the runtime-r variant: the preset with r written as a number (exp(r log|χ|))."""
 
 
-def c_benchmarks(folder: Path, baseline: Path, runtime: dict[str, str]
-                 ) -> tuple[dict[str, float], int]:
+def c_benchmarks(folder: Path, baseline: Path, runtime: dict[str, str],
+                 prepared: bool = False) -> tuple[dict[str, float], int]:
     """bench_step.c's medians, and the static instruction count of the finite-time step.
     ``folder`` holds the generated C; ``baseline`` the BASELINE tree; ``runtime`` the C
-    generated today with r a runtime parameter (RUNTIME_R)."""
+    generated today with r a runtime parameter (RUNTIME_R).  ``prepared``: the baseline's
+    step takes derived parameters q from its own prepare functions (a baseline after issue
+    16, such as BEFORE_EQUATIONS), else the parameters p themselves."""
     variants = ""
     for prefix, files in (("base", {n: (baseline / "generated" / n).read_text()
                                     for n in ("ehb_controller.c", "ehb_controller.h",
@@ -154,7 +156,8 @@ def c_benchmarks(folder: Path, baseline: Path, runtime: dict[str, str]
     source = (Path(__file__).with_name("bench_step.c")).read_text()
     (folder / "bench_step.c").write_text(source)
     exe = folder / "bench_step"
-    subprocess.run([compiler(), *CFLAGS.split(), FAST_FLAGS, "-o", str(exe),
+    subprocess.run([compiler(), *CFLAGS.split(), FAST_FLAGS,
+                    *(["-DBASE_PREPARED"] if prepared else []), "-o", str(exe),
                     str(folder / "bench_step.c"), *(str(folder / s) for s in SOURCES),
                     str(folder / "base_controller.c"), str(folder / "rt_controller.c"),
                     "-lm"], check=True)
@@ -272,7 +275,7 @@ def main() -> int:
         say(f"C benchmarks against {BEFORE_EQUATIONS} (the plant in code)")
         write_files(tmp / "c2", generate(spec))
         before = baseline_tree(Path(base_dir.name) / "before", BEFORE_EQUATIONS)
-        c_before, _ = c_benchmarks(tmp / "c2", before, generate(runtime))
+        c_before, _ = c_benchmarks(tmp / "c2", before, generate(runtime), prepared=True)
         say("the order-8 chain: derive + codegen + compile (3 runs)")
         def chain8_build() -> None:  # from the file: the plant's derivation not cached
             build_plant.cache_clear()

@@ -41,13 +41,22 @@ static double median(double* v)
 typedef int (*step_fn)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int);
 
 /* q = f(p) for one of the *_prepare functions (work arrays big enough for either) */
+#ifdef BASE_PREPARED /* a baseline whose step takes the derived parameters q, as today's */
+#define BASE_PREP_IW (base_controller_prepare_SZ_IW + base_plant_prepare_SZ_IW)
+#define BASE_PREP_W (base_controller_prepare_SZ_W + base_plant_prepare_SZ_W)
+#else /* a baseline from before the prepare functions: its step takes p itself */
+#define BASE_PREP_IW 0
+#define BASE_PREP_W 0
+#endif
+
 static void prepare(step_fn f, const double* p, double* q)
 {
   const double* arg[1];
   double* res[1];
   casadi_int iw[ehb_controller_prepare_SZ_IW + ehb_plant_prepare_SZ_IW
-                + rt_controller_prepare_SZ_IW + 1];
-  double w[ehb_controller_prepare_SZ_W + ehb_plant_prepare_SZ_W + rt_controller_prepare_SZ_W + 1];
+                + rt_controller_prepare_SZ_IW + BASE_PREP_IW + 1];
+  double w[ehb_controller_prepare_SZ_W + ehb_plant_prepare_SZ_W + rt_controller_prepare_SZ_W
+           + BASE_PREP_W + 1];
   arg[0] = p;
   res[0] = q;
   f(arg, res, iw, w, 0);
@@ -137,6 +146,16 @@ int main(void)
   prepare(ehb_controller_prepare, p_c, q_c);
   prepare(ehb_plant_prepare, p_p, q_p);
   prepare(rt_controller_prepare, rt_pc, rt_qc);
+#ifdef BASE_PREPARED
+  double base_qc[BASE_NQC], base_qp[BASE_NQP];
+  prepare(base_controller_prepare, base_pc, base_qc);
+  prepare(base_plant_prepare, base_pp, base_qp);
+#define BASE_C base_qc
+#define BASE_P base_qp
+#else
+#define BASE_C base_pc
+#define BASE_P base_pp
+#endif
   for (k = 0; k < n; ++k) {
     const double tk = 1e-5 * (double)k;
     y[k] = tk < 1.0 ? tk : 1.0;
@@ -144,9 +163,9 @@ int main(void)
   }
   for (r = 0; r < REPEATS; ++r) {
     t[0][r] = chained(ehb_ft_closed_loop_step, q_c, q_p);
-    t[1][r] = chained(base_ft_closed_loop_step, base_pc, base_pp);
+    t[1][r] = chained(base_ft_closed_loop_step, BASE_C, BASE_P);
     t[2][r] = chained(ehb_star_closed_loop_step, q_c, q_p);
-    t[3][r] = chained(base_star_closed_loop_step, base_pc, base_pp);
+    t[3][r] = chained(base_star_closed_loop_step, BASE_C, BASE_P);
     t[4][r] = chained(ehb_sat_closed_loop_step, q_c, q_p);
     t[5][r] = chained(rt_ft_closed_loop_step, rt_qc, q_p);
     t[6][r] = lanes(ehb_ft_closed_loop_step, q_c, q_p);

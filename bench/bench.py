@@ -98,16 +98,20 @@ def cli_time(args: list[str], repeats: int, cwd: Path, fresh: Path | None = None
     return statistics.median(times)
 
 
-def cli_against_baseline(args: list[str], repeats: int, cwd: Path, baseline: Path
-                         ) -> tuple[float, float, float]:
+def cli_against_baseline(args: list[str], repeats: int, cwd: Path, baseline: Path,
+                         fresh: str | None = None) -> tuple[float, float, float]:
     """(median today, median baseline, median of the per-repeat ratios) of an ehbfta
-    command, today's and the BASELINE's runs alternating; "{tag}" in ``args`` becomes
-    "now" or "then", so that each keeps its own build folder."""
+    command, today's and the baseline's runs alternating; "{tag}" in ``args`` (and in
+    ``fresh``, a folder deleted before each run) becomes "now" or "then", so that each
+    keeps its own build folder."""
     env = os.environ | {"PYTHONPATH": str(baseline)}
     now, then = [], []
     for _ in range(repeats):
-        now.append(_cli([a.format(tag="now") for a in args], cwd))
-        then.append(_cli([a.format(tag="then") for a in args], baseline, env))
+        for tag, times, where, environment in (("now", now, cwd, None),
+                                               ("then", then, baseline, env)):
+            if fresh is not None:
+                shutil.rmtree(fresh.format(tag=tag), ignore_errors=True)
+            times.append(_cli([a.format(tag=tag) for a in args], where, environment))
     return (statistics.median(now), statistics.median(then),
             statistics.median(a / b for a, b in zip(now, then, strict=True)))
 
@@ -346,10 +350,14 @@ def main() -> int:
                  (f"same at {BASELINE}", audit_then, "s", ""),
                  ("`ehbfta audit` / the baseline's (median of per-repeat ratios)", audit_ratio,
                   "×", "<= 0.5 ×")]
-        say("pipeline, cold (3 runs, empty cache each)")
-        rows.append(("`ehbfta pipeline` (make run), cold: empty cache",
-                     cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/cold"], 3,
-                              root, fresh=Path(tmp) / "cold"), "s", "< 35 s"))
+        say(f"pipeline, cold (3 runs, empty cache each, alternating with {BEFORE_EQUATIONS}'s)")
+        cold, cold_then, cold_ratio = cli_against_baseline(
+            ["pipeline", "--out", f"{tmp}/out-{{tag}}", "--build", f"{tmp}/cold-{{tag}}"], 3,
+            root, before, fresh=f"{tmp}/cold-{{tag}}")
+        rows += [("`ehbfta pipeline` (make run), cold: empty cache", cold, "s", "< 35 s"),
+                 (f"same at {BEFORE_EQUATIONS} (the plant in code)", cold_then, "s", ""),
+                 ("cold pipeline / the same at the code before issue 24 (median of per-repeat "
+                  "ratios)", cold_ratio, "×", "")]
         say("pipeline, warm (3 runs)")
         rows.append(("`ehbfta pipeline` (make run), warm: cached studies",
                      cli_time(["pipeline", "--out", f"{tmp}/out", "--build", f"{tmp}/b"], 3,

@@ -73,19 +73,30 @@ def run_writes(models: list[Checked], audit: bool) -> list[str]:
     """What a pipeline (``audit``) or validate run of ``models`` writes into --out; refused
     first, in one line, a model whose folder there would be a name the run writes a file
     under, or one ehbfta keeps for itself."""
-    from ehbfta.validate.experiments import EXPERIMENTS
+    from ehbfta.validate.experiments import EXPERIMENTS, experiments_of
 
     from .jobs import distinct, labels
 
-    runs = [c.model for c in distinct(models)]
+    found = distinct(models)
+    runs = [c.model for c in found]
     names = labels(runs)
-    writes = list(WRITES["pipeline" if audit else "validate"])
     for m in runs:
         name = names[m.digest()]
         if name in WRITES["pipeline"] or name.startswith(RESERVED) or name in ("", ".", ".."):
             raise UserError(f"--model {m.source}: its results would go into --out's folder "
                             f"{name!r}, a name the run writes a file under or ehbfta keeps for "
                             "itself; allowed: a model file of another name")
+    if not all(c.spec.plant.gear_train for c in found):  # ehbfta/plant_pipeline.py's files
+        writes = ["report.md"]
+        for c in found:
+            name = names[c.model.digest()]
+            writes += [f"{name}_derivation.json", *([f"{name}_audit.json"] if audit else [])]
+            writes += [f"{name}/{e.name}{ext}" for e in experiments_of(c.model, False)
+                       for ext in (".rrd", ".png")]
+        return writes
+    writes = list(WRITES["pipeline" if audit else "validate"])
+    for m in runs:
+        name = names[m.digest()]
         writes += [f"{name}/{e.name}.rrd" for e in EXPERIMENTS]
         writes += [f"{name}/fig{e.figure}_{e.name}.png" for e in EXPERIMENTS]
     return writes

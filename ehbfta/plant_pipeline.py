@@ -31,6 +31,8 @@ from ehbfta.validate.reference import Agreement, derivation_reference
 from ehbfta.validate.report import Findings, PresetFindings, recording_info
 from ehbfta.validate.runner import Result, run_each, strategies
 
+from .jobs import labels
+
 NOT_RUN = ("the paper's simulation claims (they are the paper's plant's)",
            "the audit of the paper's printed equations (20)-(64) (the paper's plant's)",
            "the optimal-control benchmark and the causal bound (built on the gear train's "
@@ -53,11 +55,12 @@ def plant_pipeline(options: Options, checked: list[Checked], say: Say = quiet) -
              "its own experiments.", ""]
     with StagedFolder(options.out, replace=True, command="pipeline" if options.audit else
                       "validate", supersedes=("pipeline", "validate")) as staging:
+        names = labels([c.model for c in checked])  # models sharing a stem stay apart
         for c in checked:
             start = time.perf_counter()
             lib = build(c.spec, build_folder(options.build, structure_key(c.spec)).path)
             say(f"codegen + compile: {lib.path} in {time.perf_counter() - start:.1f} s")
-            found, section = _validate(c, lib, staging, options, say)
+            found, section = _validate(c, names[c.model.digest()], lib, staging, options, say)
             findings.presets.append(found)
             findings.agreements += section.agreements
             lines += section.lines
@@ -74,10 +77,10 @@ class _Section:
     agreements: list[Agreement] = field(default_factory=list)
 
 
-def _validate(c: Checked, lib: Library, staging: Path, options: Options, say: Say
-              ) -> tuple[PresetFindings, _Section]:
+def _validate(c: Checked, name: str, lib: Library, staging: Path, options: Options,
+              say: Say) -> tuple[PresetFindings, _Section]:
+    """One model under ``name`` (its folder and its part of the report)."""
     model, spec = c.model, c.spec
-    name = model.name
     folder = staging / name
     folder.mkdir(parents=True, exist_ok=True)
     found = PresetFindings(name=name, source=model.source, digest=spec.model_digest,
@@ -88,7 +91,7 @@ def _validate(c: Checked, lib: Library, staging: Path, options: Options, say: Sa
     (staging / f"{name}_derivation.json").write_text(json.dumps(to_json(spec), indent=1) + "\n")
     out += [f"## {name}", "", f"Model file `{model.source}` (sha256 `{spec.model_digest}`), "
             f"{found.limit}.", ""]
-    out += _plant_lines(deriv)
+    out += _plant_lines(deriv, name)
     out += ["### Tracking", "", f"| experiment | strategy | max abs(e1) {AFTER_TRANSIENT} | "
             "RMS e1 | max abs(u) |", "|---|---|---|---|---|"]
     first_run = None
@@ -130,7 +133,7 @@ def _validate(c: Checked, lib: Library, staging: Path, options: Options, say: Sa
     return found, section
 
 
-def _plant_lines(deriv: Derivation) -> list[str]:
+def _plant_lines(deriv: Derivation, name: str) -> list[str]:
     """The plant in the strict-feedback form the design uses, as derived (eqs. 6-8's
     counterparts for this model), and the derivation file."""
     p = deriv.plant
@@ -144,7 +147,7 @@ def _plant_lines(deriv: Derivation) -> list[str]:
     out += ["", "Coefficients: " + (", ".join(f"`{k} = {v}`" for k, v in p.coefficients.items())
                                     or "none") + ".",
             f"The g_i are proved nonzero over the declared parameter ranges (interval "
-            f"arithmetic); the derivation is in `{deriv.model.name}_derivation.json`.", ""]
+            f"arithmetic); the derivation is in `{name}_derivation.json`.", ""]
     return out
 
 

@@ -175,3 +175,27 @@ def test_a_wrong_layout_is_refused_in_one_line() -> None:
     with pytest.raises(ModelError, match=r"^x: tables \[plant\] and \[states\] mix the paper's "
                                          r"layout with the equations layout"):
         parse_model(data, "x")
+
+
+def test_two_models_of_one_stem_keep_their_own_results(tmp_path: Path) -> None:
+    """Red-team case 1 for plants other than the gear train: two pendulums named x.toml
+    (one twice as heavy) get a folder and a report section each, under their digests."""
+    text = (EXAMPLES / "pendulum.toml").read_text()
+    heavy = text.replace('m = { value = 1.0,', 'm = { value = 2.0,')
+    assert heavy != text
+    paths = []
+    for folder, content in (("a", text), ("b", heavy)):
+        (tmp_path / folder).mkdir()
+        paths.append(tmp_path / folder / "x.toml")
+        paths[-1].write_text(content)
+    out = tmp_path / "out"
+    result = run_cli("validate", "--model", paths[0], "--model", paths[1], "--out", out,
+                     "--build", tmp_path / "build")
+    assert result.returncode == 0, result.stderr[-2000:]
+    digests = [load_model(p).digest() for p in paths]
+    report = (out / "report.md").read_text()
+    for d in digests:
+        name = f"x-{d[:8]}"
+        assert (out / name / "swing.rrd").exists() and f"## {name}\n" in report
+        assert f"(sha256 `{d}`)" in report
+    assert report.count("| swing | finite_time |") == 2

@@ -290,3 +290,18 @@ def test_audit_command_writes_the_errata(tmp_path: Path) -> None:
     assert "```mermaid" in md and "n_56c --> n_58_runs" in md
     errata = (tmp_path / "errata.md").read_text()
     assert "practical finite-time stability" in errata and "**(64)**" in errata
+
+
+def test_a_wrong_disturbance_bound_is_refuted_and_reaches_the_theorem(deriv, result) -> None:
+    """(7)-(8) audited branch by branch: D_1 = N0 h α / J_l holds on every branch of the
+    dead zone; without N0 (h α / J_l) the branch θ >= α exceeds it, and the first
+    inequality of (56), which needs |Δ_1| <= D_1 through (31), rests on the refutation."""
+    item = result.item("7-8")
+    assert item.verdict == VERIFIED and "56a" in [i.id for i in result.items
+                                                  if "7-8" in i.premises]
+    plant = deriv.plant
+    n0 = next(p for p in plant.params if p.name == "N0")
+    wrong = dataclasses.replace(plant, bounds={**plant.bounds, 2: plant.bounds[2] / n0})
+    out = mutant(dataclasses.replace(deriv, plant=wrong))
+    assert out.item("7-8").verdict == REFUTED
+    assert out.item("56a").verdict == RESTS and out.item("56a").chain[0] == "7-8"

@@ -171,7 +171,8 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
         group("(20)-(54), the Lyapunov identities")
         items += identities.lyapunov_steps(ctrl)
         group("(31), (55), (57) and (56)")
-        items += [inequalities.tanh_inequality(Fraction(int(k.p), int(k.q))), inequalities.young(),
+        items += [inequalities.disturbance_bounds(deriv.plant),
+                  inequalities.tanh_inequality(Fraction(int(k.p), int(k.q))), inequalities.young(),
                   inequalities.completion(), inequalities.first_inequality(ctrl, pb, k),
                   inequalities.printed_56(ctrl, pb, values),
                   inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]

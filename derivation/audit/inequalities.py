@@ -23,6 +23,7 @@ from scipy.optimize import minimize
 
 from ..backstepping import Controller
 from ..lyapunov import canonical_rate
+from ..plant import THETA_S, Plant
 from .formulas import KAPPA, MU, Bound, c_mu, p_of
 from .tools import bisect_upper, kappa_digits, to_z3, z3_prove
 from .verdicts import (
@@ -125,7 +126,35 @@ def first_inequality(ctrl: Controller, printed: Bound, kappa: sp.Expr = KAPPA) -
                 " − Σ λ_m D̃_m²/(2γ) + b", "sympy: the exact (54) equals this bound plus one "
                 "gap per use of (31), (55), (57), each gap <= 0 by that step",
                 VERIFIED if residual == 0 else REFUTED, {"(54) − bound − Σ gaps": str(residual)},
-                premises=("54", "31", "55", "57"), basis=EXACT)
+                premises=("54", "7-8", "31", "55", "57"), basis=EXACT)
+
+
+def disturbance_bounds(plant: Plant) -> Item:
+    """(7)-(8): |Δ_m| <= D_m on every branch of the dead zone, the premise (31) needs.
+
+    Δ_m is c·d, and d = D[θ] − hθ is affine in θ on each branch (eq. 4), so |Δ_m| is
+    largest at a branch end (a constant on an unbounded branch); each end's |Δ_m| is
+    compared with D_m exactly (sympy, with the parameters' signs): refuted where the
+    difference is not shown nonnegative."""
+    theta = THETA_S
+    evidence: dict = {}
+    verdict = VERIFIED
+    for step, delta in plant.disturbances.items():
+        split = next(s for s in plant.splits.values() if s.symbol in delta.free_symbols)
+        slope = sp.Poly(split.segments[0].expr, theta).coeffs()[0]  # D = slope·θ + d
+        ends = []
+        for seg in split.segments:
+            d = sp.expand(seg.expr - slope * theta)  # eq. (4) on this branch
+            points = [e for e in (seg.lo, seg.hi) if sp.sympify(e).is_finite]
+            ends += [sp.Abs(delta.subs(split.symbol, d.subs(theta, e))) for e in points] \
+                or [sp.Abs(delta.subs(split.symbol, d))]
+        margins = [sp.simplify(plant.bounds[step] - e) for e in ends]
+        evidence[f"step {step}: D - |Delta| at the branch ends"] = [str(m) for m in margins]
+        if not all(m.is_nonnegative for m in margins):
+            verdict = REFUTED
+    return Item("7-8", "(7)-(8)", "|Δd_m| <= D_m (the premise of (31) in (56))",
+                "case analysis over the dead zone's branches: |Δ_m| at each branch end "
+                "against D_m, exactly (sympy)", verdict, evidence, basis=EXACT)
 
 
 def printed_56(ctrl: Controller, printed: Bound, values: dict) -> Item:

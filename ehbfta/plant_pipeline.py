@@ -10,7 +10,6 @@ its names, its experiments.
 from __future__ import annotations
 
 import json
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -159,10 +158,7 @@ def _audit(deriv: Derivation, result: Result | None, path: Path) -> list[str]:
                 "measured, and the gains are not covered."]
     run = Trajectory(result.t, result.x, result.c, result.u, result.alpha)
     audit = audit_model(deriv, run, result.y_r)
-    path.write_text(json.dumps(audit.to_json(), indent=1, default=_json) + "\n")
+    path.write_text(audit.json_text())
     return [*audit.markdown(result.experiment.name), "", f"(audit data: `{path.name}`)"]
 
-
-def _json(value: object) -> object:
-    return None if isinstance(value, float) and not math.isfinite(value) else str(value)
 

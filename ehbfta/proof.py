@@ -8,7 +8,6 @@ nothing of the pipeline's plotting, recording or reference machinery, so that
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -44,9 +43,7 @@ def general_files(result: GeneralAudit, deriv: Derivation) -> dict[str, str]:
     text = "\n".join([f"# Proof audit: {deriv.model.name}", "",
                       f"Model `{deriv.model.source}` (sha256 `{deriv.model.digest()}`).", "",
                       *result.markdown(name), ""])
-    data = json.dumps(result.to_json(), indent=1, sort_keys=True,
-                      default=lambda v: None) + "\n"
-    return {"audit.md": text, "audit.json": data}
+    return {"audit.md": text, "audit.json": result.json_text()}
 
 
 def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:

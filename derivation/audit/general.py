@@ -19,6 +19,7 @@ controller?", in two parts:
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 
@@ -29,7 +30,7 @@ from ..backstepping import Controller
 from ..derive import Derivation
 from ..lyapunov import identity_residual
 from ..numeric import Trajectory
-from .formulas import ETA, KAPPA, MU, best_mu, corrected, p_of, residual_V
+from .formulas import ETA, KAPPA, best_mu, corrected, p_of, residual_V
 from .theorem import Condition, conditions_at
 from .trajectory import filter_errors
 
@@ -90,10 +91,19 @@ class GeneralAudit:
         return lines
 
     def to_json(self) -> dict:
-        return {"identities": self.identities, "constants": self.constants,
-                "conditions": [{"condition": c.text, "holds": c.holds, "margin": c.margin}
-                               for c in self.conditions],
+        """Plain data; a number that is not finite (a margin against 0, a time never
+        reached) is null, which JSON has, where NaN and Infinity it has not."""
+        def number(v: float) -> float | None:
+            return float(v) if math.isfinite(v) else None
+        return {"identities": self.identities,
+                "constants": {k: number(v) for k, v in self.constants.items()},
+                "conditions": [{"condition": c.text, "holds": c.holds,
+                                "margin": number(c.margin)} for c in self.conditions],
                 "failures": self.failures}
+
+    def json_text(self) -> str:
+        """:meth:`to_json` as the text of an ``audit.json``."""
+        return json.dumps(self.to_json(), indent=1, sort_keys=True, allow_nan=False) + "\n"
 
 
 def model_symbols(deriv: Derivation, ctrl: Controller) -> dict[sp.Symbol, float]:
@@ -146,4 +156,4 @@ def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralA
     return GeneralAudit(identities, conditions, constants)
 
 
-__all__ = ["MU", "GeneralAudit", "audit_model"]
+__all__ = ["GeneralAudit", "audit_model"]

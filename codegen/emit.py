@@ -40,8 +40,10 @@ FAST_FLAGS = "-fno-math-errno"
 """Added for speed where the C is built here: the code never reads errno, and without
 it tanh and pow need no errno bookkeeping."""
 
-_LIBM = ("tanh", "pow", "fabs", "sqrt", "fmax", "fmin", "exp", "log", "floor", "ceil")
-_CALL = re.compile(r"(?<![\w.])(" + "|".join(_LIBM) + r")\(")
+LIBM = ("tanh", "pow", "fabs", "sqrt", "fmax", "fmin", "exp", "log", "floor", "ceil", "sin",
+        "cos", "tan", "atan")
+"""The libm functions casadi's C may call: the float32 C calls each with an f suffix."""
+_CALL = re.compile(r"(?<![\w.])(" + "|".join(LIBM) + r")\(")
 _LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?)(?![\w.])")
 _KERNEL = re.compile(r"^(static int casadi_f\d+\(.*\) \{)$", re.M)
 _RELEASE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$", re.M)

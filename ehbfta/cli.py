@@ -460,22 +460,23 @@ def _view_options(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_firmware(args: argparse.Namespace) -> int:
-    """Run the float32 controller on an emulated Cortex-M4F (QEMU) through Exp. 1 and
-    compare it with the host's float32 build (default model: the actuator preset); write
+    """Run the float32 controller on an emulated Cortex-M4F (QEMU) through the model's first
+    experiment (the gear train's: Exp. 1) and compare it with the host's float32 build
+    (default model: the actuator preset); write
     firmware.md and firmware.json (default folder: out/firmware); exit 1 if they do not
     match."""
     from dataclasses import asdict
 
     from ehbfta.derivation.model import preset_path
-    from ehbfta.validate.firmware import firmware_check, markdown
+    from ehbfta.validate.firmware import firmware_check, harness, markdown
 
-    found = _gear_train(_checked(args.model or preset_path("actuator")), "firmware",
-                        "runs Exp. 1 through the M4 harness's four states and libm")
+    found = _checked(args.model or preset_path("actuator"))
+    planned = harness(found.model, args.strategy, args.horizon)
     out = checked_out(args.out, "firmware")
     checked_build(args.build)
     start = time.perf_counter()
     say("firmware: building for the host and the Cortex-M4, running both (QEMU)")
-    check = firmware_check(found.spec, args.build / "firmware", args.strategy)
+    check = firmware_check(planned, args.build / "firmware")
     paths = write_files(out, {"firmware.md": markdown(check), "firmware.json": json.dumps(
         asdict(check) | {"matches": check.matches}, indent=1) + "\n"}, command="firmware")
     say(f"firmware: {'matches' if check.matches else 'DOES NOT MATCH'} the host's float32 "
@@ -493,21 +494,23 @@ def _firmware_options(p: argparse.ArgumentParser) -> None:
                    help="the controller on the M4 (default: saturated)")
     p.add_argument("--build", type=Path, default=Path("build"),
                    help="folder for the builds (default: build)")
+    p.add_argument("--horizon", type=float, default=None, metavar="SECONDS",
+                   help="run only the experiment's first SECONDS (default: all of it)")
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Monte Carlo over plant mismatch, sample period (zero-order hold), precision, sensor
     quantisation and noise, on Dask (default model: the actuator preset; default sweep:
-    Remark 3's ±20 %); writes sweep.parquet, sweep.md/.json, plots and worst.rrd to
+    Remark 3's ±20 % within each parameter's declared range, on the model's experiments);
+    writes sweep.parquet, sweep.md/.json, plots and worst.rrd to
     --out (default out/sweep)."""
     from ehbfta.derivation.model import preset_path
     from ehbfta.validate.montecarlo import load_sweep
 
-    from .sweep import check_scheduler, default_plan, sweep_command
+    from .sweep import check_scheduler, sweep_command
 
-    model = _gear_train(_checked(args.model or preset_path("actuator")), "sweep",
-                        "draws Remark 3's mismatch and runs the paper's experiments").model
-    sweep = load_sweep(args.plan or default_plan(), model)
+    model = _checked(args.model or preset_path("actuator")).model
+    sweep = load_sweep(args.plan, model)
     if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://")):
         raise UserError(f"--scheduler {args.scheduler}: allowed a Dask scheduler address "
                         "tcp://HOST:PORT (or tls://)")
@@ -573,6 +576,7 @@ class _Parser(argparse.ArgumentParser):
 BOUNDS: dict[str, tuple[float, float, bool, str]] = {
     "--classic-budget": (0, 600, True, " s"),
     "--record-dt": (0, 1, True, " s"),
+    "--horizon": (0, 3600, True, " s"),
     "--jobs": (0, 64, False, ""),
     "--workers": (1, 64, False, ""),
     "--evaluations": (1, 100_000, False, ""),

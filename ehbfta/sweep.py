@@ -7,13 +7,13 @@ import os
 import socket
 import tempfile
 import time
-from importlib import resources
 from pathlib import Path
 from urllib.parse import urlsplit
 
 from ehbfta.base.errors import UserError
 from ehbfta.base.progress import Say, counter
 from ehbfta.derivation.model import Model
+from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import montecarlo
 from ehbfta.validate.output.figures import sweep_figures
 from ehbfta.validate.output.recording import write_cases
@@ -49,23 +49,18 @@ def estimate(model: Model, sweep: montecarlo.Sweep, workers: int | None,
              scheduler: bool = False) -> str:
     """How long the sweep should take, from :data:`STEP_SECONDS` (said before it starts;
     ``workers`` None: one per core, or with a ``scheduler`` its own, unknown here)."""
-    from ehbfta.validate.experiments import BY_NAME
-
     def shown(seconds: float) -> str:
         return (f"{seconds / 3600:.1f} h" if seconds >= 3600 else
                 f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.0f} s")
 
-    steps = sum((sweep.duration or BY_NAME[e].duration) / model.dt
+    runs = montecarlo.runs_of(model)
+    steps = sum((sweep.duration or runs[e].duration) / model.dt
                 for e in sweep.experiments) / len(sweep.experiments)
     work = sweep.runs * steps * STEP_SECONDS
     if scheduler:
         return f"about {shown(work)} of work for one worker (the scheduler's workers share it)"
     count = workers or os.cpu_count() or 1
     return f"about {shown(work / count)} on {count} workers (estimated)"
-
-
-def default_plan() -> Path:
-    return Path(str(resources.files("ehbfta.validate") / "sweeps" / "default.toml"))
 
 
 def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, workers: int | None,
@@ -99,7 +94,7 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         montecarlo.write_table(rows, folder / "sweep.parquet")
-        write_cases(folder / "worst.rrd", cases, info, stride=10)
+        write_cases(folder / "worst.rrd", cases, info, stride=10, plant=spec_of(model).plant)
         names = ["sweep.parquet", "worst.rrd", *sweep_figures(rows, sweep.band, folder)]
         files |= {n: (folder / n).read_bytes() for n in names}
     return files

@@ -61,6 +61,21 @@ def test_a_preset_as_equations_is_the_paper_tables_closed_loop(preset: str) -> N
     assert _closed_loop(broken) != _closed_loop(paper)
 
 
+def test_the_float32_c_computes_in_float() -> None:
+    """Every example's float32 controller calls the f-suffixed libm functions only (the
+    sin and cos of its equations too: sinf, cosf); the double C of the same model calls
+    sin, which the check finds."""
+    import re
+
+    from ehbfta.codegen.emit import LIBM, generate
+
+    double_call = re.compile(r"(?<![\w.])(" + "|".join(LIBM) + r")\(")
+    for name in PLANTS:
+        files = generate(spec_of(load_model(EXAMPLES / f"{name}.toml")))
+        assert not double_call.findall(files["ehb_controller_f32.c"]), name
+    assert "sin" in double_call.findall(files["ehb_controller.c"])  # chain8's sin x_i
+
+
 @pytest.fixture(scope="module")
 def examples_run(tmp_path_factory) -> tuple[Path, str]:
     """``ehbfta pipeline`` with every example (one run, one report: none is the gear

@@ -49,7 +49,7 @@ def test_the_default_model_is_the_one_that_runs(name: str, model: str) -> None:
 def test_a_summary_keeps_a_whole_sentence() -> None:
     """The command list shows the first sentence whole (Exp. 1 does not end it)."""
     text = " ".join(parser().format_help().split())
-    assert "through Exp. 1 and compare it with the host's float32 build" in text
+    assert "(the gear train's: Exp. 1) and compare it with the host's float32 build" in text
 
 
 def test_help_exits_zero(capsys) -> None:

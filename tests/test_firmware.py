@@ -12,10 +12,11 @@ import pytest
 
 from ehbfta.codegen.build import compiler
 from ehbfta.derivation.model import load_model, preset_path
-from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import firmware
 
 from .helpers import run_cli
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
 
@@ -43,14 +44,49 @@ def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
 
 
 def test_a_wrong_gain_on_the_m4_is_caught(tmp_path: Path) -> None:
-    spec = spec_of(load_model(preset_path("actuator")))
-    check = firmware.firmware_check(spec, tmp_path, "saturated", k1_factor=1.01)
+    planned = firmware.harness(load_model(preset_path("actuator")), "saturated", horizon=0.05)
+    check = firmware.firmware_check(planned, tmp_path, k1_factor=1.01)
+    assert check.samples == 501 and check.horizon == pytest.approx(0.05)
     assert check.first_identical  # the first sample does not see k1 yet...
     assert not check.matches and check.identical < check.samples  # ...the run does
 
 
-def _libm_accuracy(tmp_path: Path, source: Path) -> tuple[float, float]:
-    """Largest errors (ulps) of a portable expf/logf source, by tests/consumer/libm_accuracy.c."""
+def test_any_plant_runs_on_the_m4_with_its_sin_and_cos(tmp_path: Path) -> None:
+    """The pendulum (n = 2, sin x1 in its equation, a sine reference): the float32 C
+    calls sinf, the harness's reference sinf and cosf; the portable pair matches bit for
+    bit, the report names the model's experiment and its two states."""
+    model = EXAMPLES / "pendulum.toml"
+    files = firmware.harness(load_model(model)).files
+    assert "sinf" in firmware.libm_calls([files[s] for s in firmware.SOURCES])
+    assert firmware.libm_calls([files["harness_reference.h"]]) == {"sinf", "cosf"}
+    result = run_cli("firmware", "--model", model, "--horizon", "1", "--out", tmp_path / "o",
+                     "--build", tmp_path / "b")
+    assert result.returncode == 0, result.stderr[-2000:]
+    check = json.loads((tmp_path / "o" / "firmware.json").read_text())
+    assert check["matches"] and check["experiment"] == "swing" and check["states"] == ["x1", "x2"]
+    assert len(check["m4_vs_host"]) == 2 and check["identical"] == check["samples"] == 501
+    assert "| x2 |" in (tmp_path / "o" / "firmware.md").read_text()
+
+
+def test_a_libm_call_without_a_portable_version_is_refused(tmp_path: Path) -> None:
+    """atan in the model's equations: atanf in the float32 C, which newlib and glibc round
+    differently and the check has no portable version of: one line, exit 2, nothing
+    written; --horizon out of range likewise."""
+    text = (EXAMPLES / "pendulum.toml").read_text()
+    model = tmp_path / "atan.toml"
+    model.write_text(text.replace("m*g0*L*sin(x1)", "m*g0*L*atan(x1)"))
+    for args, words in (((), "calls atanf, which the check cannot compare"),
+                        (("--horizon", "9"), "--horizon 9.0: allowed 0.0001 <= horizon <= 5 s")):
+        result = run_cli("firmware", "--model", model, *args, "--out", tmp_path / "o",
+                         "--build", tmp_path / "b")
+        assert result.returncode == 2 and words in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1
+        assert not (tmp_path / "o").exists()
+
+
+def _libm_accuracy(tmp_path: Path, source: Path) -> tuple[float, ...]:
+    """Largest errors (ulps) of a portable expf/logf/sinf/cosf source, by
+    tests/consumer/libm_accuracy.c."""
     exe = tmp_path / "accuracy"
     subprocess.run([*shlex.split(compiler()), "-std=c99", "-O2", "-o", str(exe),
                     str(Path(__file__).parent / "consumer" / "libm_accuracy.c"), str(source),
@@ -60,19 +96,22 @@ def _libm_accuracy(tmp_path: Path, source: Path) -> tuple[float, float]:
 
 
 def test_the_portable_libm_is_within_2_ulp(tmp_path: Path) -> None:
-    """What its header claims, over every 997th float; a wrong constant is caught."""
+    """What its header claims, over every 997th float; a wrong constant in logf, or in the
+    sine kernel, is caught."""
     source = Path(firmware.__file__).with_name("portable_libm.c")
     assert max(_libm_accuracy(tmp_path, source)) <= 2.0
     broken = tmp_path / "broken.c"
-    broken.write_text(source.read_text().replace("lg1 = 6.6666668653e-01f", "lg1 = 6.66e-01f"))
-    assert _libm_accuracy(tmp_path, broken)[1] > 2.0
+    for old, new, which in (("lg1 = 6.6666668653e-01f", "lg1 = 6.66e-01f", 1),
+                            ("s2 = 0x111110896efbb2.0p-59", "s2 = 0x111110896efbb2.0p-58", 2)):
+        assert old in source.read_text()
+        broken.write_text(source.read_text().replace(old, new))
+        assert _libm_accuracy(tmp_path, broken)[which] > 2.0
 
 
 def test_missing_cross_tools_are_named(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setattr(firmware.shutil, "which", lambda _name: None)
-    spec = spec_of(load_model(preset_path("actuator")))
     with pytest.raises(firmware.FirmwareError, match="gcc-arm-none-eabi, qemu-system-arm"):
-        firmware.firmware_check(spec, tmp_path)
+        firmware.firmware_check(firmware.harness(load_model(preset_path("actuator"))), tmp_path)
 
 
 CALL_GRAPH = """graph: { title: "a.c"

@@ -248,8 +248,7 @@ def test_fuzzed_model_files_load_or_give_one_clear_error() -> None:
 def test_fuzzed_sweep_plans_load_or_give_one_clear_error(tmp_path: Path) -> None:
     """The same fuzz on the default sweep plan: every mutant loads or is refused in one
     line (a UserError; never another exception)."""
-    from ehbfta.sweep import default_plan
-    from ehbfta.validate.montecarlo import load_sweep
+    from ehbfta.validate.montecarlo import default_plan, load_sweep
 
     rng = random.Random(3)
     text, model = default_plan().read_text(), load_model(preset_path("actuator"))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -109,6 +110,43 @@ def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -
     assert "## Findings" in (out / "sweep.md").read_text()
     assert (out / "worst.rrd").stat().st_size > 1000
     assert (out / "sweep_stability.png").read_bytes()[:4] == b"\x89PNG"
+
+
+PENDULUM = Path(__file__).resolve().parent.parent / "examples" / "pendulum.toml"
+
+
+def test_the_default_plan_for_another_plant_is_its_own(tmp_path) -> None:
+    """The pendulum: its smooth experiment (not its steps), a band of a tenth of the
+    swing's 0.5 rad amplitude, every parameter drawn, no period below its dt = 1e-4 s;
+    g0 (±20 % would leave its declared 9.7..9.9) drawn within its range only."""
+    model = load_model(PENDULUM)
+    sweep = montecarlo.load_sweep(None, model)
+    assert sweep.experiments == ("swing",) and sweep.band["swing"] == pytest.approx(0.05)
+    assert set(sweep.mismatch) == {"m", "L", "g0", "b", "W"}
+    assert min(sweep.sample_periods) == 1e-4 and 1e-5 not in sweep.sample_periods
+    drawn = [montecarlo.plant(sweep, j).factors["g0"] * 9.81 for j in range(1, 200)]
+    assert 9.7 <= min(drawn) < 9.72 and 9.88 < max(drawn) <= 9.9
+    widths = [abs(montecarlo.plant(sweep, j).factors["m"] - 1) for j in range(1, 200)]
+    assert 0.19 < max(widths) <= 0.2  # m's range (0.1..10) leaves ±20 % whole
+    plan = tmp_path / "paper_band.toml"
+    plan.write_text("[band]\nexp1 = 0.1\n")  # the gear train's experiment: not the pendulum's
+    with pytest.raises(montecarlo.SweepError, match=r"allowed a table of swing, steps = rad"):
+        montecarlo.load_sweep(plan, model)
+
+
+def test_another_plant_sweeps_through_the_command(tmp_path) -> None:
+    """``ehbfta sweep --model examples/pendulum.toml``: the table has its experiment, the
+    worst runs' recording its names."""
+    plan = tmp_path / "small.toml"
+    plan.write_text('plants = 2\nsample_periods = [1e-4, 1e-2]\nprecisions = ["double"]\n'
+                    'strategies = ["saturated"]\nduration = 1.0\n')
+    result = run_cli("sweep", "--model", PENDULUM, "--plan", plan, "--out", tmp_path / "o",
+                     "--workers", "1")
+    assert result.returncode == 0, result.stderr[-2000:]
+    rows = read_table(tmp_path / "o" / "sweep.parquet")
+    assert {r["experiment"] for r in rows} == {"swing"} and len(rows) == 4
+    assert all(9.7 <= r["factor_g0"] * 9.81 <= 9.9 for r in rows)
+    assert b"pendulum angle, rad" in (tmp_path / "o" / "worst.rrd").read_bytes()
 
 
 @pytest.mark.parametrize(("text", "needle"), [

@@ -3,7 +3,12 @@
 A sweep plan (TOML, :func:`load_sweep`) names the cases, a full grid of experiment ×
 strategy × controller precision × sample period, and the random part: ``plants`` plants
 per case, each parameter of the true plant drawn uniformly in nominal × (1 ± its
-mismatch) (Remark 3's ±20 % by default), and the measurement and torque noise seeds.
+mismatch) (Remark 3's ±20 % by default) within its declared range, and the measurement
+and torque noise seeds.  Any strict-feedback model runs: the default plan's experiments,
+bands and parameters are the gear train's; another model's are its own (every experiment
+but steps, whose jumps set max |e1| whatever the controller, each with a band of
+:data:`BAND_SHARE` of its peak |y_r|; every parameter), and its sample periods the
+default's that are whole multiples of its dt.
 Plant j has the same draw in every case (common random numbers), so cases compare on
 the same plants.  Each run is a sampled-data closed loop in the generated C
 (``*_sampled``): the plant at the model's dt, the controller every sample period on the
@@ -20,6 +25,7 @@ again, and the table keeps exactly one row per run index.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
@@ -29,6 +35,7 @@ import sys
 import tomllib
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -39,15 +46,18 @@ from ehbfta.base.names import FLOAT32, PRECISIONS, STRATEGIES, TRANSIENT_S
 from ehbfta.codegen.binding import CONFIG, SUMMARY, Library
 from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Model, parse_model, read_toml
+from ehbfta.derivation.plant import build_plant, gear_train_kind
 from ehbfta.derivation.spec import Spec, spec_of
 
-from .experiments import BY_NAME
+from .experiments import Experiment, experiments_of
 from .runner import parameter_vectors
 
 MISMATCH = 0.2  # Remark 3's ±20 %: every plant parameter's default half-range
 BANDS = {"exp1": 0.1, "exp2": 2.0, "exp3": 0.5}
-"""rad: "within the band" in the findings, by default (a few times the actuator preset's
-nominal bands)."""
+"""rad: "within the band" in the findings, by default, for the paper's experiments (a few
+times the actuator preset's nominal bands)."""
+BAND_SHARE = 0.1
+"""A model file's experiment: its default band is this share of the reference's peak |y_r|."""
 
 
 class SweepError(UserError):
@@ -62,6 +72,8 @@ class Sweep:
     seed: int = 1
     # parameter -> relative half-range; load_sweep's default: every plant parameter ±20 %
     mismatch: dict[str, float] = field(default_factory=dict)
+    # parameter -> (lowest, highest) true / nominal its declared range allows
+    admissible: dict[str, tuple[float, float]] = field(default_factory=dict)
     sample_periods: tuple[float, ...] = (1e-5, 1e-4, 1e-3, 1e-2)
     precisions: tuple[str, ...] = tuple(PRECISIONS)
     experiments: tuple[str, ...] = ("exp1", "exp2")
@@ -146,13 +158,66 @@ def mismatchable_parameters(model: Model) -> tuple[str, ...]:
     return tuple(k for k in model.plant_values() if k != "u_max")
 
 
-def load_sweep(path: Path, model: Model) -> Sweep:
-    """Read and check a sweep plan; every error names the field and its allowed range."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepError(f"--plan {path}: {str(exc)[:200]}") from None
-    data = read_toml(text, f"--plan {path}", SweepError)
+def runs_of(model: Model) -> dict[str, Experiment]:
+    """The experiments a sweep of ``model`` may run, by name: its model file's, else the
+    paper's (the gear train)."""
+    return {e.name: e for e in experiments_of(model, bool(gear_train_kind(build_plant(
+        model.plant))))}
+
+
+def default_band(experiment: Experiment, dt: float) -> float:
+    """:data:`BAND_SHARE` of the reference's peak |y_r| over the run (rad)."""
+    return BAND_SHARE * float(np.abs(experiment.reference(experiment.times(dt))[0]).max())
+
+
+def admissible(model: Model, mismatch: dict[str, float]) -> dict[str, tuple[float, float]]:
+    """Per drawn parameter, the factors true / nominal its declared range admits: the draw
+    of a true plant stays where the model's proofs (g_i ≠ 0) and the C's checks hold."""
+    values, ranges = model.plant_values(), model.ranges()
+    out = {}
+    for k in mismatch:
+        nominal, r = values[k], ranges[k]
+        if nominal == 0:
+            out[k] = (1.0, 1.0)  # a relative mismatch of zero is zero
+            continue
+        ends = sorted((r.lo / nominal, r.hi / nominal))
+        out[k] = (ends[0], ends[1])
+    return out
+
+
+PAPER_KEYS = ("experiments", "band", "mismatch")
+"""The default plan's keys that name the paper's model: its experiments and parameters."""
+
+
+def default_plan() -> Path:
+    """The package's default plan (written for the gear train's presets)."""
+    return Path(str(resources.files("ehbfta.validate") / "sweeps" / "default.toml"))
+
+
+def _default_data(model: Model) -> dict:
+    """The default plan for ``model``: for a plant other than the gear train without
+    :data:`PAPER_KEYS` (its own experiments, their bands and every parameter's mismatch
+    instead) and without the sample periods below the model's dt."""
+    data = read_toml(default_plan().read_text(encoding="utf-8"), "default plan", SweepError)
+    if not gear_train_kind(build_plant(model.plant)):
+        data = {k: v for k, v in data.items() if k not in PAPER_KEYS}
+        data["sample_periods"] = [p for p in data["sample_periods"] if p >= model.dt
+                                  and abs(p / model.dt - round(p / model.dt)) <= 1e-6]
+    return data
+
+
+def load_sweep(path: Path | None, model: Model) -> Sweep:
+    """Read and check a sweep plan (None: :func:`_default_data`); every error names the
+    field and its allowed range."""
+    if path is None:
+        data = _default_data(model)
+        path = default_plan()
+    else:
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise SweepError(f"--plan {path}: {str(exc)[:200]}") from None
+        data = read_toml(text, f"--plan {path}", SweepError)
     fields = set(Sweep.__dataclass_fields__)
     unknown = sorted(set(data) - fields)
     if unknown:
@@ -177,13 +242,20 @@ def load_sweep(path: Path, model: Model) -> Sweep:
             raise SweepError(f"mismatch.{bad[0]}: allowed {allowed}")
         kw["mismatch"] = {k: float(_number(table, k, 0.0, 0.9, label=f"mismatch.{k}"))  # type: ignore[arg-type]
                           for k in table}
+    kw["admissible"] = admissible(model, kw["mismatch"])
+    experiments = runs_of(model)
+    if model.experiments:  # a model file's references, each with its band
+        smooth = tuple(e.name for e in model.experiments if e.shape != "steps")
+        kw["experiments"] = smooth or tuple(experiments)
+        kw["band"] = {name: default_band(e, model.dt) for name, e in experiments.items()}
     if "band" in data:
         table = data["band"]
-        if not isinstance(table, dict) or any(k not in BY_NAME for k in table):
-            raise SweepError(f"band = {table!r}: allowed a table of {', '.join(BY_NAME)} = "
-                             "rad in [1e-9, 1e3]")
-        kw["band"] = BANDS | {k: float(_number(table, k, 1e-9, 1e3, label=f"band.{k}"))  # type: ignore[arg-type]
-                              for k in table}
+        if not isinstance(table, dict) or any(k not in experiments for k in table):
+            raise SweepError(f"band = {_shown(table)}: allowed a table of "
+                             f"{', '.join(experiments)} = rad in [1e-9, 1e3]")
+        kw["band"] = kw.get("band", BANDS) | {
+            k: float(_number(table, k, 1e-9, 1e3, label=f"band.{k}"))  # type: ignore[arg-type]
+            for k in table}
     if "sample_periods" in data:
         periods = data["sample_periods"]
         dt = model.dt
@@ -195,7 +267,7 @@ def load_sweep(path: Path, model: Model) -> Sweep:
         steps = [round(p / dt) for p in periods]  # the same period, however written
         _unique("sample_periods", [periods[steps.index(k)] for k in steps])
         kw["sample_periods"] = tuple(float(p) for p in periods)
-    for key, allowed in (("precisions", tuple(PRECISIONS)), ("experiments", tuple(BY_NAME)),
+    for key, allowed in (("precisions", tuple(PRECISIONS)), ("experiments", tuple(experiments)),
                          ("strategies", STRATEGIES)):
         if key in data:
             kw[key] = _choices(data, key, allowed)
@@ -226,7 +298,10 @@ class DrawnPlant:
 def plant(sweep: Sweep, j: int) -> DrawnPlant:
     """Plant j of the sweep: a pure function of (seed, j); plant 0 is the nominal one."""
     rng = np.random.default_rng([sweep.seed, j])
-    draws = {k: float(rng.uniform(1 - m, 1 + m)) for k, m in sorted(sweep.mismatch.items())}
+    draws = {}
+    for k, m in sorted(sweep.mismatch.items()):
+        low, high = sweep.admissible.get(k, (-math.inf, math.inf))
+        draws[k] = float(rng.uniform(max(1 - m, low), min(1 + m, high)))
     seed = int(rng.integers(1, 2 ** 52))
     return DrawnPlant(dict.fromkeys(draws, 1.0) if j == 0 else draws, seed)
 
@@ -302,9 +377,15 @@ def _case_inputs(spec: Spec, sweep: Sweep, i: int) -> tuple[np.ndarray, np.ndarr
     return p_p, cfg
 
 
-def _reference(spec: Spec, sweep: Sweep, experiment: str) -> tuple[np.ndarray, np.ndarray]:
+@functools.cache
+def _runs(model_text: str) -> dict[str, Experiment]:
+    return runs_of(parse_model(tomllib.loads(model_text)))
+
+
+def _reference(model_text: str, spec: Spec, sweep: Sweep, experiment: str
+               ) -> tuple[np.ndarray, np.ndarray]:
     """y_r, ẏ_r at t_k = k dt, k = 0..N (N + 1 values: the sampled runs' convention)."""
-    exp = BY_NAME[experiment]
+    exp = _runs(model_text)[experiment]
     dt = spec.values["dt"]
     t = np.arange(round((sweep.duration or exp.duration) / dt) + 1) * dt
     return exp.reference(t)
@@ -320,7 +401,7 @@ def run_chunk(model_text: str, sweep: Sweep, rows: list[int], builds: str) -> li
     for i in rows:
         by_case.setdefault(sweep.cases[i // sweep.plants], []).append(i)
     for (e, s, precision, _), indices in by_case.items():
-        y, yd = _reference(spec, sweep, e)
+        y, yd = _reference(model_text, spec, sweep, e)
         inputs = [_case_inputs(spec, sweep, i) for i in indices]
         summary = lib.sampled_batch(s, precision == FLOAT32.name, np.tile(p_c, (len(indices), 1)),
                                     np.array([p for p, _ in inputs]), y, yd, dt,
@@ -342,7 +423,7 @@ def replay(model_text: str, sweep: Sweep, i: int, builds: str
     e, s, precision, _ = sweep.cases[i // sweep.plants]
     p_c, _ = parameter_vectors(spec, _values(spec, sweep))
     p_p, cfg = _case_inputs(spec, sweep, i)
-    y, yd = _reference(spec, sweep, e)
+    y, yd = _reference(model_text, spec, sweep, e)
     dt = spec.values["dt"]
     summary, x, u = lib.sampled(s, precision == FLOAT32.name, p_c, p_p, y, yd, dt, cfg,
                                 round(TRANSIENT_S / dt))
@@ -513,7 +594,13 @@ def finding_lines(found: dict, sweep: Sweep) -> list[str]:
 
 def markdown(found: dict, sweep: Sweep, model: Model, seconds: float, workers: str) -> str:
     """The sweep's summary (``sweep.md``)."""
-    mm = ", ".join(f"{k} ±{v:.0%}" for k, v in sorted(sweep.mismatch.items())) or "none"
+    def drawn(k: str, m: float) -> str:
+        low, high = sweep.admissible.get(k, (-math.inf, math.inf))
+        if low <= 1 - m and 1 + m <= high:
+            return f"{k} ±{m:.0%}"
+        return (f"{k} ±{m:.0%} within its declared range ({max(1 - m, low) - 1:+.1%}.."
+                f"{min(1 + m, high) - 1:+.1%})")
+    mm = ", ".join(drawn(k, v) for k, v in sorted(sweep.mismatch.items())) or "none"
     noise = (f"encoder {sweep.encoder_counts} counts/rev" if sweep.encoder_counts else
              "exact angles") + (f", speed noise σ = {sweep.speed_noise:g} rad/s, torque noise "
                                 f"σ = {sweep.torque_noise:g} N m")

@@ -118,7 +118,8 @@ def _smooth_rhs(spec: Spec) -> ca.Function:
 def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
     """(x, u) -> (x after one knot, x1 at each of the SUBSTEPS substeps), compiled to C in
     ``jit_dir`` with its derivatives (IPOPT evaluates them faster than casadi's virtual
-    machine does)."""
+    machine does; at -O2 the Hessian takes a third of its time at -O0, and the compile
+    a fraction of a second more)."""
     x, u = ca.SX.sym("x", len(X)), ca.SX.sym("u")
     h = KNOT_DT / SUBSTEPS
     xs, x1 = x, []
@@ -132,7 +133,7 @@ def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
     cc = compiler()
     # the files go with jit_dir (casadi's own clean-up would run after it is gone)
     jit = {"jit": True, "compiler": "shell", "jit_cleanup": False,
-           "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O0"],
+           "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O2"],
                            "directory": jit_dir, "cleanup": False, "verbose": False}}
     return ca.Function("knot", [x, u], [xs, ca.vertcat(*x1)], jit)
 

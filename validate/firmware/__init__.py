@@ -1,20 +1,23 @@
 """The float32 controller on a Cortex-M4F, emulated: ``ehbfta firmware`` (``make firmware-check``).
 
-The generated sources and one harness (``exp1_f32.c``: Exp. 1 through the float32 typed
-API and plant step) are built twice: for the host (cc) and for QEMU's MPS2-AN386
-Cortex-M4F (arm-none-eabi-gcc, newlib, semihosting).  Both print u and x every 1000
-samples as the bits of the floats.
+The generated sources and one harness (``harness_f32.c``: the model's first experiment
+through the float32 typed API and plant step, any order) are built twice: for the host
+(cc) and for QEMU's MPS2-AN386 Cortex-M4F (arm-none-eabi-gcc, newlib, semihosting).  The
+experiment's reference is written for the harness in float C (:func:`reference_header`).
+Both print u and x about :data:`PRINTED` times over the run as the bits of the floats.
 
-What "matches" means: bit for bit.  The loop's libm calls are ``sqrtf`` (correctly
-rounded on both) and ``expf``, with ``logf`` where r is a runtime parameter (every power
-term |x|^r = sqrtf|x| for the presets' r = 1/2, else expf(r logf|x|); every tanh one
-expf), and newlib's expf and logf differ from glibc's by up to an ulp, which the closed
-loop amplifies; so the verdict is taken on a second pair of builds, host and M4, both
-linked with one portable ``expf``/``logf`` in plain float arithmetic (``portable_libm.c``,
-``--wrap``): the same operations on the same IEEE numbers, every sample identical bit for
-bit.  A firmware with k1 off by 1 % is
-rejected (tested).  The deployed pair (each with its own C library) is reported beside
-it: how far newlib's M4 run lies from glibc's host run, and float32 from double.
+What "matches" means: bit for bit.  The loop's libm calls are the exact ones (``sqrtf``,
+``fabsf``, ...: correctly rounded on both) and ``expf``, with ``logf`` where r is a runtime
+parameter (every power term |x|^r = sqrtf|x| for the presets' r = 1/2, else
+expf(r logf|x|); every tanh one expf), and ``sinf``/``cosf`` where the model's equations
+use sin and cos.  newlib's and glibc's differ by up to an ulp, which the closed loop
+amplifies; so the verdict is taken on a second pair of builds, host and M4, both linked
+with one portable version of each in IEEE arithmetic (``portable_libm.c``, ``--wrap``):
+the same operations on the same IEEE numbers, every sample identical bit for bit.  A model
+whose C calls another libm function (tan, atan) is refused by name.  A firmware with k1
+off by 1 % is rejected (tested).  The deployed pair (each with its own C library) is
+reported beside it: how far newlib's M4 run lies from glibc's host run, and float32 from
+double.
 
 The cycle estimate counts executed instructions: QEMU runs with ``-icount shift=0`` (one
 instruction per virtual nanosecond), SysTick is read around 1000 calls of the update and
@@ -30,7 +33,7 @@ import shlex
 import shutil
 import subprocess
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -39,10 +42,11 @@ import numpy as np
 from ehbfta.base.errors import UserError
 from ehbfta.base.names import FINITE_TIME, FLOAT32, SATURATED, SHORT
 from ehbfta.codegen.build import compiler
-from ehbfta.codegen.emit import CFLAGS, generate
+from ehbfta.codegen.emit import CFLAGS, LIBM, generate
 from ehbfta.codegen.library import build
-from ehbfta.derivation.spec import Spec
-from ehbfta.validate.experiments import BY_NAME
+from ehbfta.derivation.model import Model, Reference
+from ehbfta.derivation.spec import Spec, spec_of
+from ehbfta.validate.experiments import Experiment, experiments_of
 from ehbfta.validate.runner import run
 
 TOOLS = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
@@ -51,7 +55,14 @@ M4_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16
 QEMU = ("qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial",
         "none", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0")
 SOURCES = ("ehb_controller_f32.c", "ehb_api_f32.c", "ehb_digest.c")
-EVERY = 1000
+PRINTED = 500
+"""About how many samples each run prints (every N // PRINTED-th step, and the last)."""
+PORTABLE = ("expf", "logf", "sinf", "cosf")
+"""The libm calls ``portable_libm.c`` replaces in the verdict's builds."""
+EXACT = ("sqrtf", "fabsf", "fmaxf", "fminf", "floorf", "ceilf", "fmodf")
+"""libm calls that IEEE 754 fixes bit for bit (correctly rounded or exact) on both."""
+PAPER_EXP1 = Reference("exp1", "ramp", (("slope", 1.0), ("hold", 1.0)), 5.0)
+"""Exp. 1 (eq. 61) as a model file writes it: the gear train's first experiment."""
 HARNESS_FLAGS = {SATURATED: ["-DEHB_SAT"], FINITE_TIME: []}
 """The strategies the harness runs, with the flag that selects each."""
 
@@ -62,12 +73,18 @@ class FirmwareError(UserError):
 
 @dataclass(frozen=True)
 class FirmwareCheck:
-    """The M4 run against the host's float32 and double runs of Exp. 1."""
+    """The M4 run against the host's float32 and double runs of the model's first
+    experiment."""
 
     model: str
     strategy: str
-    samples: int  # compared samples (every EVERY-th step and the last)
-    identical: int  # samples identical bit for bit, both builds on the portable expf/logf
+    experiment: str  # the experiment run, its horizon (s) and the model's step (s)
+    horizon: float
+    dt: float
+    states: list[str]  # the model's state names, and its input's
+    input: str
+    samples: int  # compared samples (about PRINTED over the run, and the last)
+    identical: int  # samples identical bit for bit, both builds on the portable libm
     first_identical: bool  # the deployed pair (own C libraries): the first sample
     deployed_identical: int  # and every sample, bit for bit
     m4_vs_host: list[float]  # deployed pair: max |x_i (M4) − x_i (host float32)| per state
@@ -148,44 +165,136 @@ def deepest_stack(frames: dict[str, int | None], calls: dict[str, set[str]], ent
 
 
 def _parse(text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, int]]:
-    """(step index, raw bits (n, 5), floats (n, 5), instruction counts) of a harness run."""
+    """(step index, raw bits (n, 1 + nx), floats (n, 1 + nx), instruction counts) of a
+    harness run: u, then the states."""
     rows, insn = [], {}
     for line in text.splitlines():
         parts = line.split()
         if parts[:1] == ["insn"]:
             insn[parts[1]] = int(parts[2])
-        elif len(parts) == 6:
+        elif len(parts) > 2:
             rows.append([int(parts[0])] + [int(p, 16) for p in parts[1:]])
     table = np.array(rows, dtype=np.int64)
     raw = table[:, 1:].astype(np.uint32)
     return table[:, 0], raw, raw.view(np.float32).astype(float), insn
 
 
-def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
-                   k1_factor: float = 1.0) -> FirmwareCheck:
-    """Build and run both with ``strategy`` ("finite_time" or "saturated"), compare.
-    ``k1_factor`` != 1 scales k1 in the M4 build only: a deliberately wrong firmware that
-    the check must reject."""
+def _float(v: float) -> str:
+    return f"{np.float32(v):.9e}f"
+
+
+def reference_header(reference: Reference, steps: int, nx: int) -> str:
+    """``harness_reference.h``: y_r, ẏ_r of a model file's reference shape in float (the
+    same formulas as :func:`ehbfta.validate.experiments.signal`), the run's length, how
+    often it prints, and the state the update is timed at."""
+    f = dict(reference.fields)
+    if reference.shape == "ramp":
+        slope, hold = _float(f["slope"]), _float(f["hold"])
+        body = (f"*y = t < {hold} ? {slope} * t : {slope} * {hold};\n"
+                f"  *yd = t < {hold} ? {slope} : 0.0f;")
+    elif reference.shape == "ramp_continued":
+        body = f"*y = {_float(f['slope'])} * t;\n  *yd = {_float(f['slope'])};"
+    elif reference.shape in ("sine", "abs_sine"):
+        a, w = f["amplitude"], f["frequency"]
+        phase = f"{_float(w)} * t"
+        if reference.shape == "abs_sine":
+            a, phase = abs(a), f"fmodf({phase}, {_float(np.pi)})"
+        body = (f"const float phase = {phase};\n  *y = {_float(a)} * sinf(phase);\n"
+                f"  *yd = {_float(a * w)} * cosf(phase);")
+    else:
+        levels = ", ".join(_float(v) for v in f["levels"])
+        body = (f"static const float levels[{len(f['levels'])}] = {{{levels}}};\n"
+                f"  *y = levels[(long)floorf(t / {_float(f['hold'])}) % "
+                f"{len(f['levels'])}L];\n  *yd = 0.0f;")
+    timing = ", ".join(_float(v) for v in ((0.1, 0.2, 0.5, 1.0) + (1.0,) * nx)[:nx])
+    return f"""/* {reference.name} ({reference.shape}) for the firmware harness: written by ehbfta
+ * firmware (ehbfta.validate.firmware.reference_header). */
+#include <math.h>
+
+#define HARNESS_STEPS {steps}L
+#define HARNESS_EVERY {max(1, steps // PRINTED)}L
+#define HARNESS_TIMING_X {{{timing}}}
+
+static void reference(float t, float* y, float* yd)
+{{
+  {body}
+}}
+"""
+
+
+def libm_calls(sources: list[str]) -> set[str]:
+    """The float libm functions the sources call (of those the generator can emit)."""
+    names = "|".join(f"{name}f" for name in LIBM)
+    return set(re.findall(rf"(?<![\w.])({names})\(", "".join(sources)))
+
+
+@dataclass(frozen=True)
+class Harness:
+    """What the check builds: the model's generated sources and harness_reference.h, its
+    first experiment and how many steps of it run, the strategy."""
+
+    spec: Spec
+    experiment: Experiment
+    steps: int
+    strategy: str
+    files: dict[str, str]
+
+
+def harness(model: Model, strategy: str = "saturated", horizon: float | None = None
+            ) -> Harness:
+    """The check of ``model`` with ``strategy`` ("finite_time" or "saturated") through its
+    first experiment (``horizon``: its first seconds only), refused in one line where it
+    cannot be run or compared."""
     if strategy not in HARNESS_FLAGS:
         raise FirmwareError(f"--strategy {strategy}: allowed {', '.join(HARNESS_FLAGS)}")
+    spec = spec_of(model)
+    experiment = experiments_of(model, bool(spec.plant.gear_train))[0]
+    reference = model.experiments[0] if model.experiments else PAPER_EXP1
+    dt = spec.values["dt"]
+    if horizon is not None and not dt <= horizon <= experiment.duration:
+        raise FirmwareError(f"--horizon {horizon}: allowed {dt:g} <= horizon <= "
+                            f"{experiment.duration:g} s (the model's dt and {experiment.name}'s "
+                            "duration)")
+    steps = round((experiment.duration if horizon is None else horizon) / dt)
+    files = generate(spec) | {"harness_reference.h": reference_header(
+        reference, steps, len(spec.plant.states))}
+    other = sorted(libm_calls([files[s] for s in SOURCES] + [files["harness_reference.h"]])
+                   - set(PORTABLE) - set(EXACT))
+    if other:
+        raise FirmwareError(f"firmware: {model.source}: the float32 C calls "
+                            f"{', '.join(other)}, which the check cannot compare bit for bit "
+                            f"(allowed: {', '.join(PORTABLE + EXACT)})")
+    return Harness(spec, experiment, steps, strategy, files)
+
+
+def firmware_check(planned: Harness, work: Path, k1_factor: float = 1.0) -> FirmwareCheck:
+    """Build and run both (:func:`harness`), compare.  ``k1_factor`` != 1 scales k1 in the
+    M4 build only: a deliberately wrong firmware that the check must reject."""
+    spec, experiment, steps, strategy = (
+        planned.spec, planned.experiment, planned.steps, planned.strategy)
+    dt = spec.values["dt"]
     _tools()
     start = time.perf_counter()
     src = work / "src"
     src.mkdir(parents=True, exist_ok=True)
-    for name, text in generate(spec).items():
+    for name, text in planned.files.items():
         (src / name).write_text(text)
     harness, startup, script, libm = (_harness(n) for n in (
-        "exp1_f32.c", "startup_m4.c", "m4.ld", "portable_libm.c"))
+        "harness_f32.c", "startup_m4.c", "m4.ld", "portable_libm.c"))
     sources = [src / s for s in SOURCES]
     flags = [*CFLAGS.split(), f"-I{src}", *HARNESS_FLAGS[strategy]]
     cc = shlex.split(compiler())
     broken = [] if k1_factor == 1.0 else [f"-DEHB_K1_FACTOR={k1_factor!r}f"]
     m4 = ["arm-none-eabi-gcc", *M4_FLAGS, *flags, "-Wdouble-promotion"]
+    # the portable pair calls each function as written: no builtin folds sinf and cosf of
+    # one argument into glibc's sincosf, which no wrapper replaces
+    portable = [libm, "-Wl," + ",".join(f"--wrap={name}" for name in PORTABLE),
+                *(f"-fno-builtin-{name}" for name in PORTABLE)]
     binaries = {}
-    for name, extra in (("", []), ("_portable", [libm, "-Wl,--wrap=expf,--wrap=logf"])):
-        binaries[f"host{name}"] = work / f"exp1_host{name}"
+    for name, extra in (("", []), ("_portable", portable)):
+        binaries[f"host{name}"] = work / f"harness_host{name}"
         _sh(*cc, *flags, harness, *sources, *extra, "-lm", "-o", binaries[f"host{name}"])
-        binaries[f"m4{name}"] = work / f"exp1_m4{name}.elf"
+        binaries[f"m4{name}"] = work / f"harness_m4{name}.elf"
         _sh(*m4, "-DEHB_M4", *broken, "-ffunction-sections", "-fdata-sections", harness,
             startup, *sources, *extra, f"--specs={_specs()}", "-nostartfiles", "-T", script,
             "-Wl,--gc-sections", "-lm", "-o", binaries[f"m4{name}"])
@@ -208,11 +317,13 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
         if len(k) != len(k_h) or not np.array_equal(k, k_h):
             raise FirmwareError(f"a run stopped after {len(k)} of {len(k_h)} samples")
     lib = build(spec, work / "double")
-    ref = run(lib, spec, BY_NAME["exp1"], strategy)
+    ref = run(lib, spec, replace(experiment, duration=steps * dt), strategy)
     x_double = ref.x[k_h + 1]  # the harness prints x after the plant step of sample k
     same = np.all(raw_h == raw_m, axis=1)
     return FirmwareCheck(
-        model=spec.model_source, strategy=strategy, samples=len(k_h),
+        model=spec.model_source, strategy=strategy, experiment=experiment.name,
+        horizon=steps * dt, dt=dt, states=[x.name for x in spec.plant.states],
+        input=spec.plant.input.name, samples=len(k_h),
         identical=int(np.all(raw_hp == raw_mp, axis=1).sum()),
         first_identical=bool(same[0]), deployed_identical=int(same.sum()),
         m4_vs_host=np.abs(f_m[:, 1:] - f_h[:, 1:]).max(axis=0).tolist(),
@@ -226,21 +337,21 @@ def firmware_check(spec: Spec, work: Path, strategy: str = "saturated",
 
 def markdown(check: FirmwareCheck, clock_mhz: float = 168.0) -> str:
     """The check as a report section."""
-    names = ("x1", "x2", "x3", "x4")
     rows = "\n".join(f"| {n} | {a:.3g} | {d:.3g} |" for n, a, d in zip(
-        names, check.m4_vs_host, check.f32_vs_double, strict=True))
+        check.states, check.m4_vs_host, check.f32_vs_double, strict=True))
     us = check.insn_ft / clock_mhz
+    libm = "/".join(f"`{name}`" for name in PORTABLE)
     return f"""# The float32 controller on a Cortex-M4F (QEMU MPS2-AN386)
 
-Model {check.model}, strategy {check.strategy}: Exp. 1 through the generated float32 typed
-API and plant step, 5 s at the model's dt; {check.samples} samples compared (every
-{EVERY}th step and the last).
+Model {check.model}, strategy {check.strategy}: {check.experiment} through the generated
+float32 typed API and plant step, {check.horizon:g} s at the model's dt; {check.samples}
+samples compared (about {PRINTED} over the run, and the last).
 
 **Verdict: {'matches' if check.matches else 'DOES NOT MATCH'}** the host's float32 build:
-with both on one portable `expf`/`logf`, {check.identical} of {check.samples} samples are
+with both on one portable {libm}, {check.identical} of {check.samples} samples are
 identical bit for bit.
 
-As deployed, each with its own C library (newlib's `expf`/`logf` differ from glibc's by
+As deployed, each with its own C library (newlib's {libm} differ from glibc's by
 up to an ulp, which the loop amplifies): first sample bit-identical:
 {'yes' if check.first_identical else 'no'}; {check.deployed_identical} of {check.samples}
 samples bit-identical.
@@ -249,15 +360,15 @@ samples bit-identical.
 |---|---|---|
 {rows}
 
-u, deployed: max abs(M4 − host float32) = {check.u_m4_vs_host:.3g} N m.
+{check.input}, deployed: max abs(M4 − host float32) = {check.u_m4_vs_host:.3g}.
 
 **Cost on the M4** (instructions counted by QEMU with -icount, through SysTick):
 finite-time update {check.insn_ft} instructions, saturation-aware {check.insn_sat}.  A
 Cortex-M4 takes at least a cycle per instruction, so at {clock_mhz:.0f} MHz the finite-time
-update takes at least {us:.1f} µs: at the paper's dt = 10 µs (100 kHz) the controller
-alone would take {us / 10:.0%} of the core; at 10 kHz it takes {us / 100:.0%} of the
-period, at 1 kHz {us / 1000:.1%}.  Code: {check.text_bytes} bytes of .text for the
-controller objects (three strategies, the plant step and the typed API, -O2, Thumb-2).
+update takes at least {us:.1f} µs: at the model's dt = {check.dt * 1e6:g} µs the controller
+alone would take {us / (check.dt * 1e6):.0%} of the core; at 10 kHz it takes
+{us / 100:.0%} of the period, at 1 kHz {us / 1000:.1%}.  Code: {check.text_bytes} bytes of
+.text for the controller objects (three strategies, the plant step and the typed API, -O2, Thumb-2).
 
 **Stack per update** (GCC's `-fcallgraph-info=su`, the deepest call path from the typed
 API's update): finite-time {check.stack_ft} B, saturation-aware {check.stack_sat} B, not

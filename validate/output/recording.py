@@ -28,7 +28,7 @@ from ehbfta.base.names import FINITE_TIME, SATURATED, STAR
 from ..runner import Result
 
 if TYPE_CHECKING:  # types only: importing them would import casadi, sympy
-    from ehbfta.derivation.spec import Spec
+    from ehbfta.derivation.spec import PlantSpec, Spec
 
     from ..optimal import Trace
 
@@ -340,14 +340,16 @@ def write_recording(path: str | Path, runs: dict[str, Result], n0: float | None,
 
 def write_cases(path: str | Path, cases: list[tuple[str, np.ndarray, np.ndarray,
                                                     np.ndarray, np.ndarray]],
-                info: str, stride: int) -> None:
-    """Replayed sweep runs, one entity each: (label, t, y_r, x (N+1, 4), u (N,))."""
+                info: str, stride: int, plant: PlantSpec) -> None:
+    """Replayed sweep runs, one entity each: (label, t, y_r, x (N+1, n), u (N,)), titled
+    by the model's names and descriptions of its output and input."""
     rec = rr.RecordingStream("ehbfta_sweep", recording_id="ehbfta-sweep")
+    about, y, u = plant.descriptions, plant.states[0].name, plant.input.name
     views = [rrb.TimeSeriesView(name=title, origin="/", contents=[
         f"/{k}/{name}" for k in range(len(cases)) for name in names])
-             for title, names in (("load angle x1 and y_r, rad", ("x1", "y_r")),
-                                  ("tracking error e1, rad", ("e1",)),
-                                  ("applied torque u, N m", ("u",)))]
+             for title, names in ((f"output {y} ({about[y]}) and y_r", ("x1", "y_r")),
+                                  (f"tracking error e1 = {y} − y_r", ("e1",)),
+                                  (f"applied input {u} ({about[u]})", ("u",)))]
     rec.save(str(path), default_blueprint=rrb.Blueprint(rrb.Horizontal(
         rrb.Vertical(*views), rrb.TextDocumentView(name="runs", origin="/info"),
         column_shares=[3, 1]), collapse_panels=True))

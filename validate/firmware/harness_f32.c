@@ -1,16 +1,21 @@
-/* Exp. 1 (ramp to 1 rad in 1 s, held; 5 s) through a float32 controller and the plant.
+/* The model's first experiment through a float32 controller and the plant, any order.
  *
  * One file, built twice by `make firmware-check` (ehbfta.validate.firmware): for the host
  * (cc) and for an MPS2-AN386 Cortex-M4F under QEMU (arm-none-eabi-gcc, newlib, semihosting
- * for output).  Both print every EVERY-th sample's u and x as the bits of the floats, so
- * the two runs can be compared exactly.  On the M4 it then times the controller update
- * with SysTick, which under QEMU's -icount counts executed instructions. */
+ * for output).  Both print every HARNESS_EVERY-th sample's u and x as the bits of the
+ * floats, so the two runs can be compared exactly.  On the M4 it then times the controller
+ * update with SysTick, which under QEMU's -icount counts executed instructions.
+ *
+ * harness_reference.h, written beside the generated sources for each model, holds the
+ * experiment: reference(t, &y_r, &yd_r) in float, HARNESS_STEPS, HARNESS_EVERY, and
+ * HARNESS_TIMING_X, the state the update is timed at. */
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "ehb_api.h"
 #include "ehb_controller_f32.h"
+#include "harness_reference.h"
 
 /* The strategy under test: -DEHB_SAT for the saturation-aware one, else finite-time. */
 #ifdef EHB_SAT
@@ -21,7 +26,6 @@
 #define UPDATE ehb_f32_ft_update
 #endif
 
-#define EVERY 1000L
 #define TIMED 1000L /* controller updates per timing */
 
 static unsigned long bits(float v)
@@ -56,12 +60,6 @@ static int plant(float x[EHB_NX], float u, const float q_p[EHB_NQP], float dt)
   return 0;
 }
 
-static void ramp(float t, float* y, float* yd)
-{
-  *y = t < 1.0f ? t : 1.0f;
-  *yd = t < 1.0f ? 1.0f : 0.0f;
-}
-
 #ifdef EHB_M4
 #define SYST_CSR (*(volatile uint32_t*)0xE000E010u)
 #define SYST_RVR (*(volatile uint32_t*)0xE000E014u)
@@ -89,9 +87,10 @@ static void nops(void) /* a known count of instructions: 100 nops, then the retu
 
 static ehb_f32_prepared tp;
 static ehb_f32_state tc;
-static float tx[EHB_NX] = {0.1f, 0.2f, 0.5f, 1.0f}, tu;
-static void ft_update(void) { ehb_f32_ft_update(&tp, tx, 0.3f, 1.0f, 1e-5f, &tc, &tu); }
-static void sat_update(void) { ehb_f32_sat_update(&tp, tx, 0.3f, 1.0f, 1e-5f, &tc, &tu); }
+static float tx[EHB_NX] = HARNESS_TIMING_X, tu;
+#define TIMED_DT ((float)EHB_DT_DEFAULT)
+static void ft_update(void) { ehb_f32_ft_update(&tp, tx, 0.3f, 1.0f, TIMED_DT, &tc, &tu); }
+static void sat_update(void) { ehb_f32_sat_update(&tp, tx, 0.3f, 1.0f, TIMED_DT, &tc, &tu); }
 static void empty(void) {}
 
 static void timing(const ehb_f32_prepared* p)
@@ -114,24 +113,26 @@ int main(void)
   float q_p[EHB_NQP];
   ehb_f32_prepared q;
   const float dt = (float)EHB_DT_DEFAULT;
-  const long n_steps = (long)(5.0 / EHB_DT_DEFAULT + 0.5);
+  const long n_steps = HARNESS_STEPS;
   float x[EHB_NX] = {0}, u = 0, y, yd;
   ehb_f32_state c;
   long k;
+  int i;
 
 #ifdef EHB_K1_FACTOR /* a deliberately wrong firmware, for the check's own test */
   p.k1 *= EHB_K1_FACTOR;
 #endif
   if (plant_prepare(p_p, q_p) || ehb_f32_prepare(&p, &q) != EHB_OK) return 4;
-  ramp(0.0f, &y, &yd);
+  reference(0.0f, &y, &yd);
   if (INIT(&q, x, y, yd, &c) != EHB_OK) return 1;
   for (k = 0; k < n_steps; ++k) {
-    ramp((float)k * dt, &y, &yd);
+    reference((float)k * dt, &y, &yd);
     if (UPDATE(&q, x, y, yd, dt, &c, &u) != EHB_OK) return 2;
     if (plant(x, u, q_p, dt)) return 3;
-    if (k % EVERY == 0 || k == n_steps - 1) {
-      printf("%ld %08lx %08lx %08lx %08lx %08lx\n", k, bits(u), bits(x[0]), bits(x[1]),
-             bits(x[2]), bits(x[3]));
+    if (k % HARNESS_EVERY == 0 || k == n_steps - 1) {
+      printf("%ld %08lx", k, bits(u));
+      for (i = 0; i < EHB_NX; ++i) printf(" %08lx", bits(x[i]));
+      printf("\n");
     }
   }
 #ifdef EHB_M4

@@ -16,13 +16,14 @@ from ehbfta.codegen.binding import Library
 from ehbfta.codegen.emit import generate as generate_files
 from ehbfta.codegen.library import build as build_library
 from ehbfta.derivation.audit import Audit
+from ehbfta.derivation.audit.general import GeneralAudit
 from ehbfta.derivation.derive import Derivation
 from ehbfta.derivation.derive import derive as derive_model
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.model import load_model as load
 from ehbfta.derivation.spec import build_spec
 from ehbfta.derivation.stepsize import check_step
-from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.experiments import experiments_by_name
 from ehbfta.validate.runner import Result, run
 
 __all__ = ["audit", "build", "derive", "generate", "load_model", "simulate", "tune"]
@@ -131,11 +132,11 @@ def build(model: Model, folder: str | Path = "build") -> Library:
     return build_library(build_spec(derive_model(model)), Path(folder) / model.name)
 
 
-def simulate(model: Model, experiment: str = "exp1", strategy: str = "finite_time",
+def simulate(model: Model, experiment: str | None = None, strategy: str = "finite_time",
              folder: str | Path = "build") -> Result:
-    """One experiment (exp1, exp2, exp3) with one strategy (finite_time, star, saturated)
-    through the compiled C, from rest.  The result holds t, y_r, x, u, e1 and every
-    state by name (``result.column("xi1")``).
+    """One experiment of the model (the gear train's: exp1, exp2, exp3) with one strategy
+    (finite_time, star, saturated) through the compiled C, from rest.  The result holds
+    t, y_r, x, u, e1 and every state by name (``result.column("xi1")``).
 
     The model's step ``simulation.dt`` is checked first (the linearised sampled loop
     must be stable), then the library is built as by :func:`build` and the
@@ -146,8 +147,10 @@ def simulate(model: Model, experiment: str = "exp1", strategy: str = "finite_tim
     model : Model
         The model, from :func:`load_model`: plant, gains, torque limit and step dt.
     experiment : str, optional
-        ``"exp1"`` (default; ramp to 1 rad in 1 s, held), ``"exp2"`` (|2 sin 2.5t|
-        rad) or ``"exp3"`` (steps 0 / 0.2 / 0.1 rad, period 1.5 s); each lasts 5 s.
+        The name of one of the model file's ``[experiments]`` (default: its first);
+        without them (the paper's gear train) ``"exp1"`` (default; ramp to 1 rad in
+        1 s, held), ``"exp2"`` (|2 sin 2.5t| rad) or ``"exp3"`` (steps 0 / 0.2 / 0.1
+        rad, period 1.5 s); each lasts 5 s.
     strategy : str, optional
         ``"finite_time"`` (default), ``"star"`` or ``"saturated"``.
     folder : str | Path, optional
@@ -156,9 +159,9 @@ def simulate(model: Model, experiment: str = "exp1", strategy: str = "finite_tim
     Returns
     -------
     Result
-        The run sampled at t_k = k dt, N = 5 s / dt: ``t``, ``y_r``, ``yd_r`` (N+1,),
-        ``x`` (N+1, 4) (θ_l, θ̇_l, θ_m, θ̇_m in rad and rad/s), ``c`` (N+1, n_c),
-        ``u`` (N,) in N m, ``alpha`` (N, 3), ``e1`` = x1 − y_r in rad.
+        The run sampled at t_k = k dt, N = duration / dt: ``t``, ``y_r``, ``yd_r``
+        (N+1,), ``x`` (N+1, n) (the gear train's θ_l, θ̇_l, θ_m, θ̇_m in rad and
+        rad/s), ``c`` (N+1, n_c), ``u`` (N,), ``alpha`` (N, n − 1), ``e1`` = x1 − y_r.
 
     Raises
     ------
@@ -173,23 +176,27 @@ def simulate(model: Model, experiment: str = "exp1", strategy: str = "finite_tim
         ``experiment`` or ``strategy`` is not one of the names above (checked before
         anything is built; the message names the allowed ones).
     """
-    if experiment not in BY_NAME:
+    runs = experiments_by_name(model)
+    experiment = next(iter(runs)) if experiment is None else experiment
+    if experiment not in runs:
         raise UserError(f"experiment = {experiment!r}: allowed "
-                        f"{', '.join(map(repr, BY_NAME))}")
+                        f"{', '.join(map(repr, runs))}")
     if strategy not in STRATEGIES:
         raise UserError(f"strategy = {strategy!r}: allowed {', '.join(map(repr, STRATEGIES))}")
     spec = build_spec(derive_model(model))
     check_step(spec)
-    return run(build(model, folder), spec, BY_NAME[experiment], strategy)
+    return run(build(model, folder), spec, runs[experiment], strategy)
 
 
-def audit(model: Model, folder: str | Path = "build") -> Audit:
+def audit(model: Model, folder: str | Path = "build") -> Audit | GeneralAudit:
     """The proof audit with its along-run checks (see ``ehbfta audit``).
 
-    The along-run checks use the compiled C: Exp. 1 with the finite-time strategy
-    and no torque limit (what the proof assumes), and the saturation-aware strategy
-    on Exp. 2 under the model's limit (the actuator preset's where the model has
-    none).
+    For the paper's gear train, the printed proof step by step; the along-run checks
+    use the compiled C: Exp. 1 with the finite-time strategy and no torque limit
+    (what the proof assumes), and the saturation-aware strategy on Exp. 2 under the
+    model's limit (the actuator preset's where the model has none).  For any other
+    plant, the audit of its own design: its Lyapunov identities and the corrected
+    theorem's conditions at its gains, along its first experiment.
 
     Parameters
     ----------
@@ -201,10 +208,12 @@ def audit(model: Model, folder: str | Path = "build") -> Audit:
 
     Returns
     -------
-    Audit
-        The audit: ``.items`` (each with ``.id`` and ``.verdict``), ``.item("56c")``
-        to look one up, ``.unproven`` when anything is refuted, rests on a
-        refutation or is not checkable.
+    Audit | GeneralAudit
+        The gear train's audit: ``.items`` (each with ``.id`` and ``.verdict``),
+        ``.item("56c")`` to look one up, ``.unproven`` when anything is refuted, rests
+        on a refutation or is not checkable.  Another plant's: ``.identities``,
+        ``.conditions`` (each with ``.holds`` and ``.margin``), ``.constants`` and
+        ``.failures`` (what fails at the gains; empty when the theorem covers them).
 
     Raises
     ------
@@ -214,8 +223,12 @@ def audit(model: Model, folder: str | Path = "build") -> Audit:
         No C compiler is found, or the generated code does not compile.
     """
     from ehbfta.proof import audit as audit_stage
+    from ehbfta.proof import general_audit
 
-    return audit_stage(derive_model(model), Path(folder))
+    deriv = derive_model(model)
+    if not build_spec(deriv).plant.gear_train:
+        return general_audit(deriv, Path(folder))
+    return audit_stage(deriv, Path(folder))
 
 
 def tune(model: Model, objective: str = "tracking", strategy: str = "saturated",

@@ -15,6 +15,7 @@ from ehbfta.base.progress import Say, counter
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import montecarlo
+from ehbfta.validate.experiments import experiments_by_name
 from ehbfta.validate.output.figures import sweep_figures
 from ehbfta.validate.output.recording import write_cases
 
@@ -53,7 +54,7 @@ def estimate(model: Model, sweep: montecarlo.Sweep, workers: int | None,
         return (f"{seconds / 3600:.1f} h" if seconds >= 3600 else
                 f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.0f} s")
 
-    runs = montecarlo.runs_of(model)
+    runs = experiments_by_name(model)
     steps = sum((sweep.duration or runs[e].duration) / model.dt
                 for e in sweep.experiments) / len(sweep.experiments)
     work = sweep.runs * steps * STEP_SECONDS

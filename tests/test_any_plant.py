@@ -214,3 +214,23 @@ def test_two_models_of_one_stem_keep_their_own_results(tmp_path: Path) -> None:
         assert (out / name / "swing.rrd").exists() and f"## {name}\n" in report
         assert f"(sha256 `{d}`)" in report
     assert report.count("| swing | finite_time |") == 2
+
+
+def test_the_python_api_runs_and_audits_any_plant(tmp_path: Path) -> None:
+    """``simulate`` takes the model's own experiments (its first by default) and refuses
+    the paper's names for it; ``audit`` gives the pendulum's own audit (the corrected
+    theorem covers its gains, docs/plants.md), not the paper's printed proof."""
+    import ehbfta
+    from ehbfta.base.errors import UserError
+    from ehbfta.derivation.audit.general import GeneralAudit
+
+    model = ehbfta.load_model(EXAMPLES / "pendulum.toml")
+    r = ehbfta.simulate(model, folder=tmp_path)
+    assert r.x.shape[1] == 2 and r.t[-1] == pytest.approx(5.0)
+    assert np.abs(r.y_r - 0.5 * np.sin(2.0 * r.t)).max() < 1e-12  # swing, from the file
+    assert ehbfta.simulate(model, "steps", folder=tmp_path).t[-1] == pytest.approx(6.0)
+    with pytest.raises(UserError, match="experiment = 'exp1': allowed 'swing', 'steps'"):
+        ehbfta.simulate(model, "exp1", folder=tmp_path)
+    found = ehbfta.audit(model, folder=tmp_path)
+    assert isinstance(found, GeneralAudit) and found.failures == []
+    assert set(found.identities) >= {"finite_time"}

@@ -125,3 +125,11 @@ def experiments_of(model: Model, gear_train: bool) -> tuple[Experiment, ...]:
                             + ", ".join(f"{k} = {v if isinstance(v, float) else list(v)}"
                                         for k, v in r.fields), "", signal(r), r.duration)
                  for r in model.experiments)
+
+
+def experiments_by_name(model: Model) -> dict[str, Experiment]:
+    """:func:`experiments_of` by name, the gear train recognised by its equations."""
+    from ehbfta.derivation.plant import build_plant, gear_train_kind
+
+    gear_train = bool(gear_train_kind(build_plant(model.plant)))
+    return {e.name: e for e in experiments_of(model, gear_train)}

@@ -49,7 +49,7 @@ from ehbfta.derivation.model import Model, parse_model, read_toml
 from ehbfta.derivation.plant import build_plant, gear_train_kind
 from ehbfta.derivation.spec import Spec, spec_of
 
-from .experiments import Experiment, experiments_of
+from .experiments import Experiment, experiments_by_name
 from .runner import parameter_vectors
 
 MISMATCH = 0.2  # Remark 3's ±20 %: every plant parameter's default half-range
@@ -158,13 +158,6 @@ def mismatchable_parameters(model: Model) -> tuple[str, ...]:
     return tuple(k for k in model.plant_values() if k != "u_max")
 
 
-def runs_of(model: Model) -> dict[str, Experiment]:
-    """The experiments a sweep of ``model`` may run, by name: its model file's, else the
-    paper's (the gear train)."""
-    return {e.name: e for e in experiments_of(model, bool(gear_train_kind(build_plant(
-        model.plant))))}
-
-
 def default_band(experiment: Experiment, dt: float) -> float:
     """:data:`BAND_SHARE` of the reference's peak |y_r| over the run (rad)."""
     return BAND_SHARE * float(np.abs(experiment.reference(experiment.times(dt))[0]).max())
@@ -243,7 +236,7 @@ def load_sweep(path: Path | None, model: Model) -> Sweep:
         kw["mismatch"] = {k: float(_number(table, k, 0.0, 0.9, label=f"mismatch.{k}"))  # type: ignore[arg-type]
                           for k in table}
     kw["admissible"] = admissible(model, kw["mismatch"])
-    experiments = runs_of(model)
+    experiments = experiments_by_name(model)
     if model.experiments:  # a model file's references, each with its band
         smooth = tuple(e.name for e in model.experiments if e.shape != "steps")
         kw["experiments"] = smooth or tuple(experiments)
@@ -379,7 +372,7 @@ def _case_inputs(spec: Spec, sweep: Sweep, i: int) -> tuple[np.ndarray, np.ndarr
 
 @functools.cache
 def _runs(model_text: str) -> dict[str, Experiment]:
-    return runs_of(parse_model(tomllib.loads(model_text)))
+    return experiments_by_name(parse_model(tomllib.loads(model_text)))
 
 
 def _reference(model_text: str, spec: Spec, sweep: Sweep, experiment: str

@@ -40,6 +40,8 @@ X = sp.symbols("x1:5", real=True)
 U = sp.Symbol("u", real=True)
 D_SIGNAL = sp.Symbol("d", real=True)  # the bounded part of D[θ], eq. (3)
 THETA_S = sp.Symbol("theta", real=True)  # θ as a free variable
+DELTA = sp.Symbol("delta", positive=True)  # the width over which smooth_rhs rounds a kink
+DELTA_V = sp.Symbol("delta_v", positive=True)  # and a Coulomb element's sign (its own units)
 THETA = X[2] - N0 * X[0]  # relative displacement θ = θ_m − N0 θ_l, eq. (1)
 
 MAX_STATES = 8
@@ -210,6 +212,8 @@ class Split:
     signal: sp.Expr  # true − known, in the states
     bound: sp.Expr  # sup |signal|, in the parameters
     symbol: sp.Symbol  # the signal as a free symbol (d of eq. 3)
+    smooth: sp.Expr  # the element rounded for optimisers: a dead zone's kinks over DELTA
+    # (softplus: its slope stays within the zone's), a Coulomb sign over DELTA_V (tanh)
     segments: tuple[Segment, ...] = ()  # a dead zone's branches, in θ = THETA_S
 
 
@@ -229,6 +233,7 @@ class Plant:
     splits: dict[str, Split]  # element name -> its split
     ranges: dict[sp.Symbol, tuple[float, float]]  # the declared parameter ranges
     descriptions: dict[str, str]  # state and input name -> what it is, with its unit
+    smooth_rhs: tuple[sp.Expr, ...]  # ẋ with the elements rounded (DELTA, DELTA_V), u unclipped
 
     @property
     def dead_zone(self) -> Split:
@@ -304,16 +309,6 @@ def softplus(x: sp.Expr, delta: sp.Expr) -> sp.Expr:
     return sp.Max(x, 0) + delta * sp.log(1 + sp.exp(-sp.Abs(x) / delta))
 
 
-def smoothed_torque(dead_zone_model: str, theta: sp.Expr, delta: sp.Expr) -> sp.Expr:
-    """D[θ] with each contact kink rounded over a width δ: h sp(θ − α_r) − h sp(−α_l − θ).
-
-    It tends to D[θ] of eq. (2) as δ → 0 (|error| <= h δ ln 2); for optimisers that need
-    derivatives (the benchmark of :mod:`ehbfta.validate.optimal`), never for simulation.
-    """
-    first, _gap, last = dead_zone_segments(dead_zone_model, THETA_S)[0]
-    return h * (softplus(theta - first.lo, delta) - softplus(last.hi - theta, delta))
-
-
 def motion(torque: sp.Expr, u: sp.Expr) -> tuple[sp.Expr, ...]:
     """Eq. (1) solved for the accelerations, x = (θ_l, θ̇_l, θ_m, θ̇_m), eq. (6)."""
     return (X[1], (N0 * torque - C_l * X[1]) / J_l, X[3], (u - torque - C_m * X[3]) / J_m)
@@ -356,7 +351,7 @@ def _split(e: Element, sym: _Symbols, signal: sp.Symbol) -> Split:
         level = sym.parse(e.level, f"{field}.level", states=False)
         _positive(level, sym, f"{field}.level")
         true = level * sp.sign(arg)
-        return Split(true, sp.S.Zero, true, level, signal)
+        return Split(true, sp.S.Zero, true, level, signal, level * sp.tanh(arg / DELTA_V))
     slope = sym.parse(e.slope, f"{field}.slope", states=False)
     _positive(slope, sym, f"{field}.slope")
     lo, hi = (sym.parse(g, f"{field}.gap", states=False) for g in e.gap)
@@ -366,8 +361,10 @@ def _split(e: Element, sym: _Symbols, signal: sp.Symbol) -> Split:
     segments = _segments(slope, lo, hi, THETA_S)
     d_segments = tuple(Segment(sp.expand(s.expr - slope * THETA_S), s.lo, s.hi)
                        for s in segments)
+    smooth = slope * (softplus(arg - segments[0].lo, DELTA)
+                      - softplus(segments[-1].hi - arg, DELTA))
     return Split(piecewise(segments, arg), slope * arg, piecewise(d_segments, arg),
-                 sup_abs(d_segments, THETA_S), signal, segments)
+                 sup_abs(d_segments, THETA_S), signal, smooth, segments)
 
 
 def _positive(expr: sp.Expr, sym: _Symbols, field: str) -> None:
@@ -396,7 +393,7 @@ def build_plant(plant: PlantModel) -> Plant:
         value = sym.parse(w.value, f"disturbances.{w.name}.value", states=True)
         bound = sym.parse(w.bound, f"disturbances.{w.name}.bound", states=False)
         _positive(bound, sym, f"disturbances.{w.name}.bound")
-        declared[w.name] = Split(value, sp.S.Zero, value, bound, signals[w.name])
+        declared[w.name] = Split(value, sp.S.Zero, value, bound, signals[w.name], value)
     parts = splits | declared
     names = {name: sp.Symbol(name, real=True) for name in parts}
     fields = [f"equations.{name}" for name, _ in plant.states]
@@ -429,11 +426,13 @@ def build_plant(plant: PlantModel) -> Plant:
                             disturbed=tuple(disturbances))
     true = {names[k]: p.true for k, p in parts.items()}
     rhs = tuple(r.xreplace(true).xreplace({sym.u: saturation(sym.u)}) for r in rates)
+    smooth = tuple(r.xreplace({names[k]: p.smooth for k, p in parts.items()}) for r in rates)
     descriptions = dict(plant.states) | {plant.input[0]: plant.input[1]}
     return Plant(params=(*sym.params.values(), U_MAX), x=sym.x, u=sym.u, rhs=rhs,
                  coefficients=coefficients, system=system, disturbances=disturbances,
                  bounds=bounds, signals={p.symbol: p.signal for p in parts.values()},
-                 splits=splits, ranges=sym.ranges, descriptions=descriptions)
+                 splits=splits, ranges=sym.ranges, descriptions=descriptions,
+                 smooth_rhs=smooth)
 
 
 def _affine_in(expr: sp.Expr, signal: sp.Symbol, field: str, sym: _Symbols

@@ -55,6 +55,7 @@ class PlantSpec:
     rhs: tuple[sp.Expr, ...]
     gear_train: str  # the dead-zone kind if this is the paper's gear train, else ""
     descriptions: dict[str, str]  # state and input name -> what it is, with its unit
+    smooth_rhs: tuple[sp.Expr, ...]  # rhs with every kink rounded over DELTA, u unclipped
 
     @property
     def summary(self) -> str:
@@ -117,7 +118,8 @@ def build_spec(deriv: Derivation) -> Spec:
         )
     p = deriv.plant
     plant = PlantSpec(states=p.x, input=p.u, params=p.params, rhs=p.rhs,
-                      gear_train=gear_train_kind(p), descriptions=p.descriptions)
+                      gear_train=gear_train_kind(p), descriptions=p.descriptions,
+                      smooth_rhs=p.smooth_rhs)
     model = deriv.model
     values = model.plant_values() | model.gain_values() | {"dt": model.dt}
     return Spec(model_digest=model.digest(), model_source=project_path(model.source),
@@ -161,6 +163,7 @@ def to_json(spec: Spec) -> dict:
             "states": _sreprs(spec.plant.states), "input": sp.srepr(spec.plant.input),
             "params": _sreprs(spec.plant.params), "rhs": [sp.srepr(e) for e in spec.plant.rhs],
             "gear_train": spec.plant.gear_train, "descriptions": spec.plant.descriptions,
+            "smooth_rhs": [sp.srepr(e) for e in spec.plant.smooth_rhs],
         },
         "ranges": {k: [r.lo, r.hi, r.lo_closed, r.hi_closed, r.unlimited]
                    for k, r in spec.ranges.items()},
@@ -193,7 +196,8 @@ def from_json(data: dict) -> Spec:
     p = data["plant"]
     plant = PlantSpec(states=_exprs(p["states"]), input=_parse(p["input"]),
                       params=_exprs(p["params"]), rhs=_exprs(p["rhs"]),
-                      gear_train=p["gear_train"], descriptions=p["descriptions"])
+                      gear_train=p["gear_train"], descriptions=p["descriptions"],
+                      smooth_rhs=_exprs(p["smooth_rhs"]))
     strategies = {
         name: StrategySpec(
             name=name, inputs=_exprs(s["inputs"]), states=_exprs(s["states"]),

@@ -146,7 +146,7 @@ def simulate(model: Model, experiment: str | None = None, strategy: str = "finit
     ----------
     model : Model
         The model, from :func:`load_model`: plant, gains, torque limit and step dt.
-    experiment : str, optional
+    experiment : str | None, optional
         The name of one of the model file's ``[experiments]`` (default: its first);
         without them (the paper's gear train) ``"exp1"`` (default; ramp to 1 rad in
         1 s, held), ``"exp2"`` (|2 sin 2.5t| rad) or ``"exp3"`` (steps 0 / 0.2 / 0.1

@@ -31,7 +31,7 @@ from ehbfta.derivation.model import Model, load_model
 from ehbfta.derivation.report import build_report, ehb_complexity, report_files
 from ehbfta.derivation.spec import Spec, spec_of
 from ehbfta.validate import optimal, paper
-from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.experiments import BY_NAME, experiments_by_name
 from ehbfta.validate.paper import SIMULATION_CLAIMS, claims_at
 from ehbfta.validate.reference import (
     Agreement,
@@ -141,12 +141,16 @@ AGREEMENT = dataclass_schema(Agreement)
 
 
 def benchmark_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
-    return optimal.benchmark(_Replays(library), _spec(model_path), BY_NAME[experiment],
+    """The physical benchmark of one of the model's experiments (by name) at ``u_max``."""
+    return optimal.benchmark(_Replays(library), _spec(model_path),
+                             experiments_by_name(load_model(model_path))[experiment],
                              u_max).to_json()
 
 
 def causal_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
-    return optimal.causal_bound(_Replays(library), _spec(model_path), BY_NAME[experiment],
+    """The causal bound of one of the model's experiments (by name) at ``u_max``."""
+    return optimal.causal_bound(_Replays(library), _spec(model_path),
+                                experiments_by_name(load_model(model_path))[experiment],
                                 u_max).to_json()
 
 

@@ -1,28 +1,41 @@
 """The main job for a model other than the paper's gear train: derive -> audit -> codegen ->
 compile -> run its experiments -> check the C against the derivation -> record -> report.
 
-What exists only for the paper's plant (its claims, its printed proof, the optimal-control
-benchmark on the linear mesh model, the Monte Carlo sweep's gear-train draws) does not
-run here; the report says so by name.  Everything else follows the model file: its order,
-its names, its experiments.
+What exists only for the paper's plant (its claims, its printed proof and the studies of
+them) does not run here; the report says so by name.  Everything else follows the model
+file: its order, its names, its experiments, and under an input limit the physical
+benchmark and the causal bound of each experiment (:mod:`ehbfta.validate.optimal`,
+computed in worker processes and cached, as the gear train's).
 """
 
 from __future__ import annotations
 
 import json
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ehbfta.base import processes
+from ehbfta.base.cache import Cache
 from ehbfta.base.files import StagedFolder
-from ehbfta.base.names import AFTER_TRANSIENT, FINITE_TIME, build_folder
+from ehbfta.base.names import (
+    AFTER_TRANSIENT,
+    FINITE_TIME,
+    benchmark_key,
+    build_folder,
+    cache_folder,
+    causal_key,
+)
 from ehbfta.base.progress import Say, quiet
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.derive import Derivation, derive
+from ehbfta.derivation.model import Model
 from ehbfta.derivation.numeric import Trajectory
 from ehbfta.derivation.spec import to_json
 from ehbfta.options import Checked, Options
+from ehbfta.validate import optimal
 from ehbfta.validate.experiments import experiments_of
 from ehbfta.validate.output.figures import figure, panels_of
 from ehbfta.validate.output.recording import plant_panels, write_recording
@@ -30,14 +43,13 @@ from ehbfta.validate.reference import Agreement, derivation_reference
 from ehbfta.validate.report import Findings, PresetFindings, recording_info
 from ehbfta.validate.runner import Result, run_each, strategies
 
-from .jobs import labels
+from .jobs import Jobs, LibraryRef, benchmark_job, causal_job, labels, library_refs
 
 NOT_RUN = ("the paper's simulation claims (they are the paper's plant's)",
            "the audit of the paper's printed equations (20)-(64) (the paper's plant's)",
-           "the optimal-control benchmark and the causal bound (built on the gear train's "
-           "linear mesh model)",
            "the robustness and step studies of the paper's claims")
 """What the gear train's pipeline runs that this one does not, for the report."""
+NOT_RUN_HEADER = "### Not run for this plant"
 
 REFERENCE_SAMPLES = 10000
 """The C's first samples of each strategy recomputed by the derivation's Python reference
@@ -52,14 +64,22 @@ def plant_pipeline(options: Options, checked: list[Checked], say: Say = quiet) -
              "Models whose plant is not the paper's gear train: each is derived from its "
              "model file's equations, audited at its gains, generated, compiled and run on "
              "its own experiments.", ""]
+    models = [c.model for c in checked]
+    refs = library_refs(models, {c.model.digest(): c.spec for c in checked}, options.build)
     with StagedFolder(options.out, replace=True, command="pipeline" if options.audit else
-                      "validate", supersedes=("pipeline", "validate")) as staging:
-        names = labels([c.model for c in checked])  # models sharing a stem stay apart
+                      "validate", supersedes=("pipeline", "validate")) as staging, \
+            processes.pool(options.jobs) if options.jobs > 0 else nullcontext() as pool:
+        jobs = Jobs(Cache(cache_folder(options.build)), pool)
+        bounds = {c.model.digest(): submit_bounds(jobs, c.model, refs[c.model.digest()])
+                  for c in checked}  # the optimal-control problems first: the longest
+        names = labels(models)  # models sharing a stem stay apart
         for c in checked:
             start = time.perf_counter()
             lib = build(c.spec, build_folder(options.build, structure_key(c.spec)).path)
             say(f"codegen + compile: {lib.path} in {time.perf_counter() - start:.1f} s")
             found, section = _validate(c, names[c.model.digest()], lib, staging, options, say)
+            at = section.lines.index(NOT_RUN_HEADER) - 1  # before what does not run
+            section.lines[at:at] = _bounds_lines(c, lib, jobs, bounds[c.model.digest()], found)
             findings.presets.append(found)
             findings.agreements += section.agreements
             lines += section.lines
@@ -128,8 +148,64 @@ def _validate(c: Checked, name: str, lib: Library, staging: Path, options: Optio
     if options.audit:
         out += ["", "### Proof audit at this model's gains", ""]
         out += _audit(deriv, first_run, staging / f"{name}_audit.json")
-    out += ["", "### Not run for this plant", "", *(f"- {what}" for what in NOT_RUN), ""]
+    out += ["", NOT_RUN_HEADER, "", *(f"- {what}" for what in NOT_RUN), ""]
     return found, section
+
+
+def submit_bounds(jobs: Jobs, model: Model, library: LibraryRef) -> dict[str, tuple]:
+    """The benchmark ("NAME") and causal bound ("NAME causal") of every experiment with a
+    bound after the transient (not steps), at the model's input limit: job handles."""
+    if not model.plant.limited:
+        return {}
+    limit, digest = model.plant.u_max, model.plant_digest()
+    handles = {}
+    for e in experiments_of(model, gear_train=False):
+        if optimal.window_of(e) is None:
+            continue
+        handles[e.name] = jobs.submit(*benchmark_key(digest, e.key, limit), benchmark_job,
+                                      model.source, library, e.name, limit)
+        if e.continued is not None:
+            handles[f"{e.name} causal"] = jobs.submit(*causal_key(digest, e.key, limit),
+                                                      causal_job, model.source, library,
+                                                      e.name, limit)
+    return handles
+
+
+def _bounds_lines(c: Checked, lib: Library, jobs: Jobs, handles: dict[str, tuple],
+                  found: PresetFindings) -> list[str]:
+    """The report's section on the physical benchmark and the causal bound (``found``: the
+    strategies' own runs)."""
+    model, spec = c.model, c.spec
+    out = ["", "### Physical benchmark and causal bound", ""]
+    if not model.plant.limited:
+        return [*out, "The model has no input limit: the benchmark is the best tracking "
+                "within one (give `[input] limit` for it)."]
+    names = strategies(model, spec)
+    out += [f"At the input limit ±{model.plant.u_max:g}: max abs(e1) {AFTER_TRANSIENT} of the "
+            "best torque history with full preview, replayed on the true plant "
+            "(`validate/optimal.py`), of the causal bound (the same for the experiment and "
+            "its continuation past the first corner at once, equal until they differ), and "
+            "of each strategy, on the experiment / on its continuation.  Steps are not "
+            "benchmarked (each step forces abs(e1) = its height).", "",
+            "| experiment | benchmark | causal bound | " + " | ".join(names) + " |",
+            "|---|---|---|" + "---|" * len(names)]
+    for e in experiments_of(model, gear_train=False):
+        if e.name not in handles:
+            continue
+        bench = optimal.Benchmark.from_json(jobs.result(handles[e.name]))
+        causal = (optimal.CausalBound.from_json(jobs.result(handles[f"{e.name} causal"]))
+                  if f"{e.name} causal" in handles else None)
+        cells = []
+        for s in names:
+            own = found.metrics.get((e.name, s))
+            mine = "diverged" if own is None else f"{own.max_after:.3g}"
+            if causal is not None:
+                mine += f" / {optimal.on_continuation(lib, spec, e, s):.3g}"
+            cells.append(mine)
+        out.append(f"| {e.name} | {bench.max_e1:.3g} | "
+                   f"{'—' if causal is None else format(causal.max_e1, '.3g')} | "
+                   + " | ".join(cells) + " |")
+    return out
 
 
 def _plant_lines(deriv: Derivation, name: str) -> list[str]:

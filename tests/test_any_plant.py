@@ -108,6 +108,24 @@ def test_an_example_runs_through_the_pipeline(name: str, examples_run) -> None:
         assert f"| {e.name} | finite_time | " in report
     audit = json.loads((out / f"{name}_audit.json").read_text())
     assert set(audit["identities"].values()) == {"0"}
+    bounds = report.split("### Physical benchmark and causal bound", 1)[1].split("###")[0]
+    if not model.plant.limited:
+        assert "has no input limit" in bounds
+        return
+    for e in experiments_of(model, gear_train=False):
+        if e.shape == "steps":
+            assert f"| {e.name} |" not in bounds
+            continue
+        row = next(line for line in bounds.splitlines() if line.startswith(f"| {e.name} |"))
+        bench, causal, *strategies = (c.strip() for c in row.strip("|").split("|")[1:])
+        # no controller beats the best open loop with full preview, nor, on the worse of
+        # the experiment and its continuation, the causal bound
+        for cell in strategies:
+            own = [float(v) for v in cell.split(" / ")]
+            assert own[0] >= 0.99 * float(bench), (e.name, cell)
+            if causal != "—":
+                assert max(own) >= 0.99 * float(causal), (e.name, cell)
+        assert (causal != "—") == (e.continued is not None)
 
 
 @pytest.mark.slow

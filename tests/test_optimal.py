@@ -4,6 +4,7 @@ agrees with what it predicted, and a wrong plant model is caught by the replay."
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -83,3 +84,26 @@ def test_not_seeing_the_corner_costs_what_the_causal_bound_says(limited) -> None
     assert not np.allclose(causal.u[0][100:], causal.u[1][100:])
     assert causal.bound > 2 * free.bound
     assert free.bound >= preview.bound * (1 - 1e-3)
+
+
+def test_a_coulomb_sign_is_rounded_as_wide_as_the_knots_need() -> None:
+    """The friction's width: the narrowest DELTA·2^k at which h·|λ| <= STABLE (here a
+    friction whose slope c/width is the mode itself, so width >= h·c); a plant whose own
+    mode is too fast for the knots is refused, naming the step it would need.  On the
+    flexible-joint example (F_c/I = 1.6 1/s per rad/s of width) the rounded friction is
+    a tanh over about a centimetre per second, not over DELTA = 1e-4 (an RK4 step of
+    5 ms would diverge there)."""
+    h = optimal.KNOT_DT / optimal.SUBSTEPS
+    c = 40.0
+    width = optimal._friction_width(lambda _x, w: np.array([[-c / w]]), 1)
+    assert h * c / width <= optimal.STABLE < h * c / (width / 2)
+    assert width == optimal.DELTA * 2 ** round(np.log2(width / optimal.DELTA))
+    with pytest.raises(optimal.StiffPlant, match=r"needs RK4 steps below 0\.001 s"):
+        optimal._friction_width(lambda _x, _w: np.array([[-1000.0]]), 1)
+    from ehbfta.derivation.model import load_model
+
+    spec = spec_of(load_model(Path(__file__).resolve().parent.parent / "examples"
+                              / "flexible_joint.toml"))
+    rhs = optimal._smooth_rhs(spec)
+    slope = (float(rhs([0, 1e-3, 0, 0], 0)[1]) - float(rhs([0, -1e-3, 0, 0], 0)[1])) / 2e-3
+    assert -1.0 / h < slope < -0.25 / h  # the friction's slope at rest, within STABLE

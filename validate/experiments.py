@@ -17,6 +17,8 @@ abs. sine starts with ẏ_r(0) = +5 rad/s while the plant is at rest.
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -64,6 +66,17 @@ class Experiment:
     figure: str
     reference: Signal
     duration: float
+    shape: str = ""  # the reference's shape (model files' names: ramp, abs_sine, steps, ...)
+    continued: Signal | None = None  # the same without its first corner (the causal bound's)
+    definition: str = ""  # a model file's: its entry as canonical JSON (the paper's: "")
+
+    @property
+    def key(self) -> str:
+        """What names the reference in cache keys: the paper's name, or a model file's with
+        the digest of its definition (two files may give one name different references)."""
+        if not self.definition:
+            return self.name
+        return f"{self.name}-{hashlib.sha256(self.definition.encode()).hexdigest()[:16]}"
 
     def times(self, dt: float) -> np.ndarray:
         """t_k = k dt for k = 0..N (N dt = the duration)."""
@@ -77,15 +90,19 @@ class Experiment:
 
 
 EXPERIMENTS = (
-    Experiment("exp1", "Exp. 1: ramp to 1 rad in 1 s, held", "6", ramp, 5.0),
-    Experiment("exp2", "Exp. 2: |2 sin 2.5t|", "7", abs_sine, 5.0),
-    Experiment("exp3", "Exp. 3: steps 0 / 0.2 / 0.1 rad, period 1.5 s", "8", step_train, 5.0),
+    Experiment("exp1", "Exp. 1: ramp to 1 rad in 1 s, held", "6", ramp, 5.0, "ramp",
+               ramp_continued),
+    Experiment("exp2", "Exp. 2: |2 sin 2.5t|", "7", abs_sine, 5.0, "abs_sine", sine),
+    Experiment("exp3", "Exp. 3: steps 0 / 0.2 / 0.1 rad, period 1.5 s", "8", step_train, 5.0,
+               "steps"),
 )
 BY_NAME = {e.name: e for e in EXPERIMENTS}
-ALTERNATIVES: dict[str, Signal] = {"exp1": ramp_continued, "exp2": sine}
+ALTERNATIVES: dict[str, Signal] = {e.name: e.continued for e in EXPERIMENTS if e.continued}
 """Experiment -> a reference that y_r(t), ẏ_r(t) cannot tell from the experiment's until
 its first corner (1 s; 0.4π s), smooth after it: the second scenario of the causal bound
 (:func:`ehbfta.validate.optimal.causal_bound`)."""
+CONTINUED = {"ramp": "ramp_continued", "abs_sine": "sine"}
+"""A model file's shape with a corner -> the shape that goes on smoothly past it."""
 
 
 def signal(reference: Reference) -> Signal:
@@ -123,8 +140,20 @@ def experiments_of(model: Model, gear_train: bool) -> tuple[Experiment, ...]:
         return EXPERIMENTS
     return tuple(Experiment(r.name, f"{r.name}: {r.shape} "
                             + ", ".join(f"{k} = {v if isinstance(v, float) else list(v)}"
-                                        for k, v in r.fields), "", signal(r), r.duration)
+                                        for k, v in r.fields), "", signal(r), r.duration,
+                            r.shape, _continued(r), json.dumps(
+                                [r.shape, r.fields, r.duration], sort_keys=True))
                  for r in model.experiments)
+
+
+def _continued(reference: Reference) -> Signal | None:
+    """The reference without its first corner (a ramp's hold, |sin|'s fold), else None."""
+    shape = CONTINUED.get(reference.shape)
+    if shape is None:
+        return None
+    fields = tuple((k, abs(v) if k == "amplitude" else v)  # |a sin| continues as |a| sin
+                   for k, v in reference.fields if k != "hold")
+    return signal(Reference(reference.name, shape, fields, reference.duration))
 
 
 def experiments_by_name(model: Model) -> dict[str, Experiment]:

@@ -21,9 +21,10 @@ compiled to C with the project's compiler, :func:`~ehbfta.codegen.build.compiler
   a knot by ``SUBSTEPS`` = 2 RK4 steps, and the error is constrained at every
   substep (5 ms), so the optimiser sees the error between knots (finer knots
   with more substeps each barely improve the replayed bound);
-* the dead zone's two kinks are rounded over δ = ``DELTA`` rad
-  (:func:`ehbfta.derivation.plant.smoothed_torque`) so that IPOPT has
-  derivatives; the plant starts at rest, as every run does;
+* every nonsmooth element's kinks are rounded over δ = ``DELTA`` (the dead zone's
+  two by softplus, a Coulomb sign by tanh: the plant's ``smooth_rhs``,
+  :mod:`ehbfta.derivation.plant`) so that IPOPT has derivatives; the plant starts
+  at rest, as every run does;
 * stage 1 minimises ∫ e1² (a start); stage 2, warm-started from it, minimises
   the bound E with −E <= e1 <= E on the window, plus ``TIE_BREAK`` = 1e-3 times
   the mean e1²: the second objective, which only chooses among the torque
@@ -43,25 +44,24 @@ from __future__ import annotations
 import math
 import tempfile
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Self
 
 import casadi as ca
 import numpy as np
-import sympy as sp
 
 from ehbfta.base.cache import Items, dataclass_schema, register
 from ehbfta.base.names import BENCHMARK, CAUSAL
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.build import compiler
 from ehbfta.codegen.sx import to_sx
-from ehbfta.derivation.plant import THETA as PLANT_THETA
-from ehbfta.derivation.plant import U, X, motion, smoothed_torque
+from ehbfta.derivation.plant import DELTA as PLANT_DELTA
+from ehbfta.derivation.plant import DELTA_V as PLANT_DELTA_V
 from ehbfta.derivation.spec import Spec
 
 from . import paper
-from .experiments import ALTERNATIVES, Experiment, Signal
+from .experiments import Experiment, Signal
 from .metrics import metrics
 from .paper import Window
 from .runner import try_run
@@ -70,8 +70,9 @@ KNOT_DT = 1e-2
 SUBSTEPS = 2
 DELTA = 1e-4
 TIE_BREAK = 1e-3
-WINDOW = {"exp1": "after", "exp2": "after"}
-"""Experiment -> the window (key of paper.WINDOWS) of the bound; others: ∫ e1² only."""
+WINDOW = "after"
+"""The window (key of paper.WINDOWS) of the bound, for every experiment but steps (∫ e1²
+only: each step forces |e1| = its height) and references of no known shape."""
 MAX_ITER = 3000
 
 
@@ -105,14 +106,47 @@ class Benchmark(_Torques):
     seconds: float
 
 
+STABLE = 1.0
+"""The largest h·|λ| the knots' RK4 substeps (h = KNOT_DT / SUBSTEPS) may meet, λ the
+eigenvalues of ∂ẋ/∂x of the smoothed plant (RK4's stability region reaches 2.78 on the
+real axis): a steeper friction would make the optimiser's plant a stiff one."""
+
+
+class StiffPlant(ValueError):
+    """The benchmark's knots cannot integrate the plant stably (its own modes are too fast)."""
+
+
 def _smooth_rhs(spec: Spec) -> ca.Function:
-    """ẋ(x, u) of eq. (1) with the smoothed dead zone, at the model's values, u unclipped."""
-    delta = sp.Symbol("delta", positive=True)
-    rhs = motion(smoothed_torque(spec.plant.gear_train, PLANT_THETA, delta), U)
-    x, u = ca.SX.sym("x", len(X)), ca.SX.sym("u")
-    values = {p: ca.SX(spec.values[p.name]) for p in spec.plant.params}
-    env = {s: x[i] for i, s in enumerate(X)} | {U: u, delta: ca.SX(DELTA)} | values
-    return ca.Function("rhs", [x, u], [ca.vertcat(*[to_sx(e, env) for e in rhs])])
+    """ẋ(x, u) of the plant with its kinks rounded (eq. 1 with a smoothed dead zone for the
+    gear train), at the model's values, u unclipped: each dead zone over δ = DELTA (its
+    slope stays within the zone's), each Coulomb sign over the narrowest width
+    DELTA·2^k at which the substeps meet :data:`STABLE` (:func:`_friction_width`)."""
+    plant = spec.plant
+    n = len(plant.states)
+    x, u, width = ca.SX.sym("x", n), ca.SX.sym("u"), ca.SX.sym("width")
+    values = {p: ca.SX(spec.values[p.name]) for p in plant.params}
+    env = ({s: x[i] for i, s in enumerate(plant.states)}
+           | {plant.input: u, PLANT_DELTA: ca.SX(DELTA), PLANT_DELTA_V: width} | values)
+    rhs = ca.vertcat(*[to_sx(e, env) for e in plant.smooth_rhs])
+    jacobian = ca.Function("jacobian", [x, width], [ca.jacobian(rhs, x)], {"allow_free": True})
+    w = _friction_width(lambda x0, v: np.asarray(jacobian(x0, v)), n)
+    return ca.Function("rhs", [x, u], [ca.substitute(rhs, width, ca.SX(w))])
+
+
+def _friction_width(jacobian: Callable[[np.ndarray, float], np.ndarray], n: int) -> float:
+    """The narrowest Coulomb width DELTA·2^k at which h·ρ(∂ẋ/∂x) <= STABLE at rest and one
+    unit off it along each state (u = 0: the input enters linearly); a StiffPlant when no
+    width does (the plant's own modes are too fast for the knots)."""
+    h = KNOT_DT / SUBSTEPS
+    points = [np.zeros(n), *np.eye(n), *-np.eye(n)]
+    width = DELTA
+    for _ in range(64):
+        fastest = max(np.abs(np.linalg.eigvals(jacobian(p, width))).max() for p in points)
+        if h * fastest <= STABLE:
+            return width
+        width *= 2
+    raise StiffPlant(f"the plant's fastest mode, |λ| = {fastest:.3g} 1/s, needs RK4 steps "
+                     f"below {STABLE / fastest:.3g} s; the benchmark's are {h:g} s")
 
 
 def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
@@ -120,7 +154,7 @@ def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
     ``jit_dir`` with its derivatives (IPOPT evaluates them faster than casadi's virtual
     machine does; at -O2 the Hessian takes a third of its time at -O0, and the compile
     a fraction of a second more)."""
-    x, u = ca.SX.sym("x", len(X)), ca.SX.sym("u")
+    x, u = ca.SX.sym("x", rhs.size1_in(0)), ca.SX.sym("u")
     h = KNOT_DT / SUBSTEPS
     xs, x1 = x, []
     for _ in range(SUBSTEPS):
@@ -181,7 +215,7 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
         for reference in references:
             y_sub, _ = reference(sub)
             in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
-            x = opti.variable(len(X), n + 1)
+            x = opti.variable(len(spec.plant.states), n + 1)
             u = opti.variable(1, n)
             x_next, x1 = knot(x[:, :-1], u)
             opti.subject_to(x[:, 1:] == x_next)
@@ -192,9 +226,7 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
                 opti.subject_to(u[:shared] == us[0][:shared])  # non-anticipative
             e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
             ise += ca.sumsqr(e) * (KNOT_DT / SUBSTEPS)
-            y_knots, yd_knots = reference(np.arange(n + 1) * KNOT_DT)
-            for row, guess in enumerate((y_knots, yd_knots, spec.values["N0"] * y_knots,
-                                         spec.values["N0"] * yd_knots)):
+            for row, guess in enumerate(_guess(spec, reference, n)):
                 opti.set_initial(x[row, :], guess)
             if in_window.any():
                 opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
@@ -223,8 +255,23 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
                          str(sol.stats()["return_status"]), iterations)
 
 
+def _guess(spec: Spec, reference: Signal, n: int) -> list[np.ndarray]:
+    """The start of each state's history at the knots: the output and its speed follow the
+    reference, the gear train's motor the load through the ratio N0, other states 0."""
+    y, yd = reference(np.arange(n + 1) * KNOT_DT)
+    ratio = spec.values["N0"] if spec.plant.gear_train else 0.0
+    rows = [y, yd, ratio * y, ratio * yd]
+    return (rows + [np.zeros(n + 1)] * len(spec.plant.states))[:len(spec.plant.states)]
+
+
+def window_of(experiment: Experiment) -> str | None:
+    """The window of the experiment's bound (:data:`WINDOW`), or None: steps, and a
+    reference of no known shape, are optimised for ∫ e1² only."""
+    return WINDOW if experiment.shape not in ("", "steps") else None
+
+
 def _window(experiment: Experiment) -> Window | None:
-    key = WINDOW.get(experiment.name)
+    key = window_of(experiment)
     return paper.WINDOWS[key][1] if key else None
 
 
@@ -246,7 +293,7 @@ def replay(lib: Library, spec: Spec, experiment: Experiment, u_knots: np.ndarray
     t = experiment.times(dt)
     # the knot torques respect their own limit: the replay plant clips nothing
     p_p = [np.inf if p.name == "u_max" else spec.values[p.name] for p in spec.plant.params]
-    return lib.plant_run(np.zeros(len(X)), held(u_knots, t[:-1]), p_p, dt)
+    return lib.plant_run(np.zeros(len(spec.plant.states)), held(u_knots, t[:-1]), p_p, dt)
 
 
 def _replayed(lib: Library, spec: Spec, experiment: Experiment, u: np.ndarray
@@ -268,7 +315,7 @@ def benchmark(lib: Library, spec: Spec, experiment: Experiment, u_max: float) ->
     start = time.perf_counter()
     best = optimise(spec, experiment, u_max)
     max_e1, rms_e1 = _replayed(lib, spec, experiment, best.u[0])
-    return Benchmark(experiment.name, float(u_max), WINDOW.get(experiment.name), KNOT_DT,
+    return Benchmark(experiment.name, float(u_max), window_of(experiment), KNOT_DT,
                      best.u[0], max_e1, rms_e1, best.bound, best.status, best.iterations,
                      time.perf_counter() - start)
 
@@ -289,8 +336,8 @@ corners and a longer window could only raise it)."""
 @dataclass(frozen=True)
 class CausalBound(_Torques):
     """The best any controller that sees only y_r(t), ẏ_r(t) can reach on two references
-    it cannot tell apart before the experiment's first corner (the experiment's and
-    :data:`~ehbfta.validate.experiments.ALTERNATIVES`'): one torque history per reference,
+    it cannot tell apart before the experiment's first corner (the experiment's and its
+    continuation, ``Experiment.continued``): one torque history per reference,
     the same until the references differ, minimising the larger of the two bounds."""
 
     experiment: str
@@ -316,8 +363,9 @@ def causal_bound(lib: Library, spec: Spec, experiment: Experiment, u_max: float
                  ) -> CausalBound:
     """Optimise both references together (non-anticipative torques), replay each."""
     start = time.perf_counter()
-    references = {experiment.name: experiment.reference,
-                  "continued": ALTERNATIVES[experiment.name]}
+    if experiment.continued is None:
+        raise ValueError(f"{experiment.name}: no corner to continue past (a ramp or |sin| has)")
+    references = {experiment.name: experiment.reference, "continued": experiment.continued}
     n = round(experiment.duration / KNOT_DT)
     shared = shared_knots(list(references.values()), n)
     # only the window up to CAUSAL_AFTER past the corner: a bound over part of the window
@@ -337,7 +385,7 @@ def on_continuation(lib: Library, spec: Spec, experiment: Experiment, strategy: 
     """A strategy's max |e1| after the transient on the experiment's continuation (the
     causal bound's second reference, what the controllers are scored on beside the
     experiment's own); inf when the run blows up or loses the reference."""
-    alternative = replace(experiment, reference=ALTERNATIVES[experiment.name])
+    alternative = replace(experiment, reference=experiment.continued)
     r = try_run(lib, spec, alternative, strategy, values=values)
     return math.inf if r is None or r.lost else metrics(r).max_after
 

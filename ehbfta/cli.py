@@ -106,16 +106,6 @@ say = Terminal()
 """Progress on the terminal (stderr, so stdout carries only results)."""
 
 
-def _gear_train(found: Checked, command: str, what: str) -> Checked:
-    """``found``, or one line refusing a plant other than the paper's gear train for a
-    command that exists only for it (it would simulate other physics than the model's)."""
-    if not found.spec.plant.gear_train:
-        raise UserError(f"{found.model.source}: ehbfta {command} {what}, which exist only for "
-                        "the paper's gear train; this plant is another (allowed: a gear-train "
-                        "model file such as derivation/presets/actuator.toml)")
-    return found
-
-
 def _checked(path: Path | None) -> Checked:
     """:func:`ehbfta.options.checked`, and a warning where the model's gains were tuned for
     another plant than the one it now describes (its ``[provenance] tuned_for``)."""
@@ -303,10 +293,9 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
 
 
 def cmd_limits(args: argparse.Namespace) -> int:
-    """Sweep the torque limit: which claims reproduce, and the benchmark, against u_max."""
+    """Sweep the torque limit: the tracking (and for the gear train which of the paper's
+    claims reproduce) and the benchmark, against u_max."""
     options, models = _options(args, audit=False, replace_out=False)
-    for found in models:
-        _gear_train(found, "limits", "judges the paper's claims and its benchmark")
     from .limits import limits_command, results_folder
 
     if args.results:  # the package's checked-in results: this command's own, by definition

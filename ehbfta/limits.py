@@ -14,7 +14,7 @@ from ehbfta.base.files import write_files
 from ehbfta.base.names import AFTER_TRANSIENT_ASCII, benchmark_key, cache_folder
 from ehbfta.base.progress import Say
 from ehbfta.validate import optimal, torque_limits
-from ehbfta.validate.experiments import EXPERIMENTS
+from ehbfta.validate.experiments import experiments_of
 
 from .jobs import Jobs, benchmark_job, distinct, labels, library_of, library_refs
 from .options import Checked, Options
@@ -32,27 +32,32 @@ def limits_command(options: Options, checked: list[Checked], say: Say, results: 
     checked = distinct(checked, say)  # a model is its content: the same one is swept once
     models = [c.model for c in checked]
     names = labels(models)  # where different models share a file stem: <stem>-<digest>
-    grid = [u for u in torque_limits.GRID if u <= torque_limits.BENCHMARK_UP_TO]
     out = results_folder() if results else options.out
     with processes.pool(max(1, options.jobs)) as pool:
         jobs = Jobs(Cache(cache_folder(options.build)), pool)
         specs = {c.model.digest(): c.spec for c in checked}
         refs = library_refs(models, specs, options.build)
-        plants = {m.plant_digest(): m for m in models}
-        handles = {(digest, e.name, u): jobs.submit(
-            *benchmark_key(digest, e.name, u), benchmark_job, m.source, refs[m.digest()],
-            e.name, u)
-            for digest, m in plants.items() for e in EXPERIMENTS for u in grid}
+        grids = {m.digest(): torque_limits.grid_of(m, specs[m.digest()],
+                                                   library_of(refs[m.digest()]))
+                 for m in models}
+        handles = {}
+        for m in models:  # a plant's benchmarks once, whatever its controllers
+            grid, up_to = grids[m.digest()]
+            for e in experiments_of(m, bool(specs[m.digest()].plant.gear_train)):
+                for u in (u for u in grid if u <= up_to):
+                    handles.setdefault((m.plant_digest(), e.name, u), jobs.submit(
+                        *benchmark_key(m.plant_digest(), e.key, u), benchmark_job, m.source,
+                        refs[m.digest()], e.name, u))
         sweeps = [torque_limits.sweep_model(m, specs[m.digest()], library_of(refs[m.digest()]),
-                                            torque_limits.GRID, say)
+                                            grids[m.digest()][0], say)
                   | {"model": names[m.digest()]} for m in models]
-        bench: dict[str, dict[str, float]] = {digest: {} for digest in plants}
+        bench: dict[str, dict[str, float]] = {m.plant_digest(): {} for m in models}
         for (digest, e, u), handle in handles.items():
             b = optimal.Benchmark.from_json(jobs.result(handle))
             bench[digest][f"{e} {u:g}"] = value = b.max_e1 if b.window else b.rms_e1
-            say(f"limits: benchmark {e} at ±{u:g} N m: {value:.3g} rad")
+            say(f"limits: benchmark {e} at ±{u:g}: {value:.3g}")
     data = {"models": sweeps, "benchmarks": bench,
-            "benchmark_note": f"max abs(e1) for {AFTER_TRANSIENT_ASCII} (exp1, exp2); RMS e1 "
-                              "(exp3)"}
+            "benchmark_note": f"max abs(e1) for {AFTER_TRANSIENT_ASCII} (exp1, exp2, and every "
+                              "experiment but steps); RMS e1 (exp3, steps)"}
     return write_files(out, {"limits.json": json.dumps(data, indent=1) + "\n",
                              "limits.md": torque_limits.markdown(data)})

@@ -38,3 +38,28 @@ def test_a_binding_limit_loses_the_claims(tmp_path: Path, monkeypatch) -> None:
     commands reach 1e7 N m, reproduce none of the six claims (validate/results/limits.md)."""
     claims = _sweep(tmp_path, monkeypatch, 20.0)["paper"][0]["claims"]
     assert paper.REPRODUCED not in claims.values()
+
+
+def test_another_plant_sweeps_its_own_limits(tmp_path: Path, monkeypatch) -> None:
+    """The pendulum (no limit of its own): its grid is multiples of the largest torque its
+    strategies command unlimited; its own experiments run, no paper claims are judged,
+    and at each limit no strategy beats the benchmark of its swing (the best torque
+    history within that limit, with full preview)."""
+    monkeypatch.setattr(torque_limits, "FACTORS", (0.25, 1.0))
+    pendulum = Path(__file__).resolve().parent.parent / "examples" / "pendulum.toml"
+    options = Options(models=(pendulum,), out=tmp_path / "out", build=tmp_path / "build",
+                      stride=1, jobs=0)
+    limits_command(options, [checked(pendulum)], quiet)
+    data = json.loads((tmp_path / "out" / "limits.json").read_text())
+    (m,) = data["models"]
+    assert m["benchmarked"] == ["swing"]
+    low, high = (row["u_max"] for row in m["rows"])
+    assert low == float(f"{high / 4:.3g}")
+    bench = data["benchmarks"][m["plant"]]
+    for row in m["rows"]:
+        assert row["claims"] == {}
+        assert {k.split()[0] for k in row["max_e1"]} == {"swing", "steps"}
+        for s in ("finite_time", "saturated"):
+            assert row["max_e1"][f"swing {s}"] >= 0.99 * bench[f"swing {row['u_max']:g}"]
+    text = (tmp_path / "out" / "limits.md").read_text()
+    assert "claims reproduced" not in text and "| swing |" in text

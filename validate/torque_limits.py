@@ -1,14 +1,17 @@
 """The torque-limit sweep (``ehbfta limits``): what reproduces, and what is possible,
 as the motor's limit u_max grows.
 
-For each model (the presets by default) and each u_max of :data:`GRID`, the
-model's own gains run every experiment with every strategy, the plant and the
-saturation-aware controller both limited to ±u_max; the paper's claims are
-judged as in the report, and the largest |e1| after the transient is kept.
-For the limits up to :data:`BENCHMARK_UP_TO`, the physical benchmark
-(:mod:`.optimal`) gives the best bound any torque history within the limit
-reaches.  The result is checked in (``results/limits.json``, ``limits.md``)
-and the report reads it: per claim, the smallest limit at which it reproduces.
+For each model (the presets by default) and each u_max of its grid
+(:func:`grid_of`: :data:`GRID` for the gear train, :data:`FACTORS` times its own
+limit for any other plant), the model's own gains run every experiment with every
+strategy, the plant and the saturation-aware controller both limited to ±u_max;
+the paper's claims are judged as in the report (the gear train's), and the
+largest |e1| after the transient is kept.  For the limits up to
+:data:`BENCHMARK_UP_TO` (the gear train's; every limit of another plant's grid),
+the physical benchmark (:mod:`.optimal`) gives the best bound any torque history
+within the limit reaches.  The presets' result is checked in
+(``results/limits.json``, ``limits.md``) and the report reads it: per claim, the
+smallest limit at which it reproduces.
 """
 
 from __future__ import annotations
@@ -27,13 +30,31 @@ from ehbfta.derivation.model import Model
 from ehbfta.derivation.spec import Spec
 
 from . import paper
-from .experiments import EXPERIMENTS
+from .experiments import experiments_of
+from .optimal import window_of
 from .runner import run_each
 
 GRID = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8)
 BENCHMARK_UP_TO = 1e3
-"""The benchmark's 10 ms torque knots, not the limit, bind above this."""
+"""The benchmark's 10 ms torque knots, not the limit, bind above this (the gear train)."""
+FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
+"""Another plant's grid: these multiples of its input limit (or, with none, of the largest
+input its strategies command without one)."""
 RESULTS = "results/limits.json"
+
+
+def grid_of(model: Model, spec: Spec, lib: Library) -> tuple[tuple[float, ...], float]:
+    """The limits to sweep and the largest one benchmarked (see the module docstring)."""
+    if spec.plant.gear_train:
+        return GRID, BENCHMARK_UP_TO
+    scale = model.plant.u_max
+    if not math.isfinite(scale):
+        values = dict(spec.values) | {"u_max": math.inf}
+        scale = max(float(np.abs(r.u).max()) for e in experiments_of(model, False)
+                    for r in run_each(lib, spec, e, spec.strategies, values=values).values()
+                    if r is not None)
+    grid = tuple(float(f"{f * scale:.3g}") for f in FACTORS)
+    return grid, grid[-1]
 
 
 def sweep_model(model: Model, spec: Spec, lib: Library, grid: tuple[float, ...],
@@ -41,23 +62,28 @@ def sweep_model(model: Model, spec: Spec, lib: Library, grid: tuple[float, ...],
     """One model's rows of the sweep (no benchmarks)."""
     rows = []
     step = counter(say, f"limits {model.name}", len(grid))
+    gear_train = bool(spec.plant.gear_train)
+    experiments = experiments_of(model, gear_train)
     for u_max in grid:
         values = dict(spec.values) | {"u_max": u_max}
         verdicts, bounds, peaks = [], {}, {}
-        for e in EXPERIMENTS:
+        for e in experiments:
             runs = run_each(lib, spec, e, spec.strategies, values=values)
             for s, r in runs.items():
                 bounds[f"{e.name} {s}"] = (math.inf if r is None or r.lost else
                                            float(np.abs(r.e1[r.t >= TRANSIENT_S]).max()))
                 peaks[f"{e.name} {s}"] = math.inf if r is None else float(np.abs(r.u).max())
-            verdicts += [paper.judge(c, runs) for c in paper.SIMULATION_CLAIMS
-                         if c.experiment == e.name]
+            if gear_train:
+                verdicts += [paper.judge(c, runs) for c in paper.SIMULATION_CLAIMS
+                             if c.experiment == e.name]
         rows.append({"u_max": u_max, "claims": {v.claim.key: v.verdict for v in verdicts},
                      "max_e1": bounds, "commanded_peak_u": peaks})
-        say(f"limits: {model.name} at ±{u_max:g} N m: {paper.count(verdicts)} of "
-            f"{len(paper.SIMULATION_CLAIMS)} claims")
+        say(f"limits: {model.name} at ±{u_max:g}: " + (
+            f"{paper.count(verdicts)} of {len(paper.SIMULATION_CLAIMS)} claims" if gear_train
+            else "every experiment run"))
         step()
     return {"model": model.name, "digest": model.digest(), "plant": model.plant_digest(),
+            "benchmarked": [e.name for e in experiments if window_of(e) is not None],
             "rows": rows}
 
 
@@ -89,21 +115,23 @@ def markdown(sweep: dict) -> str:
              "on the true plant.",
              ""]
     for m in sweep["models"]:
-        keys = [c.key for c in paper.SIMULATION_CLAIMS]
-        lines += [f"## {m['model']} (sha256 `{m['digest'][:12]}`)", "",
-                  "| u_max (N m) | claims reproduced | " + " | ".join(keys) + " |",
-                  "|---|---|" + "---|" * len(keys)]
-        for row in m["rows"]:
-            n = sum(row["claims"][k] == paper.REPRODUCED for k in keys)
-            lines.append(f"| {row['u_max']:g} | {n} | " + " | ".join(
-                "yes" if row["claims"][k] == paper.REPRODUCED else "no" for k in keys) + " |")
-        lines += ["", "Smallest limit from which on each claim reproduces: " + "; ".join(
-            f"{k}: {_limit(smallest_limit(m, k), m)}" for k in keys) + ".", ""]
+        lines += [f"## {m['model']} (sha256 `{m['digest'][:12]}`)", ""]
+        keys = list(m["rows"][0]["claims"])  # the paper's claims: the gear train's only
+        if keys:
+            lines += ["| u_max (N m) | claims reproduced | " + " | ".join(keys) + " |",
+                      "|---|---|" + "---|" * len(keys)]
+            for row in m["rows"]:
+                n = sum(row["claims"][k] == paper.REPRODUCED for k in keys)
+                lines.append(f"| {row['u_max']:g} | {n} | " + " | ".join(
+                    "yes" if row["claims"][k] == paper.REPRODUCED else "no" for k in keys)
+                    + " |")
+            lines += ["", "Smallest limit from which on each claim reproduces: " + "; ".join(
+                f"{k}: {_limit(smallest_limit(m, k), m)}" for k in keys) + ".", ""]
         strategies = sorted({k.split()[1] for k in m["rows"][0]["max_e1"]})
-        lines += ["| u_max (N m) | experiment | " + " | ".join(strategies) +
+        lines += ["| u_max | experiment | " + " | ".join(strategies) +
                   " | benchmark |", "|---|---|" + "---|" * (len(strategies) + 1)]
         for row in m["rows"]:
-            for e in ("exp1", "exp2"):
+            for e in m["benchmarked"]:
                 bench = sweep["benchmarks"].get(m["plant"], {}).get(f"{e} {row['u_max']:g}")
                 lines.append(f"| {row['u_max']:g} | {e} | " + " | ".join(
                     _fmt(row["max_e1"][f"{e} {s}"]) for s in strategies) +

@@ -20,6 +20,7 @@ from ehbfta.derivation.audit import (
     REFUTED,
     RESTS,
     VERIFIED,
+    inequalities,
     run_audit,
 )
 from ehbfta.derivation.audit.formulas import corrected, printed
@@ -305,3 +306,28 @@ def test_a_wrong_disturbance_bound_is_refuted_and_reaches_the_theorem(deriv, res
     out = mutant(dataclasses.replace(deriv, plant=wrong))
     assert out.item("7-8").verdict == REFUTED
     assert out.item("56a").verdict == RESTS and out.item("56a").chain[0] == "7-8"
+
+
+def test_a_wrong_exponent_refutes_the_power_steps(deriv, result) -> None:
+    """The two power steps of (56), each proved as a formula: |χ|^(r+1) = 2^p (χ²/2)^p
+    and Σ y_j^p >= (Σ y_j)^p (homogeneity, w^p − w = w^p (1 − w^(1−p)), monotonicity,
+    1 − p >= 0).  With the exponent changed, p = (r+2)/2 in the first and p = r + 1 in
+    the second, each is refuted at a witness, and the corrected (56) and the theorem
+    rest on the refutation."""
+    ctrl = deriv.controllers["finite_time"]
+    r = ctrl.gains["r"]
+    for key in ("56-pow", "56c-sub"):
+        assert result.item(key).verdict == VERIFIED, key
+        assert key in result.item("56c").premises
+    assert "56-pow" in result.item("56-chi").premises
+    assert all(result.item("56c-sub").evidence["steps"].values())
+    wrong_pow = inequalities.power_identity(ctrl, p=(r + 2) / 2)
+    assert wrong_pow.verdict == REFUTED
+    assert sp.sympify(wrong_pow.evidence["difference at the witness"]) == 6 * sp.sqrt(3)
+    wrong_sub = inequalities.subadditivity(ctrl, p=r + 1)
+    assert wrong_sub.verdict == REFUTED and wrong_sub.evidence["witness y"] == [1, 1]
+    for wrong in (wrong_pow, wrong_sub):
+        items = resolve([wrong if i.id == wrong.id else i for i in result.items])
+        found = {i.id: i for i in items}
+        assert found["56c"].verdict == RESTS and wrong.id in found["56c"].chain
+        assert found["theorem-corrected"].verdict == RESTS

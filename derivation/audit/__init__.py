@@ -174,12 +174,12 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
         items += [inequalities.disturbance_bounds(deriv.plant),
                   inequalities.tanh_inequality(Fraction(int(k.p), int(k.q))), inequalities.young(),
                   inequalities.completion(), inequalities.first_inequality(ctrl, pb, k),
-                  inequalities.printed_56(ctrl, pb, values),
+                  inequalities.printed_56(ctrl, pb, values), inequalities.power_identity(ctrl),
                   inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]
         searched_at = len(items)  # its item goes here once the search is done
         group("the corrected (56)")
         items += [inequalities.corrected_sigma(ctrl, cb), inequalities.corrected_beta(ctrl, cb, pb),
-                  inequalities.corrected_b(ctrl, cb, pb, values), inequalities.subadditivity(),
+                  inequalities.corrected_b(ctrl, cb, pb, values), inequalities.subadditivity(ctrl),
                   inequalities.corrected_56(ctrl, cb, values)]
         group("Lemma 1, (58)-(60), (61)-(64)")
         items += [lemma.settling_T1(cb), lemma.comparison_runs(cb, values, p),

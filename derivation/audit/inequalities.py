@@ -220,7 +220,7 @@ def coefficients(ctrl: Controller, bound: Bound, key: str, name: str) -> Item:
                 "s_i 2^p >= β", VERIFIED if result.proved else REFUTED,
                 {"sigma": str(bound.sigma), "beta": str(bound.beta), "z3": result.status,
                  **({"counterexample (design constants)": result.model} if result.model else {})},
-                basis=PROVED if result.proved else COUNTEREXAMPLE)
+                basis=PROVED if result.proved else COUNTEREXAMPLE, premises=("56-pow",))
 
 
 def corrected_sigma(ctrl: Controller, bound: Bound) -> Item:
@@ -256,7 +256,7 @@ def corrected_beta(ctrl: Controller, bound: Bound, printed: Bound) -> Item:
                 {"beta'": str(bound.beta), "z3": result.status,
                  **({"counterexample": result.model} if result.model else {})},
                 correction="β' = β: the printed β is right", basis=PROVED if result.proved
-                else COUNTEREXAMPLE)
+                else COUNTEREXAMPLE, premises=("56-pow",))
 
 
 def tangent_lemma() -> tuple[bool, dict]:
@@ -302,17 +302,64 @@ def corrected_b(ctrl: Controller, bound: Bound, printed: Bound, values: dict) ->
                 basis=basis)
 
 
-def subadditivity(samples: int = 100000, seed: int = 0) -> Item:
-    """Σ_j y_j^p >= (Σ_j y_j)^p, y >= 0, 0 < p <= 1 (each (y_j/Σy)^p >= y_j/Σy)."""
-    rng = np.random.default_rng(seed)
-    y = rng.exponential(size=(samples, 6)) * rng.choice([1e-6, 1, 1e6], size=(samples, 1))
-    p = rng.uniform(0.5, 1.0, size=(samples, 1))
-    worst = float(np.min((y ** p).sum(axis=1) / y.sum(axis=1) ** p[:, 0]))
-    return Item("56c-sub", "(56) corrected: Σ y_j^p >= (Σ y_j)^p", "the six power terms of V4 "
-                "combine into β'V4^p", "analytic: t^p >= t on [0, 1] for p <= 1, applied to "
-                "t = y_j/Σy; a seeded sample as a check", VERIFIED if worst >= 1 - 1e-12 else
-                REFUTED, {"samples": samples, "seed": seed, "min Σy^p / (Σy)^p": worst,
-                          "p range": "[0.5, 1)"}, basis=PROVED)
+def power_identity(ctrl: Controller, p: sp.Expr | None = None) -> Item:
+    """The χ terms' power: s_i|χ_i|^(r+1) = s_i 2^p (χ_i²/2)^p with p = (r+1)/2, the step
+    that puts β on (χ²/2)^p (sympy, exact for every real χ and admissible r); ``p``: a
+    mutant's exponent."""
+    r = ctrl.gains["r"]
+    p = p_of(ctrl) if p is None else p
+    chi = sp.Symbol("chi", real=True)
+    gap = sp.simplify(2 ** p * (chi ** 2 / 2) ** p - sp.Abs(chi) ** (r + 1))
+    claim = "|χ|^(r+1) = 2^p (χ²/2)^p, p = (r+1)/2, for every real χ"
+    if gap == 0:
+        return Item("56-pow", "(56): the power of the χ terms", claim, "sympy: the exact "
+                    "difference 2^p (χ²/2)^p − |χ|^(r+1) simplifies to 0", VERIFIED,
+                    {"p": str(p)})
+    at = {chi: sp.Integer(3)} | ({r: sp.Rational(1, 2)} if isinstance(r, sp.Symbol) else {})
+    return Item("56-pow", "(56): the power of the χ terms", claim, "sympy: the difference "
+                "at a witness, exactly", REFUTED, {"p": str(p), "difference": str(gap),
+                "witness": {str(k): str(v) for k, v in at.items()},
+                "difference at the witness": str(sp.nsimplify(gap.xreplace(at)))},
+                basis=WITNESS)
+
+
+def subadditivity(ctrl: Controller, p: sp.Expr | None = None) -> Item:
+    """Σ_j y_j^p >= (Σ_j y_j)^p for y_j >= 0 at p = (r+1)/2 (``p``: a mutant's), proved
+    step by step: homogeneity reduces it to w_j = y_j/Σy with Σ w_j = 1; w^p − w =
+    w^p (1 − w^(1−p)); w^(1−p) is nondecreasing for 1 − p >= 0, so it is <= 1 on [0, 1];
+    both factors are >= 0, so Σ w_j^p >= Σ w_j = 1.  Each step is a sympy check; the
+    only premise on the design, 1 − p >= 0, is checked for every admissible r (0 < r < 1
+    written r = 1/(1 + τ), τ > 0).  Where it fails, y = (1, 1) is the witness."""
+    r = ctrl.gains["r"]
+    p = p_of(ctrl) if p is None else p
+    y, s, w = sp.symbols("y s w", positive=True)
+    q, e = sp.Symbol("q", real=True), sp.Symbol("e", nonnegative=True)
+    tau = sp.Symbol("tau", positive=True)
+    steps = {
+        "homogeneity (y/s)^q = y^q / s^q": sp.expand_power_base((y / s) ** q) == y ** q / s ** q,
+        "w^q − w = w^q (1 − w^(1−q))": sp.powsimp(sp.expand(w ** q * (1 - w ** (1 - q))))
+        == w ** q - w,
+        "d/dw w^e = e w^(e−1) >= 0 for e >= 0": bool(sp.diff(w ** e, w).is_nonnegative),
+    }
+    exponent = sp.simplify((1 - p).xreplace({r: 1 / (1 + tau)} if isinstance(r, sp.Symbol)
+                                           else {}))
+    evidence = {"p": str(p), "1 − p (r = 1/(1+τ))": str(exponent), "steps": steps}
+    claim = "Σ_j y_j^p >= (Σ_j y_j)^p for y_j >= 0: the power terms of V4 combine into β'V4^p"
+    if all(steps.values()) and exponent.is_nonnegative:
+        return Item("56c-sub", "(56) corrected: Σ y_j^p >= (Σ y_j)^p", claim, "sympy, step "
+                    "by step: homogeneity, w^p − w = w^p (1 − w^(1−p)), w^(1−p) <= 1 on "
+                    "[0, 1] by monotonicity, 1 − p >= 0 for every admissible r", VERIFIED,
+                    evidence, basis=PROVED)
+    if exponent.is_negative:
+        witness = sp.nsimplify(2 - 2 ** p.xreplace({r: sp.Rational(1, 2)} if isinstance(
+            r, sp.Symbol) else {}))
+        return Item("56c-sub", "(56) corrected: Σ y_j^p >= (Σ y_j)^p", claim, "sympy: y = "
+                    "(1, 1) gives Σ y^p − (Σ y)^p = 2 − 2^p < 0 for p > 1", REFUTED,
+                    evidence | {"witness y": [1, 1], "2 − 2^p (r = 1/2)": str(witness)},
+                    basis=WITNESS)
+    return Item("56c-sub", "(56) corrected: Σ y_j^p >= (Σ y_j)^p", claim, "sympy: a step "
+                "or the sign of 1 − p could not be decided", NOT_CHECKABLE, evidence,
+                basis=SAMPLED)
 
 
 def corrected_56(ctrl: Controller, bound: Bound, values: dict) -> Item:
@@ -327,7 +374,7 @@ def corrected_56(ctrl: Controller, bound: Bound, values: dict) -> Item:
                            "lambda_m > mu beta at the model": lam_ok},
                 correction=f"σ' = min(2k_i − l_i, λ_m − μβ) = {sigma:.6g}, β' = β = {beta:.6g}, "
                            f"b' = b + 2β(1 − p)(p/μ)^(p/(1−p)) = {b:.6g} at μ = {mu:.4g}",
-                premises=("56a", "56c-sigma", "56c-beta", "56c-b", "56c-sub"))
+                premises=("56a", "56c-sigma", "56c-beta", "56c-b", "56c-sub", "56-pow"))
 
 
 def reachable_search(ctrl: Controller, v4dot: Callable, printed: Bound, values: dict,

@@ -10,7 +10,10 @@ from .helpers import run_cli
 
 
 def test_filtered_grows_linearly_and_classic_explodes() -> None:
-    rows = [r for r in complexity_table(max_order=6, budget_s=3.0) if r.name == "linear chain"]
+    """Up to n = 4, where classic backstepping still finishes in about a second: a budget
+    far above that keeps the test independent of the machine's speed (a 3 s budget on a
+    loaded machine had cut the classic column at n = 3)."""
+    rows = [r for r in complexity_table(max_order=4, budget_s=120.0) if r.name == "linear chain"]
     filtered = [r.filtered_tree for r in rows]
     steps = [b - a for a, b in itertools.pairwise(filtered)]
     assert max(steps) <= 2 * min(steps)  # roughly constant increments: linear growth

@@ -22,7 +22,10 @@ pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make qui
 
 
 def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
-    result = run_cli("firmware", "--out", tmp_path / "o", "--build", tmp_path / "b")
+    """The actuator preset's Exp. 1, its first second (100 000 steps; `make firmware-check`
+    runs all 5 s)."""
+    result = run_cli("firmware", "--horizon", "1", "--out", tmp_path / "o", "--build",
+                     tmp_path / "b")
     assert result.returncode == 0, result.stderr[-2000:]
     check = json.loads((tmp_path / "o" / "firmware.json").read_text())
     assert check["matches"] and check["identical"] == check["samples"] == 501

@@ -97,18 +97,24 @@ def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds) -> N
 
 @pytest.mark.slow
 def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -> None:
+    """``ehbfta sweep`` on another plant than the gear train (the pendulum): the table of
+    its own experiment, its g0 drawn within its declared range, the findings, the worst
+    runs' recording titled by its names, the figures."""
     plan = tmp_path / "small.toml"
-    plan.write_text('plants = 2\nsample_periods = [1e-5, 1e-2]\nprecisions = ["double"]\n'
-                    'experiments = ["exp1"]\nstrategies = ["saturated"]\nduration = 1.0\n')
-    result = run_cli("sweep", "--plan", plan, "--out", tmp_path / "o", "--workers", "2")
+    plan.write_text('plants = 2\nsample_periods = [1e-4, 1e-2]\nprecisions = ["double"]\n'
+                    'strategies = ["saturated"]\nduration = 1.0\n')
+    result = run_cli("sweep", "--model", PENDULUM, "--plan", plan, "--out", tmp_path / "o",
+                     "--workers", "2")
     assert result.returncode == 0, result.stderr[-2000:]
     out = tmp_path / "o"
     rows = read_table(out / "sweep.parquet")
-    assert len(rows) == 4 and {r["sample_period"] for r in rows} == {1e-5, 1e-2}
+    assert len(rows) == 4 and {r["sample_period"] for r in rows} == {1e-4, 1e-2}
+    assert {r["experiment"] for r in rows} == {"swing"}
+    assert all(9.7 <= r["factor_g0"] * 9.81 <= 9.9 for r in rows)
     found = json.loads((out / "sweep.json").read_text())["findings"]
-    assert set(found["largest_period"]) == {"exp1 saturated double"}
+    assert set(found["largest_period"]) == {"swing saturated double"}
     assert "## Findings" in (out / "sweep.md").read_text()
-    assert (out / "worst.rrd").stat().st_size > 1000
+    assert b"pendulum angle, rad" in (out / "worst.rrd").read_bytes()
     assert (out / "sweep_stability.png").read_bytes()[:4] == b"\x89PNG"
 
 
@@ -132,21 +138,6 @@ def test_the_default_plan_for_another_plant_is_its_own(tmp_path) -> None:
     plan.write_text("[band]\nexp1 = 0.1\n")  # the gear train's experiment: not the pendulum's
     with pytest.raises(montecarlo.SweepError, match=r"allowed a table of swing, steps = rad"):
         montecarlo.load_sweep(plan, model)
-
-
-def test_another_plant_sweeps_through_the_command(tmp_path) -> None:
-    """``ehbfta sweep --model examples/pendulum.toml``: the table has its experiment, the
-    worst runs' recording its names."""
-    plan = tmp_path / "small.toml"
-    plan.write_text('plants = 2\nsample_periods = [1e-4, 1e-2]\nprecisions = ["double"]\n'
-                    'strategies = ["saturated"]\nduration = 1.0\n')
-    result = run_cli("sweep", "--model", PENDULUM, "--plan", plan, "--out", tmp_path / "o",
-                     "--workers", "1")
-    assert result.returncode == 0, result.stderr[-2000:]
-    rows = read_table(tmp_path / "o" / "sweep.parquet")
-    assert {r["experiment"] for r in rows} == {"swing"} and len(rows) == 4
-    assert all(9.7 <= r["factor_g0"] * 9.81 <= 9.9 for r in rows)
-    assert b"pendulum angle, rad" in (tmp_path / "o" / "worst.rrd").read_bytes()
 
 
 @pytest.mark.parametrize(("text", "needle"), [

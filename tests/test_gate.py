@@ -27,6 +27,12 @@ def test_a_design_the_theorem_covers_passes(tmp_path: Path) -> None:
     assert data["covered_by_the_theorem"] is True
     assert all(c["holds"] for c in data["conditions_at_the_gains"])
     assert "**Yes**" in (tmp_path / "o" / "audit.md").read_text()
+    # the certified |χ| bound beside the worst the run shows, and their ratio
+    along = next(i for i in data["items"] if i["id"] == "residual-along")["evidence"]
+    worst, bound = along["max |chi_i|, t >= 1 s"], along["bound"]
+    assert 0 < worst <= bound
+    assert (f"the certified bound is {bound / worst:.3g} times the observed worst"
+            in (tmp_path / "o" / "errata.md").read_text())
 
 
 def test_each_condition_is_computed(deriv) -> None:

@@ -217,8 +217,22 @@ def _theorem(audit: Audit, corrected: Item) -> list[str]:
                   f"{ev['mu (chosen to minimise the residual set)']:.4g} (chosen to make the "
                   f"residual set smallest), residual level V̄ = "
                   f"{ev['residual V4 level V̄ (η = 1/2)']:.4g}, |χ_i| <= "
-                  f"{ev['|chi_i| bound sqrt(2 V̄)']:.4g}.", ""]
+                  f"{ev['|chi_i| bound sqrt(2 V̄)']:.4g}." + _observed(audit), ""]
     return lines
+
+
+def _observed(audit: Audit) -> str:
+    """The certified |χ| bound against the worst the audit's run shows, where it ran."""
+    found = next((i for i in audit.items if i.id == "residual-along"), None)
+    if found is None or "bound" not in found.evidence:
+        return ""
+    worst, bound = found.evidence["max |chi_i|, t >= 1 s"], found.evidence["bound"]
+    if worst > bound:
+        return (f"  Along the audit's run max |χ_i| = {worst:.4g} for t >= 1 s EXCEEDS the "
+                "certified bound.")
+    ratio = f"{bound / worst:.3g} times" if worst > 0 else "infinitely far above"
+    return (f"  Along the audit's run the worst is max |χ_i| = {worst:.4g} for t >= 1 s: "
+            f"the certified bound is {ratio} the observed worst.")
 
 
 def report_files(audit: Audit, source: str) -> dict[str, str]:

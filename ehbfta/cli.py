@@ -460,7 +460,7 @@ def cmd_firmware(args: argparse.Namespace) -> int:
     from ehbfta.validate.firmware import firmware_check, harness, markdown
 
     found = _checked(args.model or preset_path("actuator"))
-    planned = harness(found.model, args.strategy, args.horizon)
+    planned = harness(found.model, args.strategy, args.horizon, args.sample_period)
     out = checked_out(args.out, "firmware")
     checked_build(args.build)
     start = time.perf_counter()
@@ -485,6 +485,10 @@ def _firmware_options(p: argparse.ArgumentParser) -> None:
                    help="folder for the builds (default: build)")
     p.add_argument("--horizon", type=float, default=None, metavar="SECONDS",
                    help="run only the experiment's first SECONDS (default: all of it)")
+    p.add_argument("--sample-period", type=float, default=None, metavar="SECONDS",
+                   help="run the controller every SECONDS, u held in between (a whole "
+                        "multiple of the model's dt; default: every step, e.g. 0.001 for "
+                        "1 kHz)")
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -566,6 +570,7 @@ BOUNDS: dict[str, tuple[float, float, bool, str]] = {
     "--classic-budget": (0, 600, True, " s"),
     "--record-dt": (0, 1, True, " s"),
     "--horizon": (0, 3600, True, " s"),
+    "--sample-period": (0, 0.1, True, " s"),
     "--jobs": (0, 64, False, ""),
     "--workers": (1, 64, False, ""),
     "--evaluations": (1, 100_000, False, ""),

@@ -22,13 +22,16 @@ pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make qui
 
 
 def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
-    """The actuator preset's Exp. 1, its first second (100 000 steps; `make firmware-check`
-    runs all 5 s)."""
-    result = run_cli("firmware", "--horizon", "1", "--out", tmp_path / "o", "--build",
-                     tmp_path / "b")
+    """The actuator preset's Exp. 1, its first second (100 000 plant steps; `make
+    firmware-check` runs all 5 s), the controller at 1 kHz with u held in between, as
+    firmware runs it: bit for bit on the M4, and float32 as close to the double sampled
+    loop of the same hold as at every step (1e-3 rad, docs/firmware.md)."""
+    result = run_cli("firmware", "--horizon", "1", "--sample-period", "1e-3", "--out",
+                     tmp_path / "o", "--build", tmp_path / "b")
     assert result.returncode == 0, result.stderr[-2000:]
     check = json.loads((tmp_path / "o" / "firmware.json").read_text())
     assert check["matches"] and check["identical"] == check["samples"] == 501
+    assert check["sample_period"] == pytest.approx(1e-3) and check["f32_vs_double"][0] < 5e-3
     # as deployed (newlib against glibc) the first sample is bit-identical and the M4 is
     # far closer to the host than float32 is to double
     assert check["first_identical"]
@@ -44,6 +47,7 @@ def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
     assert set(check["stack_unknown"]) <= {"expf", "logf", "sqrtf"}
     report = (tmp_path / "o" / "firmware.md").read_text()
     assert "**Verdict: matches**" in report and f"saturation-aware {check['stack_sat']} B" in report
+    assert "the controller\nevery 1 ms (zero-order hold)" in report
 
 
 def test_a_wrong_gain_on_the_m4_is_caught(tmp_path: Path) -> None:
@@ -79,7 +83,9 @@ def test_a_libm_call_without_a_portable_version_is_refused(tmp_path: Path) -> No
     model = tmp_path / "atan.toml"
     model.write_text(text.replace("m*g0*L*sin(x1)", "m*g0*L*atan(x1)"))
     for args, words in (((), "calls atanf, which the check cannot compare"),
-                        (("--horizon", "9"), "--horizon 9.0: allowed 0.0001 <= horizon <= 5 s")):
+                        (("--horizon", "9"), "--horizon 9.0: allowed 0.0001 <= horizon <= 5 s"),
+                        (("--sample-period", "1.5e-4"), "--sample-period 0.00015: allowed a "
+                         "whole multiple of the model's dt = 0.0001 s")):
         result = run_cli("firmware", "--model", model, *args, "--out", tmp_path / "o",
                          "--build", tmp_path / "b")
         assert result.returncode == 2 and words in result.stderr, result.stderr

@@ -33,7 +33,7 @@ import shlex
 import shutil
 import subprocess
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
@@ -47,7 +47,7 @@ from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Model, Reference
 from ehbfta.derivation.spec import Spec, spec_of
 from ehbfta.validate.experiments import Experiment, experiments_of
-from ehbfta.validate.runner import run
+from ehbfta.validate.runner import parameter_vectors
 
 TOOLS = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
 """Command -> Debian package (newlib, for rdimon.specs: libnewlib-arm-none-eabi)."""
@@ -81,6 +81,7 @@ class FirmwareCheck:
     experiment: str  # the experiment run, its horizon (s) and the model's step (s)
     horizon: float
     dt: float
+    sample_period: float  # s: the controller's (u held in between)
     states: list[str]  # the model's state names, and its input's
     input: str
     samples: int  # compared samples (about PRINTED over the run, and the last)
@@ -183,10 +184,11 @@ def _float(v: float) -> str:
     return f"{np.float32(v):.9e}f"
 
 
-def reference_header(reference: Reference, steps: int, nx: int) -> str:
+def reference_header(reference: Reference, steps: int, nx: int, hold_steps: int = 1) -> str:
     """``harness_reference.h``: y_r, ẏ_r of a model file's reference shape in float (the
     same formulas as :func:`ehbfta.validate.experiments.signal`), the run's length, how
-    often it prints, and the state the update is timed at."""
+    often it prints, every how many steps the controller runs (``hold_steps``), and the
+    state the update is timed at."""
     f = dict(reference.fields)
     if reference.shape == "ramp":
         slope, hold = _float(f["slope"]), _float(f["hold"])
@@ -213,6 +215,7 @@ def reference_header(reference: Reference, steps: int, nx: int) -> str:
 
 #define HARNESS_STEPS {steps}L
 #define HARNESS_EVERY {max(1, steps // PRINTED)}L
+#define HARNESS_HOLD {hold_steps}L
 #define HARNESS_TIMING_X {{{timing}}}
 
 static void reference(float t, float* y, float* yd)
@@ -238,13 +241,19 @@ class Harness:
     steps: int
     strategy: str
     files: dict[str, str]
+    hold: int = 1  # the controller runs every hold steps (zero-order hold in between)
 
 
-def harness(model: Model, strategy: str = "saturated", horizon: float | None = None
-            ) -> Harness:
+MAX_SAMPLE_PERIOD = 0.1
+"""s: the longest controller sample period the check takes (as the sweep)."""
+
+
+def harness(model: Model, strategy: str = "saturated", horizon: float | None = None,
+            sample_period: float | None = None) -> Harness:
     """The check of ``model`` with ``strategy`` ("finite_time" or "saturated") through its
-    first experiment (``horizon``: its first seconds only), refused in one line where it
-    cannot be run or compared."""
+    first experiment (``horizon``: its first seconds only; ``sample_period``: the
+    controller's, a whole multiple of the model's dt, u held in between; default: every
+    step), refused in one line where it cannot be run or compared."""
     if strategy not in HARNESS_FLAGS:
         raise FirmwareError(f"--strategy {strategy}: allowed {', '.join(HARNESS_FLAGS)}")
     spec = spec_of(model)
@@ -256,15 +265,21 @@ def harness(model: Model, strategy: str = "saturated", horizon: float | None = N
                             f"{experiment.duration:g} s (the model's dt and {experiment.name}'s "
                             "duration)")
     steps = round((experiment.duration if horizon is None else horizon) / dt)
+    hold = 1 if sample_period is None else round(sample_period / dt)
+    if sample_period is not None and not (
+            dt <= sample_period <= MAX_SAMPLE_PERIOD
+            and abs(sample_period / dt - hold) <= 1e-6 * hold):
+        raise FirmwareError(f"--sample-period {sample_period}: allowed a whole multiple of the "
+                            f"model's dt = {dt:g} s, up to {MAX_SAMPLE_PERIOD:g} s")
     files = generate(spec) | {"harness_reference.h": reference_header(
-        reference, steps, len(spec.plant.states))}
+        reference, steps, len(spec.plant.states), hold)}
     other = sorted(libm_calls([files[s] for s in SOURCES] + [files["harness_reference.h"]])
                    - set(PORTABLE) - set(EXACT))
     if other:
         raise FirmwareError(f"firmware: {model.source}: the float32 C calls "
                             f"{', '.join(other)}, which the check cannot compare bit for bit "
                             f"(allowed: {', '.join(PORTABLE + EXACT)})")
-    return Harness(spec, experiment, steps, strategy, files)
+    return Harness(spec, experiment, steps, strategy, files, hold)
 
 
 def firmware_check(planned: Harness, work: Path, k1_factor: float = 1.0) -> FirmwareCheck:
@@ -317,12 +332,16 @@ def firmware_check(planned: Harness, work: Path, k1_factor: float = 1.0) -> Firm
         if len(k) != len(k_h) or not np.array_equal(k, k_h):
             raise FirmwareError(f"a run stopped after {len(k)} of {len(k_h)} samples")
     lib = build(spec, work / "double")
-    ref = run(lib, spec, replace(experiment, duration=steps * dt), strategy)
-    x_double = ref.x[k_h + 1]  # the harness prints x after the plant step of sample k
+    p_c, p_p = parameter_vectors(spec)
+    y, yd = experiment.reference(np.arange(steps + 1) * dt)
+    _, x_run, _ = lib.sampled(strategy, False, p_c, p_p, y, yd, dt, [planned.hold, 0, 0, 0, 1],
+                              steps)  # the double loop with the same hold, exact measurements
+    x_double = x_run[k_h + 1]  # the harness prints x after the plant step of sample k
     same = np.all(raw_h == raw_m, axis=1)
     return FirmwareCheck(
         model=spec.model_source, strategy=strategy, experiment=experiment.name,
-        horizon=steps * dt, dt=dt, states=[x.name for x in spec.plant.states],
+        horizon=steps * dt, dt=dt, sample_period=planned.hold * dt,
+        states=[x.name for x in spec.plant.states],
         input=spec.plant.input.name, samples=len(k_h),
         identical=int(np.all(raw_hp == raw_mp, axis=1).sum()),
         first_identical=bool(same[0]), deployed_identical=int(same.sum()),
@@ -344,8 +363,9 @@ def markdown(check: FirmwareCheck, clock_mhz: float = 168.0) -> str:
     return f"""# The float32 controller on a Cortex-M4F (QEMU MPS2-AN386)
 
 Model {check.model}, strategy {check.strategy}: {check.experiment} through the generated
-float32 typed API and plant step, {check.horizon:g} s at the model's dt; {check.samples}
-samples compared (about {PRINTED} over the run, and the last).
+float32 typed API and plant step, {check.horizon:g} s at the model's dt, the controller
+every {check.sample_period * 1e3:g} ms (zero-order hold); {check.samples} samples compared
+(about {PRINTED} over the run, and the last).
 
 **Verdict: {'matches' if check.matches else 'DOES NOT MATCH'}** the host's float32 build:
 with both on one portable {libm}, {check.identical} of {check.samples} samples are
@@ -367,7 +387,8 @@ finite-time update {check.insn_ft} instructions, saturation-aware {check.insn_sa
 Cortex-M4 takes at least a cycle per instruction, so at {clock_mhz:.0f} MHz the finite-time
 update takes at least {us:.1f} µs: at the model's dt = {check.dt * 1e6:g} µs the controller
 alone would take {us / (check.dt * 1e6):.0%} of the core; at 10 kHz it takes
-{us / 100:.0%} of the period, at 1 kHz {us / 1000:.1%}.  Code: {check.text_bytes} bytes of
+{us / 100:.0%} of the period, at 1 kHz {us / 1000:.1%}; at this run's sample period
+{us / (check.sample_period * 1e6):.1%}.  Code: {check.text_bytes} bytes of
 .text for the controller objects (three strategies, the plant step and the typed API, -O2, Thumb-2).
 
 **Stack per update** (GCC's `-fcallgraph-info=su`, the deepest call path from the typed

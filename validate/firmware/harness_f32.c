@@ -7,8 +7,10 @@
  * update with SysTick, which under QEMU's -icount counts executed instructions.
  *
  * harness_reference.h, written beside the generated sources for each model, holds the
- * experiment: reference(t, &y_r, &yd_r) in float, HARNESS_STEPS, HARNESS_EVERY, and
- * HARNESS_TIMING_X, the state the update is timed at. */
+ * experiment: reference(t, &y_r, &yd_r) in float, HARNESS_STEPS, HARNESS_EVERY,
+ * HARNESS_HOLD (the controller runs every HARNESS_HOLD plant steps and its u is held in
+ * between, as the generated *_sampled loops do) and HARNESS_TIMING_X, the state the
+ * update is timed at. */
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
@@ -113,6 +115,7 @@ int main(void)
   float q_p[EHB_NQP];
   ehb_f32_prepared q;
   const float dt = (float)EHB_DT_DEFAULT;
+  const float dtc = (float)(EHB_DT_DEFAULT * (double)HARNESS_HOLD); /* the sample period */
   const long n_steps = HARNESS_STEPS;
   float x[EHB_NX] = {0}, u = 0, y, yd;
   ehb_f32_state c;
@@ -126,8 +129,10 @@ int main(void)
   reference(0.0f, &y, &yd);
   if (INIT(&q, x, y, yd, &c) != EHB_OK) return 1;
   for (k = 0; k < n_steps; ++k) {
-    reference((float)k * dt, &y, &yd);
-    if (UPDATE(&q, x, y, yd, dt, &c, &u) != EHB_OK) return 2;
+    if (k % HARNESS_HOLD == 0) { /* a controller sample; u is held until the next */
+      reference((float)k * dt, &y, &yd);
+      if (UPDATE(&q, x, y, yd, dtc, &c, &u) != EHB_OK) return 2;
+    }
     if (plant(x, u, q_p, dt)) return 3;
     if (k % HARNESS_EVERY == 0 || k == n_steps - 1) {
       printf("%ld %08lx", k, bits(u));

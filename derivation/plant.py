@@ -117,6 +117,15 @@ class PlantModel:
         return math.isfinite(self.u_max)
 
     @property
+    def units(self) -> tuple[str, str, str]:
+        """The units of the output x_1, of x_2 and of the input, as the descriptions end
+        ("pendulum angle, rad" -> "rad"; "" where a description gives none)."""
+        def unit(text: str) -> str:
+            return text.rsplit(", ", 1)[1].strip() if ", " in text else ""
+        second = self.states[1][1] if len(self.states) > 1 else ""
+        return unit(self.states[0][1]), unit(second), unit(self.input[1])
+
+    @property
     def n(self) -> int:
         return len(self.states)
 

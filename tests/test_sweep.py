@@ -134,6 +134,13 @@ def test_the_default_plan_for_another_plant_is_its_own(tmp_path) -> None:
     assert 9.7 <= min(drawn) < 9.72 and 9.88 < max(drawn) <= 9.9
     widths = [abs(montecarlo.plant(sweep, j).factors["m"] - 1) for j in range(1, 200)]
     assert 0.19 < max(widths) <= 0.2  # m's range (0.1..10) leaves ±20 % whole
+    assert sweep.units == ("rad", "rad/s", "N m")  # as its descriptions end
+    chain = montecarlo.load_sweep(None, load_model(PENDULUM.parent / "chain8.toml"))
+    assert chain.units == ("1", "1", "1")  # dimensionless, as chain8.toml says
+    text = montecarlo.markdown({"largest_period": {"sine saturated double": 1e-3},
+                                "mismatch": {}, "cases": []}, chain, load_model(PENDULUM.parent /
+                                                                   "chain8.toml"), 1.0, "x")
+    assert "within 0.1 1 up to" in text and " rad" not in text
     plan = tmp_path / "paper_band.toml"
     plan.write_text("[band]\nexp1 = 0.1\n")  # the gear train's experiment: not the pendulum's
     with pytest.raises(montecarlo.SweepError, match=r"allowed a table of swing, steps = rad"):

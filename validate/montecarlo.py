@@ -83,7 +83,8 @@ class Sweep:
     torque_noise: float = 0.0  # N m, standard deviation
     u_max: float | None = None  # N m; None: the model's
     duration: float | None = None  # s; None: each experiment's own
-    band: dict[str, float] = field(default_factory=lambda: dict(BANDS))  # rad, per experiment
+    band: dict[str, float] = field(default_factory=lambda: dict(BANDS))  # of x1, per experiment
+    units: tuple[str, str, str] = ("rad", "rad/s", "N m")  # of x1, x2 and u (the model's)
     chunk: int = 16  # runs per Dask task
 
     @property
@@ -236,6 +237,7 @@ def load_sweep(path: Path | None, model: Model) -> Sweep:
         kw["mismatch"] = {k: float(_number(table, k, 0.0, 0.9, label=f"mismatch.{k}"))  # type: ignore[arg-type]
                           for k in table}
     kw["admissible"] = admissible(model, kw["mismatch"])
+    kw["units"] = model.plant.units
     experiments = experiments_by_name(model)
     if model.experiments:  # a model file's references, each with its band
         smooth = tuple(e.name for e in model.experiments if e.shape != "steps")
@@ -568,20 +570,20 @@ def shown(path: str) -> str:
 
 def finding_lines(found: dict, sweep: Sweep) -> list[str]:
     """The findings as markdown bullets (the summary's and the report's)."""
-    lines = []
+    lines, y = [], sweep.units[0]
     for key, period in found["largest_period"].items():
         e, s, precision = key.split()
         lines.append(f"- {e}, {s}, {precision}: " + (
-            f"every run stable and within {sweep.band[e]:g} rad up to a sample period of "
+            f"every run stable and within {sweep.band[e]:g} {y} up to a sample period of "
             f"**{period * 1e3:g} ms**" if period else
-            f"not within {sweep.band[e]:g} rad even at {min(sweep.sample_periods) * 1e3:g} ms")
+            f"not within {sweep.band[e]:g} {y} even at {min(sweep.sample_periods) * 1e3:g} ms")
             + ("" if period is None or period == max(sweep.sample_periods) else
                f" (not at {min(p for p in sweep.sample_periods if p > period) * 1e3:g} ms)"))
     for key, m in found["mismatch"].items():
         e, s = key.split()
         lines.append(f"- {e}, {s}: {m['stable']} of {m['plants']} mismatched plants stable "
                      f"({m['precision']}, {m['sample_period'] * 1e3:g} ms); worst band "
-                     f"{m['worst']:.3g} rad")
+                     f"{m['worst']:.3g} {y}")
     return lines
 
 
@@ -594,18 +596,19 @@ def markdown(found: dict, sweep: Sweep, model: Model, seconds: float, workers: s
         return (f"{k} ±{m:.0%} within its declared range ({max(1 - m, low) - 1:+.1%}.."
                 f"{min(1 + m, high) - 1:+.1%})")
     mm = ", ".join(drawn(k, v) for k, v in sorted(sweep.mismatch.items())) or "none"
+    y, speed, u = sweep.units
     noise = (f"encoder {sweep.encoder_counts} counts/rev" if sweep.encoder_counts else
-             "exact angles") + (f", speed noise σ = {sweep.speed_noise:g} rad/s, torque noise "
-                                f"σ = {sweep.torque_noise:g} N m")
+             "exact angles") + (f", speed noise σ = {sweep.speed_noise:g} {speed}, torque "
+                                f"noise σ = {sweep.torque_noise:g} {u}")
     lines = [
         "# Sweep: mismatch, sample period, precision", "",
-        f"Model `{shown(model.source)}` (sha256 `{model.digest()[:12]}`), torque limit "
-        f"{'±%g N m' % (sweep.u_max or model.plant.u_max)}; {sweep.runs} runs = "
+        f"Model `{shown(model.source)}` (sha256 `{model.digest()[:12]}`), input limit "
+        f"±{sweep.u_max or model.plant.u_max:g} {u}; {sweep.runs} runs = "
         f"{len(sweep.cases)} cases × {sweep.plants} plants (plant 0 nominal), seed "
         f"{sweep.seed}; mismatch {mm}; {noise}.  {seconds:.0f} s on {workers}.", "",
         f"A run is **stable** when it stays finite and |e1| ≤ 2 × the reference's range; its "
         f"band is max abs(e1) for t ≥ {TRANSIENT_S} s.  Within the band: ≤ "
-        + ", ".join(f"{sweep.band[e]:g} rad ({e})" for e in sweep.experiments) + ".", "",
+        + ", ".join(f"{sweep.band[e]:g} {y} ({e})" for e in sweep.experiments) + ".", "",
         "## Findings", "", *finding_lines(found, sweep)]
     lines += ["", "## Every case", "",
               "| experiment | strategy | precision | sample period | stable | median band "

@@ -33,6 +33,13 @@ def test_a_design_the_theorem_covers_passes(tmp_path: Path) -> None:
     assert 0 < worst <= bound
     assert (f"the certified bound is {bound / worst:.3g} times the observed worst"
             in (tmp_path / "o" / "errata.md").read_text())
+    # as η -> 0 both sets of (ii) shrink: the linear one by 1/(1 − η) = 2 from η = 1/2, the
+    # power one by 2^(1/p) <= 4 (p >= 1/2), so the limit lies between a quarter and a half
+    theorem = next(i for i in data["items"] if i["id"] == "theorem-corrected")["evidence"]
+    level, tightest = (theorem["residual V4 level V̄ (η = 1/2)"],
+                       theorem["residual V4 level as eta -> 0 (T1 -> oo)"])
+    assert level / 4 <= tightest <= level / 2
+    assert f"the level tends to {tightest:.4g}" in (tmp_path / "o" / "errata.md").read_text()
 
 
 def test_each_condition_is_computed(deriv) -> None:

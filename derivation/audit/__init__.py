@@ -25,7 +25,7 @@ from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
 from . import identities, inequalities, lemma, saturation, theorem
-from .formulas import KAPPA, MU, Bound, best_mu, corrected, p_of, printed
+from .formulas import KAPPA, MU, Bound, best_mu, corrected, p_of, printed, residual_V
 from .trajectory import Along, along_run, filter_errors, v4dot_function
 from .verdicts import (
     CONDITIONAL,
@@ -199,7 +199,8 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                   theorem.theorem_printed(("56c", "58", "64c", "filter")),
                   theorem.conclusion_printed(),
                   theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
-                                            ("56c", "58", "59", "64c", "T3", "filter")),
+                                            ("56c", "58", "59", "64c", "T3", "filter"),
+                                            residual_V(*cb.at(values), p, eta=0.0)),
                   theorem.residual_along(along.max_chi_settled if along else None,
                                          float(np.sqrt(2 * residual)))]
         group("the saturation-aware strategy")

@@ -217,8 +217,20 @@ def _theorem(audit: Audit, corrected: Item) -> list[str]:
                   f"{ev['mu (chosen to minimise the residual set)']:.4g} (chosen to make the "
                   f"residual set smallest), residual level V̄ = "
                   f"{ev['residual V4 level V̄ (η = 1/2)']:.4g}, |χ_i| <= "
-                  f"{ev['|chi_i| bound sqrt(2 V̄)']:.4g}." + _observed(audit), ""]
+                  f"{ev['|chi_i| bound sqrt(2 V̄)']:.4g} (η = 1/2)." + _tightest(ev)
+                  + _observed(audit), ""]
     return lines
+
+
+def _tightest(ev: dict) -> str:
+    """The best residual the proof certifies: both sets of (ii) shrink as η -> 0, at the
+    price of settling-time bounds that grow without bound."""
+    if "residual V4 level as eta -> 0 (T1 -> oo)" not in ev:
+        return ""
+    return (f"  The smaller η, the smaller both sets of (ii) and the longer T1, T1': as "
+            f"η -> 0 the level tends to {ev['residual V4 level as eta -> 0 (T1 -> oo)']:.4g}, "
+            f"|χ_i| <= {ev['|chi_i| bound as eta -> 0']:.4g}, the tightest the proof "
+            "certifies at these gains.")
 
 
 def _observed(audit: Audit) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import sympy as sp
@@ -134,8 +135,10 @@ def conclusion_printed() -> Item:
 
 
 def theorem_corrected(values: dict, mu: float, residual: float, chi_bound: float,
-                      premises: tuple[str, ...]) -> Item:
-    """The statement the proof supports, with its constants at the model's values."""
+                      premises: tuple[str, ...], tightest: float | None = None) -> Item:
+    """The statement the proof supports, with its constants at the model's values;
+    ``tightest``: the level the sets of (ii) tend to as η -> 0 (both shrink as η falls,
+    and T1, T1' grow without bound), the best residual the proof certifies."""
     statement = (
         "Under the conditions below, for initial states and references in the set where the "
         "filter lemma holds: (i) all closed-loop signals are bounded; (ii) V4 enters "
@@ -151,6 +154,9 @@ def theorem_corrected(values: dict, mu: float, residual: float, chi_bound: float
                 VERIFIED, {"mu (chosen to minimise the residual set)": mu,
                            "residual V4 level V̄ (η = 1/2)": residual,
                            "|chi_i| bound sqrt(2 V̄)": chi_bound,
+                           **({"residual V4 level as eta -> 0 (T1 -> oo)": tightest,
+                               "|chi_i| bound as eta -> 0": math.sqrt(2 * tightest)}
+                              if tightest is not None else {}),
                            "conditions": "; ".join(CONDITIONS)},
                 premises=premises, basis=PROVED)
 

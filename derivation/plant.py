@@ -224,6 +224,7 @@ class Split:
     smooth: sp.Expr  # the element rounded for optimisers: a dead zone's kinks over DELTA
     # (softplus: its slope stays within the zone's), a Coulomb sign over DELTA_V (tanh)
     segments: tuple[Segment, ...] = ()  # a dead zone's branches, in θ = THETA_S
+    argument: sp.Expr = sp.S.Zero  # an element's input in the states (θ, the speed)
 
 
 @dataclass(frozen=True)
@@ -243,6 +244,8 @@ class Plant:
     ranges: dict[sp.Symbol, tuple[float, float]]  # the declared parameter ranges
     descriptions: dict[str, str]  # state and input name -> what it is, with its unit
     smooth_rhs: tuple[sp.Expr, ...]  # ẋ with the elements rounded (DELTA, DELTA_V), u unclipped
+    rates: tuple[sp.Expr, ...]  # ẋ as the file writes it: elements and disturbances as
+    parts: dict[sp.Symbol, Split]  # symbols, and what each of those is
 
     @property
     def dead_zone(self) -> Split:
@@ -360,7 +363,8 @@ def _split(e: Element, sym: _Symbols, signal: sp.Symbol) -> Split:
         level = sym.parse(e.level, f"{field}.level", states=False)
         _positive(level, sym, f"{field}.level")
         true = level * sp.sign(arg)
-        return Split(true, sp.S.Zero, true, level, signal, level * sp.tanh(arg / DELTA_V))
+        return Split(true, sp.S.Zero, true, level, signal, level * sp.tanh(arg / DELTA_V),
+                     argument=arg)
     slope = sym.parse(e.slope, f"{field}.slope", states=False)
     _positive(slope, sym, f"{field}.slope")
     lo, hi = (sym.parse(g, f"{field}.gap", states=False) for g in e.gap)
@@ -373,7 +377,7 @@ def _split(e: Element, sym: _Symbols, signal: sp.Symbol) -> Split:
     smooth = slope * (softplus(arg - segments[0].lo, DELTA)
                       - softplus(segments[-1].hi - arg, DELTA))
     return Split(piecewise(segments, arg), slope * arg, piecewise(d_segments, arg),
-                 sup_abs(d_segments, THETA_S), signal, smooth, segments)
+                 sup_abs(d_segments, THETA_S), signal, smooth, segments, arg)
 
 
 def _positive(expr: sp.Expr, sym: _Symbols, field: str) -> None:
@@ -441,7 +445,8 @@ def build_plant(plant: PlantModel) -> Plant:
                  coefficients=coefficients, system=system, disturbances=disturbances,
                  bounds=bounds, signals={p.symbol: p.signal for p in parts.values()},
                  splits=splits, ranges=sym.ranges, descriptions=descriptions,
-                 smooth_rhs=smooth)
+                 smooth_rhs=smooth, rates=tuple(rates),
+                 parts={names[k]: p for k, p in parts.items()})
 
 
 def _affine_in(expr: sp.Expr, signal: sp.Symbol, field: str, sym: _Symbols

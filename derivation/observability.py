@@ -1,0 +1,137 @@
+"""Which sensors see the plant: local observability of each output set, branch by branch.
+
+For measured states S the output is h = (x_j, j ∈ S).  The plant ẋ = F(x, u) is observable
+at a point (locally, in the weak sense of Hermann and Krener, IEEE TAC 1977) when the map
+of Lie derivatives O(x) = (h, L_F h, ..., L_F^{n−1} h) has rank n there.  A nonsmooth
+element makes F piecewise: each branch (a dead zone's contact on either side and its gap;
+a Coulomb element's sign) is its own smooth system, so the rank is taken per branch, with
+every element on that branch.  The disturbances, unknown, are left out (an observer sees
+the known model only); u is held at a sampled value (F is affine in it).
+
+The rank is computed, not proved: the Jacobian of O (casadi, exact derivatives) is
+evaluated at :data:`POINTS` random points of the branch and its singular values compared
+with :data:`TOLERANCE` times the largest; the smallest rank found is reported.  A
+structural loss of rank, such as the load side of the gear train inside its gap, where
+the motor does not touch it, shows at every point.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from ehbfta.codegen.sx import to_sx
+
+from .plant import THETA_S, Plant, Segment
+
+POINTS = 3
+TOLERANCE = 1e-9
+TRIES = 2000
+"""Random draws of the states (each in [−2, 2]) to find the points of a branch."""
+
+
+@dataclass(frozen=True)
+class Branch:
+    """One combination of the elements' branches: its name, ẋ on it, where it holds."""
+
+    name: str
+    rates: tuple[sp.Expr, ...]  # disturbances left out
+    condition: sp.Basic
+
+
+@dataclass(frozen=True)
+class Rank:
+    """The rank of the Lie-derivative map of one sensor set on one branch."""
+
+    sensors: tuple[str, ...]
+    branch: str
+    rank: int | None  # the smallest found over the points (None: no point found)
+    n: int
+
+    @property
+    def observable(self) -> bool:
+        return self.rank == self.n
+
+
+def branches(plant: Plant) -> list[Branch]:
+    """Every combination of the elements' branches (a dead zone: the pieces of its
+    Piecewise; Coulomb friction: the two signs of its argument), disturbances set to 0."""
+    choices = []
+    for symbol, part in plant.parts.items():
+        arg = part.argument
+        if part.segments:  # a dead zone: lo < θ < hi for each of its pieces
+            pieces = [(f"{symbol}: {_range(seg, arg)}",
+                       seg.expr.xreplace({THETA_S: arg}),
+                       sp.And(*[c for c in (arg > seg.lo if seg.lo.is_finite is not False
+                                            else sp.true,
+                                            arg < seg.hi if seg.hi.is_finite is not False
+                                            else sp.true)]))
+                      for seg in part.segments]
+        elif symbol.name in plant.splits:  # Coulomb friction: level · sign(arg)
+            pieces = [(f"{symbol}: {arg} > 0", part.true.xreplace({sp.sign(arg): 1}), arg > 0),
+                      (f"{symbol}: {arg} < 0", part.true.xreplace({sp.sign(arg): -1}), arg < 0)]
+        else:  # a declared disturbance: unknown, left out
+            pieces = [("", sp.S.Zero, sp.true)]
+        choices.append([(symbol, *piece) for piece in pieces])
+    out = []
+    for combo in itertools.product(*choices):
+        values = {symbol: expr for symbol, _name, expr, _cond in combo}
+        name = ", ".join(n for _s, n, _e, _c in combo if n) or "the plant (smooth)"
+        out.append(Branch(name, tuple(r.xreplace(values) for r in plant.rates),
+                          sp.And(*[c for *_, c in combo])))
+    return out
+
+
+def _range(seg: Segment, arg: sp.Expr) -> str:
+    """lo < arg < hi as text, an infinite end left out."""
+    lo = "" if seg.lo.is_finite is False else f"{seg.lo} < "
+    hi = "" if seg.hi.is_finite is False else f" < {seg.hi}"
+    return f"{lo}{arg}{hi}"
+
+
+def rank(plant: Plant, values: Mapping[str, float], sensors: tuple[str, ...],
+         branch: Branch, seed: int = 0) -> Rank:
+    """The rank of O's Jacobian for ``sensors`` on ``branch`` at the parameter ``values``."""
+    n = len(plant.x)
+    x, u = ca.SX.sym("x", n), ca.SX.sym("u")
+    env = ({s: x[i] for i, s in enumerate(plant.x)} | {plant.u: u}
+           | {p: ca.SX(values[p.name]) for p in plant.params if p.name in values})
+    f = ca.vertcat(*[to_sx(r, env) for r in branch.rates])
+    rows = []
+    for name in sensors:
+        lie = x[[s.name for s in plant.x].index(name)]
+        for _ in range(n):
+            rows.append(lie)
+            lie = ca.jtimes(lie, x, f)  # L_F of the last row
+    jac = ca.Function("lie_jacobian", [x, u], [ca.jacobian(ca.vertcat(*rows), x)])
+    holds = sp.lambdify(plant.x, branch.condition.xreplace(
+        {p: values[p.name] for p in plant.params if p.name in values}), "numpy")
+    rng = np.random.default_rng(seed)
+    found: list[int] = []
+    for _ in range(TRIES):
+        point = rng.uniform(-2.0, 2.0, n)
+        if not bool(holds(*point)):
+            continue
+        singular = np.linalg.svd(np.asarray(jac(point, rng.uniform(-1.0, 1.0))),
+                                 compute_uv=False)
+        found.append(int(np.sum(singular > TOLERANCE * max(singular.max(), 1e-300))))
+        if len(found) == POINTS:
+            break
+    return Rank(sensors, branch.name, min(found) if found else None, n)
+
+
+def sensor_sets(plant: Plant) -> list[tuple[str, ...]]:
+    """The sets the report checks: each state alone, and the output with each other."""
+    names = [s.name for s in plant.x]
+    return [(s,) for s in names] + [(names[0], s) for s in names[1:]]
+
+
+def observability(plant: Plant, values: Mapping[str, float]) -> list[Rank]:
+    """Every sensor set of :func:`sensor_sets` on every branch."""
+    return [rank(plant, values, sensors, b) for sensors in sensor_sets(plant)
+            for b in branches(plant)]

@@ -13,7 +13,6 @@ from .backstepping import Controller
 from .complexity import Row, complexity_table, op_counts
 from .derive import Derivation
 from .lyapunov import chi_dynamics, identity_residual
-from .observability import Rank, observability
 from .plant import gear_train_kind
 from .spec import build_spec, to_json
 
@@ -111,16 +110,17 @@ def plant_entries(deriv: Derivation) -> list[dict]:
     return entries
 
 
-def build_report(deriv: Derivation, table: list[Row]) -> dict:
-    """The content of ``derivation.json``."""
+def build_report(deriv: Derivation, table: list[Row], observability: dict | None = None
+                 ) -> dict:
+    """The content of ``derivation.json``; ``observability``: which sensors see the plant
+    (``ehbfta.codegen.observability.section``, computed with casadi by the caller)."""
     return {
         "generator": {"ehbfta": __version__, "sympy": sp.__version__},
         "model": {"source": deriv.model.source, "digest": deriv.model.digest()},
         "plant": plant_entries(deriv),
         "controllers": {name: controller_entries(c) for name, c in deriv.controllers.items()},
         "complexity": [asdict(row) for row in table],
-        "observability": [asdict(r) for r in observability(deriv.plant,
-                                                           deriv.model.plant_values())],
+        **({"observability": observability} if observability is not None else {}),
         "spec": to_json(build_spec(deriv)),
     }
 
@@ -169,35 +169,14 @@ def markdown(report: dict) -> str:
                 "V̇ by the chain rule along the closed loop, minus the exact form of eq. (53) "
                 f"(estimate rates free): `{res['eq53']}`; minus eq. (54) (adaptive laws "
                 f"substituted): `{res['eq54']}`."]
-    out += ["", "## Which sensors see the plant", "", OBSERVABILITY_NOTE, "",
-            *observability_lines([Rank(**r) for r in report["observability"]])]
+    if "observability" in report:
+        seen = report["observability"]
+        out += ["", "## Which sensors see the plant", "", seen["note"], "", *seen["lines"]]
     out += ["", "## Complexity explosion", "",
             "Operation count of u: command-filtered design versus classic backstepping "
             "(virtual controls differentiated analytically).", "",
             complexity_markdown([Row(**r) for r in report["complexity"]]), ""]
     return "\n".join(out)
-
-
-OBSERVABILITY_NOTE = (
-    "Local observability from the measured states alone, by the rank of the map of Lie "
-    "derivatives (h, L_F h, ..., L_F^{n−1} h) on each branch of the plant's nonsmooth "
-    "elements, disturbances left out, at the model's values and random points of the "
-    "branch (`derivation/observability.py`): the sensors an observer could work from.")
-
-
-def observability_lines(ranks: list[Rank]) -> list[str]:
-    """One line per sensor set: observable on every branch, or where not (the rank)."""
-    by_set: dict[tuple[str, ...], list[Rank]] = {}
-    for r in ranks:
-        by_set.setdefault(tuple(r.sensors), []).append(r)
-    lines = []
-    for sensors, found in by_set.items():
-        lost = [r for r in found if not r.observable]
-        lines.append(f"- {', '.join(sensors)}: " + (
-            "observable on every branch" if not lost else "not observable on " + "; ".join(
-                f"{r.branch} (rank {r.rank if r.rank is not None else '—'} of {r.n})"
-                for r in lost)))
-    return lines
 
 
 def _entries_md(entries: list[dict]) -> list[str]:

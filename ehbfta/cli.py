@@ -121,6 +121,7 @@ def _checked(path: Path | None) -> Checked:
 def cmd_derive(args: argparse.Namespace) -> int:
     """Derive the plant and the three controller strategies; write derivation.md and
     derivation.json."""
+    from ehbfta.codegen import observability
     from ehbfta.derivation.derive import derive
     from ehbfta.derivation.report import (
         build_report,
@@ -135,7 +136,8 @@ def cmd_derive(args: argparse.Namespace) -> int:
     deriv = derive(model)
     say(f"derived {model.name} in {time.perf_counter() - start:.2f} s")
     table = ehb_complexity(deriv, budget_s=args.classic_budget)
-    report = build_report(deriv, table)
+    report = build_report(deriv, table, observability.section(deriv.plant,
+                                                              model.plant_values()))
     paths = write_files(out, report_files(report), command="derive")
     print(complexity_markdown(table))
     for path in paths:

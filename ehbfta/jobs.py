@@ -22,6 +22,7 @@ from ehbfta.base.names import (
     build_folder,
 )
 from ehbfta.base.progress import Say, quiet
+from ehbfta.codegen import observability
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.audit.report import report_files as audit_files
@@ -205,7 +206,8 @@ register("derivation", {"derivation.md": str, "derivation.json": str})  # names 
 def derivation_job(model_path: str) -> dict[str, str]:
     """derivation.md and derivation.json."""
     deriv = derive(load_model(model_path))
-    return report_files(build_report(deriv, ehb_complexity(deriv, 1.0)))
+    seen = observability.section(deriv.plant, deriv.model.plant_values())
+    return report_files(build_report(deriv, ehb_complexity(deriv, 1.0), seen))
 
 
 register("audit", {"files": {"audit.md": str, "audit.json": str, "errata.md": str},

@@ -28,13 +28,12 @@ from ehbfta.base.names import (
     causal_key,
 )
 from ehbfta.base.progress import Say, quiet
+from ehbfta.codegen import observability
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.derive import Derivation, derive
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.numeric import Trajectory
-from ehbfta.derivation.observability import observability
-from ehbfta.derivation.report import OBSERVABILITY_NOTE, observability_lines
 from ehbfta.derivation.spec import to_json
 from ehbfta.options import Checked, Options
 from ehbfta.validate import optimal
@@ -225,8 +224,9 @@ def _plant_lines(deriv: Derivation, name: str) -> list[str]:
                                     or "none") + ".",
             f"The g_i are proved nonzero over the declared parameter ranges (interval "
             f"arithmetic); the derivation is in `{name}_derivation.json`.", "",
-            "Which sensors see the plant: " + OBSERVABILITY_NOTE, "",
-            *observability_lines(observability(p, deriv.model.plant_values())), ""]
+            "Which sensors see the plant: " + observability.NOTE, "",
+            *observability.lines(observability.observability(p, deriv.model.plant_values())),
+            ""]
     return out
 
 

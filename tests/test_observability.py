@@ -1,11 +1,11 @@
-"""Which sensors see the plant (derivation/observability.py): the rank of the Lie-derivative
+"""Which sensors see the plant (codegen/observability.py): the rank of the Lie-derivative
 map, branch by branch, against what the structure of each plant implies."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ehbfta.derivation import observability as ob
+from ehbfta.codegen import observability as ob
 from ehbfta.derivation.model import load_model, preset_path
 from ehbfta.derivation.plant import build_plant
 

@@ -19,15 +19,15 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import casadi as ca
 import numpy as np
 import sympy as sp
 
-from ehbfta.codegen.sx import to_sx
+from ehbfta.derivation.plant import THETA_S, Plant, Segment
 
-from .plant import THETA_S, Plant, Segment
+from .sx import to_sx
 
 POINTS = 3
 TOLERANCE = 1e-9
@@ -135,3 +135,31 @@ def observability(plant: Plant, values: Mapping[str, float]) -> list[Rank]:
     """Every sensor set of :func:`sensor_sets` on every branch."""
     return [rank(plant, values, sensors, b) for sensors in sensor_sets(plant)
             for b in branches(plant)]
+
+
+NOTE = (
+    "Local observability from the measured states alone, by the rank of the map of Lie "
+    "derivatives (h, L_F h, ..., L_F^{n−1} h) on each branch of the plant's nonsmooth "
+    "elements, disturbances left out, at the model's values and random points of the "
+    "branch (`codegen/observability.py`): the sensors an observer could work from.")
+
+
+def lines(ranks: list[Rank]) -> list[str]:
+    """One line per sensor set: observable on every branch, or where not (the rank)."""
+    by_set: dict[tuple[str, ...], list[Rank]] = {}
+    for r in ranks:
+        by_set.setdefault(tuple(r.sensors), []).append(r)
+    out = []
+    for sensors, found in by_set.items():
+        lost = [r for r in found if not r.observable]
+        out.append(f"- {', '.join(sensors)}: " + (
+            "observable on every branch" if not lost else "not observable on " + "; ".join(
+                f"{r.branch} (rank {r.rank if r.rank is not None else '—'} of {r.n})"
+                for r in lost)))
+    return out
+
+
+def section(plant: Plant, values: Mapping[str, float]) -> dict:
+    """What derivation.json and derivation.md say of it: the note, the lines, the ranks."""
+    ranks = observability(plant, values)
+    return {"note": NOTE, "lines": lines(ranks), "ranks": [asdict(r) for r in ranks]}

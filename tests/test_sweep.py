@@ -3,6 +3,7 @@ and whole after a worker is killed), the files, and bad sweep files."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -141,6 +142,8 @@ def test_the_default_plan_for_another_plant_is_its_own(tmp_path) -> None:
                                 "mismatch": {}, "cases": []}, chain, load_model(PENDULUM.parent /
                                                                    "chain8.toml"), 1.0, "x")
     assert "within 0.1 1 up to" in text and " rad" not in text
+    slow = dataclasses.replace(model, dt=0.03)  # no default period is a multiple of it
+    assert montecarlo._default_data(slow)["sample_periods"] == [0.03]
     plan = tmp_path / "paper_band.toml"
     plan.write_text("[band]\nexp1 = 0.1\n")  # the gear train's experiment: not the pendulum's
     with pytest.raises(montecarlo.SweepError, match=r"allowed a table of swing, steps = rad"):

@@ -196,7 +196,8 @@ def _default_data(model: Model) -> dict:
     if not gear_train_kind(build_plant(model.plant)):
         data = {k: v for k, v in data.items() if k not in PAPER_KEYS}
         data["sample_periods"] = [p for p in data["sample_periods"] if p >= model.dt
-                                  and abs(p / model.dt - round(p / model.dt)) <= 1e-6]
+                                  and abs(p / model.dt - round(p / model.dt)) <= 1e-6
+                                  ] or [model.dt]  # none fits: the model's own step
     return data
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ehbfta.base.errors import UserError
 from ehbfta.base.names import AFTER_TRANSIENT_ASCII, TRANSIENT_S
 from ehbfta.base.progress import Say, counter
 from ehbfta.codegen.binding import Library
@@ -50,9 +51,14 @@ def grid_of(model: Model, spec: Spec, lib: Library) -> tuple[tuple[float, ...], 
     scale = model.plant.u_max
     if not math.isfinite(scale):
         values = dict(spec.values) | {"u_max": math.inf}
-        scale = max(float(np.abs(r.u).max()) for e in experiments_of(model, False)
-                    for r in run_each(lib, spec, e, spec.strategies, values=values).values()
-                    if r is not None)
+        peaks = [float(np.abs(r.u).max()) for e in experiments_of(model, False)
+                 for r in run_each(lib, spec, e, spec.strategies, values=values).values()
+                 if r is not None]
+        if not peaks:
+            raise UserError(f"{model.source}: every run diverges without an input limit, so "
+                            "there is no scale for the grid; allowed: a model with [input] "
+                            "limit, or one whose runs stay finite")
+        scale = max(peaks)
     grid = tuple(float(f"{f * scale:.3g}") for f in FACTORS)
     return grid, grid[-1]
 

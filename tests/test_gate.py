@@ -34,7 +34,8 @@ def test_a_design_the_theorem_covers_passes(tmp_path: Path) -> None:
     assert (f"the certified bound is {bound / worst:.3g} times the observed worst"
             in (tmp_path / "o" / "errata.md").read_text())
     # as η -> 0 both sets of (ii) shrink: the linear one by 1/(1 − η) = 2 from η = 1/2, the
-    # power one by 2^(1/p) <= 4 (p >= 1/2), so the limit lies between a quarter and a half
+    # power one by 2^(1/p) <= 4 (p >= 1/2), at every μ; with μ chosen for each η the limit
+    # is at most half the η = 1/2 level (same μ) and at least a quarter of it (its best μ)
     theorem = next(i for i in data["items"] if i["id"] == "theorem-corrected")["evidence"]
     level, tightest = (theorem["residual V4 level V̄ (η = 1/2)"],
                        theorem["residual V4 level as eta -> 0 (T1 -> oo)"])

@@ -25,7 +25,7 @@ from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
 from . import identities, inequalities, lemma, saturation, theorem
-from .formulas import KAPPA, MU, Bound, best_mu, corrected, p_of, printed, residual_V
+from .formulas import KAPPA, MU, Bound, best_mu, corrected, p_of, printed
 from .trajectory import Along, along_run, filter_errors, v4dot_function
 from .verdicts import (
     CONDITIONAL,
@@ -200,7 +200,7 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                   theorem.conclusion_printed(),
                   theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
                                             ("56c", "58", "59", "64c", "T3", "filter"),
-                                            residual_V(*cb.at(values), p, eta=0.0)),
+                                            best_mu(ctrl, values, k, eta=0.0)[1]),
                   theorem.residual_along(along.max_chi_settled if along else None,
                                          float(np.sqrt(2 * residual)))]
         group("the saturation-aware strategy")

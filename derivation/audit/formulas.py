@@ -89,10 +89,11 @@ def residual_V(sigma: float, beta: float, b: float, p: float, eta: float = 0.5) 
     return min(by_power, b / ((1 - eta) * sigma)) if sigma > 0 else by_power
 
 
-def best_mu(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr = KAPPA
-            ) -> tuple[float, float]:
-    """(μ, residual V) minimising the residual set over 0 < μ < min λ_m / β (golden section
-    on log μ; the residual is unimodal there: b' falls and σ' falls as μ grows)."""
+def best_mu(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr = KAPPA,
+            eta: float = 0.5) -> tuple[float, float]:
+    """(μ, residual V at ``eta``) minimising the residual set over 0 < μ < min λ_m / β
+    (golden section on log μ; the residual is unimodal there: b' falls and σ' falls as μ
+    grows)."""
     bound = corrected(ctrl, kappa)
     beta = float(bound.beta.xreplace(values))
     p = float(p_of(ctrl).xreplace(values))
@@ -102,7 +103,7 @@ def best_mu(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr = K
 
     def level(log_mu: float) -> float:
         mu = math.exp(log_mu)
-        return residual_V(float(sigma_f(mu)), beta, float(b_f(mu)), p)
+        return residual_V(float(sigma_f(mu)), beta, float(b_f(mu)), p, eta)
 
     lo, hi = math.log(lam_min / beta) - 30, math.log(lam_min / beta) - 1e-9
     ratio = (math.sqrt(5) - 1) / 2

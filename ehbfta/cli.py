@@ -362,11 +362,18 @@ def _tune_options(p: argparse.ArgumentParser) -> None:
 def cmd_view(args: argparse.Namespace) -> int:
     """Open a run's Rerun recording in the viewer of this installation (--web: the web viewer)."""
     out = args.out
+    if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*", args.experiment):
+        raise UserError(f"experiment {args.experiment!r}: allowed the name of an experiment "
+                        "(letters, digits, _ . -), e.g. exp1")
     path = out / args.preset / f"{args.experiment}.rrd"
     if not path.is_file():
+        found = sorted(p.stem for p in (out / args.preset).glob("*.rrd")) if (
+            out / args.preset).is_dir() else []
         raise UserError(f"{path}: no such recording; allowed: the experiments of an "
-                        f"`ehbfta pipeline` run in {out} (exp1, exp2, exp3; --preset paper or "
-                        "actuator)")
+                        f"`ehbfta pipeline` run in {out}: "
+                        + (", ".join(found) + f" (--preset {args.preset})" if found else
+                           "exp1, exp2, exp3 with --preset paper or actuator, or a model "
+                           "file's own with --preset its name"))
     _check_recording(path)
     import rerun_cli
 
@@ -438,7 +445,8 @@ def _address(value: str) -> str:
 
 
 def _view_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("experiment", choices=("exp1", "exp2", "exp3"))
+    p.add_argument("experiment", help="the experiment's recording: exp1, exp2, exp3 for the "
+                   "gear train, a model file's own experiment names for another plant")
     p.add_argument("--preset", default="paper",
                    help="the preset subfolder of the pipeline's output (default: paper)")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")

@@ -10,6 +10,7 @@ import dataclasses
 import json
 import shutil
 import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -252,3 +253,22 @@ def test_the_python_api_runs_and_audits_any_plant(tmp_path: Path) -> None:
     found = ehbfta.audit(model, folder=tmp_path)
     assert isinstance(found, GeneralAudit) and found.failures == []
     assert set(found.identities) >= {"finite_time"}
+
+
+@pytest.mark.slow
+def test_the_view_hint_of_another_plant_opens_its_recording(examples_run) -> None:
+    """``ehbfta view NAME --preset MODEL`` takes a model file's experiment names (the
+    pipeline's hint names them): the recording is found and checked, and only then is the
+    missing display refused; a wrong name lists the recordings there; a path is no name."""
+    import os
+
+    out, _ = examples_run
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    result = subprocess.run([sys.executable, "-m", "ehbfta", "view", "ramp", "--out", str(out),
+                             "--preset", "flexible_joint"], capture_output=True, text=True,
+                            env=env, check=False)
+    assert result.returncode == 2 and "no display for the native viewer" in result.stderr
+    wrong = run_cli("view", "rampx", "--out", out, "--preset", "flexible_joint")
+    assert wrong.returncode == 2 and ": ramp, swing (--preset flexible_joint)" in wrong.stderr
+    path = run_cli("view", "../flexible_joint/ramp", "--out", out)
+    assert path.returncode == 2 and "allowed the name of an experiment" in path.stderr

@@ -55,8 +55,9 @@ def strict_c99(src: str) -> str:
     return _RELEASE.sub(r"\1\n  (void)mem;", src)
 
 
-def _float_literal(match: re.Match) -> str:
-    return f"{np.float32(float(match.group(1))):.9e}f"
+def float_literal(value: float) -> str:
+    """A C float literal of ``value`` rounded to single precision (9 digits: exact)."""
+    return f"{np.float32(value):.9e}f"
 
 
 def single_precision(src: str) -> str:
@@ -67,7 +68,7 @@ def single_precision(src: str) -> str:
                         "#ifndef casadi_float\n#define casadi_float float\n#endif")
     body = re.sub(r"\bcasadi_real\b", "casadi_float", body)
     body = _CALL.sub(lambda m: f"{m.group(1)}f(", body)
-    return banner + _LITERAL.sub(_float_literal, body)
+    return banner + _LITERAL.sub(lambda m: float_literal(float(m.group(1))), body)
 
 
 _SPARSITY = re.compile(r"static const casadi_int casadi_s(\d+)\[\d+\] = \{([^}]*)\};")

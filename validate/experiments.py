@@ -101,6 +101,8 @@ ALTERNATIVES: dict[str, Signal] = {e.name: e.continued for e in EXPERIMENTS if e
 """Experiment -> a reference that y_r(t), ẏ_r(t) cannot tell from the experiment's until
 its first corner (1 s; 0.4π s), smooth after it: the second scenario of the causal bound
 (:func:`ehbfta.validate.optimal.causal_bound`)."""
+PAPER_EXP1 = Reference("exp1", "ramp", (("slope", 1.0), ("hold", 1.0)), 5.0)
+"""Exp. 1 (eq. 61) as a model file writes it (what the firmware harness writes in C)."""
 CONTINUED = {"ramp": "ramp_continued", "abs_sine": "sine"}
 """A model file's shape with a corner -> the shape that goes on smoothly past it."""
 
@@ -162,3 +164,10 @@ def experiments_by_name(model: Model) -> dict[str, Experiment]:
 
     gear_train = bool(gear_train_kind(build_plant(model.plant)))
     return {e.name: e for e in experiments_of(model, gear_train)}
+
+
+def first_experiment(model: Model) -> tuple[Experiment, Reference]:
+    """The model's first experiment, and its reference as a model file writes it (the
+    gear train without ``[experiments]``: Exp. 1, :data:`PAPER_EXP1`)."""
+    first = next(iter(experiments_by_name(model).values()))
+    return first, model.experiments[0] if model.experiments else PAPER_EXP1

@@ -42,11 +42,11 @@ import numpy as np
 from ehbfta.base.errors import UserError
 from ehbfta.base.names import FINITE_TIME, FLOAT32, SATURATED, SHORT
 from ehbfta.codegen.build import compiler
-from ehbfta.codegen.emit import CFLAGS, LIBM, generate
+from ehbfta.codegen.emit import CFLAGS, LIBM, float_literal, generate
 from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Model, Reference
 from ehbfta.derivation.spec import Spec, spec_of
-from ehbfta.validate.experiments import Experiment, experiments_of
+from ehbfta.validate.experiments import Experiment, first_experiment
 from ehbfta.validate.runner import parameter_vectors
 
 TOOLS = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
@@ -61,8 +61,6 @@ PORTABLE = ("expf", "logf", "sinf", "cosf")
 """The libm calls ``portable_libm.c`` replaces in the verdict's builds."""
 EXACT = ("sqrtf", "fabsf", "fmaxf", "fminf", "floorf", "ceilf", "fmodf")
 """libm calls that IEEE 754 fixes bit for bit (correctly rounded or exact) on both."""
-PAPER_EXP1 = Reference("exp1", "ramp", (("slope", 1.0), ("hold", 1.0)), 5.0)
-"""Exp. 1 (eq. 61) as a model file writes it: the gear train's first experiment."""
 HARNESS_FLAGS = {SATURATED: ["-DEHB_SAT"], FINITE_TIME: []}
 """The strategies the harness runs, with the flag that selects each."""
 
@@ -82,8 +80,8 @@ class FirmwareCheck:
     horizon: float
     dt: float
     sample_period: float  # s: the controller's (u held in between)
-    states: list[str]  # the model's state names, and its input's
-    input: str
+    states: list[str]  # the model's state names
+    input: str  # and its input's
     samples: int  # compared samples (about PRINTED over the run, and the last)
     identical: int  # samples identical bit for bit, both builds on the portable libm
     first_identical: bool  # the deployed pair (own C libraries): the first sample
@@ -180,10 +178,6 @@ def _parse(text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, int
     return table[:, 0], raw, raw.view(np.float32).astype(float), insn
 
 
-def _float(v: float) -> str:
-    return f"{np.float32(v):.9e}f"
-
-
 def reference_header(reference: Reference, steps: int, nx: int, hold_steps: int = 1) -> str:
     """``harness_reference.h``: y_r, ẏ_r of a model file's reference shape in float (the
     same formulas as :func:`ehbfta.validate.experiments.signal`), the run's length, how
@@ -191,24 +185,24 @@ def reference_header(reference: Reference, steps: int, nx: int, hold_steps: int 
     state the update is timed at."""
     f = dict(reference.fields)
     if reference.shape == "ramp":
-        slope, hold = _float(f["slope"]), _float(f["hold"])
+        slope, hold = float_literal(f["slope"]), float_literal(f["hold"])
         body = (f"*y = t < {hold} ? {slope} * t : {slope} * {hold};\n"
                 f"  *yd = t < {hold} ? {slope} : 0.0f;")
     elif reference.shape == "ramp_continued":
-        body = f"*y = {_float(f['slope'])} * t;\n  *yd = {_float(f['slope'])};"
+        body = f"*y = {float_literal(f['slope'])} * t;\n  *yd = {float_literal(f['slope'])};"
     elif reference.shape in ("sine", "abs_sine"):
         a, w = f["amplitude"], f["frequency"]
-        phase = f"{_float(w)} * t"
+        phase = f"{float_literal(w)} * t"
         if reference.shape == "abs_sine":
-            a, phase = abs(a), f"fmodf({phase}, {_float(np.pi)})"
-        body = (f"const float phase = {phase};\n  *y = {_float(a)} * sinf(phase);\n"
-                f"  *yd = {_float(a * w)} * cosf(phase);")
+            a, phase = abs(a), f"fmodf({phase}, {float_literal(np.pi)})"
+        body = (f"const float phase = {phase};\n  *y = {float_literal(a)} * sinf(phase);\n"
+                f"  *yd = {float_literal(a * w)} * cosf(phase);")
     else:
-        levels = ", ".join(_float(v) for v in f["levels"])
+        levels = ", ".join(float_literal(v) for v in f["levels"])
         body = (f"static const float levels[{len(f['levels'])}] = {{{levels}}};\n"
-                f"  *y = levels[(long)floorf(t / {_float(f['hold'])}) % "
+                f"  *y = levels[(long)floorf(t / {float_literal(f['hold'])}) % "
                 f"{len(f['levels'])}L];\n  *yd = 0.0f;")
-    timing = ", ".join(_float(v) for v in ((0.1, 0.2, 0.5, 1.0) + (1.0,) * nx)[:nx])
+    timing = ", ".join(float_literal(v) for v in ((0.1, 0.2, 0.5, 1.0) + (1.0,) * nx)[:nx])
     return f"""/* {reference.name} ({reference.shape}) for the firmware harness: written by ehbfta
  * firmware (ehbfta.validate.firmware.reference_header). */
 #include <math.h>
@@ -257,8 +251,7 @@ def harness(model: Model, strategy: str = "saturated", horizon: float | None = N
     if strategy not in HARNESS_FLAGS:
         raise FirmwareError(f"--strategy {strategy}: allowed {', '.join(HARNESS_FLAGS)}")
     spec = spec_of(model)
-    experiment = experiments_of(model, bool(spec.plant.gear_train))[0]
-    reference = model.experiments[0] if model.experiments else PAPER_EXP1
+    experiment, reference = first_experiment(model)
     dt = spec.values["dt"]
     if horizon is not None and not dt <= horizon <= experiment.duration:
         raise FirmwareError(f"--horizon {horizon}: allowed {dt:g} <= horizon <= "

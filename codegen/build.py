@@ -6,11 +6,11 @@ import hashlib
 import os
 import shlex
 import shutil
-import stat
 import subprocess
 from pathlib import Path
 
 from ehbfta.base.errors import UserError
+from ehbfta.base.files import private_folder
 from ehbfta.base.names import LIBRARY
 
 from .emit import CFLAGS, FAST_FLAGS
@@ -91,16 +91,10 @@ def _cache_entry(command: list[str], source_dir: Path, sources: tuple[str, ...]
     """Where the library of this command and these sources (and the headers beside them)
     is kept, or None without a usable cache (unset, or not a private folder of this user:
     then nothing is read or written there)."""
-    folder = os.environ.get(COMPILE_CACHE)
-    if not folder:
-        return None
-    try:
-        info = os.stat(folder)
-    except OSError:
-        return None
-    if not stat.S_ISDIR(info.st_mode) or info.st_uid != os.getuid() or info.st_mode & 0o077:
+    folder = private_folder(COMPILE_CACHE)
+    if folder is None:
         return None
     key = hashlib.sha256(" ".join(command[:command.index("-o")]).encode())
     for name in (*sources, *sorted(p.name for p in source_dir.glob("*.h"))):
         key.update(f"\0{name}\0".encode() + (source_dir / name).read_bytes())
-    return Path(folder) / f"{key.hexdigest()}.so"
+    return folder / f"{key.hexdigest()}.so"

@@ -37,18 +37,30 @@ def pipeline_out(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     return root, result
 
 
+RESULTS_FOR_COMMANDS = "EHBFTA_TEST_RESULT_CACHE"
+"""Where the run's shared result cache is: :func:`helpers.run_cli` hands it to the commands
+it starts as :data:`~ehbfta.base.cache.SHARED`.  Only to commands: a test that patches code
+in its own process could store a patched result under the real code's key."""
+
+
 def pytest_configure(config: pytest.Config) -> None:
-    """One private compile cache for the whole run (its workers and the commands they
-    start inherit it): the suite builds the same library in many fresh build folders, and
-    a compile of sources already compiled by the same command becomes a copy."""
-    if not hasattr(config, "workerinput") and COMPILE_CACHE not in os.environ:
-        os.environ[COMPILE_CACHE] = tempfile.mkdtemp(prefix="ehbfta-compile-cache-")
-        config._ehbfta_compile_cache = os.environ[COMPILE_CACHE]  # type: ignore[attr-defined]
+    """Private caches for the whole run (its workers and the commands they start inherit
+    them): the suite builds the same library, and computes the same results, in many fresh
+    build folders; a compile of sources already compiled by the same command becomes a
+    copy, and so does a result a command already computed (:data:`RESULTS_FOR_COMMANDS`)."""
+    if hasattr(config, "workerinput"):
+        return
+    made = []
+    for variable, prefix in ((COMPILE_CACHE, "ehbfta-compile-cache-"),
+                             (RESULTS_FOR_COMMANDS, "ehbfta-result-cache-")):
+        if variable not in os.environ:
+            os.environ[variable] = tempfile.mkdtemp(prefix=prefix)
+            made.append(os.environ[variable])
+    config._ehbfta_caches = made  # type: ignore[attr-defined]
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
-    folder = getattr(config, "_ehbfta_compile_cache", None)
-    if folder is not None:
+    for folder in getattr(config, "_ehbfta_caches", ()):
         shutil.rmtree(folder, ignore_errors=True)
 
 

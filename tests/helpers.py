@@ -17,14 +17,23 @@ from pathlib import Path
 
 import numpy as np
 
+from ehbfta.base.cache import SHARED
 from ehbfta.derivation.model import MAGNITUDE, Model, preset_path
 from ehbfta.derivation.plant import Plant, build_plant, gear_train
 
 
-def run_cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    """Run ``ehbfta`` in a subprocess (as a user would) and capture its output."""
+def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = True
+            ) -> subprocess.CompletedProcess:
+    """Run ``ehbfta`` in a subprocess (as a user would) and capture its output.
+
+    The command shares the run's result cache (``conftest.RESULTS_FOR_COMMANDS``) unless
+    ``shared_results`` is False: a test of what a cold run computes must say so."""
+    env = dict(os.environ)
+    shared = env.pop("EHBFTA_TEST_RESULT_CACHE", None)
+    if shared and shared_results:
+        env[SHARED] = shared
     return subprocess.run([sys.executable, "-m", "ehbfta", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd, check=False)
+                          capture_output=True, text=True, cwd=cwd, check=False, env=env)
 
 
 def preset_with(tmp_path: Path, name: str = "model.toml", source: Path | None = None,

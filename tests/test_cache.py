@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from ehbfta.base.cache import Cache, source_digest
+from ehbfta.base.cache import SHARED, Cache, source_digest
 from ehbfta.derivation.model import load_model
 
 from .helpers import preset_with
@@ -101,3 +101,32 @@ def test_a_failed_write_leaves_no_partial_entry(tmp_path, monkeypatch) -> None:
     with pytest.raises(OSError):
         cache.store({"a": 1}, "anything", "key")
     assert not [p for p in tmp_path.rglob("*") if p.is_file()]
+
+
+def test_the_shared_cache_is_read_only_from_a_private_folder(tmp_path: Path,
+                                                             monkeypatch) -> None:
+    """A result one build folder's cache stored is found by another's through the shared
+    cache (SHARED), and copied there; a shared folder others can write to is ignored, and a
+    wrong-shaped shared entry is not believed."""
+    shared = tmp_path / "shared"
+    shared.mkdir(mode=0o700)
+    monkeypatch.setenv(SHARED, str(shared))
+    kind, value = "convergence-test", {"x": 1.0}
+    schemas = {kind: {"x": float}}
+    first, second = (Cache(tmp_path / name, schemas) for name in ("a", "b"))
+    first.store(value, kind, "digest")
+    calls = []
+    assert second.get(lambda: calls.append(1) or value, kind, "digest") == value
+    assert calls == [] and second.path(kind, "digest").is_file()  # found, and copied
+
+    entry = shared / first.path(kind, "digest").relative_to(first.folder)
+    entry.write_text('{"x": "not a number"}')
+    third = Cache(tmp_path / "c", schemas)
+    assert third.load(kind, "digest") is None  # not believed
+
+    first.store(value, kind, "digest")
+    shared.chmod(0o777)  # another user could have planted it
+    fourth = Cache(tmp_path / "d", schemas)
+    assert fourth.load(kind, "digest") is None
+    fourth.store(value, kind, "other")
+    assert not (shared / fourth.path(kind, "other").relative_to(fourth.folder)).exists()

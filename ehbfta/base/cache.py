@@ -16,6 +16,7 @@ a job whose result does not have its kind's shape is a bug, refused when stored.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import hashlib
@@ -31,6 +32,14 @@ from typing import Any
 
 import casadi as ca
 import sympy as sp
+
+from ehbfta.base.files import private_folder
+
+SHARED = "EHBFTA_RESULT_CACHE"
+"""Environment variable: a private folder (0700, this user's) that every cache also reads
+from and writes to, under the same keys.  The test suite sets it for the commands it
+starts: their results are pure functions of the code and the inputs, and many tests
+compute the same ones from fresh build folders.  A folder that is not private is ignored."""
 
 PACKAGES = ("ehbfta", "ehbfta.derivation", "ehbfta.codegen", "ehbfta.validate")
 SUFFIXES = (".py", ".in", ".toml")
@@ -245,31 +254,42 @@ class Cache:
     def path(self, kind: str, *parts: object) -> Path:
         return self.folder / kind / f"{self.key(kind, *parts)}.json"
 
-    def load(self, kind: str, *parts: object) -> Any | None:
-        """The stored result, or None: none stored, or not JSON of the kind's schema (not
-        to be believed: computed again and replaced by :meth:`get`)."""
+    def _shared(self, path: Path) -> Path | None:
+        """Where the entry at ``path`` lives in the shared cache (:data:`SHARED`), if any."""
+        shared = private_folder(SHARED)
+        return None if shared is None else shared / path.relative_to(self.folder)
+
+    def _read(self, path: Path, kind: str) -> Any | None:
         try:
-            value = json.loads(self.path(kind, *parts).read_text())
+            value = json.loads(path.read_text())
             self._check(value, kind, f"the cached {kind} result")
         except (OSError, ValueError, RecursionError):  # ShapeError, JSONDecodeError and
             return None  # UnicodeDecodeError are ValueErrors; RecursionError: nested too deep
         return value
 
+    def load(self, kind: str, *parts: object) -> Any | None:
+        """The stored result, or None: none stored, or not JSON of the kind's schema (not
+        to be believed: computed again and replaced by :meth:`get`).  A result found only
+        in the shared cache is copied here."""
+        path = self.path(kind, *parts)
+        value = self._read(path, kind)
+        shared = self._shared(path)
+        if value is None and shared is not None:
+            value = self._read(shared, kind)
+            if value is not None:
+                with contextlib.suppress(OSError):  # a copy to save time, nothing more
+                    _write(path, json.dumps(value))
+        return value
+
     def store(self, value: Any, kind: str, *parts: object) -> None:
         """Store ``value`` (checked: as JSON it must have the kind's schema, else a
-        :class:`ShapeError`: the job is wrong)."""
+        :class:`ShapeError`: the job is wrong), in the shared cache too if there is one."""
         text = json.dumps(value)
         self._check(json.loads(text), kind, f"the {kind} result")
         path = self.path(kind, *parts)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(text)
-            os.replace(tmp, path)
-        except BaseException:  # a full disk or an interrupt leaves no partial entry behind
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        _write(path, text)
+        if (shared := self._shared(path)) is not None:
+            _write(shared, text)
 
     def get(self, compute: Callable[[], Any], kind: str, *parts: object) -> Any:
         """The stored result, else ``compute()`` stored and returned."""
@@ -278,3 +298,17 @@ class Cache:
             value = compute()
             self.store(value, kind, *parts)
         return value
+
+
+def _write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically: a full disk or an interrupt leaves no partial
+    entry behind."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -44,6 +44,7 @@ import json
 import os
 import shutil
 import signal
+import stat
 import tempfile
 import threading
 from collections.abc import Collection, Iterable, Iterator, Mapping
@@ -81,6 +82,22 @@ def _probe(folder: Path) -> None:
     except OSError as exc:
         raise OutputError(f"{folder}: cannot write there ({exc.strerror}); allowed: a "
                           "writable folder") from None
+
+
+def private_folder(variable: str) -> Path | None:
+    """The folder the environment variable ``variable`` names if it is a private folder
+    (a directory of this user's, mode 0700 or stricter), else None: then nothing is to be
+    read or written there (another user could have planted or read its files)."""
+    folder = os.environ.get(variable)
+    if not folder:
+        return None
+    try:
+        info = os.stat(folder)
+    except OSError:
+        return None
+    if not stat.S_ISDIR(info.st_mode) or info.st_uid != os.getuid() or info.st_mode & 0o077:
+        return None
+    return Path(folder)
 
 
 def pid_alive(pid: int) -> bool:

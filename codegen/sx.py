@@ -56,6 +56,7 @@ class Ready:
             exp = e.exp
             cost = (14 if exp == -1 else 8 if exp.is_Integer
                     else 18 * (exp.q.bit_length() - 1) + 8 if _by_roots(exp)
+                    else 18 * (exp.q.bit_length() - 1) + 22 if _by_roots(-exp)
                     else LATENCY[sp.log] + LATENCY[sp.exp] + 4)
             return max(self(a) for a in args) + cost
         return max(self(a) for a in args) + LATENCY.get(type(e), 4)
@@ -161,11 +162,11 @@ def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX],
 
     b^e with a symbolic exponent is exp(e log b) (libm's pow costs an exp, a log and
     extra-precision work): relative error about 2⁻⁵²·|e log b| (below 2e-13), exactly 0
-    at b = 0 for e > 0 (log 0 = -inf), NaN for b < 0 as pow.  A rational exponent p/2^m
-    (m <= 4) is m square roots (:func:`dyadic_power`).  ``tanh``: how tanh is
-    evaluated (default: casadi's tanh).  With ``ready`` (the inputs' times, see
-    :class:`Ready`), sums and products are associated so that the terms ready last enter
-    last; without it, left to right in sympy's order.
+    at b = 0 for e > 0 (log 0 = -inf), NaN for b < 0 as pow.  A rational exponent ±p/2^m
+    (m <= 4) is m square roots (:func:`dyadic_power`), and a reciprocal if negative.
+    ``tanh``: how tanh is evaluated (default: casadi's tanh).  With ``ready`` (the
+    inputs' times, see :class:`Ready`), sums and products are associated so that the
+    terms ready last enter last; without it, left to right in sympy's order.
 
     With ``smooth`` = δ, the two non-smooth nodes of the controller become a
     differentiable surrogate for optimisation: sign(x) -> tanh(x/δ) and
@@ -196,6 +197,8 @@ def to_sx(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX],
                 out = convert(base) ** int(exp)
             elif _by_roots(exp):
                 out = dyadic_power(convert(base), exp.p, exp.q)
+            elif _by_roots(-exp):  # b^(−p/q) = 1/b^(p/q): the smooth power term's (r−1)/2
+                out = 1 / dyadic_power(convert(base), -exp.p, exp.q)
             else:  # b^e = exp(e log b): 0 at b = 0 for e > 0 (log 0 = -inf), NaN for b < 0
                 out = ca.exp(convert(exp) * ca.log(convert(base)))
         elif isinstance(e, sp.Add | sp.Mul):

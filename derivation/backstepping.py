@@ -23,6 +23,16 @@ gear-train instance (n = 4, disturbed steps 2 and 4):
 χ·sig^r(χ) = |χ|^(r+1), as eq. (20) uses.  The "*" design of Remark 4 is the
 same construction without the power terms (``finite_time=False``).
 
+**Smooth power term** (``smooth=True``; not in the paper): sig^r(χ) is not Lipschitz at
+χ = 0 (its slope r|χ|^(r−1) is unbounded), so α_{i+1}, which holds it, has no bounded
+derivative there, and the command-filter lemma [43] the proof rests on needs one.  The
+option replaces it by
+
+    ψ_δ(χ) = χ (χ² + δ²)^((r−1)/2),    0 < ψ_δ'(χ) <= δ^(r−1),
+
+which is sig^r(χ) at δ = 0 and smooth for δ > 0, and costs the proof a constant:
+χ ψ_δ(χ) >= |χ|^(r+1) − δ^(r+1) (derivation/audit/inequalities.py proves both).
+
 **Saturation-aware design** (``saturation=True``; not in the paper): the last
 command u_c (eq. 49's law) passes a magnitude limit, u = sat(u_c) with
 |u| <= u_max, and the last compensation signal absorbs what the limit removes,
@@ -49,6 +59,17 @@ import sympy as sp
 def sig(x: sp.Expr, r: sp.Expr) -> sp.Expr:
     """sig^r(x) = |x|^r sign(x)."""
     return sp.Abs(x) ** r * sp.sign(x)
+
+
+def smooth_power(x: sp.Expr, r: sp.Expr, delta: sp.Expr) -> sp.Expr:
+    """ψ_δ(x) = x (x² + δ²)^((r−1)/2): sig^r(x) at δ = 0, C¹ with slope <= δ^(r−1) for δ > 0."""
+    return x * (x ** 2 + delta ** 2) ** ((r - 1) / 2)
+
+
+def power_rate(x: sp.Expr, r: sp.Expr, delta: sp.Expr | None) -> sp.Expr:
+    """x times the power term, the form V̇ holds it in: |x|^(r+1) for sig^r (eq. 20), and
+    x² (x² + δ²)^((r−1)/2) for ψ_δ."""
+    return sp.Abs(x) ** (r + 1) if delta is None else x * smooth_power(x, r, delta)
 
 
 U_MAX = sp.Symbol("u_max", positive=True)
@@ -128,6 +149,11 @@ class Controller:
         return self.system.n
 
     @property
+    def delta(self) -> sp.Symbol | None:
+        """δ of the smooth power term ψ_δ, or None: the paper's sig^r."""
+        return self.gains.get("delta")
+
+    @property
     def states(self) -> tuple[sp.Symbol, ...]:
         """Controller state order: ᾱ_2..ᾱ_n, ξ_1..ξ_n, D̂ by step."""
         return (*self.abar.values(), *self.xi.values(), *self.Dhat.values())
@@ -161,8 +187,9 @@ class Controller:
 
 
 def design(system: StrictFeedback, finite_time: bool = True,
-           saturation: bool = False) -> Controller:
-    """Build the command-filtered adaptive backstepping controller step by step."""
+           saturation: bool = False, smooth: bool = False) -> Controller:
+    """Build the command-filtered adaptive backstepping controller step by step (with
+    ``smooth``, the power terms are ψ_δ and δ is a gain, ``delta``)."""
     n = system.n
     steps = range(1, n + 1)
     pos = {"positive": True}
@@ -175,6 +202,8 @@ def design(system: StrictFeedback, finite_time: bool = True,
     gains |= {"gamma": sp.Symbol("gamma", **pos)}
     gains |= {f"lambda{m}": sp.Symbol(f"lambda{m}", **pos) for m in m_of.values()}
     gains |= {f"eps{i}": sp.Symbol(f"eps{i}", **pos) for i in range(2, n + 1)}
+    if smooth and finite_time:
+        gains |= {"delta": sp.Symbol("delta", **pos)}
     if not finite_time:
         gains = {k: v for k, v in gains.items() if not (k[0] == "s" or k == "r")}
     command = sp.Symbol("u_c", real=True) if saturation else system.u
@@ -198,7 +227,8 @@ def design(system: StrictFeedback, finite_time: bool = True,
         g_prev = system.g[i - 2] if i > 1 else 0
         k, l = G[f"k{i}"], G[f"l{i}"]
         adapt = sp.tanh(chi[i] / G[f"c{i}"]) * Dhat[i] if i in Dhat else 0
-        power = G[f"s{i}"] * sig(chi[i], G["r"]) if finite_time else 0
+        power = 0 if not finite_time else G[f"s{i}"] * (
+            sig(chi[i], G["r"]) if "delta" not in G else smooth_power(chi[i], G["r"], G["delta"]))
         laws[i + 1] = (-f - adapt + abar_rate[i] - k * z[i] - g_prev * z.get(i - 1, 0)
                        - power) / g
         coupling = g * (abar[i + 1] - virtual[i + 1] + xi[i + 1]) if i < n else \

@@ -46,6 +46,7 @@ class Derivation:
 def derive(model: Model) -> Derivation:
     """Derive the plant (eqs. 1-8) and the controllers (eqs. 9-51) for a model."""
     plant = build_plant(model.plant)
-    controllers = {name: design(plant.system, **options)
+    smooth = model.gains.delta is not None
+    controllers = {name: design(plant.system, **options, smooth=smooth)
                    for name, options in DESIGN_OPTIONS.items()}
     return Derivation(model=model, plant=plant, controllers=controllers)

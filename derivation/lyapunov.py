@@ -5,7 +5,8 @@ loop (plant x, filter outputs ᾱ, compensations ξ, estimates D̂, and the
 reference y_r), the control laws are substituted, and the result is written in
 the coordinates χ_i.  Eq. (53), read as the exact identity it abbreviates, is
 
-    V̇_n = Σ −k_i χ_i² − s_i |χ_i|^(r+1) + χ_i l_i sign(ξ_i)
+    V̇_n = Σ −k_i χ_i² − s_i |χ_i|^(r+1) + χ_i l_i sign(ξ_i)     (χ_i ψ_δ(χ_i) for |χ_i|^(r+1)
+                                                              with the smooth power term)
           + Σ_m [χ_i Δ_m − χ_i tanh(χ_i/c_i) D_m]
           + Σ_m (1/γ) D̃_m (γ χ_i tanh(χ_i/c_i) − dD̂_m/dt),   D̃_m = D_m − D̂_m
 
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .backstepping import Controller
+from .backstepping import Controller, power_rate
 
 
 def chi_dynamics(ctrl: Controller) -> dict[int, sp.Expr]:
@@ -71,7 +72,7 @@ def canonical_rate(ctrl: Controller, adaptive_law: bool = True,
     for i in range(1, last + 1):
         total += -G[f"k{i}"] * chi[i] ** 2 + chi[i] * G[f"l{i}"] * sp.sign(ctrl.xi[i])
         if ctrl.finite_time:
-            total -= G[f"s{i}"] * sp.Abs(chi[i]) ** (G["r"] + 1)
+            total -= G[f"s{i}"] * power_rate(chi[i], G["r"], ctrl.delta)
     if last < ctrl.n:
         total += ctrl.system.g[last - 1] * chi[last] * chi[last + 1]
     for m, (i, Dhat) in enumerate(ctrl.Dhat.items(), start=1):

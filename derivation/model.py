@@ -8,7 +8,9 @@ tables (:mod:`.plantfile`); the rest is::
                  gamma and lambda<m> (m = 1, 2, ... by disturbed step).  The gear
                  train: k l s (4), eps (3), r, c2, c4, gamma, lambda1, lambda2.
                  r is a number (a runtime parameter) or an exact fraction "p/q",
-                 q = 2, 4, 8 or 16 (fixed at generation time, see R_DENOMINATORS)
+                 q = 2, 4, 8 or 16 (fixed at generation time, see R_DENOMINATORS);
+                 optional delta > 0: the smooth power term χ(χ² + δ²)^((r−1)/2) in
+                 place of the paper's sig^r(χ) (C¹ at χ = 0, see derivation/backstepping.py)
     [simulation] dt
     [experiments] optional: references on x_1 by name (see :class:`Reference`); the
                  paper's gear train runs the paper's three when there are none
@@ -68,14 +70,17 @@ class Gains:
     r: float | Fraction  # a Fraction is fixed at generation time (see R_DENOMINATORS)
     eps: tuple[float, ...]  # ε2..εn of the command filters (10)
     adaptive: tuple[tuple[str, float], ...] = ()  # c<i>, gamma, lambda<m>, in file order
+    delta: float | None = None  # the smooth power term's width; None: sig^r (the paper's)
 
     def values(self) -> dict[str, float]:
-        """Every constant by symbol name (k1..kn, ..., eps2..epsn, c<i>, gamma, ...)."""
+        """Every constant by symbol name (k1..kn, ..., eps2..epsn, c<i>, gamma, ...,
+        delta when set), in the order of the controller's runtime parameters."""
         values: dict[str, float] = {}
         for name in ("k", "l", "s"):
             values |= {f"{name}{i + 1}": v for i, v in enumerate(getattr(self, name))}
         values |= {"r": float(self.r)} | dict(self.adaptive)
-        return values | {f"eps{i + 2}": v for i, v in enumerate(self.eps)}
+        values |= {f"eps{i + 2}": v for i, v in enumerate(self.eps)}
+        return values | ({"delta": self.delta} if self.delta is not None else {})
 
 
 def adaptive_names(disturbed: tuple[int, ...]) -> tuple[str, ...]:
@@ -132,6 +137,7 @@ class Model:
                 "k": list(g.k), "l": list(g.l), "s": list(g.s),
                 "r": str(g.r) if isinstance(g.r, Fraction) else g.r,
                 **dict(g.adaptive), "eps": list(g.eps),
+                **({"delta": g.delta} if g.delta is not None else {}),
             },
             "simulation": {"dt": self.dt},
         }
@@ -231,12 +237,13 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
 
     ctl = reader.section(data, "controller")
     adaptive = adaptive_names(system.disturbed)
-    reader.keys("controller", ctl, {*VECTORS, "r", *adaptive})
+    reader.keys("controller", ctl, {*VECTORS, "r", *adaptive, "delta"})
     vectors = {key: tuple(reader.vector(ctl, key, n - 1 if key == "eps" else n))
                for key in VECTORS}
     gains = Gains(**vectors, r=_exponent(reader, ctl),
                   adaptive=tuple((key, reader.positive(ctl, "controller", key))
-                                 for key in adaptive))
+                                 for key in adaptive),
+                  delta=reader.positive(ctl, "controller", "delta") if "delta" in ctl else None)
     for i, (k, l) in enumerate(zip(gains.k, gains.l, strict=True), start=1):
         if not 2 * k > l:
             raise reader.error(f"controller.l[{i}]", l,

@@ -8,6 +8,7 @@ nothing of the pipeline's plotting, recording or reference machinery, so that
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -16,7 +17,7 @@ from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.audit import Audit, LimitedRun, run_audit
 from ehbfta.derivation.audit.general import GeneralAudit, audit_model
 from ehbfta.derivation.derive import Derivation
-from ehbfta.derivation.model import load_model, preset_path
+from ehbfta.derivation.model import Model, load_model, preset_path
 from ehbfta.derivation.numeric import Trajectory
 from ehbfta.derivation.spec import build_spec, spec_of
 from ehbfta.validate.experiments import BY_NAME, experiments_of
@@ -46,6 +47,14 @@ def general_files(result: GeneralAudit, deriv: Derivation) -> dict[str, str]:
     return {"audit.md": text, "audit.json": result.json_text()}
 
 
+def _actuator_with(model: Model) -> Model:
+    """The actuator preset, with the model's power term (its δ, if it has one): the limited
+    run of a model without a limit is the actuator's, of the same design."""
+    actuator = load_model(preset_path("actuator"))
+    return dataclasses.replace(actuator, gains=dataclasses.replace(
+        actuator.gains, delta=model.gains.delta))
+
+
 def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:
     """The proof audit with its along-run checks on the compiled C: Exp. 1 without a torque
     limit (what the proof assumes), and the saturation-aware strategy under a limit (the
@@ -54,7 +63,7 @@ def audit(deriv: Derivation, build_dir: Path, say: Say = quiet) -> Audit:
     spec = build_spec(deriv)
     lib = build(spec, build_dir / structure_key(spec))
     r = run(lib, spec, exp, "finite_time", values=spec.values | {"u_max": math.inf})
-    limited = deriv.model if deriv.model.plant.limited else load_model(preset_path("actuator"))
+    limited = deriv.model if deriv.model.plant.limited else _actuator_with(deriv.model)
     lspec = spec_of(limited)
     llib = lib if structure_key(lspec) == structure_key(spec) else build(
         lspec, build_dir / structure_key(lspec))

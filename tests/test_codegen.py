@@ -62,6 +62,14 @@ def built_runtime_r(paper_model, tmp_path_factory) -> Built:
     return _build(spec_of(model), tmp_path_factory.mktemp("gen_runtime_r"))
 
 
+@pytest.fixture(scope="module")
+def built_smooth(paper_model, tmp_path_factory) -> Built:
+    """The smooth power term ψ_δ (controller.delta) in place of sig^r."""
+    model = dataclasses.replace(paper_model, gains=dataclasses.replace(paper_model.gains,
+                                                                      delta=0.01))
+    return _build(spec_of(model), tmp_path_factory.mktemp("gen_smooth"))
+
+
 def stale(folder: Path, files: dict[str, str]) -> list[str]:
     """Differences between a folder and freshly generated files, as readable lines."""
     present = {p.name: p.read_text() for p in folder.iterdir()
@@ -255,6 +263,17 @@ def test_agreement_check_catches_a_sign_flip(built: Built, tmp_path: Path) -> No
     wrong = _build(spec, tmp_path / "bad")
     with pytest.raises(AssertionError, match="star: relative deviation"):
         _agreement(Built(built.spec, wrong.files, wrong.folder, wrong.double, wrong.single))
+
+
+def test_the_smooth_power_term_gives_code_that_passes(built: Built,
+                                                       built_smooth: Built) -> None:
+    """δ is a runtime parameter of the finite-time strategies, and their C agrees with the
+    sympy laws as the paper's does; with the preset's r = 1/2, (χ² + δ²)^(−1/4) is two
+    square roots and a division, no libm pow/exp/log."""
+    assert "EHB_PC_DELTA " in built_smooth.files["ehb_params.h"]
+    assert "log(" not in built_smooth.files["ehb_controller.c"]
+    assert "EHB_PC_DELTA " not in built.files["ehb_params.h"]
+    _agreement(built_smooth)
 
 
 def test_runtime_r_gives_exp_log_code_that_passes(built: Built,

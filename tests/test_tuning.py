@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 
 from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
-from ehbfta.derivation.spec import build_spec
+from ehbfta.derivation.spec import build_spec, spec_of
 from ehbfta.validate import paper
 from ehbfta.validate.torque_limits import smallest_limit
 from ehbfta.validate.tuning import modelfile
 from ehbfta.validate.tuning.objectives import CLAIM_WEIGHT, claims, shortfall
 from ehbfta.validate.tuning.search import search_space
 
-from .helpers import run_cli
+from .helpers import preset_with, run_cli
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +51,16 @@ def test_rewrite_keeps_a_fixed_r_and_writes_a_searched_one(paper_model) -> None:
     numeric = source.replace('r = "1/2"', "r = 0.6")
     written = parse_model(tomllib.loads(modelfile.rewrite(numeric, values, "c", {})))
     assert written.gains.r == 0.7 and isinstance(written.gains.r, float)
+
+
+def test_the_smooth_power_term_is_kept_and_not_searched(paper_model, tmp_path) -> None:
+    """A model with controller.delta keeps it through the tuner: δ is not a coordinate of
+    the search, and the rewritten file still has it (the design would change otherwise)."""
+    smooth = load_model(preset_with(tmp_path, controller__delta="0.01"))
+    spec = spec_of(smooth)
+    assert "delta" not in search_space(spec, tuple(smooth.gain_values())).names
+    text = modelfile.rewrite(Path(smooth.source).read_text(), smooth.gain_values(), "c", {})
+    assert parse_model(tomllib.loads(text)).gains.delta == 0.01
 
 
 def test_rewrite_keeps_the_rest_of_the_file_and_records_provenance(paper_model) -> None:

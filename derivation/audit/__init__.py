@@ -173,7 +173,10 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
         group("(31), (55), (57) and (56)")
         items += [inequalities.disturbance_bounds(deriv.plant),
                   inequalities.tanh_inequality(Fraction(int(k.p), int(k.q))), inequalities.young(),
-                  inequalities.completion(), inequalities.first_inequality(ctrl, pb, k),
+                  inequalities.completion(),
+                  *((inequalities.smooth_power_bound(ctrl, values),
+                     inequalities.smooth_power_slope(ctrl, values)) if ctrl.delta else ()),
+                  inequalities.first_inequality(ctrl, pb, k),
                   inequalities.printed_56(ctrl, pb, values), inequalities.power_identity(ctrl),
                   inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]
         searched_at = len(items)  # its item goes here once the search is done
@@ -195,7 +198,7 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
             items += _along_items(along)
         chi_bound = items[[i.id for i in items].index("59")].evidence
         residual = chi_bound["residual V (both sets of Lemma 1, η = 1/2)"]
-        items += [theorem.unknown_coefficients(ctrl), theorem.solutions(),
+        items += [theorem.unknown_coefficients(ctrl), theorem.solutions(ctrl),
                   theorem.theorem_printed(("56c", "58", "64c", "filter")),
                   theorem.conclusion_printed(),
                   theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
@@ -217,8 +220,9 @@ def _reachable(deriv: Derivation, ctrl: Controller, k: sp.Expr, samples: int) ->
     evidence: dict = {"reachable set": "χ_i in [−2, 2], sign ξ_i in {−1, 0, 1}, d in [−hα, 0] "
                                        "(Δ_1 = N0 d/J_l, Δ_2 = −d/J_m), D̂_m in [0, 10 D_m]"}
     found = False
-    for label, gains in (("model", deriv.model.gain_values()),
-                         ("reference gains", REFERENCE_GAINS)):
+    model_gains = deriv.model.gain_values()
+    reference = REFERENCE_GAINS | ({"delta": model_gains["delta"]} if ctrl.delta else {})
+    for label, gains in (("model", model_gains), ("reference gains", reference)):
         at = model_values(deriv, ctrl, gains)
         v4dot = v4dot_function(deriv, ctrl, {s.name: v for s, v in at.items()})
         result = inequalities.reachable_search(ctrl, v4dot, printed(ctrl, k), at, label,

@@ -3,7 +3,8 @@
 As printed (p = (r+1)/2, κ = 0.2785)::
 
     σ = min(2k_i − l_i, λ_m),  β = min_i s_i 2^p,
-    b = Σ l_i/2 + κ Σ c_m D_m + Σ λ_m D_m² / (2γ).
+    b = Σ l_i/2 + κ Σ c_m D_m + Σ λ_m D_m² / (2γ)   (+ Σ s_i δ^(r+1) with the smooth
+                                                      power term ψ_δ, not in the paper).
 
 Corrected (the audit's finding on (56)): V4 also holds x_m = D̃_m²/(2γ), which
 the power terms do not dominate near D̃ = 0.  For any μ > 0 (Young's inequality
@@ -66,6 +67,8 @@ def _parts(ctrl: Controller, kappa: sp.Expr) -> tuple[list, list, sp.Expr, sp.Ex
     b = (sum(G[f"l{i}"] for i in range(1, n + 1)) / 2
          + kappa * sum(G[f"c{i}"] * ctrl.D[i] for i in steps)
          + sum(lam * ctrl.D[i] ** 2 for lam, i in zip(lams, steps, strict=True)) / (2 * G["gamma"]))
+    if ctrl.delta is not None:  # what the smooth power term costs (inequalities.smooth_power_bound)
+        b += sum(G[f"s{i}"] for i in range(1, n + 1)) * ctrl.delta ** (G["r"] + 1)
     return chi_rates, lams, beta, b
 
 

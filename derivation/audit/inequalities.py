@@ -21,7 +21,7 @@ import z3
 from flint import arb
 from scipy.optimize import minimize
 
-from ..backstepping import Controller
+from ..backstepping import Controller, power_rate, smooth_power
 from ..lyapunov import canonical_rate
 from ..plant import THETA_S, Plant
 from .formulas import KAPPA, MU, Bound, c_mu, p_of
@@ -115,6 +115,9 @@ def first_inequality(ctrl: Controller, printed: Bound, kappa: sp.Expr = KAPPA) -
     for i in range(1, ctrl.n + 1):
         gaps += chi[i] * G[f"l{i}"] * sp.sign(xi[i]) - G[f"l{i}"] / 2 * chi[i] ** 2 \
             - G[f"l{i}"] / 2  # <= 0 by (55)
+        if ctrl.delta is not None:  # <= 0 by the smooth power term's bound ("psi")
+            gaps += G[f"s{i}"] * (sp.Abs(chi[i]) ** (G["r"] + 1) - ctrl.delta ** (G["r"] + 1)
+                                  - power_rate(chi[i], G["r"], ctrl.delta))
     for m, i in enumerate(ctrl.Dhat, start=1):
         c = G[f"c{i}"]
         gaps += chi[i] * ctrl.Delta[i] - chi[i] * sp.tanh(chi[i] / c) * ctrl.D[i] \
@@ -126,7 +129,8 @@ def first_inequality(ctrl: Controller, printed: Bound, kappa: sp.Expr = KAPPA) -
                 " − Σ λ_m D̃_m²/(2γ) + b", "sympy: the exact (54) equals this bound plus one "
                 "gap per use of (31), (55), (57), each gap <= 0 by that step",
                 VERIFIED if residual == 0 else REFUTED, {"(54) − bound − Σ gaps": str(residual)},
-                premises=("54", "7-8", "31", "55", "57"), basis=EXACT)
+                premises=("54", "7-8", "31", "55", "57", *(("psi",) if ctrl.delta else ())),
+                basis=EXACT)
 
 
 def disturbance_bounds(plant: Plant) -> Item:
@@ -360,6 +364,111 @@ def subadditivity(ctrl: Controller, p: sp.Expr | None = None) -> Item:
     return Item("56c-sub", "(56) corrected: Σ y_j^p >= (Σ y_j)^p", claim, "sympy: a step "
                 "or the sign of 1 − p could not be decided", NOT_CHECKABLE, evidence,
                 basis=SAMPLED)
+
+
+def _tau_form(expr: sp.Expr, r: sp.Expr) -> sp.Expr:
+    """``expr`` with r = 1/(1 + τ), τ > 0: every admissible 0 < r < 1, for sympy's signs."""
+    tau = sp.Symbol("tau", positive=True)
+    return sp.simplify(expr.xreplace({r: 1 / (1 + tau)})) if isinstance(r, sp.Symbol) else expr
+
+
+def _factored_bases(expr: sp.Expr) -> sp.Expr:
+    """Every power's base factored (δ²t + δ² -> δ²(t + 1)), so that positive factors can be
+    taken out of it."""
+    return expr.replace(lambda e: e.is_Pow, lambda e: sp.Pow(sp.factor(e.base), e.exp))
+
+
+def smooth_power_bound(ctrl: Controller, values: dict) -> Item:
+    """χ ψ_δ(χ) >= |χ|^(r+1) − δ^(r+1) for every real χ: what the smooth power term costs
+    (56)'s first inequality (b gains Σ s_i δ^(r+1)).  Proved step by step, each a sympy
+    check, with p = (r+1)/2 and q = p − 1 in (−1/2, 0):
+
+    1. homogeneity, χ² = δ² t: χψ_δ(χ) = δ^(r+1) t (1+t)^q and |χ|^(r+1) = δ^(r+1) t^p, so
+       the claim is h(t) = t^p − t (1+t)^q <= 1 for t >= 0;
+    2. t <= 1: t^p <= 1 (p > 0) and t (1+t)^q >= 0;
+    3. t >= 1: Bernoulli, (1+x)^q >= 1 + q x for x >= 0, q <= 0 (f = (1+x)^q − 1 − qx has
+       f(0) = 0 and f' = q((1+x)^(q−1) − 1) >= 0); with x = 1/t, t(1+t)^q = t^p (1+1/t)^q
+       >= t^p + q t^(p−1), so h(t) <= −q t^(p−1) <= 1 − p <= 1.
+
+    Where a step fails, a witness χ at the model's r and δ is searched for and re-checked
+    exactly."""
+    r, delta = ctrl.gains["r"], ctrl.delta
+    p = p_of(ctrl)
+    q = p - 1
+    chi = sp.Symbol("chi", real=True)
+    t, x = sp.symbols("t x", positive=True)
+    form = power_rate(chi, r, delta)
+    at = form.xreplace({chi: delta * sp.sqrt(t)})
+    steps = {
+        "χψ_δ(χ) = δ^(r+1) t (1+t)^q at χ = δ√t": sp.simplify(sp.powsimp(
+            sp.expand_power_base(_factored_bases(at / delta ** (r + 1)), force=True),
+            force=True) - t * (1 + t) ** q) == 0,
+        "|χ|^(r+1) = δ^(r+1) t^p at χ = δ√t": sp.simplify(
+            sp.Abs(delta * sp.sqrt(t)) ** (r + 1) / delta ** (r + 1) - t ** p) == 0,
+        "p > 0": bool(_tau_form(p, r).is_positive),
+        "q <= 0": bool(_tau_form(q, r).is_nonpositive),
+        "f(0) = 0": ((1 + x) ** q - 1 - q * x).xreplace({x: 0}) == 0,
+        "f'(x) = q((1+x)^(q−1) − 1)": sp.simplify(sp.diff((1 + x) ** q - 1 - q * x, x)
+                                                  - q * ((1 + x) ** (q - 1) - 1)) == 0,
+        "q − 1 < 0, so (1+x)^(q−1) <= 1 for x >= 0": bool(_tau_form(q - 1, r).is_negative),
+        "t (1+t)^q = t^p (1+1/t)^q": sp.simplify(t * (1 + t) ** q
+                                                 - t ** p * (1 + 1 / t) ** q) == 0,
+        "1 − p <= 1": bool(_tau_form(p, r).is_nonnegative),
+    }
+    claim = "χ ψ_δ(χ) >= |χ|^(r+1) − δ^(r+1) for every real χ (ψ_δ(χ) = χ(χ² + δ²)^((r−1)/2))"
+    evidence: dict = {"steps": steps}
+    grid = np.concatenate([-np.logspace(-6, 6, 600), np.logspace(-6, 6, 600)])
+    rv, dv = float(values[r]) if isinstance(r, sp.Symbol) else float(r), float(values[delta])
+    f = sp.lambdify(chi, (form - sp.Abs(chi) ** (r + 1)).xreplace(
+        {r: rv, delta: dv} if isinstance(r, sp.Symbol) else {delta: dv}))
+    gap = f(grid) + dv ** (rv + 1)  # >= 0 where the claim holds
+    evidence["min over χ of χψ − |χ|^(r+1) + δ^(r+1), model's r and δ (log grid)"] = float(
+        gap.min())
+    if all(steps.values()):
+        return Item("psi", "(56), smooth power term", claim, "sympy, step by step: "
+                    "homogeneity, t^p <= 1 on [0, 1], Bernoulli's inequality on [1, oo)",
+                    VERIFIED, evidence, basis=PROVED)
+    worst = float(grid[int(np.argmin(gap))])
+    if gap.min() < 0:
+        exact = sp.nsimplify(worst)
+        value = (form - sp.Abs(chi) ** (r + 1) + delta ** (r + 1)).xreplace(
+            {chi: exact, delta: sp.nsimplify(dv)} | ({r: sp.nsimplify(rv)}
+                                                     if isinstance(r, sp.Symbol) else {}))
+        evidence |= {"witness chi": worst, "the same, exactly": str(sp.N(value, 12))}
+        if sp.N(value) < 0:
+            return Item("psi", "(56), smooth power term", claim, "a witness at the model's "
+                        "r and δ, re-checked exactly", REFUTED, evidence, basis=COUNTEREXAMPLE)
+    return Item("psi", "(56), smooth power term", claim, "sympy: a step could not be shown",
+                NOT_CHECKABLE, evidence, basis=SAMPLED)
+
+
+def smooth_power_slope(ctrl: Controller, values: dict) -> Item:
+    """ψ_δ'(χ) = (χ² + δ²)^((r−3)/2) (r χ² + δ²), so 0 < ψ_δ' <= δ^(r−1): the power term,
+    and with it every virtual control, is C¹ with a bounded slope, which the filter lemma
+    [43] needs of α_{i+1} (sig^r's slope r|χ|^(r−1) is unbounded at 0).  sympy: the
+    derivative exactly; r χ² + δ² <= χ² + δ² as (1 − r) χ² >= 0; and (χ² + δ²)^((r−1)/2)
+    <= δ^(r−1) as the exponent is negative and χ² + δ² >= δ²."""
+    r, delta = ctrl.gains["r"], ctrl.delta
+    chi = sp.Symbol("chi", real=True)
+    slope = (chi ** 2 + delta ** 2) ** ((r - 3) / 2) * (r * chi ** 2 + delta ** 2)
+    steps = {
+        "d/dχ ψ_δ = (χ² + δ²)^((r−3)/2) (rχ² + δ²)": sp.simplify(
+            sp.diff(smooth_power(chi, r, delta), chi) - slope) == 0,
+        "(χ² + δ²) − (rχ² + δ²) = (1 − r)χ² >= 0": bool(_tau_form(
+            sp.factor((chi ** 2 + delta ** 2) - (r * chi ** 2 + delta ** 2)), r).is_nonnegative),
+        "(r − 1)/2 < 0": bool(_tau_form((r - 1) / 2, r).is_negative),
+    }
+    rv = float(values[r]) if isinstance(r, sp.Symbol) else float(r)
+    bound = float(values[delta]) ** (rv - 1)
+    claim = "0 < ψ_δ'(χ) <= δ^(r−1) for every real χ: the virtual controls are C¹"
+    evidence = {"steps": steps, "slope bound δ^(r−1) at the model": bound}
+    if all(steps.values()):
+        return Item("psi-slope", "(19)-(49), smooth power term", claim, "sympy: the exact "
+                    "derivative, then two signs for every admissible r", VERIFIED, evidence,
+                    basis=PROVED)
+    return Item("psi-slope", "(19)-(49), smooth power term", claim, "sympy: a step failed",
+                REFUTED if not steps["d/dχ ψ_δ = (χ² + δ²)^((r−3)/2) (rχ² + δ²)"]
+                else NOT_CHECKABLE, evidence, basis=EXACT)
 
 
 def corrected_56(ctrl: Controller, bound: Bound, values: dict) -> Item:

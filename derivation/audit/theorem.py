@@ -67,29 +67,40 @@ def conditions_at(ctrl: Controller, values: dict, mu: float, beta: float,
 
 
 def filter_assumption(eta: dict[str, float] | None, values: dict, ctrl: Controller) -> Item:
-    """|ᾱ_{i+1} − α_{i+1}| < η_i after T2, with l_i > g_i η_i: rests on [43]."""
+    """|ᾱ_{i+1} − α_{i+1}| < η_i after T2, with l_i > g_i η_i: rests on [43], which needs
+    the virtual controls' derivatives bounded.  With sig^r they are not (its slope is
+    unbounded at χ = 0: the item says [43] does not cover the design); with the smooth
+    power term ψ_δ they are C¹ ("psi-slope", a premise), and the lemma is what remains."""
     G, g = ctrl.gains, ctrl.system.g
     chi = sp.Symbol("chi", positive=True)
     r = sp.nsimplify(values[G["r"]]) if G["r"] in values else sp.Rational(1, 2)
-    slope = sp.limit(sp.diff(chi ** r, chi), chi, 0, "+")  # d/dχ of sig^r at 0+
     evidence: dict = {"reference": "[43] of the paper (command-filter error lemma), not "
-                                   "reproduced",
-                      f"d/dχ sig^r(χ) as χ -> 0+ (r = {r}), sympy": str(slope)}
-    if eta is not None:
-        a3 = float(g[1].xreplace(values)) if g[1].free_symbols else float(g[1])
-        evidence |= eta | {
-            "l1 > eta1": values[G["l1"]] > eta["eta1"],
-            "l2 > a3 eta2": values[G["l2"]] > a3 * eta["eta2"],
-            "l3 > eta3": values[G["l3"]] > eta["eta3"]}
+                                   "reproduced"}
+    if ctrl.delta is None:
+        slope = sp.limit(sp.diff(chi ** r, chi), chi, 0, "+")  # d/dχ of sig^r at 0+
+        evidence[f"d/dχ sig^r(χ) as χ -> 0+ (r = {r}), sympy"] = str(slope)
+        correction = ("the standard filter lemma needs the virtual controls' derivatives "
+                      "bounded; α_{i+1} holds s_i sig^r(χ_i), whose derivative r|χ_i|^(r−1) "
+                      f"χ̇_i is unbounded as χ_i -> 0 (the limit is {slope} for r < 1), so "
+                      "[43] as stated does not cover this design: it needs a filter lemma "
+                      "for Hölder-continuous virtual controls, or a power term that is C¹ "
+                      "at χ = 0 (the model file's controller.delta gives one, ψ_δ)")
+        premises: tuple[str, ...] = ()
+    else:
+        correction = ("with the smooth power term ψ_δ the virtual controls are C¹ (slope of "
+                      "ψ_δ <= δ^(r−1), item psi-slope), so their derivatives are bounded on "
+                      "every compact set, as [43] needs; the lemma itself is not reproduced")
+        premises = ("psi-slope",)
+    for i in range(1, ctrl.n):
+        if eta is not None:
+            gi = float(sp.sympify(g[i - 1]).xreplace(values))
+            evidence[f"eta{i}"] = eta[f"eta{i}"]
+            text = f"l{i} > eta{i}" if gi == 1 else f"l{i} > g{i} eta{i}"
+            evidence[text] = values[G[f"l{i}"]] > gi * eta[f"eta{i}"]
     return Item("filter", "(63)-(64), assumption", "|ᾱ_{i+1} − α_{i+1}| < η_i in finite time "
-                "T2, with l_i > η_i", "external lemma; the η_i measured along the audit run "
-                "(max over t >= 0.5 s)", NOT_CHECKABLE, evidence, basis=EXTERNAL,
-                correction="the standard filter lemma needs the virtual controls' derivatives "
-                           "bounded; α_{i+1} holds s_i sig^r(χ_i), whose derivative r|χ_i|^(r−1) "
-                           f"χ̇_i is unbounded as χ_i -> 0 (the limit is {slope} for r < 1), so "
-                           "[43] as stated does not cover this design: it needs a filter lemma "
-                           "for Hölder-continuous virtual controls, or a power term that is C¹ "
-                           "at χ = 0")
+                "T2, with l_i > g_i η_i", "external lemma; the η_i measured along the audit "
+                "run (max over t >= 0.5 s)", NOT_CHECKABLE, evidence, basis=EXTERNAL,
+                correction=correction, premises=premises)
 
 
 def unknown_coefficients(ctrl: Controller) -> Item:
@@ -105,14 +116,18 @@ def unknown_coefficients(ctrl: Controller) -> Item:
                 basis=EXACT)
 
 
-def solutions() -> Item:
-    """sign(ξ) in (13)-(44) and sig^r(χ) (r < 1) make the closed loop discontinuous and
-    non-Lipschitz: V̇ along it needs Filippov solutions and a non-smooth Lyapunov argument."""
+def solutions(ctrl: Controller) -> Item:
+    """sign(ξ) in (13)-(44), and sig^r(χ) (r < 1) unless the smooth power term replaces it,
+    make the closed loop discontinuous and non-Lipschitz: V̇ along it needs Filippov
+    solutions and a non-smooth Lyapunov argument."""
+    rough = ({} if ctrl.delta is not None else
+             {"non-Lipschitz terms": "s_i |χ_i|^r sign(χ_i)"})
     return Item("solutions", "(13)-(49)", "(implicit) the closed loop has classical solutions "
                 "along which V̇ is computed", "reading of the design: l_i sign(ξ_i) is "
-                "discontinuous at ξ_i = 0 and |χ|^r (r < 1) not Lipschitz at χ = 0",
-                NOT_CHECKABLE, {"discontinuous terms": "l_i sign(ξ_i), i = 1..4",
-                                "non-Lipschitz terms": "s_i |χ_i|^r sign(χ_i)"},
+                "discontinuous at ξ_i = 0" + ("" if ctrl.delta is not None else
+                                               " and |χ|^r (r < 1) not Lipschitz at χ = 0"),
+                NOT_CHECKABLE, {"discontinuous terms": f"l_i sign(ξ_i), i = 1..{ctrl.n}",
+                                **rough},
                 correction="state the solution concept (Filippov) and use the set-valued "
                            "derivative of V; the bounds then hold almost everywhere",
                 basis=EXTERNAL)

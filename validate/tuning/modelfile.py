@@ -46,6 +46,8 @@ def controller_table(values: Mapping[str, float | Fraction], comment: str,
         vector = ", ".join(repr(float(values[name])) for name in _vector_names(key, n))
         lines.append(f"{key} = [{vector}]")
     lines += [f"{key} = {_scalar(values[key])}" for key in ("r", *dict(layout.adaptive))]
+    if layout.delta is not None:  # the smooth power term, kept as the source chose it
+        lines.append(f"delta = {_scalar(values['delta'])}")
     return "\n".join(lines) + "\n"
 
 

@@ -74,8 +74,10 @@ def _evaluate(setup: Setup, values: dict[str, float]) -> objectives.Score:
 
 
 def search_space(spec: Spec, gain_names: tuple[str, ...]) -> Space:
-    return space(tuple(p.name for p in spec.controller_params if p.name in gain_names),
-                 spec.values["dt"])
+    """The space over the named gains the tuner varies: every one but δ, the width of the
+    smooth power term, which is a design choice the model file keeps."""
+    return space(tuple(p.name for p in spec.controller_params
+                       if p.name in gain_names and p.name != "delta"), spec.values["dt"])
 
 
 def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[str, ...],

@@ -331,3 +331,44 @@ def test_a_wrong_exponent_refutes_the_power_steps(deriv, result) -> None:
         found = {i.id: i for i in items}
         assert found["56c"].verdict == RESTS and wrong.id in found["56c"].chain
         assert found["theorem-corrected"].verdict == RESTS
+
+
+def test_the_splits_are_proved_for_every_weight_and_chosen_jointly(deriv, result) -> None:
+    """The Young splits of (55) and (57) hold for every weight ν_i, ω > 0 (z3), so the first
+    inequality holds with b(ν, ω) (56a-split, exact); the corrected (56) rests on it, and
+    μ, ν_i, ω chosen together give a residual level no larger than the paper's splits
+    (ν_i = ω = 1) at the same μ.  Mutants: b(ν, ω) with the paper's l_i/2 and λD²/(2γ)
+    leaves a residual; σ' without the factor (2 − ω) fails z3 for ω > 1."""
+    from ehbfta.derivation.audit import model_values
+    from ehbfta.derivation.audit.formulas import (
+        MU,
+        OMEGA,
+        Bound,
+        best_split,
+        first,
+        nu,
+        p_of,
+        residual_V,
+    )
+
+    ctrl = deriv.controllers["finite_time"]
+    for key in ("55", "57", "56a-split"):
+        assert result.item(key).verdict == VERIFIED, key
+    assert "56a-split" in result.item("56c").premises
+    base = model_values(deriv, ctrl, deriv.model.gain_values())
+    split, level = best_split(ctrl, base)
+    paper = base | {MU: split[MU], OMEGA: 1.0} | {nu(i): 1.0 for i in range(1, 5)}
+    p = float(p_of(ctrl).xreplace(base))
+    assert level <= residual_V(*corrected(ctrl).at(paper), p)
+    assert result.item("56c").evidence["omega"] == pytest.approx(split[OMEGA])
+
+    f = first(ctrl)
+    unweighted = f.b.xreplace({nu(i): 1 for i in range(1, 5)} | {OMEGA: 1})
+    wrong_b = inequalities.first_inequality(ctrl, Bound("first", f.sigma, f.beta, unweighted),
+                                            split=True)
+    assert wrong_b.verdict == REFUTED
+    G, cb = ctrl.gains, corrected(ctrl)
+    no_omega = sp.Min(*(2 * G[f"k{i}"] - nu(i) * G[f"l{i}"] for i in range(1, 5)),
+                      *(G[f"lambda{m}"] - MU * cb.beta for m in (1, 2)))
+    wrong_sigma = inequalities.corrected_sigma(ctrl, dataclasses.replace(cb, sigma=no_omega))
+    assert wrong_sigma.verdict == REFUTED and wrong_sigma.evidence["z3"] == "counterexample"

@@ -25,7 +25,7 @@ from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
 from . import identities, inequalities, lemma, saturation, theorem
-from .formulas import KAPPA, MU, Bound, best_mu, corrected, p_of, printed
+from .formulas import KAPPA, MU, Bound, best_split, corrected, first, p_of, printed
 from .trajectory import Along, along_run, filter_errors, v4dot_function
 from .verdicts import (
     CONDITIONAL,
@@ -158,10 +158,11 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
     """
     ctrl = controller or deriv.controllers["finite_time"]
     k = sp.Rational(kappa)
-    values = model_values(deriv, ctrl, deriv.model.gain_values())
+    base = model_values(deriv, ctrl, deriv.model.gain_values())
     pb = printed_bound or printed(ctrl, k)
-    mu, _ = best_mu(ctrl, values, k)
-    values[MU] = mu
+    split, _ = best_split(ctrl, base, k)
+    values = base | split
+    mu = values[MU]
     cb = corrected_bound or corrected(ctrl, k)
     p = float(p_of(ctrl).xreplace(values))
     items: list[Item] = []
@@ -177,13 +178,14 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                   *((inequalities.smooth_power_bound(ctrl, values),
                      inequalities.smooth_power_slope(ctrl, values)) if ctrl.delta else ()),
                   inequalities.first_inequality(ctrl, pb, k),
+                  inequalities.first_inequality(ctrl, first(ctrl, k), k, split=True),
                   inequalities.printed_56(ctrl, pb, values), inequalities.power_identity(ctrl),
                   inequalities.coefficients(ctrl, pb, "56-chi", "the printed")]
         searched_at = len(items)  # its item goes here once the search is done
         group("the corrected (56)")
         items += [inequalities.corrected_sigma(ctrl, cb), inequalities.corrected_beta(ctrl, cb, pb),
-                  inequalities.corrected_b(ctrl, cb, pb, values), inequalities.subadditivity(ctrl),
-                  inequalities.corrected_56(ctrl, cb, values)]
+                  inequalities.corrected_b(ctrl, cb, first(ctrl, k), values),
+                  inequalities.subadditivity(ctrl), inequalities.corrected_56(ctrl, cb, values)]
         group("Lemma 1, (58)-(60), (61)-(64)")
         items += [lemma.settling_T1(cb), lemma.comparison_runs(cb, values, p),
                   lemma.lemma_conclusion(cb, pb, values, p), lemma.chi_bound(cb, values, p),
@@ -203,7 +205,8 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                   theorem.conclusion_printed(),
                   theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
                                             ("56c", "58", "59", "64c", "T3", "filter"),
-                                            best_mu(ctrl, values, k, eta=0.0)[1]),
+                                            best_split(ctrl, base, k, eta=0.0)[1],
+                                            best_split(ctrl, base, k, joint=False)[1]),
                   theorem.residual_along(along.max_chi_settled if along else None,
                                          float(np.sqrt(2 * residual)))]
         group("the saturation-aware strategy")

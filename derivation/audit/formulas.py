@@ -6,19 +6,28 @@ As printed (p = (r+1)/2, κ = 0.2785)::
     b = Σ l_i/2 + κ Σ c_m D_m + Σ λ_m D_m² / (2γ)   (+ Σ s_i δ^(r+1) with the smooth
                                                       power term ψ_δ, not in the paper).
 
+The two splits the first inequality makes are Young's inequality with weight 1; any
+weights ν_i > 0 (in 55) and ω > 0 (in 57) give another valid bound,
+
+    χ l sign(ξ) <= (ν l/2) χ² + l/(2ν),   D̃ D̂ <= −(1 − ω/2) D̃² + D²/(2ω),
+
+so the χ rates are 2k_i − ν_i l_i, the D̃ rates λ_m (2 − ω), and b holds Σ l_i/(2ν_i)
+and Σ λ_m D_m²/(2γω); the paper's are ν_i = ω = 1.
+
 Corrected (the audit's finding on (56)): V4 also holds x_m = D̃_m²/(2γ), which
 the power terms do not dominate near D̃ = 0.  For any μ > 0 (Young's inequality
 in the form of the tangent of a concave power),
 
     x^p <= μ x + c_μ,   c_μ = (1 − p) (p/μ)^(p/(1−p)),
 
-so each −λ_m x_m splits into −(λ_m − μβ) x_m − β x_m^p + β c_μ, and
+so each −λ_m(2 − ω) x_m splits into −(λ_m(2 − ω) − μβ) x_m − β x_m^p + β c_μ, and
 
-    σ' = min(2k_i − l_i, λ_m − μβ)  (needs λ_m > μβ),
-    β' = β,  b' = b + M β c_μ           (M adaptive laws).
+    σ' = min(2k_i − ν_i l_i, λ_m(2 − ω) − μβ)  (needs λ_m(2 − ω) > μβ),
+    β' = β,  b' = b(ν, ω) + M β c_μ               (M adaptive laws).
 
-μ is free: μ = p gives c_μ = 1 − p; :func:`best_mu` picks the μ that makes the
-residual set of Lemma 1 smallest for a model's values.
+μ, ν_i and ω are free: :func:`best_split` picks the ones that make the residual set of
+Lemma 1 smallest for a model's values (a small optimisation; the paper's splits with
+the best μ are its start, so it never does worse).
 """
 
 from __future__ import annotations
@@ -26,14 +35,28 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
+from scipy.optimize import minimize
 
 from ..backstepping import Controller
 
 KAPPA = sp.Rational("0.2785")
 """κ as (31) prints it (W(1/e) = 0.27846... is the sharp constant)."""
 MU = sp.Symbol("mu", positive=True)
+OMEGA = sp.Symbol("omega", positive=True)
+"""The weight of the completion (57)'s Young split (the paper's: 1)."""
 ETA = sp.Rational(1, 2)  # η of Lemma 1 where a number is needed
+
+
+def nu(i: int) -> sp.Symbol:
+    """The weight of step i's Young split in (55) (the paper's: 1)."""
+    return sp.Symbol(f"nu{i}", positive=True)
+
+
+def split_symbols(ctrl: Controller) -> tuple[sp.Symbol, ...]:
+    """μ, ν_1..ν_n and, with adaptive laws, ω: the free constants of the corrected (56)."""
+    return (MU, *(nu(i) for i in range(1, ctrl.n + 1)), *((OMEGA,) if ctrl.Dhat else ()))
 
 
 @dataclass(frozen=True)
@@ -58,29 +81,42 @@ def c_mu(p: sp.Expr, mu: sp.Expr = MU) -> sp.Expr:
     return (1 - p) * (p / mu) ** (p / (1 - p))
 
 
-def _parts(ctrl: Controller, kappa: sp.Expr) -> tuple[list, list, sp.Expr, sp.Expr]:
+def _parts(ctrl: Controller, kappa: sp.Expr, split: bool) -> tuple[list, list, sp.Expr, sp.Expr]:
+    """χ rates, D̃ rates, β and b of the first inequality, with the split weights ν_i, ω as
+    symbols (``split``) or the paper's 1."""
     G, n = ctrl.gains, ctrl.n
     steps = list(ctrl.Dhat)
+    w = {i: nu(i) if split else 1 for i in range(1, n + 1)}
+    omega = OMEGA if split else 1
     lams = [G[f"lambda{m}"] for m in range(1, len(steps) + 1)]
-    chi_rates = [2 * G[f"k{i}"] - G[f"l{i}"] for i in range(1, n + 1)]
+    chi_rates = [2 * G[f"k{i}"] - w[i] * G[f"l{i}"] for i in range(1, n + 1)]
     beta = sp.Min(*[G[f"s{i}"] * 2 ** p_of(ctrl) for i in range(1, n + 1)])
-    b = (sum(G[f"l{i}"] for i in range(1, n + 1)) / 2
+    b = (sum(G[f"l{i}"] / (2 * w[i]) for i in range(1, n + 1))
          + kappa * sum(G[f"c{i}"] * ctrl.D[i] for i in steps)
-         + sum(lam * ctrl.D[i] ** 2 for lam, i in zip(lams, steps, strict=True)) / (2 * G["gamma"]))
+         + sum(lam * ctrl.D[i] ** 2 for lam, i in zip(lams, steps, strict=True))
+         / (2 * G["gamma"] * omega))
     if ctrl.delta is not None:  # what the smooth power term costs (inequalities.smooth_power_bound)
         b += sum(G[f"s{i}"] for i in range(1, n + 1)) * ctrl.delta ** (G["r"] + 1)
-    return chi_rates, lams, beta, b
+    return chi_rates, [lam * (2 - omega) for lam in lams], beta, b
 
 
 def printed(ctrl: Controller, kappa: sp.Expr = KAPPA) -> Bound:
-    """σ, β, b as the paper prints them under (56)."""
-    chi_rates, lams, beta, b = _parts(ctrl, kappa)
+    """σ, β, b as the paper prints them under (56) (the splits' weights 1)."""
+    chi_rates, lams, beta, b = _parts(ctrl, kappa, split=False)
     return Bound("printed", sp.Min(*chi_rates, *lams), beta, b)
 
 
+def first(ctrl: Controller, kappa: sp.Expr = KAPPA) -> Bound:
+    """σ, β, b of (56)'s first inequality for any split weights ν_i, ω (symbols): the
+    printed ones at ν_i = ω = 1."""
+    chi_rates, lams, beta, b = _parts(ctrl, kappa, split=True)
+    return Bound("first", sp.Min(*chi_rates, *lams), beta, b)
+
+
 def corrected(ctrl: Controller, kappa: sp.Expr = KAPPA, mu: sp.Expr = MU) -> Bound:
-    """σ', β', b' of the corrected (56), for the free μ (a symbol unless given)."""
-    chi_rates, lams, beta, b = _parts(ctrl, kappa)
+    """σ', β', b' of the corrected (56), for the free μ (a symbol unless given) and the
+    split weights ν_i, ω (symbols)."""
+    chi_rates, lams, beta, b = _parts(ctrl, kappa, split=True)
     return Bound("corrected", sp.Min(*chi_rates, *(lam - mu * beta for lam in lams)), beta,
                  b + len(lams) * beta * c_mu(p_of(ctrl), mu))
 
@@ -92,29 +128,51 @@ def residual_V(sigma: float, beta: float, b: float, p: float, eta: float = 0.5) 
     return min(by_power, b / ((1 - eta) * sigma)) if sigma > 0 else by_power
 
 
-def best_mu(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr = KAPPA,
-            eta: float = 0.5) -> tuple[float, float]:
-    """(μ, residual V at ``eta``) minimising the residual set over 0 < μ < min λ_m / β
-    (golden section on log μ; the residual is unimodal there: b' falls and σ' falls as μ
-    grows)."""
+RESTARTS = 20
+"""Most Nelder–Mead runs of :func:`best_split`, each from where the last one stopped."""
+
+
+def best_split(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr = KAPPA,
+               eta: float = 0.5, joint: bool = True) -> tuple[dict[sp.Symbol, float], float]:
+    """(μ, ν_i, ω by symbol; the residual V at ``eta``) minimising the residual set of
+    Lemma 1: first μ alone at the paper's splits (golden section on log μ over
+    0 < μ < min λ_m / β, where the residual is unimodal), then all of them jointly from
+    there (Nelder–Mead on log μ, log ν_i and the logit of ω/2, restarted where it stops,
+    deterministic); the joint result is kept only where it is smaller.  ``joint=False``:
+    the first stage only (the paper's splits with their best μ)."""
     bound = corrected(ctrl, kappa)
+    names = split_symbols(ctrl)
     beta = float(bound.beta.xreplace(values))
     p = float(p_of(ctrl).xreplace(values))
-    lam_min = min(values[ctrl.gains[f"lambda{m}"]] for m in range(1, len(ctrl.Dhat) + 1))
-    sigma_f = sp.lambdify(MU, bound.sigma.xreplace(values))
-    b_f = sp.lambdify(MU, bound.b.xreplace(values))
+    sigma_f = sp.lambdify(names, bound.sigma.xreplace(values), modules="math")
+    b_f = sp.lambdify(names, bound.b.xreplace(values), modules="math")
 
-    def level(log_mu: float) -> float:
-        mu = math.exp(log_mu)
-        return residual_V(float(sigma_f(mu)), beta, float(b_f(mu)), p, eta)
+    def decode(z: np.ndarray) -> list[float]:
+        return [math.exp(z[0]), *(math.exp(v) for v in z[1:ctrl.n + 1]),
+                *([2 / (1 + math.exp(-z[-1]))] if ctrl.Dhat else [])]
 
-    lo, hi = math.log(lam_min / beta) - 30, math.log(lam_min / beta) - 1e-9
-    ratio = (math.sqrt(5) - 1) / 2
-    for _ in range(200):
-        a, c = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-        if level(a) < level(c):
-            hi = c
-        else:
-            lo = a
-    mu = math.exp((lo + hi) / 2)
-    return mu, level(math.log(mu))
+    def level(z: np.ndarray) -> float:
+        point = decode(z)
+        sigma = float(sigma_f(*point))
+        return residual_V(sigma, beta, float(b_f(*point)), p, eta) if sigma > 0 else math.inf
+
+    start = np.zeros(len(names))  # ν_i = ω = 1 (the logit of 1/2 is 0)
+    if ctrl.Dhat:
+        lam_min = min(values[ctrl.gains[f"lambda{m}"]] for m in range(1, len(ctrl.Dhat) + 1))
+        lo, hi = math.log(lam_min / beta) - 30, math.log(lam_min / beta) - 1e-9
+        ratio = (math.sqrt(5) - 1) / 2
+        for _ in range(200):
+            a, c = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+            if level(np.r_[a, start[1:]]) < level(np.r_[c, start[1:]]):
+                hi = c
+            else:
+                lo = a
+        start[0] = (lo + hi) / 2
+    z = start
+    for _ in range(RESTARTS if joint else 0):  # σ' is a minimum of rates: restarts leave its kinks
+        joint = minimize(level, z, method="Nelder-Mead",
+                         options={"maxiter": 4000 * len(names), "xatol": 1e-9, "fatol": 1e-12})
+        if not joint.fun < level(z) * (1 - 1e-9):
+            break
+        z = joint.x
+    return dict(zip(names, decode(z), strict=True)), level(z)

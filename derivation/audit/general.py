@@ -12,7 +12,7 @@ controller?", in two parts:
 2. **The corrected theorem's conditions and constants at the model's gains**
    (:func:`~.theorem.conditions_at`): 2k_i > l_i, λ_m > μβ', l_i > g_i η_i with the
    command-filter errors η_i measured along a run, l_n > 0; σ', β', b' of the corrected
-   (56) (:func:`~.formulas.corrected`, μ chosen by :func:`~.formulas.best_mu`), the
+   (56) (:func:`~.formulas.corrected`, μ and the splits by :func:`~.formulas.best_split`), the
    residual set V̄ of Lemma 1 and |χ_i| <= √(2V̄), and the settling-time bound T1 of (60)
    from the run's V(0).  A failing condition is named with its margin.
 """
@@ -30,7 +30,7 @@ from ..backstepping import Controller
 from ..derive import Derivation
 from ..lyapunov import identity_residual
 from ..numeric import Trajectory
-from .formulas import ETA, KAPPA, best_mu, corrected, p_of, residual_V
+from .formulas import ETA, KAPPA, MU, best_split, corrected, p_of
 from .theorem import Condition, conditions_at
 from .trajectory import filter_errors
 
@@ -65,8 +65,10 @@ class GeneralAudit:
         failures = self.failures
         lines += ["", "Constants of the corrected (56) at the gains: "
                   f"σ' = {k['sigma']:.4g}, β' = {k['beta']:.4g}, b' = {k['b']:.4g}, "
-                  f"p = {k['p']:.4g}, μ = {k['mu']:.4g}.  The design itself puts a floor "
-                  f"under b': b' ≥ Σ l_i/2 = {k['b floor sum l/2']:.4g}, and the conditions "
+                  f"p = {k['p']:.4g}, μ = {k['mu']:.4g} (μ and the splits of (55), (57) "
+                  "chosen to make the residual set smallest).  The design itself puts a "
+                  "floor under b': its (55) term Σ l_i/(2ν_i) needs ν_i < 2k_i/l_i for "
+                  f"σ' > 0, so b' > Σ l_i²/(4k_i) = {k['b floor']:.4g}, and the conditions "
                   "need l_i > g_i η_i, so the residual set cannot be made smaller than the "
                   "filter errors allow.", ""]
         if failures:
@@ -123,13 +125,11 @@ def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralA
     whose reference is ``y_r`` (at every sample of ``run.t``)."""
     identities = {name: str(identity_residual(c)) for name, c in deriv.controllers.items()}
     ctrl = deriv.controllers["finite_time"]
-    values = model_symbols(deriv, ctrl)
-    mu, residual = best_mu(ctrl, values) if ctrl.Dhat else (1.0, math.nan)
-    bound = corrected(ctrl, KAPPA, sp.Float(mu))
-    sigma, beta, b = bound.at(values)
+    split, residual = best_split(ctrl, model_symbols(deriv, ctrl))
+    values = model_symbols(deriv, ctrl) | split
+    mu = split[MU]
+    sigma, beta, b = corrected(ctrl, KAPPA).at(values)
     p = float(p_of(ctrl).xreplace(values))
-    if not ctrl.Dhat:
-        residual = residual_V(sigma, beta, b, p)
     eta = filter_errors(run, ctrl.n)
     conditions = conditions_at(ctrl, values, mu, beta, eta)
     n = ctrl.n  # χ_1 = x_1 − y_r, χ_i = x_i − ᾱ_i (ξ(0) = 0, D̂(0) = 0); c = (ᾱ_2.., ξ.., D̂..)
@@ -144,14 +144,14 @@ def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralA
     level = b / ((1 - eta_l) * sigma) if sigma > 0 else math.inf
     t_linear = math.log(v0 / level) / (eta_l * sigma) if v0 > level else 0.0
     G = ctrl.gains
-    floor = sum(values[G[f"l{i}"]] for i in range(1, n + 1)) / 2
+    floor = sum(values[G[f"l{i}"]] ** 2 / (4 * values[G[f"k{i}"]]) for i in range(1, n + 1))
     xi1 = run.c[:, list(ctrl.states).index(ctrl.xi[1])]
     chi1 = np.abs(run.x[:, 0] - y_r - xi1)
     after = run.t >= max(t_power, t_linear)
     observed = float(chi1[after].max()) if after.any() else math.nan
     constants = {"sigma": sigma, "beta": beta, "b": b, "p": p, "mu": mu, "residual": residual,
                  "chi_bound": float(np.sqrt(2 * residual)), "V0": v0, "T1": t_power,
-                 "T1'": t_linear, "T": max(t_power, t_linear), "b floor sum l/2": floor,
+                 "T1'": t_linear, "T": max(t_power, t_linear), "b floor": floor,
                  "observed max |chi_1| after T": observed}
     return GeneralAudit(identities, conditions, constants)
 

@@ -24,7 +24,7 @@ from scipy.optimize import minimize
 from ..backstepping import Controller, power_rate, smooth_power
 from ..lyapunov import canonical_rate
 from ..plant import THETA_S, Plant
-from .formulas import KAPPA, MU, Bound, c_mu, p_of
+from .formulas import KAPPA, MU, OMEGA, Bound, c_mu, nu, p_of, split_symbols
 from .tools import bisect_upper, kappa_digits, to_z3, z3_prove
 from .verdicts import (
     COUNTEREXAMPLE,
@@ -71,50 +71,62 @@ def tanh_inequality(kappa: Fraction) -> Item:
 
 
 def young() -> Item:
-    """(55): χ l sign(ξ) <= (l/2) χ² + (l/2) sign(ξ)² <= (l/2) χ² + l/2."""
-    chi, l, s = z3.Reals("chi l s")
-    hyp = (l > 0, z3.Or(s == -1, s == 0, s == 1))
-    first = z3_prove(chi * l * s <= l / 2 * chi ** 2 + l / 2 * s ** 2, hyp)
-    second = z3_prove(l / 2 * s ** 2 <= l / 2, hyp)
+    """(55) for every split weight ν > 0 (the paper's ν = 1): χ l sign(ξ) <= (νl/2) χ² +
+    l sign(ξ)²/(2ν) <= (νl/2) χ² + l/(2ν); z3 proves the first multiplied by 2ν > 0."""
+    chi, l, s, w = z3.Reals("chi l s nu")
+    hyp = (l > 0, w > 0, z3.Or(s == -1, s == 0, s == 1))
+    first = z3_prove(2 * w * chi * l * s <= w * w * l * chi ** 2 + l * s ** 2, hyp)
+    second = z3_prove(l * s ** 2 <= l, hyp)
     return Item("55", "(55)", "χ_i l_i sign(ξ_i) <= (l_i/2) χ_i² + l_i/2 (printed with v_i "
-                "for χ_i)", "z3, nonlinear real arithmetic, sign(ξ) in {−1, 0, 1}",
+                "for χ_i); and (ν_i l_i/2) χ_i² + l_i/(2ν_i) for every ν_i > 0",
+                "z3, nonlinear real arithmetic, sign(ξ) in {−1, 0, 1}, ν > 0",
                 VERIFIED if first.proved and second.proved else REFUTED,
                 {"first": first.status, "second": second.status, **first.model})
 
 
 def completion() -> Item:
-    """(57): D̃ D̂ = D̃ (D − D̃) <= −D̃²/2 + D²/2."""
-    dt, d = z3.Reals("Dtilde D")
-    result = z3_prove(dt * (d - dt) <= -dt ** 2 / 2 + d ** 2 / 2)
-    return Item("57", "(57)", "D̃ D̂ <= −D̃²/2 + D²/2", "z3, nonlinear real arithmetic",
-                VERIFIED if result.proved else REFUTED, {"z3": result.status, **result.model})
+    """(57) for every split weight ω > 0 (the paper's ω = 1): D̃ D̂ = D̃ (D − D̃) <=
+    −(1 − ω/2) D̃² + D²/(2ω); z3 proves it multiplied by 2ω > 0."""
+    dt, d, w = z3.Reals("Dtilde D omega")
+    result = z3_prove(2 * w * dt * (d - dt) <= -(2 * w - w * w) * dt ** 2 + d ** 2, (w > 0,))
+    return Item("57", "(57)", "D̃ D̂ <= −D̃²/2 + D²/2; and −(1 − ω/2) D̃² + D²/(2ω) for every "
+                "ω > 0", "z3, nonlinear real arithmetic", VERIFIED if result.proved
+                else REFUTED, {"z3": result.status, **result.model})
 
 
 def _dtilde(ctrl: Controller) -> dict[int, sp.Symbol]:
     return {i: sp.Symbol(f"Dtilde{m}", real=True) for m, i in enumerate(ctrl.Dhat, start=1)}
 
 
-def first_bound(ctrl: Controller, kappa: sp.Expr, b: sp.Expr) -> sp.Expr:
-    """−Σ(k_i − l_i/2)χ_i² − Σ s_i|χ_i|^(r+1) − Σ λ_m D̃_m²/(2γ) + b: (56)'s middle term."""
+def first_bound(ctrl: Controller, b: sp.Expr, split: bool = False) -> sp.Expr:
+    """−Σ(k_i − ν_i l_i/2)χ_i² − Σ s_i|χ_i|^(r+1) − Σ λ_m(2 − ω) D̃_m²/(2γ) + b: (56)'s
+    middle term, with the split weights as symbols (``split``) or the paper's 1."""
     G, chi, dt = ctrl.gains, ctrl.chi_symbols, _dtilde(ctrl)
+    omega = OMEGA if split else 1
     out = b
     for i in range(1, ctrl.n + 1):
-        out += -(G[f"k{i}"] - G[f"l{i}"] / 2) * chi[i] ** 2 - G[f"s{i}"] * sp.Abs(
+        w = nu(i) if split else 1
+        out += -(G[f"k{i}"] - w * G[f"l{i}"] / 2) * chi[i] ** 2 - G[f"s{i}"] * sp.Abs(
             chi[i]) ** (G["r"] + 1)
     for m, i in enumerate(ctrl.Dhat, start=1):
-        out -= G[f"lambda{m}"] * dt[i] ** 2 / (2 * G["gamma"])
+        out -= G[f"lambda{m}"] * (2 - omega) * dt[i] ** 2 / (2 * G["gamma"])
     return out
 
 
-def first_inequality(ctrl: Controller, printed: Bound, kappa: sp.Expr = KAPPA) -> Item:
-    """(56), first inequality: exactly (54) minus three gaps, each <= 0 by (31), (55), (57)."""
+def first_inequality(ctrl: Controller, bound: Bound, kappa: sp.Expr = KAPPA,
+                     split: bool = False) -> Item:
+    """(56), first inequality: exactly (54) minus three gaps, each <= 0 by (31), (55), (57).
+    With ``split``, for every split weight ν_i, ω > 0 ("56a-split", what the corrected
+    (56) rests on; ``bound`` is then :func:`~.formulas.first`), else the paper's
+    ("56a", ``bound`` the printed one)."""
     G, chi, xi, dt = ctrl.gains, ctrl.chi_symbols, ctrl.xi, _dtilde(ctrl)
+    omega = OMEGA if split else 1
     exact = canonical_rate(ctrl, adaptive_law=True).xreplace(
         {ctrl.Dhat[i]: ctrl.D[i] - dt[i] for i in ctrl.Dhat})
     gaps = 0
     for i in range(1, ctrl.n + 1):
-        gaps += chi[i] * G[f"l{i}"] * sp.sign(xi[i]) - G[f"l{i}"] / 2 * chi[i] ** 2 \
-            - G[f"l{i}"] / 2  # <= 0 by (55)
+        w, l = nu(i) if split else 1, G[f"l{i}"]
+        gaps += chi[i] * l * sp.sign(xi[i]) - w * l / 2 * chi[i] ** 2 - l / (2 * w)  # (55)
         if ctrl.delta is not None:  # <= 0 by the smooth power term's bound ("psi")
             gaps += G[f"s{i}"] * (sp.Abs(chi[i]) ** (G["r"] + 1) - ctrl.delta ** (G["r"] + 1)
                                   - power_rate(chi[i], G["r"], ctrl.delta))
@@ -122,15 +134,20 @@ def first_inequality(ctrl: Controller, printed: Bound, kappa: sp.Expr = KAPPA) -
         c = G[f"c{i}"]
         gaps += chi[i] * ctrl.Delta[i] - chi[i] * sp.tanh(chi[i] / c) * ctrl.D[i] \
             - kappa * c * ctrl.D[i]  # <= 0 by (31) and |Δ| <= D
-        gaps += G[f"lambda{m}"] / G["gamma"] * (dt[i] * (ctrl.D[i] - dt[i]) + dt[i] ** 2 / 2
-                                                 - ctrl.D[i] ** 2 / 2)  # <= 0 by (57)
-    residual = sp.expand(exact - first_bound(ctrl, kappa, printed.b) - gaps)
-    return Item("56a", "(56), first inequality", "V̇4 <= −Σ(k_i − l_i/2)χ_i² − Σ s_i |χ_i|^(r+1)"
-                " − Σ λ_m D̃_m²/(2γ) + b", "sympy: the exact (54) equals this bound plus one "
-                "gap per use of (31), (55), (57), each gap <= 0 by that step",
-                VERIFIED if residual == 0 else REFUTED, {"(54) − bound − Σ gaps": str(residual)},
-                premises=("54", "7-8", "31", "55", "57", *(("psi",) if ctrl.delta else ())),
-                basis=EXACT)
+        gaps += G[f"lambda{m}"] / G["gamma"] * (dt[i] * (ctrl.D[i] - dt[i])
+                                                 + (1 - omega / 2) * dt[i] ** 2
+                                                 - ctrl.D[i] ** 2 / (2 * omega))  # (57)
+    residual = sp.expand(exact - first_bound(ctrl, bound.b, split) - gaps)
+    weights = ("ν_i", "ω") if split else ("1", "1")
+    return Item("56a-split" if split else "56a", "(56), first inequality" + (
+        ", any split" if split else ""), f"V̇4 <= −Σ(k_i − {weights[0]} l_i/2)χ_i² − Σ s_i "
+        f"|χ_i|^(r+1) − Σ λ_m (2 − {weights[1]}) D̃_m²/(2γ) + b" + (
+            " for every ν_i, ω > 0 (the printed one at ν_i = ω = 1)" if split else ""),
+        "sympy: the exact (54) equals this bound plus one gap per use of (31), (55), (57), "
+        "each gap <= 0 by that step", VERIFIED if residual == 0 else REFUTED,
+        {"(54) − bound − Σ gaps": str(residual)},
+        premises=("54", "7-8", "31", "55", "57", *(("psi",) if ctrl.delta else ())),
+        basis=EXACT)
 
 
 def disturbance_bounds(plant: Plant) -> Item:
@@ -198,11 +215,11 @@ def _admissible(ctrl: Controller, env: dict) -> list:
     G = ctrl.gains
     hyps = [env[s] > 0 for s in env]
     hyps += [2 * env[G[f"k{i}"]] > env[G[f"l{i}"]] for i in range(1, ctrl.n + 1)]
-    return hyps
+    return hyps + ([env[OMEGA] < 2] if OMEGA in env else [])
 
 
 def _z3_env(ctrl: Controller, q: sp.Symbol) -> dict:
-    names = {s for s in ctrl.gains.values()} | {q, MU}
+    names = {s for s in ctrl.gains.values()} | {q, *split_symbols(ctrl)}
     return {s: z3.Real(s.name) for s in names}
 
 
@@ -228,18 +245,20 @@ def coefficients(ctrl: Controller, bound: Bound, key: str, name: str) -> Item:
 
 
 def corrected_sigma(ctrl: Controller, bound: Bound) -> Item:
-    """σ' <= 2k_i − l_i (χ terms) and σ' <= λ_m − μβ (D̃ terms), for all admissible values."""
+    """σ' <= 2k_i − ν_i l_i (χ terms) and σ' <= λ_m(2 − ω) − μβ (D̃ terms), for all
+    admissible values and split weights."""
     G, q = ctrl.gains, sp.Symbol("q", positive=True)
     env = _z3_env(ctrl, q)
     qsub = {2 ** p_of(ctrl): q}
     sigma, beta = bound.sigma.xreplace(qsub), bound.beta.xreplace(qsub)
-    claims = [2 * G[f"k{i}"] - G[f"l{i}"] - sigma for i in range(1, ctrl.n + 1)]
-    claims += [G[f"lambda{m}"] - MU * beta - sigma for m in range(1, len(ctrl.Dhat) + 1)]
+    claims = [2 * G[f"k{i}"] - nu(i) * G[f"l{i}"] - sigma for i in range(1, ctrl.n + 1)]
+    claims += [G[f"lambda{m}"] * (2 - OMEGA) - MU * beta - sigma
+               for m in range(1, len(ctrl.Dhat) + 1)]
     result = z3_prove(z3.And(*[to_z3(c, env) >= 0 for c in claims]),
                       tuple(_admissible(ctrl, env)))
-    return Item("56c-sigma", "(56) corrected: σ'", "σ' <= 2k_i − l_i and σ' <= λ_m − μβ "
-                "(what the χ and the D̃ terms need)", "z3 over all admissible design "
-                "constants and μ > 0", VERIFIED if result.proved else REFUTED,
+    return Item("56c-sigma", "(56) corrected: σ'", "σ' <= 2k_i − ν_i l_i and σ' <= λ_m(2 − ω) "
+                "− μβ (what the χ and the D̃ terms need)", "z3 over all admissible design "
+                "constants, μ > 0, ν_i > 0 and 0 < ω < 2", VERIFIED if result.proved else REFUTED,
                 {"sigma'": str(bound.sigma), "z3": result.status,
                  **({"counterexample": result.model} if result.model else {})},
                 basis=PROVED if result.proved else COUNTEREXAMPLE)
@@ -277,18 +296,22 @@ def tangent_lemma() -> tuple[bool, dict]:
     return ok, {"f(x*)": str(at), "f'(x*)": str(slope), "f'' − p(1−p)x^(p−2)": str(curvature)}
 
 
-def corrected_b(ctrl: Controller, bound: Bound, printed: Bound, values: dict) -> Item:
-    """b' >= b + M β c_μ: what the D̃ split costs (exact difference; its sign for all
-    admissible values, or a witness state where the bound fails)."""
+def corrected_b(ctrl: Controller, bound: Bound, given: Bound, values: dict) -> Item:
+    """b' >= b + M β c_μ: what the D̃ split costs, b the first inequality's for any split
+    weights (``given``: :func:`~.formulas.first`); the exact difference, its sign for all
+    admissible values (at the paper's splits ν_i = ω = 1 if not decided for all), or a
+    witness state where the bound fails."""
     p = p_of(ctrl)
     M = len(ctrl.Dhat)
     lemma, lemma_evidence = tangent_lemma()
-    need = printed.b + M * printed.beta * c_mu(p)
+    need = given.b + M * given.beta * c_mu(p)
     diff = sp.simplify(bound.b - need)
     evidence = {"b' − (b + M β c_μ)": str(diff), **lemma_evidence}
     # its sign for every admissible value: 0 < r < 1 written r = 1/(1 + τ), τ > 0
     tau = sp.Symbol("tau", positive=True)
     signed = sp.simplify(diff.xreplace({ctrl.gains["r"]: 1 / (1 + tau)}))
+    if not (signed.is_nonnegative or signed.is_negative):  # a split where it is decided
+        signed = sp.simplify(signed.xreplace(dict.fromkeys(split_symbols(ctrl)[1:], 1)))
     if diff == 0 or signed.is_nonnegative:
         verdict, basis = VERIFIED if lemma else REFUTED, PROVED
     elif signed.is_negative:
@@ -472,18 +495,25 @@ def smooth_power_slope(ctrl: Controller, values: dict) -> Item:
 
 
 def corrected_56(ctrl: Controller, bound: Bound, values: dict) -> Item:
-    """The corrected (56) from its obligations; the numbers at the model's values."""
+    """The corrected (56) from its obligations; the numbers at the model's values and the
+    splits chosen (:func:`~.formulas.best_split`)."""
     sigma, beta, b = bound.at(values)
-    mu = values[MU]
-    lam_ok = all(values[ctrl.gains[f"lambda{m}"]] > mu * beta
+    mu, omega = values[MU], values.get(OMEGA, 1.0)
+    lam_ok = all(values[ctrl.gains[f"lambda{m}"]] * (2 - omega) > mu * beta
                  for m in range(1, len(ctrl.Dhat) + 1))
+    weights = ", ".join(f"ν{i} = {values[nu(i)]:.4g}" for i in range(1, ctrl.n + 1))
     return Item("56c", "(56) corrected", "V̇4 <= −σ' V4 − β' V4^((r+1)/2) + b'",
-                "term by term from the first inequality and the three constants' checks",
-                VERIFIED, {"mu": mu, "sigma'": sigma, "beta'": beta, "b'": b,
-                           "lambda_m > mu beta at the model": lam_ok},
-                correction=f"σ' = min(2k_i − l_i, λ_m − μβ) = {sigma:.6g}, β' = β = {beta:.6g}, "
-                           f"b' = b + 2β(1 − p)(p/μ)^(p/(1−p)) = {b:.6g} at μ = {mu:.4g}",
-                premises=("56a", "56c-sigma", "56c-beta", "56c-b", "56c-sub", "56-pow"))
+                "term by term from the first inequality (any split) and the three "
+                "constants' checks", VERIFIED,
+                {"mu": mu, **{f"nu{i}": values[nu(i)] for i in range(1, ctrl.n + 1)},
+                 **({"omega": omega} if ctrl.Dhat else {}), "sigma'": sigma, "beta'": beta,
+                 "b'": b, "lambda_m (2 - omega) > mu beta at the model": lam_ok},
+                correction=f"σ' = min(2k_i − ν_i l_i, λ_m(2 − ω) − μβ) = {sigma:.6g}, β' = β = "
+                           f"{beta:.6g}, b' = b(ν, ω) + Mβ(1 − p)(p/μ)^(p/(1−p)) = {b:.6g} at "
+                           f"μ = {mu:.4g}, {weights}" + (f", ω = {omega:.4g}" if ctrl.Dhat
+                                                       else "") + " (chosen to make the "
+                           "residual set smallest; the paper's splits are ν_i = ω = 1)",
+                premises=("56a-split", "56c-sigma", "56c-beta", "56c-b", "56c-sub", "56-pow"))
 
 
 def reachable_search(ctrl: Controller, v4dot: Callable, printed: Bound, values: dict,

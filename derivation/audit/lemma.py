@@ -54,7 +54,7 @@ def settling_T1(bound: Bound) -> Item:
 
 
 def lemma_conclusion(bound: Bound, printed: Bound, values: dict, p: float) -> Item:
-    """Lemma 1's "converges": b > 0 for every admissible parameter (Σ l_i/2 > 0; b' >= b), so
+    """Lemma 1's "converges": b > 0 for every admissible parameter (Σ l_i/2 > 0; b' > 0 too), so
     V = 0 is not invariant for V̇ = −σV − βV^p + b, whose equilibrium V* > 0 solves
     σV* + βV*^p = b."""
     b_positive = bool(printed.b.is_positive)

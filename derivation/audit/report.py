@@ -213,9 +213,13 @@ def _theorem(audit: Audit, corrected: Item) -> list[str]:
                   + ", and no residual set or settling time is quoted for it.", ""]
     else:
         ev = corrected.evidence
+        paper = ev.get("residual V4 level with the paper's splits (ν_i = ω = 1)")
         lines += [f"The theorem applies at the audited model: μ = "
-                  f"{ev['mu (chosen to minimise the residual set)']:.4g} (chosen to make the "
-                  f"residual set smallest), residual level V̄ = "
+                  f"{ev['mu (chosen to minimise the residual set)']:.4g} and the weights of "
+                  f"the Young splits (55), (57), {ev['split weights (chosen with mu)']} "
+                  "(the paper's are 1), chosen together to make the residual set smallest"
+                  + (f" (the paper's splits give {paper:.4g})" if paper is not None else "")
+                  + f": residual level V̄ = "
                   f"{ev['residual V4 level V̄ (η = 1/2)']:.4g}, |χ_i| <= "
                   f"{ev['|chi_i| bound sqrt(2 V̄)']:.4g} (η = 1/2)." + _tightest(ev)
                   + _observed(audit), ""]

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..backstepping import Controller
+from .formulas import OMEGA, nu
 from .verdicts import (
     CORRECTED,
     EXACT,
@@ -22,8 +23,9 @@ from .verdicts import (
 )
 
 CONDITIONS = (
-    "2 k_i > l_i (i = 1..4)",
-    "λ_m > μ β for the μ of the corrected (56) (any μ > 0 does; a smaller μ costs a larger b')",
+    "2 k_i > ν_i l_i (i = 1..4) for the split weights ν_i of the corrected (56)",
+    "λ_m (2 − ω) > μ β for its μ and ω (any μ > 0 and 0 < ω < 2 do; each choice trades "
+    "the rates σ' against b')",
     "l1 > η1, l2 > a3 η2, l3 > η3, l4 > 0, with η_i the command-filter errors of [43]",
     "the filter lemma [43] holds: |ᾱ_{i+1} − α_{i+1}| < η_i after a finite T2 — a semi-global "
     "statement that needs the virtual controls' derivatives bounded on a compact set, i.e. the "
@@ -44,16 +46,22 @@ class Condition:
 def conditions_at(ctrl: Controller, values: dict, mu: float, beta: float,
                   eta: dict[str, float] | None) -> list[Condition]:
     """The checkable conditions of the corrected theorem (:data:`CONDITIONS`) at the model's
-    gains: 2 k_i > l_i, λ_m > μ β for the μ chosen, l_i > g_i η_i (i < n) with the filter
-    errors η_i measured along the audit run, and l_n > 0."""
+    gains: 2 k_i > ν_i l_i, λ_m (2 − ω) > μ β for the μ and the split weights chosen (in
+    ``values``; the paper's ν_i = ω = 1 where absent), l_i > g_i η_i (i < n) with the
+    filter errors η_i measured along the audit run, and l_n > 0."""
     G, n = ctrl.gains, ctrl.n
+    omega = values.get(OMEGA, 1.0)
 
     def cond(text: str, left: float, right: float) -> Condition:
         return Condition(f"{text}: {left:.4g} > {right:.4g}", left > right,
                          left / right if right else float("inf"))
-    out = [cond(f"2 k{i} > l{i}", 2 * values[G[f"k{i}"]], values[G[f"l{i}"]])
-           for i in range(1, n + 1)]
-    out += [cond(f"lambda{m} > mu beta", values[G[f"lambda{m}"]], mu * beta)
+    out = []
+    for i in range(1, n + 1):
+        w = values.get(nu(i), 1.0)
+        out.append(cond(f"2 k{i} > l{i}" if w == 1 else f"2 k{i} > nu{i} l{i}",
+                        2 * values[G[f"k{i}"]], w * values[G[f"l{i}"]]))
+    out += [cond(f"lambda{m} > mu beta" if omega == 1 else f"lambda{m} (2 - omega) > mu beta",
+                 values[G[f"lambda{m}"]] * (2 - omega), mu * beta)
             for m in range(1, len(ctrl.Dhat) + 1)]
     for i in range(1, n):
         g = float(sp.sympify(ctrl.system.g[i - 1]).xreplace(values))
@@ -150,10 +158,14 @@ def conclusion_printed() -> Item:
 
 
 def theorem_corrected(values: dict, mu: float, residual: float, chi_bound: float,
-                      premises: tuple[str, ...], tightest: float | None = None) -> Item:
-    """The statement the proof supports, with its constants at the model's values;
-    ``tightest``: the level the sets of (ii) tend to as η -> 0 (both shrink as η falls,
-    and T1, T1' grow without bound), the best residual the proof certifies."""
+                      premises: tuple[str, ...], tightest: float | None = None,
+                      paper_splits: float | None = None) -> Item:
+    """The statement the proof supports, with its constants at the model's values (μ and
+    the split weights ν_i, ω among them); ``tightest``: the level the sets of (ii) tend to
+    as η -> 0 (both shrink as η falls, and T1, T1' grow without bound), the best residual
+    the proof certifies; ``paper_splits``: the η = 1/2 level with the paper's splits."""
+    weights = sorted((s.name, v) for s, v in values.items()
+                     if s.name == "omega" or (s.name[:2] == "nu" and s.name[2:].isdigit()))
     statement = (
         "Under the conditions below, for initial states and references in the set where the "
         "filter lemma holds: (i) all closed-loop signals are bounded; (ii) V4 enters "
@@ -167,6 +179,10 @@ def theorem_corrected(values: dict, mu: float, residual: float, chi_bound: float
     return Item("theorem-corrected", "Theorem 1, corrected", statement,
                 "composed from the steps it rests on; the constants at the model's values",
                 VERIFIED, {"mu (chosen to minimise the residual set)": mu,
+                           "split weights (chosen with mu)": ", ".join(
+                               f"{n} = {v:.4g}" for n, v in weights),
+                           **({"residual V4 level with the paper's splits (ν_i = ω = 1)":
+                               paper_splits} if paper_splits is not None else {}),
                            "residual V4 level V̄ (η = 1/2)": residual,
                            "|chi_i| bound sqrt(2 V̄)": chi_bound,
                            **({"residual V4 level as eta -> 0 (T1 -> oo)": tightest,

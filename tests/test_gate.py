@@ -40,6 +40,11 @@ def test_a_design_the_theorem_covers_passes(tmp_path: Path) -> None:
     level, tightest = (theorem["residual V4 level V̄ (η = 1/2)"],
                        theorem["residual V4 level as eta -> 0 (T1 -> oo)"])
     assert level / 4 <= tightest <= level / 2
+    # no split, μ or η certifies below the design's floor (b' > Σ l²/(4k) + κ Σ c D); the
+    # optimised limit comes within 10 % of it here
+    floor = theorem["floor of the level at these gains (any split, mu, eta)"]
+    assert floor <= tightest <= 1.1 * floor
+    assert f"certifies a level below {floor:.4g}" in (tmp_path / "o" / "errata.md").read_text()
     assert f"the level tends to {tightest:.4g}" in (tmp_path / "o" / "errata.md").read_text()
 
 

@@ -25,7 +25,17 @@ from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
 from . import identities, inequalities, lemma, saturation, theorem
-from .formulas import KAPPA, MU, Bound, best_split, corrected, first, p_of, printed
+from .formulas import (
+    KAPPA,
+    MU,
+    Bound,
+    best_split,
+    corrected,
+    first,
+    floor_level,
+    p_of,
+    printed,
+)
 from .trajectory import Along, along_run, filter_errors, v4dot_function
 from .verdicts import (
     CONDITIONAL,
@@ -206,7 +216,8 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                   theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
                                             ("56c", "58", "59", "64c", "T3", "filter"),
                                             best_split(ctrl, base, k, eta=0.0)[1],
-                                            best_split(ctrl, base, k, joint=False)[1]),
+                                            best_split(ctrl, base, k, joint=False)[1],
+                                            floor_level(ctrl, base, k)),
                   theorem.residual_along(along.max_chi_settled if along else None,
                                          float(np.sqrt(2 * residual)))]
         group("the saturation-aware strategy")

@@ -4,6 +4,7 @@ reviewer could send to the journal)."""
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict
 
 from . import Audit
@@ -205,6 +206,13 @@ def _theorem(audit: Audit, corrected: Item) -> list[str]:
              "", "At the audited model's gains:", "",
              *[f"- {c.text}: {_holds(c.holds)} (margin {c.margin:.3g})" for c in conditions],
              ""]
+    floor = corrected.evidence.get("floor of the level at these gains (any split, mu, eta)")
+    if floor is not None:
+        lines += [f"What these gains can buy: no choice of μ, the splits or η certifies a "
+                  f"level below {floor:.4g} (|χ_i| <= {math.sqrt(2 * floor):.4g}): b' > "
+                  "Σ l_i²/(4k_i) + κ Σ c_m D_m whatever the splits, so a smaller residual "
+                  "needs smaller l_i against larger k_i, and l_i > g_i η_i needs the filter "
+                  "errors to fall with them.", ""]
     if failing or corrected.verdict not in (VERIFIED, CORRECTED, CONDITIONAL):
         lines += ["So the theorem does not apply at the audited model: "
                   + ("its conditions fail (" + "; ".join(c.text for c in failing)

@@ -159,11 +159,13 @@ def conclusion_printed() -> Item:
 
 def theorem_corrected(values: dict, mu: float, residual: float, chi_bound: float,
                       premises: tuple[str, ...], tightest: float | None = None,
-                      paper_splits: float | None = None) -> Item:
+                      paper_splits: float | None = None, floor: float | None = None) -> Item:
     """The statement the proof supports, with its constants at the model's values (μ and
     the split weights ν_i, ω among them); ``tightest``: the level the sets of (ii) tend to
     as η -> 0 (both shrink as η falls, and T1, T1' grow without bound), the best residual
-    the proof certifies; ``paper_splits``: the η = 1/2 level with the paper's splits."""
+    the proof certifies; ``paper_splits``: the η = 1/2 level with the paper's splits;
+    ``floor``: the level no split, μ or η certifies below at these gains
+    (:func:`~.formulas.floor_level`)."""
     weights = sorted((s.name, v) for s, v in values.items()
                      if s.name == "omega" or (s.name[:2] == "nu" and s.name[2:].isdigit()))
     statement = (
@@ -183,6 +185,8 @@ def theorem_corrected(values: dict, mu: float, residual: float, chi_bound: float
                                f"{n} = {v:.4g}" for n, v in weights),
                            **({"residual V4 level with the paper's splits (ν_i = ω = 1)":
                                paper_splits} if paper_splits is not None else {}),
+                           **({"floor of the level at these gains (any split, mu, eta)":
+                               floor} if floor is not None else {}),
                            "residual V4 level V̄ (η = 1/2)": residual,
                            "|chi_i| bound sqrt(2 V̄)": chi_bound,
                            **({"residual V4 level as eta -> 0 (T1 -> oo)": tightest,

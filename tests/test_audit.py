@@ -23,7 +23,7 @@ from ehbfta.derivation.audit import (
     inequalities,
     run_audit,
 )
-from ehbfta.derivation.audit.formulas import corrected, printed
+from ehbfta.derivation.audit.formulas import corrected, first, printed
 from ehbfta.derivation.audit.report import errata
 from ehbfta.derivation.audit.tools import bisect_upper, z3_prove
 from ehbfta.derivation.audit.verdicts import Item, resolve
@@ -43,6 +43,23 @@ def result(deriv, tmp_path_factory):
 
 def mutant(deriv, **kwargs):
     return run_audit(deriv, search_samples=QUICK, **kwargs)
+
+
+def swapped(result, item: Item) -> dict[str, Item]:
+    """The audit's graph with one item replaced by a mutant's check of it, resolved again:
+    what a whole audit of the mutant gives where the mutant changes that step alone
+    (test_sigma_prime_set_back_to_sigma_is_refuted runs the whole audit to show it)."""
+    return {i.id: i for i in resolve([item if i.id == item.id else i for i in result.items])}
+
+
+def split_values(deriv) -> dict:
+    """The model's values with the μ and the splits the audit chose."""
+    from ehbfta.derivation.audit import model_values
+    from ehbfta.derivation.audit.formulas import best_split
+
+    ctrl = deriv.controllers["finite_time"]
+    base = model_values(deriv, ctrl, deriv.model.gain_values())
+    return base | best_split(ctrl, base)[0]
 
 
 def test_identities_and_the_equalities_that_read_less_or_equal(result) -> None:
@@ -184,12 +201,13 @@ def test_resolve_marks_everything_downstream_with_the_chain() -> None:
 # The five edits of the issue, each on a copy of the design
 
 
-def test_b_prime_set_back_to_b_is_refuted(deriv) -> None:
+def test_b_prime_set_back_to_b_is_refuted(deriv, result) -> None:
     ctrl = deriv.controllers["finite_time"]
     wrong = dataclasses.replace(corrected(ctrl), b=printed(ctrl).b)
-    out = mutant(deriv, corrected_bound=wrong)
-    assert out.item("56c-b").verdict == REFUTED
-    assert out.item("56c").verdict == RESTS and out.item("theorem-corrected").verdict == RESTS
+    item = inequalities.corrected_b(ctrl, wrong, first(ctrl), split_values(deriv))
+    assert item.verdict == REFUTED
+    out = swapped(result, item)
+    assert out["56c"].verdict == RESTS and out["theorem-corrected"].verdict == RESTS
 
 
 def test_regrouped_23_is_refuted_and_reaches_the_theorem(deriv) -> None:
@@ -221,8 +239,8 @@ def test_sigma_without_l_terms_is_refuted_on_formulas(deriv) -> None:
     """At the shipped gains: the check is on the formula, for all admissible values."""
     ctrl, G = deriv.controllers["finite_time"], deriv.controllers["finite_time"].gains
     bad = sp.Min(*(2 * G[f"k{i}"] for i in range(1, 5)), G["lambda1"], G["lambda2"])
-    out = mutant(deriv, printed_bound=dataclasses.replace(printed(ctrl), sigma=bad))
-    item = out.item("56-chi")
+    item = inequalities.coefficients(ctrl, dataclasses.replace(printed(ctrl), sigma=bad),
+                                     "56-chi", "the printed")
     assert item.verdict == REFUTED and item.evidence["z3"] == "counterexample"
 
 
@@ -244,12 +262,12 @@ def test_sigma_prime_set_back_to_sigma_is_refuted(deriv) -> None:
     assert out.item("56c-sigma").verdict == REFUTED and out.item("56c").verdict == RESTS
 
 
-def test_wrong_beta_prime_is_refuted(deriv) -> None:
+def test_wrong_beta_prime_is_refuted(deriv, result) -> None:
     """β' = β as printed is right; a β' above it (2β) is what the check must catch."""
     ctrl = deriv.controllers["finite_time"]
-    out = mutant(deriv, corrected_bound=dataclasses.replace(corrected(ctrl),
-                                                            beta=2 * printed(ctrl).beta))
-    assert out.item("56c-beta").verdict == REFUTED and out.item("56c").verdict == RESTS
+    item = inequalities.corrected_beta(ctrl, dataclasses.replace(
+        corrected(ctrl), beta=2 * printed(ctrl).beta), printed(ctrl))
+    assert item.verdict == REFUTED and swapped(result, item)["56c"].verdict == RESTS
 
 
 def test_wrong_kappa_is_refuted(deriv) -> None:
@@ -303,9 +321,11 @@ def test_a_wrong_disturbance_bound_is_refuted_and_reaches_the_theorem(deriv, res
     plant = deriv.plant
     n0 = next(p for p in plant.params if p.name == "N0")
     wrong = dataclasses.replace(plant, bounds={**plant.bounds, 2: plant.bounds[2] / n0})
-    out = mutant(dataclasses.replace(deriv, plant=wrong))
-    assert out.item("7-8").verdict == REFUTED
-    assert out.item("56a").verdict == RESTS and out.item("56a").chain[0] == "7-8"
+    item = inequalities.disturbance_bounds(wrong)
+    assert item.verdict == REFUTED
+    out = swapped(result, item)
+    assert out["56a"].verdict == RESTS and out["56a"].chain[0] == "7-8"
+    assert out["theorem-corrected"].verdict == RESTS
 
 
 def test_a_wrong_exponent_refutes_the_power_steps(deriv, result) -> None:

@@ -63,10 +63,16 @@ def test_the_sampled_loop_at_every_step_is_the_simulation(actuator, tmp_path) ->
     assert np.array_equal(runs[0], runs[1]) and not np.array_equal(runs[0], runs[2])
 
 
+@pytest.fixture(scope="module")
+def serial(actuator, builds) -> list[dict]:
+    """The SMALL sweep's rows from one worker: what every way of running it must give."""
+    return montecarlo.run_sweep(actuator[0], SMALL, builds, workers=1)
+
+
 @pytest.mark.slow
-def test_the_table_is_the_same_whatever_the_workers(actuator, builds) -> None:
+def test_the_table_is_the_same_whatever_the_workers(actuator, builds, serial) -> None:
     model, _ = actuator
-    one = montecarlo.run_sweep(model, SMALL, builds, workers=1)
+    one = serial
     two = montecarlo.run_sweep(model, SMALL, builds, workers=2)
     assert one == two
     assert [r["run"] for r in one] == list(range(SMALL.runs))
@@ -75,11 +81,11 @@ def test_the_table_is_the_same_whatever_the_workers(actuator, builds) -> None:
 
 
 @pytest.mark.slow
-def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds) -> None:
+def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds, serial) -> None:
     from dask.distributed import Client, LocalCluster
 
     model, _ = actuator
-    expected = montecarlo.run_sweep(model, SMALL, builds, workers=1)
+    expected = serial
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=":0", silence_logs=50) as cluster, \
             Client(cluster) as client:

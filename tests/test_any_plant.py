@@ -19,7 +19,9 @@ import pytest
 import sympy as sp
 
 from ehbfta.codegen.library import build
-from ehbfta.derivation.audit.general import audit_model
+from ehbfta.derivation.audit import CONDITIONAL, REFUTED, RESTS, VERIFIED
+from ehbfta.derivation.audit.formulas import best_split
+from ehbfta.derivation.audit.general import audit_model, model_symbols, proof_items
 from ehbfta.derivation.derive import derive
 from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
 from ehbfta.derivation.numeric import Trajectory
@@ -188,7 +190,37 @@ def test_the_audit_of_a_model_names_a_failing_condition_and_a_broken_design(
     flipped = dataclasses.replace(ctrl, laws={**ctrl.laws, 2: ctrl.laws[2].subs(k1, -k1)})
     broken = dataclasses.replace(deriv, controllers={**deriv.controllers,
                                                      "finite_time": flipped})
-    assert audit_model(broken, run_, r.y_r).identities["finite_time"] != "0"
+    flipped_audit = audit_model(broken, run_, r.y_r)
+    assert flipped_audit.identities["finite_time"] != "0"
+    # ...and the proof graph carries it down: the identity refuted, the theorem resting on it
+    steps = {i.id: i for i in flipped_audit.items}
+    assert steps["54"].verdict == REFUTED and steps["theorem-corrected"].verdict == RESTS
+    assert "54" in steps["theorem-corrected"].chain
+
+
+def test_the_proof_graph_serves_any_model() -> None:
+    """The corrected theorem for another plant is a graph of the same checks: every step
+    proved at the flexible joint except the external filter lemma, so the theorem is
+    conditional on it alone; a Coulomb element's bound set to half its level is refuted
+    case by case, and the first inequality and the theorem rest on the refutation."""
+    deriv = derive(load_model(EXAMPLES / "flexible_joint.toml"))
+    ctrl = deriv.controllers["finite_time"]
+    values = model_symbols(deriv, ctrl)
+    values |= best_split(ctrl, values)[0]
+    steps = {i.id: i for i in proof_items(deriv, ctrl, values, None)}
+    assert {k for k, i in steps.items() if i.verdict != VERIFIED} == {"filter",
+                                                                     "theorem-corrected"}
+    assert steps["theorem-corrected"].verdict == CONDITIONAL
+    assert steps["theorem-corrected"].chain == ("filter",)
+    assert "sign element" in next(iter(steps["7-8"].evidence))
+    plant = deriv.plant
+    name, part = next((k, v) for k, v in plant.parts.items() if v.signal.atoms(sp.sign))
+    half = dataclasses.replace(part, bound=part.bound / 2)
+    wrong = dataclasses.replace(deriv, plant=dataclasses.replace(
+        plant, parts={**plant.parts, name: half}))
+    steps = {i.id: i for i in proof_items(wrong, ctrl, values, None)}
+    assert steps["7-8"].verdict == REFUTED
+    assert steps["56a-split"].verdict == RESTS and steps["theorem-corrected"].verdict == RESTS
 
 
 def test_a_model_file_loads_from_its_own_canonical_form() -> None:

@@ -321,7 +321,7 @@ def test_a_wrong_disturbance_bound_is_refuted_and_reaches_the_theorem(deriv, res
     plant = deriv.plant
     n0 = next(p for p in plant.params if p.name == "N0")
     wrong = dataclasses.replace(plant, bounds={**plant.bounds, 2: plant.bounds[2] / n0})
-    item = inequalities.disturbance_bounds(wrong)
+    item = inequalities.element_bounds(wrong)
     assert item.verdict == REFUTED
     out = swapped(result, item)
     assert out["56a"].verdict == RESTS and out["56a"].chain[0] == "7-8"

@@ -385,3 +385,21 @@ def test_the_web_viewer_listens_on_localhost_only(recording: Path) -> None:
             time.sleep(0.2)
             found = _listening({web, grpc})
     assert found == {web: "127.0.0.1", grpc: "127.0.0.1"}, found
+
+
+def test_a_wake_up_of_a_closed_pool_pipe_prints_nothing() -> None:
+    """The race behind one failed interrupt run: at exit, CPython 3.11 wakes each pool's
+    manager thread through a pipe that killing the workers may have closed already, and
+    prints "Exception ignored ... OSError" after the one line an interrupt promises.  The
+    pool's wake-up ignores a closed pipe; the executor's own raises."""
+    from concurrent.futures import process
+
+    with processes.pool(1) as pool:
+        wakeup = pool._executor_manager_thread_wakeup
+        plain = process._ThreadWakeup()
+        for pipe in (wakeup, plain):
+            pipe._writer.close()  # closed behind the wake-up's back, as at that exit
+        wakeup.wakeup()
+        with pytest.raises(OSError):
+            plain.wakeup()
+        plain.close()

@@ -107,3 +107,42 @@ def test_a_coulomb_sign_is_rounded_as_wide_as_the_knots_need() -> None:
     rhs = optimal._smooth_rhs(spec)
     slope = (float(rhs([0, 1e-3, 0, 0], 0)[1]) - float(rhs([0, -1e-3, 0, 0], 0)[1])) / 2e-3
     assert -1.0 / h < slope < -0.25 / h  # the friction's slope at rest, within STABLE
+
+
+def test_the_causal_bound_is_the_linear_programs_global_optimum(tmp_path: Path) -> None:
+    """On the actuator preset's linear mesh model (the dead zone replaced by hθ) the causal
+    bound of Exp. 1 at 60 N m is convex: the linear program (exact zero-order hold, HiGHS)
+    gives its global optimum, and IPOPT on the same plant must reach it (0.013 % apart
+    when written).  An issue's independent LP on a 5 ms torque grid found 0.0250 rad.  An
+    optimiser plant with a wrong mesh stiffness (1.5 h) is caught by the comparison."""
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.model import load_model, preset_path
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.validate import lp
+    from ehbfta.validate.experiments import experiments_by_name
+
+    model = load_model(preset_path("actuator"))
+    deriv = derive(model)
+    spec = build_spec(deriv)
+    linear, rates = lp.linear_model(deriv)
+    exp1 = experiments_by_name(model)["exp1"]
+    exact = lp.causal_lp(linear, exp1, model.plant.u_max)
+    assert exact == pytest.approx(0.0250, rel=0.01)
+    library = build(spec, tmp_path / "b")
+    ipopt = optimal.causal_bound(library, lp.linear_spec(spec, rates), exp1, model.plant.u_max)
+    assert ipopt.optimiser_max_e1 == pytest.approx(exact, rel=5e-3)
+    h = next(p for p in deriv.plant.params if p.name == "h")
+    stiffer = tuple(r.xreplace({h: 1.5 * h}) for r in rates)
+    wrong = optimal.causal_bound(library, lp.linear_spec(spec, stiffer), exp1,
+                                 model.plant.u_max)
+    assert wrong.optimiser_max_e1 != pytest.approx(exact, rel=5e-3)
+
+
+def test_the_linear_program_refuses_a_plant_that_is_not_linear() -> None:
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.model import load_model
+    from ehbfta.validate import lp
+
+    with pytest.raises(ValueError, match="not linear"):
+        lp.linear_model(derive(load_model(Path(__file__).parent.parent / "examples"
+                                          / "pendulum.toml")))

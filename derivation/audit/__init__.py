@@ -182,7 +182,7 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
         group("(20)-(54), the Lyapunov identities")
         items += identities.lyapunov_steps(ctrl)
         group("(31), (55), (57) and (56)")
-        items += [inequalities.disturbance_bounds(deriv.plant),
+        items += [inequalities.element_bounds(deriv.plant),
                   inequalities.tanh_inequality(Fraction(int(k.p), int(k.q))), inequalities.young(),
                   inequalities.completion(),
                   *((inequalities.smooth_power_bound(ctrl, values),

@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 import sympy as sp
@@ -30,9 +31,11 @@ from ..backstepping import Controller
 from ..derive import Derivation
 from ..lyapunov import identity_residual
 from ..numeric import Trajectory
-from .formulas import ETA, KAPPA, MU, best_split, corrected, p_of
-from .theorem import Condition, conditions_at
+from . import inequalities
+from .formulas import ETA, KAPPA, MU, best_split, corrected, first, p_of, printed
+from .theorem import Condition, conditions_at, filter_assumption
 from .trajectory import filter_errors
+from .verdicts import EXACT, REFUTED, RESTS, VERIFIED, Item, resolve
 
 
 @dataclass(frozen=True)
@@ -42,12 +45,16 @@ class GeneralAudit:
     identities: dict[str, str]  # strategy -> "0" (verified) or the residual
     conditions: list[Condition]
     constants: dict[str, float]  # σ', β', b', p, μ, V̄, |χ| bound, V(0), T1
+    items: list[Item]  # the corrected theorem's proof for this model, resolved
 
     @property
     def failures(self) -> list[str]:
-        """The conditions that fail at the gains, and any identity that is not 0."""
+        """The conditions that fail at the gains, any identity that is not 0, and any step
+        of the proof that is refuted or rests on a refuted one."""
         bad = [f"identity of the {s} design: residual {r}" for s, r in self.identities.items()
                if r != "0"]
+        bad += [f"proof step {i.id} ({i.eq}): {i.verdict}" for i in self.items
+                if i.verdict in (REFUTED, RESTS)]
         return bad + [c.text for c in self.conditions if c.holds is False]
 
     def markdown(self, run_name: str) -> list[str]:
@@ -57,6 +64,12 @@ class GeneralAudit:
                  "| design | V̇ identity (sympy, exact) |", "|---|---|"]
         lines += [f"| {s} | {'verified: V̇ − RHS = 0' if r == '0' else 'REFUTED: ' + r} |"
                   for s, r in self.identities.items()]
+        lines += ["", "The corrected theorem's proof for this model, step by step (each "
+                  "verdict computed by its check, then carried down the premises):", "",
+                  "| step | claim | method | verdict | rests on |", "|---|---|---|---|---|"]
+        lines += [f"| {i.id} ({i.eq}) | {i.claim} | {i.method} | {i.verdict}"
+                  + (f" ({', '.join(i.chain)})" if i.chain else "") + " | "
+                  + (", ".join(i.premises) or "—") + " |" for i in self.items]
         lines += ["", f"Conditions at the gains (η_i measured along {run_name}, t ≥ 0.5 s):",
                   "", "| condition | holds | margin (left/right) |", "|---|---|---|"]
         lines += [f"| {c.text} | {'yes' if c.holds else 'no' if c.holds is False else '—'} "
@@ -98,6 +111,11 @@ class GeneralAudit:
         def number(v: float) -> float | None:
             return float(v) if math.isfinite(v) else None
         return {"identities": self.identities,
+                "items": [{"id": i.id, "eq": i.eq, "claim": i.claim, "method": i.method,
+                           "verdict": i.verdict, "basis": i.basis, "premises": list(i.premises),
+                           "chain": list(i.chain),
+                           "evidence": json.loads(json.dumps(i.evidence, default=str))}
+                          for i in self.items],
                 "constants": {k: number(v) for k, v in self.constants.items()},
                 "conditions": [{"condition": c.text, "holds": c.holds,
                                 "margin": number(c.margin)} for c in self.conditions],
@@ -131,6 +149,7 @@ def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralA
     sigma, beta, b = corrected(ctrl, KAPPA).at(values)
     p = float(p_of(ctrl).xreplace(values))
     eta = filter_errors(run, ctrl.n)
+    items = proof_items(deriv, ctrl, values, eta)
     conditions = conditions_at(ctrl, values, mu, beta, eta)
     n = ctrl.n  # χ_1 = x_1 − y_r, χ_i = x_i − ᾱ_i (ξ(0) = 0, D̂(0) = 0); c = (ᾱ_2.., ξ.., D̂..)
     chi0 = [run.x[0, 0] - y_r[0]] + [run.x[0, i] - run.c[0, i - 1] for i in range(1, n)]
@@ -153,7 +172,40 @@ def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralA
                  "chi_bound": float(np.sqrt(2 * residual)), "V0": v0, "T1": t_power,
                  "T1'": t_linear, "T": max(t_power, t_linear), "b floor": floor,
                  "observed max |chi_1| after T": observed}
-    return GeneralAudit(identities, conditions, constants)
+    return GeneralAudit(identities, conditions, constants, items)
+
+
+def proof_items(deriv: Derivation, ctrl: Controller, values: dict[sp.Symbol, float],
+                eta: dict[str, float] | None, kappa: sp.Rational = KAPPA) -> list[Item]:
+    """The corrected Theorem 1 for this model as a graph of checked steps (the same checks
+    as the paper's audit, on this model's design): its V̇ identity, |Δ_m| <= D_m from its
+    elements, (31), the Young splits, the first inequality for any split, the power steps,
+    σ', β', b' and the corrected (56), the filter lemma [43] (external), and the theorem,
+    whose verdict follows from theirs (:func:`~.verdicts.resolve`)."""
+    identity = identity_residual(ctrl)
+    cb = corrected(ctrl, kappa)
+    items = [
+        Item("54", "(53)-(54), this model", "V̇_n along the closed loop = the canonical "
+             "right-hand side (adaptive laws substituted)", "sympy: the difference, expanded",
+             VERIFIED if identity == 0 else REFUTED, {"V̇ − RHS": str(identity)}, basis=EXACT),
+        inequalities.element_bounds(deriv.plant),
+        inequalities.tanh_inequality(Fraction(int(kappa.p), int(kappa.q))),
+        inequalities.young(), inequalities.completion(),
+        *((inequalities.smooth_power_bound(ctrl, values),
+           inequalities.smooth_power_slope(ctrl, values)) if ctrl.delta else ()),
+        inequalities.first_inequality(ctrl, first(ctrl, kappa), kappa, split=True),
+        inequalities.power_identity(ctrl),
+        inequalities.corrected_sigma(ctrl, cb),
+        inequalities.corrected_beta(ctrl, cb, printed(ctrl, kappa)),
+        inequalities.corrected_b(ctrl, cb, first(ctrl, kappa), values),
+        inequalities.subadditivity(ctrl), inequalities.corrected_56(ctrl, cb, values),
+        filter_assumption(eta, values, ctrl),
+        Item("theorem-corrected", "Theorem 1, corrected, this model", "practical finite-time "
+             "stability: V_n enters Lemma 1's residual set in finite time, |χ_i| <= √(2V̄) "
+             "there, under the conditions evaluated below", "composed from the steps it "
+             "rests on", VERIFIED, premises=("56c", "filter")),
+    ]
+    return resolve(items)
 
 
 __all__ = ["GeneralAudit", "audit_model"]

@@ -150,32 +150,61 @@ def first_inequality(ctrl: Controller, bound: Bound, kappa: sp.Expr = KAPPA,
         basis=EXACT)
 
 
-def disturbance_bounds(plant: Plant) -> Item:
-    """(7)-(8): |Δ_m| <= D_m on every branch of the dead zone, the premise (31) needs.
+def element_bounds(plant: Plant) -> Item:
+    """(7)-(8) for any plant: |Δ_m| <= D_m, in three steps, each exact (sympy):
 
-    Δ_m is c·d, and d = D[θ] − hθ is affine in θ on each branch (eq. 4), so |Δ_m| is
-    largest at a branch end (a constant on an unbounded branch); each end's |Δ_m| is
-    compared with D_m exactly (sympy, with the parameters' signs): refuted where the
-    difference is not shown nonnegative."""
+    1. Δ_m is linear in the elements' signals d_j: Δ_m = Σ c_j d_j, c_j = ∂Δ_m/∂d_j free of
+       every d (so |Δ_m| <= Σ |c_j| |d_j|, the triangle inequality);
+    2. each |d_j| <= its bound B_j: a dead zone's at the ends of its branches, where the
+       affine d = D[θ] − slope·θ of eq. (4) is largest; a sign element's (Coulomb
+       friction) at sign = −1, 0, 1; a declared disturbance's by the model file's
+       declaration (a premise, named in the evidence);
+    3. D_m − Σ |c_j| B_j >= 0 with the parameters' signs.
+
+    Refuted where a step fails (a wrong D_m, an element bound that does not hold)."""
     theta = THETA_S
     evidence: dict = {}
-    verdict = VERIFIED
+    ok = True
+    by_symbol = {part.symbol: (name.name, part) for name, part in plant.parts.items()}
     for step, delta in plant.disturbances.items():
-        split = next(s for s in plant.splits.values() if s.symbol in delta.free_symbols)
-        slope = sp.Poly(split.segments[0].expr, theta).coeffs()[0]  # D = slope·θ + d
-        ends = []
-        for seg in split.segments:
-            d = sp.expand(seg.expr - slope * theta)  # eq. (4) on this branch
-            points = [e for e in (seg.lo, seg.hi) if sp.sympify(e).is_finite]
-            ends += [sp.Abs(delta.subs(split.symbol, d.subs(theta, e))) for e in points] \
-                or [sp.Abs(delta.subs(split.symbol, d))]
-        margins = [sp.simplify(plant.bounds[step] - e) for e in ends]
-        evidence[f"step {step}: D - |Delta| at the branch ends"] = [str(m) for m in margins]
-        if not all(m.is_nonnegative for m in margins):
-            verdict = REFUTED
-    return Item("7-8", "(7)-(8)", "|Δd_m| <= D_m (the premise of (31) in (56))",
-                "case analysis over the dead zone's branches: |Δ_m| at each branch end "
-                "against D_m, exactly (sympy)", verdict, evidence, basis=EXACT)
+        used = sorted((d for d in delta.free_symbols if d in plant.signals),
+                      key=lambda d: d.name)
+        coeffs = {d: sp.diff(delta, d) for d in used}
+        linear = sp.expand(delta - sum(c * d for d, c in coeffs.items())) == 0 and not any(
+            c.free_symbols & set(used) for c in coeffs.values())
+        total = sp.S.Zero
+        for d in used:
+            name, split = by_symbol[d]
+            bound = split.bound
+            if split.segments:  # a dead zone: its branch ends
+                slope = sp.Poly(split.segments[0].expr, theta).coeffs()[0]
+                ends = []
+                for seg in split.segments:
+                    branch = sp.expand(seg.expr - slope * theta)
+                    points = [e for e in (seg.lo, seg.hi) if sp.sympify(e).is_finite]
+                    ends += [sp.Abs(branch.subs(theta, e)) for e in points] or [sp.Abs(branch)]
+                margins = [sp.simplify(bound - e) for e in ends]
+                how = "dead zone, at its branch ends"
+            elif split.signal.atoms(sp.sign):  # a sign element
+                signs = split.signal.atoms(sp.sign)
+                margins = [sp.simplify(bound - sp.Abs(split.signal.xreplace(dict.fromkeys(
+                    signs, v)))) for v in (-1, 0, 1)]
+                how = "sign element, at sign = -1, 0, 1"
+            else:
+                margins, how = [], "declared in the model file (a premise)"
+            element_ok = all(m.is_nonnegative for m in margins)
+            evidence[f"step {step}: |{name}| <= {bound} ({how})"] = (
+                [str(m) for m in margins] or "declared")
+            ok = ok and element_ok
+            total += sp.Abs(coeffs[d]) * bound
+        margin = sp.simplify(plant.bounds[step] - total)
+        evidence[f"step {step}: Delta linear in its signals"] = linear
+        evidence[f"step {step}: D - sum |c_j| B_j"] = str(margin)
+        ok = ok and linear and bool(margin.is_nonnegative)
+    return Item("7-8", "(7)-(8)", "|Δ_m| <= D_m (the premise of (31) in (56)), given the "
+                "model file's declared disturbance bounds", "sympy, exact: Δ_m linear in the "
+                "elements' signals, each signal's bound by its element's case analysis, and "
+                "D_m against Σ |c_j| B_j", VERIFIED if ok else REFUTED, evidence, basis=EXACT)
 
 
 def printed_56(ctrl: Controller, printed: Bound, values: dict) -> Item:

@@ -19,7 +19,7 @@ import os
 import signal
 import sys
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, process
 from types import FrameType
 
 PR_SET_PDEATHSIG = 1
@@ -33,6 +33,19 @@ def _die_with_parent(initializer: Callable[..., None] | None, *args: object) -> 
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
     if initializer is not None:
         initializer(*args)
+
+
+class _Wakeup(process._ThreadWakeup):  # type: ignore[name-defined]
+    """The executor's wake-up pipe, whose last wake-up at interpreter exit may find the pipe
+    already closed once the workers were killed (an interrupt): CPython 3.11's exit hook
+    then prints "Exception ignored ... OSError: Bad file descriptor" after the one line
+    the interrupt promises.  A wake-up of a closed pipe has no one left to wake."""
+
+    def wakeup(self) -> None:
+        try:
+            super().wakeup()
+        except OSError:
+            pass
 
 
 class Pool(ProcessPoolExecutor):
@@ -52,6 +65,9 @@ class Pool(ProcessPoolExecutor):
 
     def __init__(self, *args: object, **kwargs: object) -> None:
         super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        wakeup = getattr(self, "_executor_manager_thread_wakeup", None)
+        if type(wakeup) is process._ThreadWakeup:  # type: ignore[attr-defined]
+            wakeup.__class__ = _Wakeup
         if hasattr(self, "_safe_to_dynamically_spawn_children"):  # (False under "fork")
             self._safe_to_dynamically_spawn_children = True
 

@@ -183,7 +183,7 @@ def test_the_schemas_are_those_of_the_results() -> None:
     result is checked when it is stored)."""
     u = np.linspace(0, 1, 4)
     bench = optimal.Benchmark("exp1", 2.0, None, 0.01, u, 0.1, 0.2, 0.1, "ok", 3, 1.5)
-    causal = optimal.CausalBound("exp1", 2.0, 0.01, 0.5, np.vstack([u, u]), 0.1,
+    causal = optimal.CausalBound("exp1", 2.0, 0.01, 0.01, 0.5, np.vstack([u, u]), 0.1,
                                  {"exp1": 0.1, "continued": 0.2}, 0.1, "ok", 3, 1.5)
     for kind, value in (("benchmark", bench.to_json()), ("causal", causal.to_json())):
         check(json.loads(json.dumps(value)), SCHEMAS[kind], kind)

@@ -64,11 +64,23 @@ def test_replay_catches_a_wrong_plant_model(lib, limited, best) -> None:
 
 
 def test_the_references_part_where_the_controller_can_tell_them_apart() -> None:
-    n = 500
-    # Exp. 1: at t = 1 s the held ramp already reports ẏ_r = 0 (the right derivative)
-    assert optimal.shared_knots([ramp, ramp_continued], n) == 100
-    # Exp. 2: the first corner at 0.4π s = 1.2566 s lies inside the knot from 1.25 s
-    assert optimal.shared_knots([BY_NAME["exp2"].reference, ALTERNATIVES["exp2"]], n) == 126
+    """The corner, and a knot grid with a node on it: no knot straddles it (a torque shared
+    past the corner would ask more of the controller than causality does, and the bound
+    would be no lower bound)."""
+    # Exp. 1: at t = 1 s the held ramp already reports ẏ_r = 0 (the right derivative); the
+    # corner is on the uniform grid
+    assert optimal.corner([ramp, ramp_continued], 5.0) == pytest.approx(1.0, abs=1e-12)
+    assert optimal.knot_grid(1.0) == (optimal.KNOT_DT, 100)
+    # Exp. 2: the first corner at 0.4π s = 1.2566 s, inside the uniform knot from 1.25 s
+    until = optimal.corner([BY_NAME["exp2"].reference, ALTERNATIVES["exp2"]], 5.0)
+    assert until == pytest.approx(0.4 * np.pi, abs=1e-12)
+    first, shared = optimal.knot_grid(until)
+    assert first == pytest.approx(0.4 * np.pi - 1.25) and shared == 126
+    assert optimal.knot_ends(shared, first)[-1] == pytest.approx(until, abs=1e-12)
+    # the held torque follows the grid: the first knot's up to `first`, then each KNOT_DT
+    t = np.array([0.0, first - 1e-6, first, first + optimal.KNOT_DT - 1e-6,
+                  first + optimal.KNOT_DT])
+    assert optimal.held(np.arange(5.0), t, first).tolist() == [0, 0, 1, 1, 2]
 
 
 def test_not_seeing_the_corner_costs_what_the_causal_bound_says(limited) -> None:
@@ -113,7 +125,8 @@ def test_the_causal_bound_is_the_linear_programs_global_optimum(tmp_path: Path) 
     """On the actuator preset's linear mesh model (the dead zone replaced by hθ) the causal
     bound of Exp. 1 at 60 N m is convex: the linear program (exact zero-order hold, HiGHS)
     gives its global optimum, and IPOPT on the same plant must reach it (0.013 % apart
-    when written).  An issue's independent LP on a 5 ms torque grid found 0.0250 rad.  An
+    when written; Exp. 2, on its grid with a node at the cusp, 0.04 %).  An issue's
+    independent LP on a 5 ms torque grid found 0.0250 rad for Exp. 1.  An
     optimiser plant with a wrong mesh stiffness (1.5 h) is caught by the comparison."""
     from ehbfta.derivation.derive import derive
     from ehbfta.derivation.model import load_model, preset_path
@@ -125,12 +138,17 @@ def test_the_causal_bound_is_the_linear_programs_global_optimum(tmp_path: Path) 
     deriv = derive(model)
     spec = build_spec(deriv)
     linear, rates = lp.linear_model(deriv)
-    exp1 = experiments_by_name(model)["exp1"]
+    exp1, exp2 = (experiments_by_name(model)[name] for name in ("exp1", "exp2"))
     exact = lp.causal_lp(linear, exp1, model.plant.u_max)
     assert exact == pytest.approx(0.0250, rel=0.01)
     library = build(spec, tmp_path / "b")
     ipopt = optimal.causal_bound(library, lp.linear_spec(spec, rates), exp1, model.plant.u_max)
     assert ipopt.optimiser_max_e1 == pytest.approx(exact, rel=5e-3)
+    # Exp. 2's grid has a short first knot (the node at the cusp): the same agreement
+    exact2 = lp.causal_lp(linear, exp2, model.plant.u_max)
+    ipopt2 = optimal.causal_bound(library, lp.linear_spec(spec, rates), exp2, model.plant.u_max)
+    assert ipopt2.first_knot < optimal.KNOT_DT
+    assert ipopt2.optimiser_max_e1 == pytest.approx(exact2, rel=5e-3)
     h = next(p for p in deriv.plant.params if p.name == "h")
     stiffer = tuple(r.xreplace({h: 1.5 * h}) for r in rates)
     wrong = optimal.causal_bound(library, lp.linear_spec(spec, stiffer), exp1,

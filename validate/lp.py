@@ -69,57 +69,65 @@ def linear_spec(spec: Spec, rates: tuple[sp.Expr, ...]) -> Spec:
     return replace(spec, plant=replace(spec.plant, smooth_rhs=rates))
 
 
-def causal_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
-    """The causal bound of ``experiment`` on the linear model: the global optimum E of the
-    linear program (module docstring), over the same knots, substeps, window and horizon
-    as :func:`~ehbfta.validate.optimal.causal_bound`."""
-    if experiment.continued is None:
-        raise ValueError(f"{experiment.name}: no corner to continue past")
-    references = [experiment.reference, experiment.continued]
-    knots = round(experiment.duration / optimal.KNOT_DT)
-    shared = optimal.shared_knots(references, knots)
-    knots = min(knots, shared + round(optimal.CAUSAL_AFTER / optimal.KNOT_DT))
-    s, h = optimal.SUBSTEPS, optimal.KNOT_DT / optimal.SUBSTEPS
+def _hold(model: Linear, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A_d, B_d) of the exact zero-order hold over h s: expm of [[A, B], [0, 0]] h."""
     n = model.A.shape[0]
-    # exact zero-order hold over one substep: expm of [[A, B], [0, 0]] h
     block = np.zeros((n + 1, n + 1))
     block[:n, :n], block[:n, n:] = model.A * h, model.B * h
     step = scipy.linalg.expm(block)
-    ad, bd = step[:n, :n], step[:n, n:]
-    markov, x = [], bd
-    for _ in range(knots * s):  # x1 after j substeps of a unit torque held from substep 0
-        markov.append(x[0, 0])
-        x = ad @ x
-    markov = np.array(markov)
-    # x1 at substep j (1-based) = Σ_m<j markov[j−1−m] u[m // s]
-    rows = knots * s
-    response = np.zeros((rows, knots))
-    for j in range(1, rows + 1):
-        m = np.arange(j)
-        np.add.at(response[j - 1], m // s, markov[j - 1 - m])
-    times = np.arange(1, rows + 1) * h
+    return step[:n, :n], step[:n, n:]
+
+
+def response(model: Linear, knots: int, first: float) -> np.ndarray:
+    """x1 at every substep end (rows) for a unit torque held over each knot alone
+    (columns), from rest: the linear map from the knot torques to x1 on the optimiser's
+    grid (the first knot ``first`` s long, the others KNOT_DT)."""
+    s = optimal.SUBSTEPS
+    _, lengths = optimal.substep_ends(knots, first)
+    holds = {h: _hold(model, h) for h in set(lengths)}
+    out = np.zeros((knots * s, knots))
+    for k in range(knots):
+        x = np.zeros((model.A.shape[0], 1))
+        for j in range(k * s, knots * s):  # nothing before knot k; u = 1 on it, 0 after
+            ad, bd = holds[lengths[j]]
+            x = ad @ x + (bd if j < (k + 1) * s else 0.0)
+            out[j, k] = x[0, 0]
+    return out
+
+
+def causal_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
+    """The causal bound of ``experiment`` on the linear model: the global optimum E of the
+    linear program (module docstring), over the same knots (a node at the corner),
+    substeps, window and horizon as :func:`~ehbfta.validate.optimal.causal_bound`."""
+    if experiment.continued is None:
+        raise ValueError(f"{experiment.name}: no corner to continue past")
+    references = [experiment.reference, experiment.continued]
+    first, shared = optimal.knot_grid(optimal.corner(references, experiment.duration))
+    knots = min(shared + round(optimal.CAUSAL_AFTER / optimal.KNOT_DT),
+                1 + int(np.floor((experiment.duration - first) / optimal.KNOT_DT + 1e-9)))
+    g_all = response(model, knots, first)
+    times, _ = optimal.substep_ends(knots, first)
     key = optimal.window_of(experiment)
     window = paper.WINDOWS[key][1] if key else None
     blocks, rhs = [], []
     for r, reference in enumerate(references):
         y = reference(times)[0]
-        inside = window(times, y) if window else np.ones(rows, bool)
-        g = response[inside]
+        inside = window(times, y) if window else np.ones(len(times), bool)
+        g = g_all[inside]
         for sign in (1.0, -1.0):  # sign·(G u − y) − E <= 0
             u_part = np.zeros((g.shape[0], 2 * knots))
             u_part[:, r * knots:(r + 1) * knots] = sign * g
             blocks.append(hstack([csr_matrix(u_part), csr_matrix(-np.ones((g.shape[0], 1)))]))
             rhs.append(sign * y[inside])
-    a_ub = vstack(blocks).tocsr()
-    b_ub = np.concatenate(rhs)
     eq = np.zeros((shared, 2 * knots + 1))
     eq[np.arange(shared), np.arange(shared)] = 1.0
     eq[np.arange(shared), knots + np.arange(shared)] = -1.0
     cost = np.zeros(2 * knots + 1)
     cost[-1] = 1.0
     bounds = [(-u_max, u_max)] * (2 * knots) + [(0, None)]
-    result = linprog(cost, A_ub=a_ub, b_ub=b_ub, A_eq=csr_matrix(eq), b_eq=np.zeros(shared),
-                     bounds=bounds, method="highs")
+    result = linprog(cost, A_ub=vstack(blocks).tocsr(), b_ub=np.concatenate(rhs),
+                     A_eq=csr_matrix(eq), b_eq=np.zeros(shared), bounds=bounds,
+                     method="highs")
     if result.status != 0:
         raise RuntimeError(f"the linear program did not solve: {result.message}")
     return float(result.x[-1])

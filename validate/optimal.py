@@ -149,13 +149,14 @@ def _friction_width(jacobian: Callable[[np.ndarray, float], np.ndarray], n: int)
                      f"below {STABLE / fastest:.3g} s; the benchmark's are {h:g} s")
 
 
-def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
-    """(x, u) -> (x after one knot, x1 at each of the SUBSTEPS substeps), compiled to C in
-    ``jit_dir`` with its derivatives (IPOPT evaluates them faster than casadi's virtual
-    machine does; at -O2 the Hessian takes a third of its time at -O0, and the compile
-    a fraction of a second more)."""
+def _knot(rhs: ca.Function, jit_dir: str, length: float = KNOT_DT, name: str = "knot"
+          ) -> ca.Function:
+    """(x, u) -> (x after one knot of ``length`` s, x1 at each of the SUBSTEPS substeps),
+    compiled to C in ``jit_dir`` with its derivatives (IPOPT evaluates them faster than
+    casadi's virtual machine does; at -O2 the Hessian takes a third of its time at -O0,
+    and the compile a fraction of a second more)."""
     x, u = ca.SX.sym("x", rhs.size1_in(0)), ca.SX.sym("u")
-    h = KNOT_DT / SUBSTEPS
+    h = length / SUBSTEPS
     xs, x1 = x, []
     for _ in range(SUBSTEPS):
         k1 = rhs(xs, u)
@@ -169,7 +170,7 @@ def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
     jit = {"jit": True, "compiler": "shell", "jit_cleanup": False,
            "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O2"],
                            "directory": jit_dir, "cleanup": False, "verbose": False}}
-    return ca.Function("knot", [x, u], [xs, ca.vertcat(*x1)], jit)
+    return ca.Function(name, [x, u], [xs, ca.vertcat(*x1)], jit)
 
 
 def _ipopt(opti: ca.Opti) -> None:
@@ -187,27 +188,69 @@ class _Solution:
     iterations: int
 
 
-def shared_knots(references: Sequence[Signal], n: int) -> int:
-    """How many knots from t = 0 start where every reference gives the same (y_r, ẏ_r): a
-    controller that sees only those cannot tell the references apart before then."""
-    t = np.arange(n) * KNOT_DT
-    first = references[0](t)
-    same = np.ones(n, bool)
-    for reference in references[1:]:
-        other = reference(t)
-        same &= np.isclose(first[0], other[0], rtol=0, atol=1e-12)
-        same &= np.isclose(first[1], other[1], rtol=0, atol=1e-12)
-    return int(np.argmin(same)) if not same.all() else n
+def corner(references: Sequence[Signal], horizon: float) -> float:
+    """The first time the references give different (y_r, ẏ_r) (``horizon`` if none does
+    before it): a controller that sees only those cannot tell them apart before then.
+    Found on the knot grid, then to machine precision by bisection."""
+    def differ(t: np.ndarray) -> np.ndarray:
+        first, out = references[0](t), np.zeros(len(t), bool)
+        for reference in references[1:]:
+            other = reference(t)
+            out |= ~np.isclose(first[0], other[0], rtol=0, atol=1e-12)
+            out |= ~np.isclose(first[1], other[1], rtol=0, atol=1e-12)
+        return out
+    t = np.arange(round(horizon / KNOT_DT) + 1) * KNOT_DT
+    found = differ(t)
+    if not found.any():
+        return horizon
+    k = int(np.argmax(found))
+    if k == 0:
+        return 0.0
+    lo, hi = t[k - 1], t[k]
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if differ(np.array([mid]))[0] else (mid, hi)
+    return float(hi)
+
+
+def knot_grid(until: float) -> tuple[float, int]:
+    """(length of the first knot, knots that end by ``until``) for a grid with a node at
+    ``until``: whole knots of KNOT_DT after a first one that takes the remainder (a whole
+    knot where ``until`` is on the uniform grid)."""
+    whole = math.floor(until / KNOT_DT + 1e-9)
+    rest = until - whole * KNOT_DT
+    return (KNOT_DT, whole) if rest < 1e-9 else (rest, whole + 1)
+
+
+def knot_ends(n: int, first: float = KNOT_DT) -> np.ndarray:
+    """End times of n knots, the first ``first`` s long, the others KNOT_DT."""
+    return first + np.arange(n) * KNOT_DT
+
+
+def substep_ends(n: int, first: float = KNOT_DT) -> tuple[np.ndarray, np.ndarray]:
+    """(end times, lengths) of the SUBSTEPS substeps of each of n knots."""
+    lengths = np.r_[np.full(SUBSTEPS, first / SUBSTEPS),
+                    np.full((n - 1) * SUBSTEPS, KNOT_DT / SUBSTEPS)]
+    return np.cumsum(lengths), lengths
 
 
 def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | None,
-           u_max: float, shared: int = 0) -> _Solution:
-    """The stages of the module docstring over n knots from rest at t = 0, for one torque
-    history per reference that agree over the first ``shared`` knots; the bound is the
-    largest error over all of them."""
+           u_max: float, shared: int = 0, first: float = KNOT_DT) -> _Solution:
+    """The stages of the module docstring over n knots from rest at t = 0 (the first one
+    ``first`` s long, the others KNOT_DT), for one torque history per reference that agree
+    over the first ``shared`` knots; the bound is the largest error over all of them."""
     with tempfile.TemporaryDirectory(prefix="ehb-ocp-") as jit_dir:
-        sub = (np.arange(n * SUBSTEPS) + 1) * (KNOT_DT / SUBSTEPS)  # substep ends
-        knot = _knot(_smooth_rhs(spec), jit_dir).map(n)
+        sub, lengths = substep_ends(n, first)
+        rhs = _smooth_rhs(spec)
+        if first == KNOT_DT:
+            knot = _knot(rhs, jit_dir).map(n)
+        else:  # the first knot on its own, up to the node at the corner
+            lead, rest = _knot(rhs, jit_dir, first, "lead"), _knot(rhs, jit_dir).map(n - 1)
+
+            def knot(x: ca.MX, u: ca.MX) -> tuple[ca.MX, ca.MX]:
+                x0, y0 = lead(x[:, 0], u[0])
+                xs, ys = rest(x[:, 1:], u[1:])
+                return ca.horzcat(x0, xs), ca.horzcat(y0, ys)
         opti = ca.Opti()
         stage = opti.parameter()
         bound = opti.variable()
@@ -225,8 +268,9 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
             if us and shared:
                 opti.subject_to(u[:shared] == us[0][:shared])  # non-anticipative
             e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
-            ise += ca.sumsqr(e) * (KNOT_DT / SUBSTEPS)
-            for row, guess in enumerate(_guess(spec, reference, n)):
+            ise += ca.dot(e * e, lengths)
+            for row, guess in enumerate(_guess(spec, reference, np.r_[0.0,
+                                                                      knot_ends(n, first)])):
                 opti.set_initial(x[row, :], guess)
             if in_window.any():
                 opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
@@ -236,7 +280,7 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
         mask, e = np.concatenate(masks), ca.vertcat(*es)
         # one NLP for both stages (built and expanded once): stage = 1 minimises ∫ e1²;
         # stage = 0 the bound, with ∫ e1² as the tie-break among the histories that reach it
-        mean_ise = ise / (len(references) * n * KNOT_DT)
+        mean_ise = ise / (len(references) * sub[-1])
         opti.minimize(stage * ise + (1 - stage) * (bound + TIE_BREAK * mean_ise))
         _ipopt(opti)
         opti.set_value(stage, 1)
@@ -255,10 +299,12 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
                          str(sol.stats()["return_status"]), iterations)
 
 
-def _guess(spec: Spec, reference: Signal, n: int) -> list[np.ndarray]:
-    """The start of each state's history at the knots: the output and its speed follow the
-    reference, the gear train's motor the load through the ratio N0, other states 0."""
-    y, yd = reference(np.arange(n + 1) * KNOT_DT)
+def _guess(spec: Spec, reference: Signal, times: np.ndarray) -> list[np.ndarray]:
+    """The start of each state's history at the knot ``times``: the output and its speed
+    follow the reference, the gear train's motor the load through the ratio N0, other
+    states 0."""
+    y, yd = reference(times)
+    n = len(times) - 1
     ratio = spec.values["N0"] if spec.plant.gear_train else 0.0
     rows = [y, yd, ratio * y, ratio * yd]
     return (rows + [np.zeros(n + 1)] * len(spec.plant.states))[:len(spec.plant.states)]
@@ -281,26 +327,29 @@ def optimise(spec: Spec, experiment: Experiment, u_max: float) -> _Solution:
     return _solve(spec, n, [experiment.reference], _window(experiment), u_max)
 
 
-def held(u_knots: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """The knot torque in force at each time t (held over each knot)."""
-    return u_knots[np.minimum((t / KNOT_DT + 1e-9).astype(int), len(u_knots) - 1)]
+def held(u_knots: np.ndarray, t: np.ndarray, first: float = KNOT_DT) -> np.ndarray:
+    """The knot torque in force at each time t (held over each knot; the first knot
+    ``first`` s long, the others KNOT_DT)."""
+    k = np.where(t < first - 1e-12, 0, 1 + ((t - first) / KNOT_DT + 1e-9).astype(int))
+    return u_knots[np.minimum(k, len(u_knots) - 1)]
 
 
 def replay(lib: Library, spec: Spec, experiment: Experiment, u_knots: np.ndarray,
-           dt: float) -> np.ndarray:
+           dt: float, first: float = KNOT_DT) -> np.ndarray:
     """x at t_k = k dt (N+1 rows) of the true plant (the compiled C) driven open loop by
     the knot torques."""
     t = experiment.times(dt)
     # the knot torques respect their own limit: the replay plant clips nothing
     p_p = [np.inf if p.name == "u_max" else spec.values[p.name] for p in spec.plant.params]
-    return lib.plant_run(np.zeros(len(spec.plant.states)), held(u_knots, t[:-1]), p_p, dt)
+    return lib.plant_run(np.zeros(len(spec.plant.states)), held(u_knots, t[:-1], first),
+                         p_p, dt)
 
 
-def _replayed(lib: Library, spec: Spec, experiment: Experiment, u: np.ndarray
-              ) -> tuple[float, float]:
+def _replayed(lib: Library, spec: Spec, experiment: Experiment, u: np.ndarray,
+              first: float = KNOT_DT) -> tuple[float, float]:
     """(max |e1| over the window, RMS e1) of knot torques replayed on the true plant."""
     dt = spec.values["dt"]
-    x = replay(lib, spec, experiment, u, dt)
+    x = replay(lib, spec, experiment, u, dt, first)
     t = np.arange(len(x)) * dt
     y_r, _ = experiment.reference(t)
     e1 = x[:, 0] - y_r
@@ -327,8 +376,9 @@ sees only y_r(t) and ẏ_r(t) cannot tell the experiment's reference from one th
 smoothly past its first corner (Exp. 1: the ramp continued; Exp. 2: 2 sin 2.5t), until the
 corner: whatever it does before, it does for both.  The causal bound is the same
 optimal-control problem for both references at once, with one torque history each,
-equal until the references differ, minimising the larger of the two bounds; each
-controller is scored on both references the same way.  It is a local optimum like the
+equal until the references differ (the torque grid has a node at that corner, so no
+torque is shared past it), minimising the larger of the two bounds; each controller is
+scored on both references the same way.  It is a local optimum like the
 benchmark; it uses the first corner only and the window up to 1.5 s after it (later
 corners and a longer window could only raise it)."""
 
@@ -343,6 +393,7 @@ class CausalBound(_Torques):
     experiment: str
     u_max: float
     knot_dt: float
+    first_knot: float  # s: the first knot's length, which puts a node at shared_until
     shared_until: float  # s: the torque histories agree over [0, shared_until)
     u: np.ndarray  # (2, n) the two knot torque histories
     max_e1: float  # the larger of the two replayed bounds
@@ -366,16 +417,18 @@ def causal_bound(lib: Library, spec: Spec, experiment: Experiment, u_max: float
     if experiment.continued is None:
         raise ValueError(f"{experiment.name}: no corner to continue past (a ramp or |sin| has)")
     references = {experiment.name: experiment.reference, "continued": experiment.continued}
-    n = round(experiment.duration / KNOT_DT)
-    shared = shared_knots(list(references.values()), n)
+    until = corner(list(references.values()), experiment.duration)
+    first, shared = knot_grid(until)  # a node at the corner: no knot spans it
     # only the window up to CAUSAL_AFTER past the corner: a bound over part of the window
     # is still a lower bound on the whole window's, and the problem is half the size
-    n = min(n, shared + round(CAUSAL_AFTER / KNOT_DT))
-    short = replace(experiment, duration=n * KNOT_DT)
-    best = _solve(spec, n, list(references.values()), _window(experiment), u_max, shared)
-    per = {name: _replayed(lib, spec, replace(short, reference=ref), u)[0]
+    n = min(shared + round(CAUSAL_AFTER / KNOT_DT),
+            1 + math.floor((experiment.duration - first) / KNOT_DT + 1e-9))
+    short = replace(experiment, duration=float(knot_ends(n, first)[-1]))
+    best = _solve(spec, n, list(references.values()), _window(experiment), u_max, shared,
+                  first)
+    per = {name: _replayed(lib, spec, replace(short, reference=ref), u, first)[0]
            for (name, ref), u in zip(references.items(), best.u, strict=True)}
-    return CausalBound(experiment.name, float(u_max), KNOT_DT, shared * KNOT_DT,
+    return CausalBound(experiment.name, float(u_max), KNOT_DT, first, until,
                        np.array(best.u), max(per.values()), per, best.bound, best.status,
                        best.iterations, time.perf_counter() - start)
 

@@ -73,7 +73,7 @@ class GeneralAudit:
         lines += ["", f"Conditions at the gains (η_i measured along {run_name}, t ≥ 0.5 s):",
                   "", "| condition | holds | margin (left/right) |", "|---|---|---|"]
         lines += [f"| {c.text} | {'yes' if c.holds else 'no' if c.holds is False else '—'} "
-                  f"| {c.margin:.3g} |" for c in self.conditions]
+                  f"| {c.margin:.4g} |" for c in self.conditions]
         k = self.constants
         failures = self.failures
         lines += ["", "Constants of the corrected (56) at the gains: "

@@ -204,8 +204,11 @@ def _theorem(audit: Audit, corrected: Item) -> list[str]:
     failing = [c for c in conditions if c.holds is False]
     lines = [*head, "", "Conditions, all in one place:", "", *[f"- {c}" for c in CONDITIONS],
              "", "At the audited model's gains:", "",
-             *[f"- {c.text}: {_holds(c.holds)} (margin {c.margin:.3g})" for c in conditions],
-             ""]
+             *[f"- {c.text}: {_holds(c.holds)} (margin {c.margin:.4g})" for c in conditions],
+             "", "(μ and the split weights are chosen to make the residual set smallest, which "
+             "balances the rates: the margins of 2k_i > ν_i l_i are small by that choice, "
+             "not by the gains; 2k_i > l_i itself is a condition the model file's loader "
+             "checks.)", ""]
     floor = corrected.evidence.get("floor of the level at these gains (any split, mu, eta)")
     if floor is not None:
         lines += [f"What these gains can buy: no choice of μ, the splits or η certifies a "

@@ -99,12 +99,8 @@ def causal_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
     """The causal bound of ``experiment`` on the linear model: the global optimum E of the
     linear program (module docstring), over the same knots (a node at the corner),
     substeps, window and horizon as :func:`~ehbfta.validate.optimal.causal_bound`."""
-    if experiment.continued is None:
-        raise ValueError(f"{experiment.name}: no corner to continue past")
+    _, first, shared, knots = optimal.causal_grid(experiment)
     references = [experiment.reference, experiment.continued]
-    first, shared = optimal.knot_grid(optimal.corner(references, experiment.duration))
-    knots = min(shared + round(optimal.CAUSAL_AFTER / optimal.KNOT_DT),
-                1 + int(np.floor((experiment.duration - first) / optimal.KNOT_DT + 1e-9)))
     g_all = response(model, knots, first)
     times, _ = optimal.substep_ends(knots, first)
     key = optimal.window_of(experiment)

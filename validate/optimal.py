@@ -222,6 +222,20 @@ def knot_grid(until: float) -> tuple[float, int]:
     return (KNOT_DT, whole) if rest < 1e-9 else (rest, whole + 1)
 
 
+def causal_grid(experiment: Experiment) -> tuple[float, float, int, int]:
+    """(corner, first knot's length, knots shared, knots) of the causal bound's problem:
+    a node at the corner, and only the window up to CAUSAL_AFTER past it (a bound over
+    part of the window is still a lower bound on the whole window's, and the problem is
+    half the size)."""
+    if experiment.continued is None:
+        raise ValueError(f"{experiment.name}: no corner to continue past (a ramp or |sin| has)")
+    until = corner([experiment.reference, experiment.continued], experiment.duration)
+    first, shared = knot_grid(until)
+    n = min(shared + round(CAUSAL_AFTER / KNOT_DT),
+            1 + math.floor((experiment.duration - first) / KNOT_DT + 1e-9))
+    return until, first, shared, n
+
+
 def knot_ends(n: int, first: float = KNOT_DT) -> np.ndarray:
     """End times of n knots, the first ``first`` s long, the others KNOT_DT."""
     return first + np.arange(n) * KNOT_DT
@@ -414,15 +428,8 @@ def causal_bound(lib: Library, spec: Spec, experiment: Experiment, u_max: float
                  ) -> CausalBound:
     """Optimise both references together (non-anticipative torques), replay each."""
     start = time.perf_counter()
-    if experiment.continued is None:
-        raise ValueError(f"{experiment.name}: no corner to continue past (a ramp or |sin| has)")
     references = {experiment.name: experiment.reference, "continued": experiment.continued}
-    until = corner(list(references.values()), experiment.duration)
-    first, shared = knot_grid(until)  # a node at the corner: no knot spans it
-    # only the window up to CAUSAL_AFTER past the corner: a bound over part of the window
-    # is still a lower bound on the whole window's, and the problem is half the size
-    n = min(shared + round(CAUSAL_AFTER / KNOT_DT),
-            1 + math.floor((experiment.duration - first) / KNOT_DT + 1e-9))
+    until, first, shared, n = causal_grid(experiment)
     short = replace(experiment, duration=float(knot_ends(n, first)[-1]))
     best = _solve(spec, n, list(references.values()), _window(experiment), u_max, shared,
                   first)

@@ -29,7 +29,7 @@ from .formulas import (
     KAPPA,
     MU,
     Bound,
-    best_split,
+    SplitSearch,
     corrected,
     first,
     floor_level,
@@ -170,7 +170,8 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
     k = sp.Rational(kappa)
     base = model_values(deriv, ctrl, deriv.model.gain_values())
     pb = printed_bound or printed(ctrl, k)
-    split, _ = best_split(ctrl, base, k)
+    search = SplitSearch(ctrl, base, k)
+    split, _ = search.best()
     values = base | split
     mu = values[MU]
     cb = corrected_bound or corrected(ctrl, k)
@@ -215,8 +216,8 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                   theorem.conclusion_printed(),
                   theorem.theorem_corrected(values, mu, residual, float(np.sqrt(2 * residual)),
                                             ("56c", "58", "59", "64c", "T3", "filter"),
-                                            best_split(ctrl, base, k, eta=0.0)[1],
-                                            best_split(ctrl, base, k, joint=False)[1],
+                                            search.best(eta=0.0)[1],
+                                            search.best(joint=False)[1],
                                             floor_level(ctrl, base, k)),
                   theorem.residual_along(along.max_chi_settled if along else None,
                                          float(np.sqrt(2 * residual)))]

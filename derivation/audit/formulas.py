@@ -147,50 +147,69 @@ def floor_level(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr
 
 
 RESTARTS = 20
-"""Most Nelder–Mead runs of :func:`best_split`, each from where the last one stopped."""
+"""Most Nelder–Mead runs of :meth:`SplitSearch.best`, each from where the last one stopped."""
+
+
+class SplitSearch:
+    """Lemma 1's residual level at a model's values as a function of μ, ν_i and ω (built
+    once: the corrected constants as plain functions), and its minimisers."""
+
+    def __init__(self, ctrl: Controller, values: dict[sp.Symbol, float],
+                 kappa: sp.Expr = KAPPA) -> None:
+        bound = corrected(ctrl, kappa)
+        self.ctrl, self.names = ctrl, split_symbols(ctrl)
+        self.beta = float(bound.beta.xreplace(values))
+        self.p = float(p_of(ctrl).xreplace(values))
+        self.sigma = sp.lambdify(self.names, bound.sigma.xreplace(values), modules="math")
+        self.b = sp.lambdify(self.names, bound.b.xreplace(values), modules="math")
+        self.lam_min = min((values[ctrl.gains[f"lambda{m}"]]
+                            for m in range(1, len(ctrl.Dhat) + 1)), default=math.nan)
+
+    def decode(self, z: np.ndarray) -> list[float]:
+        """μ, ν_i, ω from the search's coordinates (log μ, log ν_i, logit of ω/2)."""
+        n = self.ctrl.n
+        return [math.exp(z[0]), *(math.exp(v) for v in z[1:n + 1]),
+                *([2 / (1 + math.exp(-z[-1]))] if self.ctrl.Dhat else [])]
+
+    def level(self, z: np.ndarray, eta: float) -> float:
+        point = self.decode(z)
+        sigma = float(self.sigma(*point))
+        return (residual_V(sigma, self.beta, float(self.b(*point)), self.p, eta)
+                if sigma > 0 else math.inf)
+
+    def best(self, eta: float = 0.5, joint: bool = True
+             ) -> tuple[dict[sp.Symbol, float], float]:
+        """(μ, ν_i, ω by symbol; the residual V at ``eta``) minimising the residual set:
+        first μ alone at the paper's splits (golden section on log μ over
+        0 < μ < min λ_m / β, where the residual is unimodal), then all of them jointly
+        from there (Nelder–Mead, restarted where it stops, deterministic); the joint result
+        is kept only where it is smaller.  ``joint=False``: the first stage only (the
+        paper's splits with their best μ)."""
+        start = np.zeros(len(self.names))  # ν_i = ω = 1 (the logit of 1/2 is 0)
+        if self.ctrl.Dhat:
+            top = math.log(self.lam_min / self.beta)
+            lo, hi = top - 30, top - 1e-9
+            ratio = (math.sqrt(5) - 1) / 2
+            for _ in range(200):
+                a, c = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+                if self.level(np.r_[a, start[1:]], eta) < self.level(np.r_[c, start[1:]], eta):
+                    hi = c
+                else:
+                    lo = a
+            start[0] = (lo + hi) / 2
+        z = start
+        for _ in range(RESTARTS if joint else 0):  # σ' is a minimum: restarts leave its kinks
+            found = minimize(self.level, z, args=(eta,), method="Nelder-Mead",
+                             options={"maxiter": 4000 * len(self.names), "xatol": 1e-9,
+                                      "fatol": 1e-12})
+            if not found.fun < self.level(z, eta) * (1 - 1e-9):
+                break
+            z = found.x
+        return dict(zip(self.names, self.decode(z), strict=True)), self.level(z, eta)
 
 
 def best_split(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr = KAPPA,
                eta: float = 0.5, joint: bool = True) -> tuple[dict[sp.Symbol, float], float]:
-    """(μ, ν_i, ω by symbol; the residual V at ``eta``) minimising the residual set of
-    Lemma 1: first μ alone at the paper's splits (golden section on log μ over
-    0 < μ < min λ_m / β, where the residual is unimodal), then all of them jointly from
-    there (Nelder–Mead on log μ, log ν_i and the logit of ω/2, restarted where it stops,
-    deterministic); the joint result is kept only where it is smaller.  ``joint=False``:
-    the first stage only (the paper's splits with their best μ)."""
-    bound = corrected(ctrl, kappa)
-    names = split_symbols(ctrl)
-    beta = float(bound.beta.xreplace(values))
-    p = float(p_of(ctrl).xreplace(values))
-    sigma_f = sp.lambdify(names, bound.sigma.xreplace(values), modules="math")
-    b_f = sp.lambdify(names, bound.b.xreplace(values), modules="math")
-
-    def decode(z: np.ndarray) -> list[float]:
-        return [math.exp(z[0]), *(math.exp(v) for v in z[1:ctrl.n + 1]),
-                *([2 / (1 + math.exp(-z[-1]))] if ctrl.Dhat else [])]
-
-    def level(z: np.ndarray) -> float:
-        point = decode(z)
-        sigma = float(sigma_f(*point))
-        return residual_V(sigma, beta, float(b_f(*point)), p, eta) if sigma > 0 else math.inf
-
-    start = np.zeros(len(names))  # ν_i = ω = 1 (the logit of 1/2 is 0)
-    if ctrl.Dhat:
-        lam_min = min(values[ctrl.gains[f"lambda{m}"]] for m in range(1, len(ctrl.Dhat) + 1))
-        lo, hi = math.log(lam_min / beta) - 30, math.log(lam_min / beta) - 1e-9
-        ratio = (math.sqrt(5) - 1) / 2
-        for _ in range(200):
-            a, c = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-            if level(np.r_[a, start[1:]]) < level(np.r_[c, start[1:]]):
-                hi = c
-            else:
-                lo = a
-        start[0] = (lo + hi) / 2
-    z = start
-    for _ in range(RESTARTS if joint else 0):  # σ' is a minimum of rates: restarts leave its kinks
-        joint = minimize(level, z, method="Nelder-Mead",
-                         options={"maxiter": 4000 * len(names), "xatol": 1e-9, "fatol": 1e-12})
-        if not joint.fun < level(z) * (1 - 1e-9):
-            break
-        z = joint.x
-    return dict(zip(names, decode(z), strict=True)), level(z)
+    """:meth:`SplitSearch.best` for one question (build a :class:`SplitSearch` to ask
+    several)."""
+    return SplitSearch(ctrl, values, kappa).best(eta, joint)

@@ -336,9 +336,7 @@ def corrected_b(ctrl: Controller, bound: Bound, given: Bound, values: dict) -> I
     need = given.b + M * given.beta * c_mu(p)
     diff = sp.simplify(bound.b - need)
     evidence = {"b' − (b + M β c_μ)": str(diff), **lemma_evidence}
-    # its sign for every admissible value: 0 < r < 1 written r = 1/(1 + τ), τ > 0
-    tau = sp.Symbol("tau", positive=True)
-    signed = sp.simplify(diff.xreplace({ctrl.gains["r"]: 1 / (1 + tau)}))
+    signed = _tau_form(diff, ctrl.gains["r"])  # its sign for every admissible value
     if not (signed.is_nonnegative or signed.is_negative):  # a split where it is decided
         signed = sp.simplify(signed.xreplace(dict.fromkeys(split_symbols(ctrl)[1:], 1)))
     if diff == 0 or signed.is_nonnegative:
@@ -390,15 +388,13 @@ def subadditivity(ctrl: Controller, p: sp.Expr | None = None) -> Item:
     p = p_of(ctrl) if p is None else p
     y, s, w = sp.symbols("y s w", positive=True)
     q, e = sp.Symbol("q", real=True), sp.Symbol("e", nonnegative=True)
-    tau = sp.Symbol("tau", positive=True)
     steps = {
         "homogeneity (y/s)^q = y^q / s^q": sp.expand_power_base((y / s) ** q) == y ** q / s ** q,
         "w^q − w = w^q (1 − w^(1−q))": sp.powsimp(sp.expand(w ** q * (1 - w ** (1 - q))))
         == w ** q - w,
         "d/dw w^e = e w^(e−1) >= 0 for e >= 0": bool(sp.diff(w ** e, w).is_nonnegative),
     }
-    exponent = sp.simplify((1 - p).xreplace({r: 1 / (1 + tau)} if isinstance(r, sp.Symbol)
-                                           else {}))
+    exponent = _tau_form(1 - p, r)
     evidence = {"p": str(p), "1 − p (r = 1/(1+τ))": str(exponent), "steps": steps}
     claim = "Σ_j y_j^p >= (Σ_j y_j)^p for y_j >= 0: the power terms of V4 combine into β'V4^p"
     if all(steps.values()) and exponent.is_nonnegative:
@@ -421,7 +417,7 @@ def subadditivity(ctrl: Controller, p: sp.Expr | None = None) -> Item:
 def _tau_form(expr: sp.Expr, r: sp.Expr) -> sp.Expr:
     """``expr`` with r = 1/(1 + τ), τ > 0: every admissible 0 < r < 1, for sympy's signs."""
     tau = sp.Symbol("tau", positive=True)
-    return sp.simplify(expr.xreplace({r: 1 / (1 + tau)})) if isinstance(r, sp.Symbol) else expr
+    return sp.simplify(expr.xreplace({r: 1 / (1 + tau)} if isinstance(r, sp.Symbol) else {}))
 
 
 def _factored_bases(expr: sp.Expr) -> sp.Expr:

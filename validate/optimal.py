@@ -20,7 +20,9 @@ compiled to C with the project's compiler, :func:`~ehbfta.codegen.build.compiler
 * u is held over knots of ``KNOT_DT`` = 10 ms; the plant (eq. 1) advances over
   a knot by ``SUBSTEPS`` = 2 RK4 steps, and the error is constrained at every
   substep (5 ms), so the optimiser sees the error between knots (finer knots
-  with more substeps each barely improve the replayed bound);
+  with more substeps each barely improve the replayed bound); the causal bound's
+  grid puts a node on the corner (a short first knot, :func:`causal_grid`), so that
+  no torque is shared past it;
 * every nonsmooth element's kinks are rounded over δ = ``DELTA`` (the dead zone's
   two by softplus, a Coulomb sign by tanh: the plant's ``smooth_rhs``,
   :mod:`ehbfta.derivation.plant`) so that IPOPT has derivatives; the plant starts

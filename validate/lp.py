@@ -53,8 +53,9 @@ def linear_model(deriv: Derivation) -> tuple[Linear, tuple[sp.Expr, ...]]:
     plant = deriv.plant
     known = {name: part.known for name, part in plant.parts.items()}
     rates = tuple(r.xreplace(known) for r in plant.rates)
-    values = {p: v for p in plant.params if (v := deriv.model.plant_values().get(p.name))
-              is not None and np.isfinite(v)}
+    given = deriv.model.plant_values()
+    values = {p: given[p.name] for p in plant.params
+              if p.name in given and np.isfinite(given[p.name])}
     A = sp.Matrix(rates).jacobian(plant.x)
     B = sp.Matrix(rates).jacobian([plant.u])
     if (A.free_symbols | B.free_symbols) & {*plant.x, plant.u}:

@@ -34,7 +34,7 @@ from scipy.sparse import csr_matrix, hstack, vstack
 from ehbfta.derivation.derive import Derivation
 from ehbfta.derivation.spec import Spec
 
-from . import optimal, paper
+from . import optimal
 from .experiments import Experiment
 
 
@@ -104,8 +104,7 @@ def causal_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
     references = [experiment.reference, experiment.continued]
     g_all = response(model, knots, first)
     times, _ = optimal.substep_ends(knots, first)
-    key = optimal.window_of(experiment)
-    window = paper.WINDOWS[key][1] if key else None
+    window = optimal.window_test(experiment)
     blocks, rhs = [], []
     for r, reference in enumerate(references):
         y = reference(times)[0]

@@ -332,7 +332,8 @@ def window_of(experiment: Experiment) -> str | None:
     return WINDOW if experiment.shape not in ("", "steps") else None
 
 
-def _window(experiment: Experiment) -> Window | None:
+def window_test(experiment: Experiment) -> Window | None:
+    """The test (times, y_r) -> in the window of :func:`window_of`, or None: no window."""
     key = window_of(experiment)
     return paper.WINDOWS[key][1] if key else None
 
@@ -340,7 +341,7 @@ def _window(experiment: Experiment) -> Window | None:
 def optimise(spec: Spec, experiment: Experiment, u_max: float) -> _Solution:
     """The best torque history with the whole reference known in advance."""
     n = round(experiment.duration / KNOT_DT)
-    return _solve(spec, n, [experiment.reference], _window(experiment), u_max)
+    return _solve(spec, n, [experiment.reference], window_test(experiment), u_max)
 
 
 def held(u_knots: np.ndarray, t: np.ndarray, first: float = KNOT_DT) -> np.ndarray:
@@ -369,7 +370,7 @@ def _replayed(lib: Library, spec: Spec, experiment: Experiment, u: np.ndarray,
     t = np.arange(len(x)) * dt
     y_r, _ = experiment.reference(t)
     e1 = x[:, 0] - y_r
-    window = _window(experiment)
+    window = window_test(experiment)
     mask = window(t, y_r) if window else np.ones(len(t), bool)
     return float(np.abs(e1[mask]).max()), float(np.sqrt(np.mean(e1 ** 2)))
 
@@ -433,7 +434,7 @@ def causal_bound(lib: Library, spec: Spec, experiment: Experiment, u_max: float
     references = {experiment.name: experiment.reference, "continued": experiment.continued}
     until, first, shared, n = causal_grid(experiment)
     short = replace(experiment, duration=float(knot_ends(n, first)[-1]))
-    best = _solve(spec, n, list(references.values()), _window(experiment), u_max, shared,
+    best = _solve(spec, n, list(references.values()), window_test(experiment), u_max, shared,
                   first)
     per = {name: _replayed(lib, spec, replace(short, reference=ref), u, first)[0]
            for (name, ref), u in zip(references.items(), best.u, strict=True)}

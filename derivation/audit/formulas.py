@@ -95,9 +95,15 @@ def _parts(ctrl: Controller, kappa: sp.Expr, split: bool) -> tuple[list, list, s
          + kappa * sum(G[f"c{i}"] * ctrl.D[i] for i in steps)
          + sum(lam * ctrl.D[i] ** 2 for lam, i in zip(lams, steps, strict=True))
          / (2 * G["gamma"] * omega))
-    if ctrl.delta is not None:  # what the smooth power term costs (inequalities.smooth_power_bound)
-        b += sum(G[f"s{i}"] for i in range(1, n + 1)) * ctrl.delta ** (G["r"] + 1)
-    return chi_rates, [lam * (2 - omega) for lam in lams], beta, b
+    return chi_rates, [lam * (2 - omega) for lam in lams], beta, b + _smooth_cost(ctrl)
+
+
+def _smooth_cost(ctrl: Controller) -> sp.Expr:
+    """Σ s_i δ^(r+1): what the smooth power term adds to b (inequalities.smooth_power_bound);
+    0 for sig^r."""
+    G = ctrl.gains
+    return sp.S.Zero if ctrl.delta is None else sum(
+        G[f"s{i}"] for i in range(1, ctrl.n + 1)) * ctrl.delta ** (G["r"] + 1)
 
 
 def printed(ctrl: Controller, kappa: sp.Expr = KAPPA) -> Bound:
@@ -128,6 +134,14 @@ def residual_V(sigma: float, beta: float, b: float, p: float, eta: float = 0.5) 
     return min(by_power, b / ((1 - eta) * sigma)) if sigma > 0 else by_power
 
 
+def b_floor(ctrl: Controller, kappa: sp.Expr = KAPPA) -> sp.Expr:
+    """b_0 = Σ l_i²/(4k_i) + κ Σ c_m D_m (+ Σ s_i δ^(r+1)): b' exceeds it for every split
+    with σ' > 0 (its (55) term Σ l_i/(2ν_i) needs ν_i < 2k_i/l_i)."""
+    G = ctrl.gains
+    return (sum(G[f"l{i}"] ** 2 / (4 * G[f"k{i}"]) for i in range(1, ctrl.n + 1))
+            + kappa * sum(G[f"c{i}"] * ctrl.D[i] for i in ctrl.Dhat) + _smooth_cost(ctrl))
+
+
 def floor_level(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr = KAPPA
                 ) -> float:
     """A level below which no choice of μ, ν_i, ω (and η) certifies the residual set at
@@ -135,14 +149,11 @@ def floor_level(ctrl: Controller, values: dict[sp.Symbol, float], kappa: sp.Expr
     ν_i < 2k_i/l_i (the other terms of b' vanish only in limits), and σ' < σ_0 =
     min(2k_i, 2λ_m); so V̄ > min((b_0/β)^(1/p), b_0/σ_0), Lemma 1's level at η -> 0."""
     G, n = ctrl.gains, ctrl.n
-    b0 = sum(G[f"l{i}"] ** 2 / (4 * G[f"k{i}"]) for i in range(1, n + 1)) + kappa * sum(
-        G[f"c{i}"] * ctrl.D[i] for i in ctrl.Dhat)
-    if ctrl.delta is not None:
-        b0 += sum(G[f"s{i}"] for i in range(1, n + 1)) * ctrl.delta ** (G["r"] + 1)
     sigma0 = sp.Min(*(2 * G[f"k{i}"] for i in range(1, n + 1)),
                     *(2 * G[f"lambda{m}"] for m in range(1, len(ctrl.Dhat) + 1)))
-    beta = sp.Min(*[G[f"s{i}"] * 2 ** p_of(ctrl) for i in range(1, n + 1)])
-    b0_, sigma0_, beta_, p = (float(e.xreplace(values)) for e in (b0, sigma0, beta, p_of(ctrl)))
+    beta = _parts(ctrl, kappa, split=False)[2]
+    b0_, sigma0_, beta_, p = (float(e.xreplace(values)) for e in (
+        b_floor(ctrl, kappa), sigma0, beta, p_of(ctrl)))
     return min((b0_ / beta_) ** (1 / p), b0_ / sigma0_)
 
 

@@ -32,7 +32,7 @@ from ..derive import Derivation
 from ..lyapunov import identity_residual
 from ..numeric import Trajectory
 from . import inequalities
-from .formulas import ETA, KAPPA, MU, best_split, corrected, first, p_of, printed
+from .formulas import ETA, KAPPA, MU, b_floor, best_split, corrected, first, p_of, printed
 from .theorem import Condition, conditions_at, filter_assumption
 from .trajectory import filter_errors
 from .verdicts import EXACT, REFUTED, RESTS, VERIFIED, Item, resolve
@@ -81,7 +81,8 @@ class GeneralAudit:
                   f"p = {k['p']:.4g}, μ = {k['mu']:.4g} (μ and the splits of (55), (57) "
                   "chosen to make the residual set smallest).  The design itself puts a "
                   "floor under b': its (55) term Σ l_i/(2ν_i) needs ν_i < 2k_i/l_i for "
-                  f"σ' > 0, so b' > Σ l_i²/(4k_i) = {k['b floor']:.4g}, and the conditions "
+                  f"σ' > 0, so b' > Σ l_i²/(4k_i) + κ Σ c_m D_m = {k['b floor']:.4g}, and "
+                  "the conditions "
                   "need l_i > g_i η_i, so the residual set cannot be made smaller than the "
                   "filter errors allow.", ""]
         if failures:
@@ -141,15 +142,17 @@ def model_symbols(deriv: Derivation, ctrl: Controller) -> dict[sp.Symbol, float]
 def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralAudit:
     """The audit of any model (module docstring) along ``run`` of its finite-time design,
     whose reference is ``y_r`` (at every sample of ``run.t``)."""
-    identities = {name: str(identity_residual(c)) for name, c in deriv.controllers.items()}
+    residuals = {name: identity_residual(c) for name, c in deriv.controllers.items()}
+    identities = {name: str(r) for name, r in residuals.items()}
     ctrl = deriv.controllers["finite_time"]
-    split, residual = best_split(ctrl, model_symbols(deriv, ctrl))
-    values = model_symbols(deriv, ctrl) | split
+    base = model_symbols(deriv, ctrl)
+    split, residual = best_split(ctrl, base)
+    values = base | split
     mu = split[MU]
     sigma, beta, b = corrected(ctrl, KAPPA).at(values)
     p = float(p_of(ctrl).xreplace(values))
     eta = filter_errors(run, ctrl.n)
-    items = proof_items(deriv, ctrl, values, eta)
+    items = proof_items(deriv, ctrl, values, eta, identity=residuals["finite_time"])
     conditions = conditions_at(ctrl, values, mu, beta, eta)
     n = ctrl.n  # χ_1 = x_1 − y_r, χ_i = x_i − ᾱ_i (ξ(0) = 0, D̂(0) = 0); c = (ᾱ_2.., ξ.., D̂..)
     chi0 = [run.x[0, 0] - y_r[0]] + [run.x[0, i] - run.c[0, i - 1] for i in range(1, n)]
@@ -162,8 +165,7 @@ def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralA
                / (sigma * (1 - p)) if sigma > 0 else math.inf)
     level = b / ((1 - eta_l) * sigma) if sigma > 0 else math.inf
     t_linear = math.log(v0 / level) / (eta_l * sigma) if v0 > level else 0.0
-    G = ctrl.gains
-    floor = sum(values[G[f"l{i}"]] ** 2 / (4 * values[G[f"k{i}"]]) for i in range(1, n + 1))
+    floor = float(b_floor(ctrl).xreplace(values))
     xi1 = run.c[:, list(ctrl.states).index(ctrl.xi[1])]
     chi1 = np.abs(run.x[:, 0] - y_r - xi1)
     after = run.t >= max(t_power, t_linear)
@@ -176,13 +178,15 @@ def audit_model(deriv: Derivation, run: Trajectory, y_r: np.ndarray) -> GeneralA
 
 
 def proof_items(deriv: Derivation, ctrl: Controller, values: dict[sp.Symbol, float],
-                eta: dict[str, float] | None, kappa: sp.Rational = KAPPA) -> list[Item]:
+                eta: dict[str, float] | None, kappa: sp.Rational = KAPPA,
+                identity: sp.Expr | None = None) -> list[Item]:
     """The corrected Theorem 1 for this model as a graph of checked steps (the same checks
     as the paper's audit, on this model's design): its V̇ identity, |Δ_m| <= D_m from its
     elements, (31), the Young splits, the first inequality for any split, the power steps,
     σ', β', b' and the corrected (56), the filter lemma [43] (external), and the theorem,
-    whose verdict follows from theirs (:func:`~.verdicts.resolve`)."""
-    identity = identity_residual(ctrl)
+    whose verdict follows from theirs (:func:`~.verdicts.resolve`).  ``identity``: V̇ − RHS
+    of ``ctrl`` if the caller has it (:func:`~..lyapunov.identity_residual`)."""
+    identity = identity_residual(ctrl) if identity is None else identity
     cb = corrected(ctrl, kappa)
     items = [
         Item("54", "(53)-(54), this model", "V̇_n along the closed loop = the canonical "

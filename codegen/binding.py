@@ -478,7 +478,7 @@ class Library:
         return x
 
     def sampled(self, strategy: str, single: bool, p_c, p_p, y_r, yd_r, dt: float, cfg,
-                window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                window: int, p_o=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One sampled-data run from rest (see ehb_simulate.h): (summary, x (n+1, n_x),
         u (n,)); ``single``: the float32 controller.  y_r, yd_r: n + 1 values.
 
@@ -509,6 +509,10 @@ class Library:
             (rad/s), torque-noise σ (N m), noise seed.
         window : int
             The step from which ``max_e1_after`` (summary[0]) is taken.
+        p_o : array_like, optional
+            Shape (n_po,): the observer's parameters (a model with [sensors]).  Given,
+            the run is output feedback (``*_of_sampled``): the controller sees only the
+            measured states, the rest from the observer.
 
         Returns
         -------
@@ -531,13 +535,13 @@ class Library:
         RuntimeError
             A generated function reported a failure.
         """
-        f, (p_c, p_p, y_r, yd_r, cfg), n = self._sampled(
-            strategy, single, "", p_c, p_p, y_r, yd_r, cfg, 1)
+        f, arrays, cfg, n = self._sampled(strategy, single, "", p_c, p_p, p_o, y_r, yd_r,
+                                          cfg, 1)
         summary = np.zeros(len(SUMMARY))
         x = np.empty((n + 1, self._size("plant_step", "x")))
         u = np.empty(n)
         ptr = ctypes.POINTER(ctypes.c_double)
-        status = f(*(a.ctypes.data_as(ptr) for a in (p_c, p_p, y_r, yd_r)), ctypes.c_double(dt),
+        status = f(*(a.ctypes.data_as(ptr) for a in arrays), ctypes.c_double(dt),
                    ctypes.c_long(n), cfg.ctypes.data_as(ptr), ctypes.c_long(window),
                    *(a.ctypes.data_as(ptr) for a in (summary, x, u)))
         if status < 0:
@@ -545,7 +549,7 @@ class Library:
         return summary, x, u
 
     def sampled_batch(self, strategy: str, single: bool, p_c, p_p, y_r, yd_r, dt: float, cfg,
-                      window: int) -> np.ndarray:
+                      window: int, p_o=None) -> np.ndarray:
         """Many sampled-data runs in one C call: p_c, p_p, cfg have one row per run;
         returns the summaries (runs, EHB_NSUMMARY).
 
@@ -574,6 +578,9 @@ class Library:
             rows is the number of runs.
         window : int
             The step from which ``max_e1_after`` is taken.
+        p_o : array_like, optional
+            Shape (runs, n_po), or flattened: each run's observer parameters; given,
+            the runs are output feedback (see :meth:`sampled`).
 
         Returns
         -------
@@ -591,32 +598,42 @@ class Library:
             A generated function reported a failure.
         """
         runs = np.atleast_2d(cfg).shape[0]
-        f, (p_c, p_p, y_r, yd_r, cfg), n = self._sampled(
-            strategy, single, "_batch", p_c, p_p, y_r, yd_r, cfg, runs)
+        f, arrays, cfg, n = self._sampled(strategy, single, "_batch", p_c, p_p, p_o, y_r,
+                                          yd_r, cfg, runs)
         summary = np.zeros((runs, len(SUMMARY)))
         ptr = ctypes.POINTER(ctypes.c_double)
-        status = f(ctypes.c_long(runs), *(a.ctypes.data_as(ptr) for a in (p_c, p_p, y_r, yd_r)),
+        status = f(ctypes.c_long(runs), *(a.ctypes.data_as(ptr) for a in arrays),
                    ctypes.c_double(dt), ctypes.c_long(n), cfg.ctypes.data_as(ptr),
                    ctypes.c_long(window), summary.ctypes.data_as(ptr))
         if status < 0:
             raise RuntimeError(f"{strategy}_sampled_batch failed")
         return summary
 
-    def _sampled(self, strategy: str, single: bool, suffix: str, p_c, p_p, y_r, yd_r, cfg,
-                 runs: int) -> tuple:
-        """The C function and the checked double arrays of a sampled-data call."""
-        name = f"{(FLOAT32 if single else DOUBLE).prefix}_{SHORT[strategy]}_sampled{suffix}"
+    def _sampled(self, strategy: str, single: bool, suffix: str, p_c, p_p, p_o, y_r, yd_r,
+                 cfg, runs: int) -> tuple:
+        """The C function, the checked double arrays before dt (p_c, p_p[, p_o], y_r,
+        yd_r), cfg checked, and the number of steps of a sampled-data call."""
+        of = "_of" if p_o is not None else ""
+        name = (f"{(FLOAT32 if single else DOUBLE).prefix}_{SHORT[strategy]}{of}_sampled"
+                f"{suffix}")
+        if of and not hasattr(self._lib, name):
+            raise BindingError(f"{name}: this library has no observer (its model declares no "
+                               "[sensors])")
         f = getattr(self._lib, name)
         f.restype = ctypes.c_long
         n = np.atleast_1d(y_r).size - 1
         if n < 1:
             raise BindingError(f"{name}: y_r has {n + 1} values; allowed at least 2")
         sizes = {"p_c": runs * self._size("controller_prepare", "p_c"),
-                 "p_p": runs * self._size("plant_prepare", "p_p"),
-                 "y_r": n + 1, "yd_r": n + 1, "cfg": runs * len(CONFIG)}
+                 "p_p": runs * self._size("plant_prepare", "p_p")}
+        values = [p_c, p_p]
+        if of:
+            sizes["p_o"] = runs * self._size("observer_prepare", "p_o")
+            values.append(p_o)
+        sizes |= {"y_r": n + 1, "yd_r": n + 1, "cfg": runs * len(CONFIG)}
         checked = [self._array(name, k, v, sizes[k], np.float64) for k, v in
-                   zip(sizes, (p_c, p_p, y_r, yd_r, cfg), strict=True)]
-        return f, checked, n
+                   zip(sizes, (*values, y_r, yd_r, cfg), strict=True)]
+        return f, checked[:-1], checked[-1], n
 
     def simulate(self, strategy: str, s0, y_r, yd_r, p_c, p_p, dt: float,
                  stride: int = 1) -> Run:

@@ -164,6 +164,8 @@ def params_header(spec: Spec, z: Sizes) -> str:
                            f"s1..s{z.n_x} and r", "EHB_PC", pc)
     lines += _define_block(f"plant parameters p_p ({spec.plant.summary})",
                            "EHB_PP", pp)
+    if spec.observer is not None:
+        lines += _observer_block(spec)
     lines += ["/* The source model's values, as initializers: double p_c[EHB_NPC] = "
               "EHB_PC_DEFAULT; */",
               f"#define EHB_PC_DEFAULT {_initializer(spec.vector(spec.controller_params))}",
@@ -173,6 +175,21 @@ def params_header(spec: Spec, z: Sizes) -> str:
               "#define EHB_PARAMS_DEFAULT EHB_PC_DEFAULT", "",
               "#endif /* EHB_PARAMS_H */", ""]
     return "\n".join(lines)
+
+
+def _observer_block(spec: Spec) -> list[str]:
+    """The output-feedback case's sizes, layouts and default observer parameters."""
+    o = spec.observer
+    assert o is not None
+    names = [spec.plant.states[i].name for i in o.measured]
+    return [f"#define EHB_NY {len(o.output)}    /* measured states y = ({', '.join(names)}) */",
+            f"#define EHB_NPO {len(o.params)}  /* observer parameters p_o: the plant's, then "
+            "the gains L (by row) */",
+            f"#define EHB_NQO {2 * len(o.estimate) ** 2}  /* q_o = ehb_observer_prepare(p_o, "
+            "T): Phi, Gamma by columns */",
+            *[f"#define EHB_Y_{n.upper()} {k}" for k, n in enumerate(names)], "",
+            *_define_block("observer parameters p_o", "EHB_PO", [p.name for p in o.params]),
+            f"#define EHB_PO_DEFAULT {_initializer(spec.vector(o.params))}", ""]
 
 
 def _measurements(n_x: int, real: str) -> str:
@@ -190,6 +207,51 @@ def _prototypes(block: str) -> list[str]:
     return [m.strip() + ";" for m in re.findall(r"\n(long [^{;]*?\))\n\{", block)]
 
 
+_OBSERVED = dict(PO_ARG="", PO_ROW="", OBS_DECL="", OBS_PREPARE="", OBS_UPDATE="")
+"""The full-state sampled loop: every observer placeholder empty."""
+
+
+def _observed_loop(spec: Spec, prefix: str, real: str) -> dict[str, str]:
+    """The output-feedback sampled loop's parts: the controller sees the measured states
+    (quantised or noisy as :func:`_measurements` makes them) and the observer's estimate
+    of the rest; the observer takes the same measurement and the commanded u."""
+    o = spec.observer
+    assert o is not None
+    prep, upd = f"{prefix}_observer_prepare", f"{prefix}_observer_update"
+    decl = (f"  const {real}* oarg[MAX2({upd}_SZ_ARG, {prep}_SZ_ARG)];\n"
+            f"  {real}* ores[MAX2({upd}_SZ_RES, {prep}_SZ_RES)];\n"
+            f"  casadi_int oiw[MAX2(MAX2({upd}_SZ_IW, {prep}_SZ_IW), 1)];\n"
+            f"  {real} ow[MAX2(MAX2({upd}_SZ_W, {prep}_SZ_W), 1)];\n"
+            f"  {real} po[EHB_NPO], q_o[EHB_NQO], xh[EHB_NX] = {{0}}, xh_next[EHB_NX], "
+            "ym[EHB_NY], to;\n")
+    prepare = ("  for (i = 0; i < EHB_NPO; ++i) po[i] = (" + real + ")p_o[i];\n"
+               "  to = dtc;\n  oarg[0] = po; oarg[1] = &to; ores[0] = q_o;\n"
+               f"  if ({prep}(oarg, ores, oiw, ow, 0)) return -1;\n")
+    update = ("      oarg[0] = xh; oarg[1] = ym; oarg[2] = &uc; oarg[3] = po; oarg[4] = q_o;\n"
+              f"      ores[0] = xh_next;\n      if ({upd}(oarg, ores, oiw, ow, 0)) return -1;\n"
+              "      for (i = 0; i < EHB_NX; ++i) xh[i] = xh_next[i];\n")
+    return dict(PO_ARG=" const double* p_o,", PO_ROW=" p_o + r * EHB_NPO,", OBS_DECL=decl,
+                OBS_PREPARE=prepare, OBS_UPDATE=update)
+
+
+def _observed_measurements(spec: Spec, real: str) -> str:
+    """y from the sensors (as :func:`_measurements` measures each state), x̂ = y on the
+    measured states at the first sample, and the controller's input: y where measured,
+    x̂ elsewhere."""
+    o = spec.observer
+    assert o is not None
+    sensed = _measurements(len(spec.plant.states), real).splitlines(keepends=True)
+    lines = [sensed[i].replace(f"xm[{i}] =", f"ym[{k}] =") for k, i in enumerate(o.measured)]
+    lines += ["      (void)sigma_speed; /* used only where a speed is measured */\n",
+              "      if (k == 0) {\n"]
+    lines += [f"        xh[{i}] = ym[{k}];\n" for k, i in enumerate(o.measured)]
+    lines += ["      }\n"]
+    for i in range(len(spec.plant.states)):
+        source = f"ym[{o.measured.index(i)}]" if i in o.measured else f"xh[{i}]"
+        lines.append(f"      xm[{i}] = {source};\n")
+    return "".join(lines)
+
+
 def simulate_sources(spec: Spec) -> dict[str, str]:
     functions, prototypes, sampled = [], [], []
     for precision in PRECISIONS.values():
@@ -200,14 +262,22 @@ def simulate_sources(spec: Spec) -> dict[str, str]:
             block = fill(template("simulate_function.c.in"), NAME=name, REAL=real,
                          UPDATE=f"{name}_controller_update", PLANT=f"{prefix}_plant_step",
                          PREFIX=prefix)
-            # sampled-data runs: the controller in this precision, the plant in double
-            loop = fill(template("sampled_function.c.in"), NAME=name, REAL=real,
-                        UPDATE=f"{name}_controller_update", INIT=f"{name}_controller_init",
-                        PREFIX=prefix, PLANT="ehb_plant_step",
-                        MEASURE=_measurements(len(spec.plant.states), real))
-            functions += [block, loop]
+            # sampled-data runs: the controller in this precision, the plant in double;
+            # with [sensors], also on the measured states and the observer (output feedback)
+            loops = [(f"{name}_sampled", _OBSERVED,
+                      _measurements(len(spec.plant.states), real))]
+            if spec.observer is not None:
+                loops.append((f"{name}_of_sampled", _observed_loop(spec, prefix, real),
+                              _observed_measurements(spec, real)))
+            functions.append(block)
             prototypes += _prototypes(block)
-            sampled += _prototypes(loop)
+            for loop_name, parts, measure in loops:
+                loop = fill(template("sampled_function.c.in"), LOOP=loop_name, REAL=real,
+                            UPDATE=f"{name}_controller_update",
+                            INIT=f"{name}_controller_init", PREFIX=prefix,
+                            PLANT="ehb_plant_step", MEASURE=measure, **parts)
+                functions.append(loop)
+                sampled += _prototypes(loop)
     head = c_header(spec)
     return {
         "ehb_simulate.c": fill(template("simulate.c.in"), HEADER=head,

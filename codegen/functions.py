@@ -30,7 +30,7 @@ import sympy as sp
 
 from ehbfta.base.names import DOUBLE, FINITE_TIME, PRECISIONS, SHORT
 from ehbfta.derivation.prepared import Derived, Prepared, prepare
-from ehbfta.derivation.spec import PlantSpec, Spec, StrategySpec
+from ehbfta.derivation.spec import ObserverSpec, PlantSpec, Spec, StrategySpec
 
 from .sx import Ready, tanh_by_exp, to_sx
 
@@ -176,6 +176,46 @@ def prepare_function(derived: Derived, name: str, p: str, q: str) -> ca.Function
                        [p], [q], OPTIONS)
 
 
+SQUARINGS = 10
+"""e^{X} = (e^{X / 2^S})^(2^S): the observer's matrices are a Taylor series of degree
+:data:`TAYLOR` at X / 2^S, then S squarings (exact to rounding while ‖M T‖ ≲ 2^S)."""
+TAYLOR = 8
+
+
+def observer_functions(o: ObserverSpec, prefix: str) -> tuple[ca.Function, ca.Function]:
+    """``observer_prepare(p_o, T) -> q_o`` and ``observer_update(xh, y, u, p_o, q_o) -> xh_next``
+    of the sampled observer (derivation/observer.py): with y and u held over the period T,
+    x̂_{k+1} = Φ x̂_k + Γ v(y_k, u_k), where Φ = e^{MT}, Γ = ∫₀ᵀ e^{Ms} ds, both read off
+    e^{[[M, I], [0, 0]] T} (Van Loan, IEEE TAC 1978); q_o = (Φ, Γ) by columns."""
+    n = len(o.estimate)
+    p, T = ca.SX.sym("p_o", len(o.params)), ca.SX.sym("T")
+    env = _bind(o.params, p)
+    M = ca.vertcat(*[ca.horzcat(*[_sx(e, env) for e in row]) for row in o.matrix])
+    X = ca.vertcat(ca.horzcat(M, ca.SX.eye(n)), ca.SX.zeros(n, 2 * n)) * (T / 2**SQUARINGS)
+    E = ca.SX.eye(2 * n)
+    for k in range(TAYLOR, 0, -1):  # Horner: I + X (I + X/2 (I + ... ))
+        E = ca.SX.eye(2 * n) + ca.mtimes(X, E) / k
+    for _ in range(SQUARINGS):
+        E = ca.mtimes(E, E)
+    prepare = ca.Function(f"{prefix}_observer_prepare", [p, T],
+                          [ca.vertcat(ca.vec(E[:n, :n]), ca.vec(E[:n, n:]))],
+                          ["p_o", "T"], ["q_o"], OPTIONS)
+    xh, y, u = ca.SX.sym("xh", n), ca.SX.sym("y", len(o.output)), ca.SX.sym("u")
+    q = ca.SX.sym("q_o", 2 * n * n)
+    v = ca.vertcat(*[_sx(e, env | _bind(o.output, y) | {_input(o): u}) for e in o.input])
+    phi, gamma = ca.reshape(q[:n * n], n, n), ca.reshape(q[n * n:], n, n)
+    update = ca.Function(f"{prefix}_observer_update", [xh, y, u, p, q],
+                         [ca.mtimes(phi, xh) + ca.mtimes(gamma, v)],
+                         ["xh", "y", "u", "p_o", "q_o"], ["xh_next"], OPTIONS)
+    return prepare, update
+
+
+def _input(o: ObserverSpec) -> sp.Symbol:
+    """The plant's input symbol as v uses it."""
+    found = {s for e in o.input for s in e.free_symbols} - set(o.params) - set(o.output)
+    return next(iter(found)) if found else sp.Symbol("u", real=True)
+
+
 def build_functions(prepared: Prepared, prefix: str = DOUBLE.prefix) -> list[ca.Function]:
     """Every generated function of the prepared spec, in the order they appear in the C
     file."""
@@ -190,4 +230,6 @@ def build_functions(prepared: Prepared, prefix: str = DOUBLE.prefix) -> list[ca.
         name = f"{prefix}_{SHORT[strategy]}"
         update, init = controller_functions(s, name)
         functions += [update, init, closed_loop_step(update, plant, name, n_x, n_c)]
+    if spec.observer is not None:
+        functions += observer_functions(spec.observer, prefix)
     return functions

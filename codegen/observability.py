@@ -17,7 +17,6 @@ the motor does not touch it, shows at every point.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
@@ -25,7 +24,8 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from ehbfta.derivation.plant import THETA_S, Plant, Segment
+from ehbfta.derivation.observer import Branch, branches
+from ehbfta.derivation.plant import Plant
 
 from .sx import to_sx
 
@@ -33,15 +33,6 @@ POINTS = 3
 TOLERANCE = 1e-9
 TRIES = 2000
 """Random draws of the states (each in [−2, 2]) to find the points of a branch."""
-
-
-@dataclass(frozen=True)
-class Branch:
-    """One combination of the elements' branches: its name, ẋ on it, where it holds."""
-
-    name: str
-    rates: tuple[sp.Expr, ...]  # disturbances left out
-    condition: sp.Basic
 
 
 @dataclass(frozen=True)
@@ -56,42 +47,6 @@ class Rank:
     @property
     def observable(self) -> bool:
         return self.rank == self.n
-
-
-def branches(plant: Plant) -> list[Branch]:
-    """Every combination of the elements' branches (a dead zone: the pieces of its
-    Piecewise; Coulomb friction: the two signs of its argument), disturbances set to 0."""
-    choices = []
-    for symbol, part in plant.parts.items():
-        arg = part.argument
-        if part.segments:  # a dead zone: lo < θ < hi for each of its pieces
-            pieces = [(f"{symbol}: {_range(seg, arg)}",
-                       seg.expr.xreplace({THETA_S: arg}),
-                       sp.And(*[c for c in (arg > seg.lo if seg.lo.is_finite is not False
-                                            else sp.true,
-                                            arg < seg.hi if seg.hi.is_finite is not False
-                                            else sp.true)]))
-                      for seg in part.segments]
-        elif symbol.name in plant.splits:  # Coulomb friction: level · sign(arg)
-            pieces = [(f"{symbol}: {arg} > 0", part.true.xreplace({sp.sign(arg): 1}), arg > 0),
-                      (f"{symbol}: {arg} < 0", part.true.xreplace({sp.sign(arg): -1}), arg < 0)]
-        else:  # a declared disturbance: unknown, left out
-            pieces = [("", sp.S.Zero, sp.true)]
-        choices.append([(symbol, *piece) for piece in pieces])
-    out = []
-    for combo in itertools.product(*choices):
-        values = {symbol: expr for symbol, _name, expr, _cond in combo}
-        name = ", ".join(n for _s, n, _e, _c in combo if n) or "the plant (smooth)"
-        out.append(Branch(name, tuple(r.xreplace(values) for r in plant.rates),
-                          sp.And(*[c for *_, c in combo])))
-    return out
-
-
-def _range(seg: Segment, arg: sp.Expr) -> str:
-    """lo < arg < hi as text, an infinite end left out."""
-    lo = "" if seg.lo.is_finite is False else f"{seg.lo} < "
-    hi = "" if seg.hi.is_finite is False else f" < {seg.hi}"
-    return f"{lo}{arg}{hi}"
 
 
 def rank(plant: Plant, values: Mapping[str, float], sensors: tuple[str, ...],

@@ -14,6 +14,8 @@ from ehbfta.base.names import FINITE_TIME, SATURATED, STAR
 
 from .backstepping import U_MAX, Controller, design
 from .model import Model
+from .observer import Observer
+from .observer import design as observer_design
 from .plant import Plant, build_plant
 
 DESIGN_OPTIONS = {FINITE_TIME: {"finite_time": True},
@@ -29,6 +31,7 @@ class Derivation:
     model: Model
     plant: Plant
     controllers: dict[str, Controller]
+    observer: Observer | None = None  # the model's [sensors]: the output-feedback case
 
     @property
     def controller_params(self) -> tuple[sp.Symbol, ...]:
@@ -44,9 +47,13 @@ class Derivation:
 
 
 def derive(model: Model) -> Derivation:
-    """Derive the plant (eqs. 1-8) and the controllers (eqs. 9-51) for a model."""
+    """Derive the plant (eqs. 1-8), the controllers (eqs. 9-51) and, for a model with
+    [sensors], the observer (derivation/observer.py)."""
     plant = build_plant(model.plant)
     smooth = model.gains.delta is not None
     controllers = {name: design(plant.system, **options, smooth=smooth)
                    for name, options in DESIGN_OPTIONS.items()}
-    return Derivation(model=model, plant=plant, controllers=controllers)
+    sensors = model.sensors
+    observer = (observer_design(plant, sensors.measured, sensors.bandwidth,
+                                model.plant_values()) if sensors is not None else None)
+    return Derivation(model=model, plant=plant, controllers=controllers, observer=observer)

@@ -12,6 +12,9 @@ tables (:mod:`.plantfile`); the rest is::
                  optional delta > 0: the smooth power term χ(χ² + δ²)^((r−1)/2) in
                  place of the paper's sig^r(χ) (C¹ at χ = 0, see derivation/backstepping.py)
     [simulation] dt
+    [sensors]    optional: measured = ["x1", "x3"], the states a sensor gives, and
+                 bandwidth = ω (rad/s): the output-feedback controller runs on them and
+                 an observer whose error decays at about ω (derivation/observer.py)
     [experiments] optional: references on x_1 by name (see :class:`Reference`); the
                  paper's gear train runs the paper's three when there are none
     [provenance] optional: where the values came from (strings and numbers,
@@ -31,6 +34,7 @@ from fractions import Fraction
 from importlib import resources
 from pathlib import Path
 
+from .observer import design
 from .plant import PlantModel, build_plant
 from .plantfile import EQUATION_TABLES, PAPER_TABLES, read_plant
 from .reading import MAGNITUDE, MAX_DEPTH, ModelError, Range, Reader, read_toml
@@ -45,6 +49,7 @@ __all__ = [
     "ModelError",
     "Range",
     "Reference",
+    "Sensors",
     "load_model",
     "parse_model",
     "preset_path",
@@ -112,6 +117,14 @@ class Reference:
 
 
 @dataclass(frozen=True)
+class Sensors:
+    """``[sensors]``: the measured states (names, chain order) and the observer's ω."""
+
+    measured: tuple[str, ...]
+    bandwidth: float
+
+
+@dataclass(frozen=True)
 class Model:
     """A validated model file."""
 
@@ -121,6 +134,7 @@ class Model:
     source: str
     provenance: dict = field(default_factory=dict)
     experiments: tuple[Reference, ...] = ()
+    sensors: Sensors | None = None
 
     @property
     def name(self) -> str:
@@ -145,6 +159,9 @@ class Model:
             data["experiments"] = {e.name: {"shape": e.shape, **{k: list(v) if isinstance(
                 v, tuple) else v for k, v in e.fields}, "duration": e.duration}
                 for e in self.experiments}
+        if self.sensors is not None:
+            data["sensors"] = {"measured": list(self.sensors.measured),
+                               "bandwidth": self.sensors.bandwidth}
         return data
 
     def digest(self) -> str:
@@ -157,7 +174,7 @@ class Model:
         data = self.canonical()
         data["input"].pop("limit", None)
         return _sha256({k: v for k, v in data.items()
-                        if k not in ("controller", "experiments")})
+                        if k not in ("controller", "experiments", "sensors")})
 
     def plant_values(self) -> dict[str, float]:
         """Plant parameter values by symbol name, and u_max."""
@@ -166,7 +183,7 @@ class Model:
     def with_plant(self, **values: float) -> Model:
         """The same model with some plant parameters (or u_max) changed."""
         return Model(self.plant.with_values(**values), self.gains, self.dt, self.source,
-                     self.provenance, self.experiments)
+                     self.provenance, self.experiments, self.sensors)
 
     def tuned_for(self) -> str:
         """The plant and step as ``[provenance] tuned_for`` records them: what the gains of
@@ -230,7 +247,7 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
     """Validate parsed TOML data and build a :class:`Model`."""
     reader = Reader(source)
     reader.keys("", data, {*EQUATION_TABLES, *PAPER_TABLES, "controller", "simulation",
-                           "experiments", "provenance"})
+                           "experiments", "provenance", "sensors"})
     plant = read_plant(data, reader)
     system = build_plant(plant).system
     n = system.n
@@ -264,7 +281,8 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
         if not isinstance(v, str | int | float) or isinstance(v, bool):
             raise reader.error(f"provenance.{key}", v, "a string or a number")
     experiments = _experiments(reader, data.get("experiments"), plant, dt)
-    model = Model(plant, gains, dt, source, dict(provenance), experiments)
+    sensors = _sensors(reader, data.get("sensors"), plant)
+    model = Model(plant, gains, dt, source, dict(provenance), experiments, sensors)
     # implied by the checks above (which word the message per field); checked here so that
     # every model the loader accepts is one the generated ehb_prepare accepts too
     ranges = model.ranges()
@@ -313,6 +331,33 @@ def _experiments(reader: Reader, table: object, plant: PlantModel, dt: float
                                "<= 1000 s")
         out.append(Reference(name, shape, tuple(fields), duration))
     return tuple(out)
+
+
+def _sensors(reader: Reader, table: object, plant: PlantModel) -> Sensors | None:
+    """[sensors]: measured = [state names], bandwidth = ω > 0; checked through the
+    observer's design (derivation/observer.py): one line for a set it cannot work with."""
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise reader.error("sensors", table, "a table with measured and bandwidth")
+    reader.keys("sensors", table, {"measured", "bandwidth"})
+    names = [s for s, _ in plant.states]
+    measured = table.get("measured")
+    allowed = (f"a list of distinct state names from {names}, fewer than all of them (with "
+               "every state measured the full-state controller runs)")
+    if (not isinstance(measured, list) or not measured or len(measured) >= len(names)
+            or len(set(measured)) < len(measured) or not set(measured) <= set(names)):
+        raise reader.error("sensors.measured", measured, allowed)
+    if "bandwidth" not in table:
+        raise ModelError(f"{reader.source}: missing key sensors.bandwidth; allowed: a number "
+                         "> 0 (rad/s): the observer's poles are -bandwidth (1, 1.25, ...)")
+    bandwidth = reader.positive(table, "sensors", "bandwidth")
+    ordered = tuple(s for s in names if s in measured)
+    try:
+        design(build_plant(plant), ordered, bandwidth, plant.values())
+    except ModelError as err:
+        raise ModelError(f"{reader.source}: {err}") from None
+    return Sensors(ordered, bandwidth)
 
 
 def _exponent(reader: Reader, ctl: dict) -> float | Fraction:

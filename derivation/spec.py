@@ -17,7 +17,9 @@ import sympy as sp
 
 from .derive import Derivation, derive
 from .model import Model, Range
+from .observer import Observer
 from .plant import gear_train_kind
+from .reading import MAGNITUDE
 
 FORMAT = "ehbfta-derivation/1"
 
@@ -66,6 +68,21 @@ class PlantSpec:
 
 
 @dataclass(frozen=True)
+class ObserverSpec:
+    """The observer of the output-feedback case (derivation/observer.py):
+    x̂' = M x̂ + v(y, u), M = A − L C, v = φ(y, u) + L y."""
+
+    measured: tuple[int, ...]  # indices of the measured states, y = (x_i, i in measured)
+    estimate: tuple[sp.Symbol, ...]  # x̂_1..x̂_n
+    output: tuple[sp.Symbol, ...]  # y_1..y_p
+    params: tuple[sp.Symbol, ...]  # p_o: the plant's parameters (as the observer knows
+    # them), then the gains L_i_k by row
+    matrix: tuple[tuple[sp.Expr, ...], ...]  # M, n × n, in p_o
+    input: tuple[sp.Expr, ...]  # v, in y, u and p_o
+    bandwidth: float
+
+
+@dataclass(frozen=True)
 class Spec:
     """The derivation's output for one model."""
 
@@ -76,6 +93,7 @@ class Spec:
     ranges: dict[str, Range]  # the admissible range of every value, by name
     plant: PlantSpec
     strategies: dict[str, StrategySpec]
+    observer: ObserverSpec | None = None
 
     @property
     def controller_params(self) -> tuple[sp.Symbol, ...]:
@@ -122,9 +140,30 @@ def build_spec(deriv: Derivation) -> Spec:
                       smooth_rhs=p.smooth_rhs)
     model = deriv.model
     values = model.plant_values() | model.gain_values() | {"dt": model.dt}
+    observer, ranges = None, model.ranges()
+    if deriv.observer is not None:
+        observer, gains = _observer_spec(deriv.observer, p.params)
+        values |= gains
+        ranges |= dict.fromkeys(gains, Range(-MAGNITUDE[1], MAGNITUDE[1]))
     return Spec(model_digest=model.digest(), model_source=project_path(model.source),
-                model_values=model.canonical(), values=values, ranges=model.ranges(),
-                plant=plant, strategies=strategies)
+                model_values=model.canonical(), values=values, ranges=ranges,
+                plant=plant, strategies=strategies, observer=observer)
+
+
+def _observer_spec(obs: Observer, params: tuple[sp.Symbol, ...]
+                   ) -> tuple[ObserverSpec, dict[str, float]]:
+    """The observer as M and v in symbols, and the values of its gains L_i_k."""
+    n, m = obs.C.shape[1], obs.C.shape[0]
+    gains = {f"L{i + 1}_{k + 1}": obs.L[i][k] for i in range(n) for k in range(m)}
+    L = sp.Matrix(n, m, [sp.Symbol(name, real=True) for name in gains])
+    estimate = tuple(sp.Symbol(f"xh{i + 1}", real=True) for i in range(n))
+    output = tuple(sp.Symbol(f"y{k + 1}", real=True) for k in range(m))
+    M = obs.A - L * obs.C
+    v = sp.Matrix(obs.phi).xreplace(obs.output_map(output)) + L * sp.Matrix(output)
+    spec = ObserverSpec(measured=obs.measured, estimate=estimate, output=output,
+                        params=(*params, *L), matrix=tuple(tuple(M.row(i)) for i in range(n)),
+                        input=tuple(v), bandwidth=obs.bandwidth)
+    return spec, gains
 
 
 PROJECT = Path(__file__).resolve().parent.parent
@@ -178,7 +217,15 @@ def to_json(spec: Spec) -> dict:
             }
             for name, s in spec.strategies.items()
         },
+        **({"observer": _observer_json(spec.observer)} if spec.observer else {}),
     }
+
+
+def _observer_json(o: ObserverSpec) -> dict:
+    return {"measured": list(o.measured), "estimate": _sreprs(o.estimate),
+            "output": _sreprs(o.output), "params": _sreprs(o.params),
+            "matrix": [[sp.srepr(e) for e in row] for row in o.matrix],
+            "input": [sp.srepr(e) for e in o.input], "bandwidth": o.bandwidth}
 
 
 def _parse(text: str) -> sp.Expr:
@@ -208,8 +255,14 @@ def from_json(data: dict) -> Spec:
         )
         for name, s in data["strategies"].items()
     }
+    o = data.get("observer")
+    observer = None if o is None else ObserverSpec(
+        measured=tuple(o["measured"]), estimate=_exprs(o["estimate"]),
+        output=_exprs(o["output"]), params=_exprs(o["params"]),
+        matrix=tuple(_exprs(row) for row in o["matrix"]), input=_exprs(o["input"]),
+        bandwidth=o["bandwidth"])
     return Spec(model_digest=data["model_digest"], model_source=data["model_source"],
                 model_values=data["model"],
                 values=data["values"],
                 ranges={k: Range(*v) for k, v in data["ranges"].items()}, plant=plant,
-                strategies=strategies)
+                strategies=strategies, observer=observer)

@@ -24,7 +24,7 @@ from ehbfta.base.progress import Say, counter, quiet
 from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
-from . import identities, inequalities, lemma, saturation, theorem
+from . import identities, inequalities, lemma, output_feedback, saturation, theorem
 from .formulas import (
     KAPPA,
     MU,
@@ -221,6 +221,9 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                                             floor_level(ctrl, base, k)),
                   theorem.residual_along(along.max_chi_settled if along else None,
                                          float(np.sqrt(2 * residual)))]
+        if deriv.observer is not None:
+            items += output_feedback.items(deriv.plant, deriv.observer, ctrl,
+                                           deriv.model.plant_values(), "theorem-corrected")
         group("the saturation-aware strategy")
         items += _saturation_items(deriv, saturated_run, along)
         group("(56) against V̇4 over the reachable states")

@@ -31,7 +31,7 @@ from ..backstepping import Controller
 from ..derive import Derivation
 from ..lyapunov import identity_residual
 from ..numeric import Trajectory
-from . import inequalities
+from . import inequalities, output_feedback
 from .formulas import ETA, KAPPA, MU, b_floor, best_split, corrected, first, p_of, printed
 from .theorem import Condition, conditions_at, filter_assumption
 from .trajectory import filter_errors
@@ -209,6 +209,9 @@ def proof_items(deriv: Derivation, ctrl: Controller, values: dict[sp.Symbol, flo
              "there, under the conditions evaluated below", "composed from the steps it "
              "rests on", VERIFIED, premises=("56c", "filter")),
     ]
+    if deriv.observer is not None:
+        items += output_feedback.items(deriv.plant, deriv.observer, ctrl,
+                                       deriv.model.plant_values(), "theorem-corrected")
     return resolve(items)
 
 

@@ -27,6 +27,7 @@ EXACT = "exact identity, all parameters (sympy)"
 WITNESS = "refuted for all admissible parameters (explicit witness)"
 COUNTEREXAMPLE = "counterexample, re-checked exactly"
 SAMPLED = "sampled, not proved"
+AT_VALUES = "exact at the model's values (rationals)"
 EXTERNAL = "rests on an external result"
 
 

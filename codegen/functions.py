@@ -185,27 +185,29 @@ TAYLOR = 8
 def observer_functions(o: ObserverSpec, prefix: str) -> tuple[ca.Function, ca.Function]:
     """``observer_prepare(p_o, T) -> q_o`` and ``observer_update(xh, y, u, p_o, q_o) -> xh_next``
     of the sampled observer (derivation/observer.py): with y and u held over the period T,
-    x̂_{k+1} = Φ x̂_k + Γ v(y_k, u_k), where Φ = e^{MT}, Γ = ∫₀ᵀ e^{Ms} ds, both read off
-    e^{[[M, I], [0, 0]] T} (Van Loan, IEEE TAC 1978); q_o = (Φ, Γ) by columns."""
+    x̂_{k+1} = x̂_k + (Φ − I) x̂_k + Γ v(y_k, u_k), where Φ = e^{MT}, Γ = ∫₀ᵀ e^{Ms} ds, both
+    read off e^{[[M, I], [0, 0]] T} (Van Loan, IEEE TAC 1978); q_o = (Φ − I, Γ) by columns.
+    Φ − I is kept apart from I throughout (F = e^X − I, squared as F ← 2F + F²) so that
+    in float32 the increment of x̂, not x̂ itself, carries the rounding."""
     n = len(o.estimate)
     p, T = ca.SX.sym("p_o", len(o.params)), ca.SX.sym("T")
     env = _bind(o.params, p)
     M = ca.vertcat(*[ca.horzcat(*[_sx(e, env) for e in row]) for row in o.matrix])
     X = ca.vertcat(ca.horzcat(M, ca.SX.eye(n)), ca.SX.zeros(n, 2 * n)) * (T / 2**SQUARINGS)
-    E = ca.SX.eye(2 * n)
-    for k in range(TAYLOR, 0, -1):  # Horner: I + X (I + X/2 (I + ... ))
-        E = ca.SX.eye(2 * n) + ca.mtimes(X, E) / k
-    for _ in range(SQUARINGS):
-        E = ca.mtimes(E, E)
+    F = X / TAYLOR
+    for k in range(TAYLOR - 1, 0, -1):  # Horner: e^X − I = X (I + X/2 (I + ... X/K))
+        F = ca.mtimes(X, ca.SX.eye(2 * n) + F) / k
+    for _ in range(SQUARINGS):  # e^{2Y} − I = 2F + F², F = e^Y − I
+        F = 2 * F + ca.mtimes(F, F)
     prepare = ca.Function(f"{prefix}_observer_prepare", [p, T],
-                          [ca.vertcat(ca.vec(E[:n, :n]), ca.vec(E[:n, n:]))],
+                          [ca.vertcat(ca.vec(F[:n, :n]), ca.vec(F[:n, n:]))],
                           ["p_o", "T"], ["q_o"], OPTIONS)
     xh, y, u = ca.SX.sym("xh", n), ca.SX.sym("y", len(o.output)), ca.SX.sym("u")
     q = ca.SX.sym("q_o", 2 * n * n)
     v = ca.vertcat(*[_sx(e, env | _bind(o.output, y) | {_input(o): u}) for e in o.input])
-    phi, gamma = ca.reshape(q[:n * n], n, n), ca.reshape(q[n * n:], n, n)
+    step, gamma = ca.reshape(q[:n * n], n, n), ca.reshape(q[n * n:], n, n)
     update = ca.Function(f"{prefix}_observer_update", [xh, y, u, p, q],
-                         [ca.mtimes(phi, xh) + ca.mtimes(gamma, v)],
+                         [xh + (ca.mtimes(step, xh) + ca.mtimes(gamma, v))],
                          ["xh", "y", "u", "p_o", "q_o"], ["xh_next"], OPTIONS)
     return prepare, update
 

@@ -33,7 +33,8 @@ def structure_key(spec: Spec) -> str:
     """What the generated C depends on besides the values: specs that share it share one
     compiled library, in a build folder of this name."""
     data = to_json(spec)
-    text = json.dumps({k: data[k] for k in ("plant", "strategies")}, sort_keys=True)
+    text = json.dumps({k: data[k] for k in ("plant", "strategies", "observer") if k in data},
+                      sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -41,7 +41,7 @@ from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.spec import Spec
 from ehbfta.options import Checked, Options
-from ehbfta.validate import montecarlo, optimal, paper, torque_limits
+from ehbfta.validate import montecarlo, optimal, paper, sensing, torque_limits
 from ehbfta.validate.experiments import ALTERNATIVES, EXPERIMENTS
 from ehbfta.validate.output.figures import figure
 from ehbfta.validate.output.recording import write_recording
@@ -149,6 +149,8 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending:
             f"{time.perf_counter() - start:.1f} s")
         step()
     found.robustness = [Robustness(**jobs.result(h)) for h in pending.robust]
+    found.output_feedback = sensing.section(lib, spec, model, list(EXPERIMENTS),
+                                            strategies(model, spec))
     found.step_verdicts = {f: jobs.result(h) for f, h in pending.steps.items()}
     return found
 

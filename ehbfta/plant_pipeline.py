@@ -36,7 +36,7 @@ from ehbfta.derivation.model import Model
 from ehbfta.derivation.numeric import Trajectory
 from ehbfta.derivation.spec import to_json
 from ehbfta.options import Checked, Options
-from ehbfta.validate import optimal
+from ehbfta.validate import optimal, sensing
 from ehbfta.validate.experiments import experiments_of
 from ehbfta.validate.output.figures import figure, panels_of
 from ehbfta.validate.output.recording import plant_panels, write_recording
@@ -144,6 +144,11 @@ def _validate(c: Checked, name: str, lib: Library, staging: Path, options: Optio
             "| run | max state difference | tolerance | agrees |", "|---|---|---|---|"]
     out += [f"| {a.experiment} {a.strategy} ({a.samples} samples) | {a.max_state_diff:.3g} | "
             f"{a.tolerance:.3g} | {'yes' if a.ok else 'NO'} |" for a in section.agreements]
+    found.output_feedback = sensing.section(lib, spec, model,
+                                            list(experiments_of(model, gear_train=False)),
+                                            strategies(model, spec))
+    if found.output_feedback:
+        out += ["", "### Output feedback", "", *found.output_feedback]
     out += ["", "### Recordings and figures", ""]
     out += [f"- {e}: `{found.recordings[e]}`, `{found.figures[e]}`" for e in found.recordings]
     if options.audit:

@@ -65,6 +65,11 @@ def test_report_checks_all_pass(pipeline_out) -> None:
     assert len(verdict_rows) == 6 and all("paper: yes" in line for line in verdict_rows)
     for claim in paper.CLAIMS:
         assert claim.text in report
+    # the actuator preset measures x1, x3: its output-feedback table, every experiment,
+    # and the paper preset (every state measured) has none
+    feedback = report.split("## Output feedback: actuator\n", 1)[1].split("\n## ", 1)[0]
+    assert all(f"| {e.name} | saturation-aware |" in feedback for e in EXPERIMENTS)
+    assert "## Output feedback: paper" not in report
 
 
 def _verify(path: Path) -> subprocess.CompletedProcess:

@@ -68,6 +68,7 @@ class PresetFindings:
     # (experiment, strategy) -> max |e1| after 0.5 s on the alternative reference
     continued: dict[tuple[str, str], float] = field(default_factory=dict)
     robustness: list[Robustness] = field(default_factory=list)
+    output_feedback: list[str] = field(default_factory=list)  # validate/sensing.py's lines
     # dt factor -> claim key -> verdict, the claims judged again at a finer step
     step_verdicts: dict[float, dict[str, str]] = field(default_factory=dict)
     figures: dict[str, str] = field(default_factory=dict)  # experiment -> file name
@@ -332,6 +333,9 @@ def markdown(f: Findings) -> str:
         "controller's nominal model: every corner and a seeded sample.", "",
         *robustness_table(f), "",
     ]
+    for p in f.presets:
+        if p.output_feedback:
+            out += [f"## Output feedback: {p.name}", "", *p.output_feedback, ""]
     for p in f.presets:
         prov = "; ".join(f"{k}: {v}" for k, v in p.provenance.items())
         out += [f"## Metrics: {p.name} ({p.limit})", "",

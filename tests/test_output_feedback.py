@@ -1,0 +1,213 @@
+"""Output feedback (derivation/observer.py, the generated *_of_sampled loops,
+validate/sensing.py, derivation/audit/output_feedback.py): the sensor list of a model
+file, what is refused and why, the observer against independent computations, the loop
+against the full-state one, and the audit's items against broken inputs."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg
+import sympy as sp
+
+from ehbfta.codegen.functions import observer_functions
+from ehbfta.codegen.library import build
+from ehbfta.derivation.audit import output_feedback as of
+from ehbfta.derivation.audit.verdicts import REFUTED, RESTS, VERIFIED, resolve
+from ehbfta.derivation.derive import derive
+from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
+from ehbfta.derivation.spec import spec_of
+from ehbfta.validate import sensing
+from ehbfta.validate.experiments import BY_NAME
+from ehbfta.validate.montecarlo import load_sweep
+
+from .helpers import run_cli
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+ACTUATOR = preset_path("actuator")
+
+
+def _with_sensors(path: Path, sensors: dict | None) -> dict:
+    data = load_model(path).canonical()
+    data.pop("sensors", None)
+    if sensors is not None:
+        data["sensors"] = sensors
+    return data
+
+
+def _matrix(spec) -> np.ndarray:
+    """The spec's A − LC at the model's values."""
+    return np.array([[float(e.xreplace({q: spec.values[q.name] for q in e.free_symbols}))
+                      for e in row] for row in spec.observer.matrix])
+
+
+@pytest.fixture(scope="module")
+def actuator():
+    model = load_model(ACTUATOR)
+    return model, derive(model), spec_of(model)
+
+
+def test_the_motor_encoder_alone_is_refused_by_branch(tmp_path: Path) -> None:
+    """Only x3 measured: inside the backlash gap D = 0 and nothing links the load to the
+    motor, so no observer can see x1, x2 there; the command says so in one line, names
+    the branch, exits 2 and writes nothing."""
+    text = ACTUATOR.read_text().replace('measured = ["x1", "x3"]', 'measured = ["x3"]')
+    assert 'measured = ["x3"]' in text
+    model = tmp_path / "encoder.toml"
+    model.write_text(text)
+    out = tmp_path / "out"
+    result = run_cli("codegen", "--model", model, "--out", out)
+    assert result.returncode == 2 and not out.exists(), result.stderr
+    line = result.stderr.strip()
+    assert "\n" not in line and "Traceback" not in line
+    assert ('sensors.measured = ["x3"]: x1, x2 cannot be observed on the branch D: 0 < '
+            '-N0*x1 + x3 < alpha') in line
+
+
+@pytest.mark.parametrize(("sensors", "message"), [
+    ({"measured": ["x1", "x9"], "bandwidth": 60.0}, "sensors.measured = ['x1', 'x9']: allowed "
+                                                    "a list of distinct state names"),
+    ({"measured": ["x1", "x1"], "bandwidth": 60.0}, "allowed a list of distinct"),
+    ({"measured": ["x1", "x2", "x3", "x4"], "bandwidth": 60.0}, "fewer than all of them"),
+    ({"measured": [], "bandwidth": 60.0}, "sensors.measured = []"),
+    ({"measured": ["x1", "x3"]}, "missing key sensors.bandwidth"),
+    ({"measured": ["x1", "x3"], "bandwidth": -1.0}, "sensors.bandwidth = -1.0: allowed > 0"),
+    ({"measured": ["x1", "x3"], "bandwidth": 60.0, "noise": 1}, "unknown key [sensors] 'noise'"),
+    ({"measured": ["x2", "x4"], "bandwidth": 60.0}, "x1, x3 cannot be observed on the branch"),
+])
+def test_a_wrong_sensor_table_names_the_field(sensors: dict, message: str) -> None:
+    with pytest.raises(ModelError) as err:
+        parse_model(_with_sensors(ACTUATOR, sensors), "m.toml")
+    assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_plant_not_in_observer_form_is_refused_by_its_term() -> None:
+    """Coulomb friction on the unmeasured load speed: its input x2 is not measured, so the
+    error dynamics would not be linear; the pendulum's sin(x1) is a function of the
+    measured angle, so its observer is designed."""
+    data = _with_sensors(EXAMPLES / "gear_train_friction.toml",
+                         {"measured": ["x1", "x3"], "bandwidth": 60.0})
+    with pytest.raises(ModelError, match=r"the element input x2 involves x2, which is not "
+                                         r"measured"):
+        parse_model(data, "friction.toml")
+    pendulum = parse_model(_with_sensors(EXAMPLES / "pendulum.toml",
+                                         {"measured": ["x1"], "bandwidth": 40.0}), "p.toml")
+    obs = derive(pendulum).observer
+    assert obs is not None and obs.measured == (0,)
+
+
+def test_the_poles_are_where_the_bandwidth_puts_them(actuator) -> None:
+    """A − LC at the model's values (numpy, from the spec's symbolic matrix): the poles
+    −ω, −1.25ω on each shaft, and L without cross-coupling (the two shafts are separate
+    blocks of A)."""
+    model, deriv, spec = actuator
+    o = spec.observer
+    M = _matrix(spec)
+    eig = np.sort(np.linalg.eigvals(M).real)
+    w = model.sensors.bandwidth
+    assert np.allclose(eig, [-1.25 * w, -1.25 * w, -w, -w], rtol=1e-6)
+    L = np.array(deriv.observer.L)
+    assert L[0, 1] == L[1, 1] == L[2, 0] == L[3, 0] == 0.0
+
+
+def test_the_generated_discretisation_is_the_matrix_exponential(actuator) -> None:
+    """observer_prepare's Φ − I and Γ (Taylor and squaring in casadi) against scipy's expm
+    of Van Loan's block matrix, at 1 ms and at the sweep's slowest 50 ms."""
+    _, _, spec = actuator
+    o = spec.observer
+    prepare, _ = observer_functions(o, "ehb")
+    p_o = sensing.observer_vector(spec)
+    M = _matrix(spec)
+    n = len(M)
+    for T in (1e-3, 5e-2):
+        q = np.asarray(prepare(p_o, T)).ravel()
+        block = scipy.linalg.expm(np.block([[M, np.eye(n)], [np.zeros((n, 2 * n))]]) * T)
+        assert np.allclose(q[:n * n].reshape(n, n, order="F") + np.eye(n), block[:n, :n],
+                           atol=1e-10)
+        assert np.allclose(q[n * n:].reshape(n, n, order="F"), block[:n, n:], atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def library(actuator, tmp_path_factory):
+    return build(actuator[2], tmp_path_factory.mktemp("of") / "build")
+
+
+def test_output_feedback_is_within_13_of_full_state_at_1_khz(actuator, library) -> None:
+    """Issue 29's measure: the actuator preset, saturation-aware strategy, 1 kHz with
+    zero-order hold, a 4096-count encoder and the sweep's noise: max |e1| for t >= 0.5 s
+    within 1.3× of the full-state controller's on Exp. 1 and Exp. 2, on every seed; with
+    the observer's gains negated (an unstable error) the same measure fails."""
+    model, _, spec = actuator
+    sweep = load_sweep(None, model)
+    for name in ("exp1", "exp2"):
+        row = sensing.compare(library, spec, BY_NAME[name], "saturated", sweep)
+        assert row.lost == (0, 0) and row.worst_ratio <= 1.3, row
+    names = [p.name for p in spec.observer.params]
+    broken = dataclasses.replace(spec, values=spec.values | {
+        n: -spec.values[n] for n in names if n.startswith("L")})
+    row = sensing.compare(library, broken, BY_NAME["exp1"], "saturated", sweep)
+    assert row.lost[1] > 0 or row.worst_ratio > 1.3, row
+
+
+def test_the_float32_observer_runs_the_same_loop(actuator, library) -> None:
+    """The float32 controller and observer (prepare on the chip too) against double:
+    the same Exp. 1 run, max |e1| after the transient within 2 %."""
+    _, _, spec = actuator
+    from ehbfta.validate.runner import parameter_vectors
+
+    p_c, p_p = parameter_vectors(spec)
+    dt = spec.values["dt"]
+    exp = BY_NAME["exp1"]
+    y, yd = exp.reference(exp.times(dt))
+    cfg = np.array([round(1e-3 / dt), 2 * math.pi / 4096, 0.0, 0.0, 1.0])
+    window = round(0.5 / dt)
+    runs = [library.sampled("saturated", single, p_c, p_p, y, yd, dt, cfg, window,
+                            p_o=sensing.observer_vector(spec))[0] for single in (False, True)]
+    assert runs[0][0] > 0 and abs(runs[1][0] - runs[0][0]) <= 0.02 * runs[0][0], runs
+
+
+def test_the_audit_items_hold_and_each_fails_on_a_broken_input(actuator) -> None:
+    """of-error, of-hurwitz and of-continuity at the preset, and each refuted by what it
+    checks: φ with a flipped sign, L negated, a sign(x1) added to the law; the theorem
+    then rests on the refutation."""
+    model, deriv, _ = actuator
+    ctrl, obs, values = deriv.controllers["finite_time"], deriv.observer, model.plant_values()
+    items = of.items(deriv.plant, obs, ctrl, values, "of-error")
+    assert [i.verdict for i in items[:3]] == [VERIFIED] * 3
+    flipped = dataclasses.replace(obs, phi=(obs.phi[0], -obs.phi[1], *obs.phi[2:]))
+    assert of.error_identity(deriv.plant, flipped).verdict == REFUTED
+    negated = dataclasses.replace(obs, L=tuple(tuple(-v for v in r) for r in obs.L))
+    hurwitz = of.error_hurwitz(negated, values)
+    assert hurwitz.verdict == REFUTED
+    laws = dict(ctrl.laws)
+    laws[ctrl.n + 1] = laws[ctrl.n + 1] + sp.sign(ctrl.system.x[0])
+    jump = of.control_continuity(dataclasses.replace(ctrl, laws=laws))
+    assert jump.verdict == REFUTED and "sign(x1)" in jump.evidence["discontinuous terms"]
+    graph = resolve([of.error_identity(deriv.plant, obs), hurwitz,
+                     of.control_continuity(ctrl), of.theorem("of-error")])
+    assert graph[-1].verdict == RESTS and graph[-1].chain[0] == "of-hurwitz"
+
+
+def test_the_routh_array_agrees_with_the_roots() -> None:
+    """Routh's first column is positive exactly for polynomials whose roots are all in the
+    open left half-plane (random cubics and quartics, against numpy's roots)."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        coeffs = [1, *rng.integers(-6, 9, size=rng.integers(3, 5))]
+        stable = bool(np.all(np.roots(coeffs).real < -1e-9))
+        column = of.routh([sp.Integer(int(c)) for c in coeffs])
+        assert all(c > 0 for c in column) == stable, coeffs
+
+
+def test_the_audit_command_states_the_output_feedback_result(tmp_path: Path) -> None:
+    """``ehbfta audit`` of the actuator preset lists the output-feedback items."""
+    audit = run_cli("audit", "--model", ACTUATOR, "--out", tmp_path / "audit",
+                    "--build", tmp_path / "build")
+    assert audit.returncode == 0, audit.stderr[-2000:]
+    text = (tmp_path / "audit" / "audit.md").read_text()
+    for key in ("of-error", "of-hurwitz", "of-continuity", "of-theorem"):
+        assert f"| {key} |" in text, key

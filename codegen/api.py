@@ -135,6 +135,25 @@ def unlimited_followers(spec: Spec) -> list[int]:
     return follows
 
 
+def _measured(spec: Spec) -> str:
+    assert spec.observer is not None
+    return ", ".join(spec.plant.states[i].name for i in spec.observer.measured)
+
+
+def _seed(spec: Spec) -> str:
+    """observer_init's statements: x^ = y on the measured states."""
+    assert spec.observer is not None
+    return "\n".join(f"  o->xh[{i}] = y[{k}];" for k, i in enumerate(spec.observer.measured))
+
+
+def _compose(spec: Spec) -> str:
+    """The controller's input from y (measured states) and x^ (the rest)."""
+    o = spec.observer
+    assert o is not None
+    return "\n".join(f"  x[{i}] = y[{o.measured.index(i)}];" if i in o.measured else
+                     f"  x[{i}] = o->xh[{i}];" for i in range(len(spec.plant.states)))
+
+
 DIGEST_SOURCE = """
 /* ehb_model_digest, in its own file: each precision's library holds a copy, and a
  * program that links both static libraries takes one. */
@@ -159,7 +178,8 @@ def api_sources(spec: Spec) -> dict[str, str]:
         names = {"PREFIX": prefix, "REAL": precision.c_type,
                  "CREAL": "casadi_real" if double else "casadi_float",
                  "PARAMS": f"ehb_{kind}params", "STATE": f"ehb_{kind}state",
-                 "PREPARED": f"ehb_{kind}prepared", "PREPARE": f"ehb_{kind}prepare"}
+                 "PREPARED": f"ehb_{kind}prepared", "PREPARE": f"ehb_{kind}prepare",
+                 "OBSERVER": f"ehb_{kind}observer"}
         real = names["REAL"]
         decls += _struct(names["PARAMS"], real, params,
                          "controller parameters p_c: the plant model, the gains, the torque "
@@ -178,6 +198,12 @@ def api_sources(spec: Spec) -> dict[str, str]:
                      f"int {names['PREPARE']}(const {names['PARAMS']}* p, "
                      f"{names['PREPARED']}* q);\n")
         functions = []
+        observer = spec.observer is not None
+        if observer:
+            decls.append(fill(template("api_observer.h.in"), **names,
+                              MEASURED=_measured(spec)))
+            functions.append(fill(template("api_observer.c.in"), **names,
+                                  SEED=_seed(spec), COMPOSE=_compose(spec)))
         for strategy in spec.strategies:
             short = SHORT[strategy]
             values = names | {
@@ -186,6 +212,9 @@ def api_sources(spec: Spec) -> dict[str, str]:
                 "UNPACK_C": "\n".join(f"  c->{n} = next[{i}];" for i, n in enumerate(states))}
             decls.append(fill(template("api_function.h.in"), **values))
             functions.append(fill(template("api_function.c.in"), **values))
+            if observer:
+                decls.append(fill(template("api_measure.h.in"), **values))
+                functions.append(fill(template("api_measure.c.in"), **values))
         name = stem.replace("controller", "api")  # ehb_api.c, ehb_api_f32.c
         files[f"{name}.c"] = fill(
             template("api.c.in"), HEADER=head, STEM=stem, **names,

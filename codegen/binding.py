@@ -628,7 +628,7 @@ class Library:
                  "p_p": runs * self._size("plant_prepare", "p_p")}
         values = [p_c, p_p]
         if of:
-            sizes["p_o"] = runs * self._size("observer_prepare", "p_o")
+            sizes["p_o"] = runs * self._size("observer_matrices", "p_o")
             values.append(p_o)
         sizes |= {"y_r": n + 1, "yd_r": n + 1, "cfg": runs * len(CONFIG)}
         checked = [self._array(name, k, v, sizes[k], np.float64) for k, v in

@@ -185,9 +185,11 @@ def _observer_block(spec: Spec) -> list[str]:
     return [f"#define EHB_NY {len(o.output)}    /* measured states y = ({', '.join(names)}) */",
             f"#define EHB_NPO {len(o.params)}  /* observer parameters p_o: the plant's, then "
             "the gains L (by row) */",
-            f"#define EHB_NQO {2 * len(o.estimate) ** 2}  /* q_o = ehb_observer_prepare(p_o, "
+            f"#define EHB_NQO {2 * len(o.estimate) ** 2}  /* q_o = ehb_observer_matrices(p_o, "
             "T): Phi, Gamma by columns */",
-            *[f"#define EHB_Y_{n.upper()} {k}" for k, n in enumerate(names)], "",
+            *[f"#define EHB_Y_{n.upper()} {k}" for k, n in enumerate(names)],
+            f"#define EHB_Y_STATES {{ {', '.join(map(str, o.measured))} }}  /* the index in x "
+            "of each y */", "",
             *_define_block("observer parameters p_o", "EHB_PO", [p.name for p in o.params]),
             f"#define EHB_PO_DEFAULT {_initializer(spec.vector(o.params))}", ""]
 
@@ -217,7 +219,7 @@ def _observed_loop(spec: Spec, prefix: str, real: str) -> dict[str, str]:
     of the rest; the observer takes the same measurement and the commanded u."""
     o = spec.observer
     assert o is not None
-    prep, upd = f"{prefix}_observer_prepare", f"{prefix}_observer_update"
+    prep, upd = f"{prefix}_observer_matrices", f"{prefix}_observer_step"
     decl = (f"  const {real}* oarg[MAX2({upd}_SZ_ARG, {prep}_SZ_ARG)];\n"
             f"  {real}* ores[MAX2({upd}_SZ_RES, {prep}_SZ_RES)];\n"
             f"  casadi_int oiw[MAX2(MAX2({upd}_SZ_IW, {prep}_SZ_IW), 1)];\n"

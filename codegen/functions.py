@@ -183,7 +183,7 @@ TAYLOR = 8
 
 
 def observer_functions(o: ObserverSpec, prefix: str) -> tuple[ca.Function, ca.Function]:
-    """``observer_prepare(p_o, T) -> q_o`` and ``observer_update(xh, y, u, p_o, q_o) -> xh_next``
+    """``observer_matrices(p_o, T) -> q_o`` and ``observer_step(xh, y, u, p_o, q_o) -> xh_next``
     of the sampled observer (derivation/observer.py): with y and u held over the period T,
     x̂_{k+1} = x̂_k + (Φ − I) x̂_k + Γ v(y_k, u_k), where Φ = e^{MT}, Γ = ∫₀ᵀ e^{Ms} ds, both
     read off e^{[[M, I], [0, 0]] T} (Van Loan, IEEE TAC 1978); q_o = (Φ − I, Γ) by columns.
@@ -199,14 +199,14 @@ def observer_functions(o: ObserverSpec, prefix: str) -> tuple[ca.Function, ca.Fu
         F = ca.mtimes(X, ca.SX.eye(2 * n) + F) / k
     for _ in range(SQUARINGS):  # e^{2Y} − I = 2F + F², F = e^Y − I
         F = 2 * F + ca.mtimes(F, F)
-    prepare = ca.Function(f"{prefix}_observer_prepare", [p, T],
+    prepare = ca.Function(f"{prefix}_observer_matrices", [p, T],
                           [ca.vertcat(ca.vec(F[:n, :n]), ca.vec(F[:n, n:]))],
                           ["p_o", "T"], ["q_o"], OPTIONS)
     xh, y, u = ca.SX.sym("xh", n), ca.SX.sym("y", len(o.output)), ca.SX.sym("u")
     q = ca.SX.sym("q_o", 2 * n * n)
     v = ca.vertcat(*[_sx(e, env | _bind(o.output, y) | {_input(o): u}) for e in o.input])
     step, gamma = ca.reshape(q[:n * n], n, n), ca.reshape(q[n * n:], n, n)
-    update = ca.Function(f"{prefix}_observer_update", [xh, y, u, p, q],
+    update = ca.Function(f"{prefix}_observer_step", [xh, y, u, p, q],
                          [xh + (ca.mtimes(step, xh) + ca.mtimes(gamma, v))],
                          ["xh", "y", "u", "p_o", "q_o"], ["xh_next"], OPTIONS)
     return prepare, update

@@ -24,8 +24,10 @@ pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make qui
 def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
     """The actuator preset's Exp. 1, its first second (100 000 plant steps; `make
     firmware-check` runs all 5 s), the controller at 1 kHz with u held in between, as
-    firmware runs it: bit for bit on the M4, and float32 as close to the double sampled
-    loop of the same hold as at every step (1e-3 rad, docs/firmware.md)."""
+    firmware runs it: on the measured x1, x3 and the observer (the preset's [sensors]),
+    bit for bit on the M4, and float32 as close to the double output-feedback loop of
+    the same hold as at every step (1e-3 rad, docs/firmware.md); one measure call
+    (controller and observer) well within 20 % of a 1 kHz period at 168 MHz."""
     result = run_cli("firmware", "--horizon", "1", "--sample-period", "1e-3", "--out",
                      tmp_path / "o", "--build", tmp_path / "b")
     assert result.returncode == 0, result.stderr[-2000:]
@@ -39,6 +41,8 @@ def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
                                           strict=True))
     # a casadi update is straight-line code of a few hundred operations plus libm calls
     assert 500 < check["insn_ft"] < 20000 and 500 < check["insn_sat"] < 20000
+    assert check["measured"] == ["x1", "x3"]
+    assert check["insn_sat"] < check["insn_measure"] < 0.2 * 168e6 * 1e-3
     assert 5000 < check["text_bytes"] < 200000
     # the typed API's frame plus the casadi function's work arrays; only the C library's
     # frames (expf, and sqrtf's errno path without -fno-math-errno) are not counted

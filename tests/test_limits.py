@@ -23,14 +23,15 @@ def _sweep(folder: Path, monkeypatch, u_max: float) -> dict[str, list[dict]]:
     return {m["model"]: m["rows"] for m in data["models"]}
 
 
-def test_both_presets_through_one_library(tmp_path: Path, monkeypatch) -> None:
-    """The two presets share one structure (r = "1/2" both), so one library serves both.
+def test_both_presets_each_through_its_library(tmp_path: Path, monkeypatch) -> None:
+    """The two presets share the controller's structure (r = "1/2" both), but the
+    actuator's [sensors] add an observer to its C: two libraries, one per structure.
     At 1e8 N m, above every command of the paper preset (1.1e7 N m at most), the limit
     never acts: its six claims reproduce as without a limit."""
     rows = _sweep(tmp_path, monkeypatch, 1e8)
     assert set(rows) == {"paper", "actuator"} and rows["paper"][0]["u_max"] == 1e8
     assert list(rows["paper"][0]["claims"].values()) == [paper.REPRODUCED] * 6
-    assert len([p for p in (tmp_path / "build").iterdir() if p.name != "cache"]) == 1
+    assert len([p for p in (tmp_path / "build").iterdir() if p.name != "cache"]) == 2
 
 
 def test_a_binding_limit_loses_the_claims(tmp_path: Path, monkeypatch) -> None:

@@ -105,7 +105,6 @@ def test_the_poles_are_where_the_bandwidth_puts_them(actuator) -> None:
     −ω, −1.25ω on each shaft, and L without cross-coupling (the two shafts are separate
     blocks of A)."""
     model, deriv, spec = actuator
-    o = spec.observer
     M = _matrix(spec)
     eig = np.sort(np.linalg.eigvals(M).real)
     w = model.sensors.bandwidth
@@ -211,3 +210,82 @@ def test_the_audit_command_states_the_output_feedback_result(tmp_path: Path) -> 
     text = (tmp_path / "audit" / "audit.md").read_text()
     for key in ("of-error", "of-hurwitz", "of-continuity", "of-theorem"):
         assert f"| {key} |" in text, key
+
+
+CONTRACT = r"""
+#include <math.h>
+#include <stdio.h>
+#include "ehb_api.h"
+#define CHECK(what) do { if (!(what)) { printf("FAIL %s\n", #what); return 1; } } while (0)
+int main(void)
+{
+  ehb_params p = EHB_PARAMS_DEFAULT;
+  const double p_o[EHB_NPO] = EHB_PO_DEFAULT;
+  double bad[EHB_NPO] = EHB_PO_DEFAULT, y[EHB_NY] = {0.01, 0.05}, u = 7, x[EHB_NX], v;
+  ehb_prepared q;
+  ehb_observer o, o2;
+  ehb_state c, before, c2;
+  int i;
+  CHECK(ehb_prepare(&p, &q) == EHB_OK);
+  CHECK(ehb_observer_prepare(0, 1e-3, &o) == EHB_ERR_NULL);
+  CHECK(ehb_observer_prepare(p_o, 0.0, &o) == EHB_ERR_DT && o.valid != EHB_PREPARED_VALID);
+  bad[0] = NAN;
+  CHECK(ehb_observer_prepare(bad, 1e-3, &o) == EHB_ERR_NONFINITE);
+  CHECK(ehb_sat_measure(&q, &o, y, 0.0, 0.0, &c, &u) == EHB_ERR_UNPREPARED && u == 0);
+  CHECK(ehb_observer_prepare(p_o, 1e-3, &o) == EHB_OK);
+  CHECK(ehb_sat_measure_init(&q, &o, y, 0.0, 0.0, &c) == EHB_OK);
+  CHECK(o.xh[0] == y[0] && o.xh[2] == y[1] && o.xh[1] == 0 && o.xh[3] == 0);
+  CHECK(ehb_sat_measure(&q, &o, y, 0.0, 0.0, &c, 0) == EHB_ERR_NULL);
+  before = c;
+  y[1] = NAN; u = 7;
+  CHECK(ehb_sat_measure(&q, &o, y, 0.0, 0.0, &c, &u) == EHB_ERR_NONFINITE && u == 0);
+  CHECK(before.xi1 == c.xi1 && o.xh[2] == 0.05);
+  y[1] = 0.05;
+  /* an OK sample is the update on (y, x^) and then one observer step */
+  o2 = o; c2 = c;
+  for (i = 0; i < EHB_NX; ++i) x[i] = o.xh[i];
+  x[0] = y[0]; x[2] = y[1];
+  CHECK(ehb_sat_update(&q, x, 0.0, 0.0, o.T, &c2, &v) == EHB_OK);
+  CHECK(ehb_sat_measure(&q, &o, y, 0.0, 0.0, &c, &u) == EHB_OK && u == v && c.xi1 == c2.xi1);
+  CHECK(o.xh[1] != o2.xh[1] || o.xh[3] != o2.xh[3]);
+  printf("ok\n");
+  return 0;
+}
+"""
+
+
+def test_the_measure_api_keeps_its_contract(tmp_path: Path) -> None:
+    """The typed output-feedback API of the actuator preset's C: NULL, an unprepared
+    observer, T <= 0 and a NaN measurement are refused with u = 0 and the states left as
+    they were; an accepted sample is the update on (y, x̂) then one observer step.  A
+    generated API without its T check, or without its check that the observer was
+    prepared, fails."""
+    from ehbfta.codegen.build import compiler
+    from ehbfta.codegen.emit import CFLAGS, generate
+
+    files = generate(spec_of(load_model(ACTUATOR)))
+    api = files["ehb_api.c"]
+    mutants = {"": api,
+               "T check": api.replace("  if (!(T > 0)) return EHB_ERR_DT;\n", "", 1),
+               "valid check": api.replace(
+                   "  if (o->valid != EHB_PREPARED_VALID) return EHB_ERR_UNPREPARED;\n"
+                   "  observed_double", "  observed_double")}
+    assert len({*mutants.values()}) == 3
+    for label, source in mutants.items():
+        folder = tmp_path / (label.replace(" ", "_") or "as_generated")
+        folder.mkdir()
+        for name, text in files.items():
+            (folder / name).write_text(text)
+        (folder / "ehb_api.c").write_text(source)
+        (folder / "contract.c").write_text(CONTRACT)
+        build_cmd = [*compiler().split(), *CFLAGS.split(), "-I", str(folder),
+                     *(str(folder / f) for f in ("contract.c", "ehb_api.c", "ehb_controller.c")),
+                     "-lm", "-o", str(folder / "contract")]
+        import subprocess
+
+        subprocess.run(build_cmd, check=True, capture_output=True, text=True)
+        run = subprocess.run([str(folder / "contract")], capture_output=True, text=True)
+        if label:
+            assert run.returncode != 0 and "FAIL" in run.stdout, (label, run.stdout)
+        else:
+            assert run.returncode == 0 and run.stdout == "ok\n", run.stdout

@@ -96,6 +96,8 @@ class FirmwareCheck:
     stack_sat: int  # and of one saturation-aware update
     stack_unknown: list[str]  # functions on those paths whose frames are not counted (libm)
     seconds: float
+    measured: list[str] | None = None  # a model with [sensors]: what the run measures
+    insn_measure: int = -1  # and the instructions per measure call (controller + observer)
 
     @property
     def matches(self) -> bool:
@@ -290,7 +292,9 @@ def firmware_check(planned: Harness, work: Path, k1_factor: float = 1.0) -> Firm
     harness, startup, script, libm = (_harness(n) for n in (
         "harness_f32.c", "startup_m4.c", "m4.ld", "portable_libm.c"))
     sources = [src / s for s in SOURCES]
-    flags = [*CFLAGS.split(), f"-I{src}", *HARNESS_FLAGS[strategy]]
+    observed = spec.observer is not None
+    flags = [*CFLAGS.split(), f"-I{src}", *HARNESS_FLAGS[strategy],
+             *(["-DEHB_OF"] if observed else [])]
     cc = shlex.split(compiler())
     broken = [] if k1_factor == 1.0 else [f"-DEHB_K1_FACTOR={k1_factor!r}f"]
     m4 = ["arm-none-eabi-gcc", *M4_FLAGS, *flags, "-Wdouble-promotion"]
@@ -327,8 +331,11 @@ def firmware_check(planned: Harness, work: Path, k1_factor: float = 1.0) -> Firm
     lib = build(spec, work / "double")
     p_c, p_p = parameter_vectors(spec)
     y, yd = experiment.reference(np.arange(steps + 1) * dt)
+    p_o = (np.array([spec.values[p.name] for p in spec.observer.params]) if observed
+           else None)
     _, x_run, _ = lib.sampled(strategy, False, p_c, p_p, y, yd, dt, [planned.hold, 0, 0, 0, 1],
-                              steps)  # the double loop with the same hold, exact measurements
+                              steps, p_o=p_o)  # the double loop: the same hold and sensors,
+    # exact measurements
     x_double = x_run[k_h + 1]  # the harness prints x after the plant step of sample k
     same = np.all(raw_h == raw_m, axis=1)
     return FirmwareCheck(
@@ -344,7 +351,22 @@ def firmware_check(planned: Harness, work: Path, k1_factor: float = 1.0) -> Firm
         insn_ft=insn.get("ft_update", -1), insn_sat=insn.get("sat_update", -1),
         text_bytes=text_bytes, stack_ft=stack_ft, stack_sat=stack_sat,
         stack_unknown=sorted(set(unknown_ft) | set(unknown_sat)),
-        seconds=time.perf_counter() - start)
+        seconds=time.perf_counter() - start,
+        measured=[spec.plant.states[i].name for i in spec.observer.measured] if observed
+        else None, insn_measure=insn.get("measure", -1))
+
+
+def _observed(check: FirmwareCheck, clock_mhz: float) -> str:
+    """The output-feedback paragraph of a model with [sensors] (empty without)."""
+    if check.measured is None:
+        return ""
+    us = check.insn_measure / clock_mhz
+    return (f"\n**Output feedback.**  The run measures {', '.join(check.measured)} only: each "
+            f"sample calls the strategy's `_measure` (the controller on the measurement and "
+            f"the observer's estimate of the rest, then the observer's step), against the "
+            f"double `*_of_sampled` loop.  One measure call: {check.insn_measure} "
+            f"instructions, at {clock_mhz:.0f} MHz at least {us:.1f} µs, "
+            f"{us / 1000:.1%} of a 1 kHz period (the budget: 20 %).\n")
 
 
 def markdown(check: FirmwareCheck, clock_mhz: float = 168.0) -> str:
@@ -374,7 +396,7 @@ samples bit-identical.
 {rows}
 
 {check.input}, deployed: max abs(M4 − host float32) = {check.u_m4_vs_host:.3g}.
-
+{_observed(check, clock_mhz)}
 **Cost on the M4** (instructions counted by QEMU with -icount, through SysTick):
 finite-time update {check.insn_ft} instructions, saturation-aware {check.insn_sat}.  A
 Cortex-M4 takes at least a cycle per instruction, so at {clock_mhz:.0f} MHz the finite-time

@@ -6,6 +6,10 @@
  * floats, so the two runs can be compared exactly.  On the M4 it then times the controller
  * update with SysTick, which under QEMU's -icount counts executed instructions.
  *
+ * With -DEHB_OF (a model with [sensors]) the controller runs as deployed on the
+ * measured states only: each sample it gets y (the measured states of x) and calls the
+ * strategy's _measure, the observer supplying the rest; the measure call is timed too.
+ *
  * harness_reference.h, written beside the generated sources for each model, holds the
  * experiment: reference(t, &y_r, &yd_r) in float, HARNESS_STEPS, HARNESS_EVERY,
  * HARNESS_HOLD (the controller runs every HARNESS_HOLD plant steps and its u is held in
@@ -23,9 +27,13 @@
 #ifdef EHB_SAT
 #define INIT ehb_f32_sat_init
 #define UPDATE ehb_f32_sat_update
+#define MEASURE_INIT ehb_f32_sat_measure_init
+#define MEASURE ehb_f32_sat_measure
 #else
 #define INIT ehb_f32_ft_init
 #define UPDATE ehb_f32_ft_update
+#define MEASURE_INIT ehb_f32_ft_measure_init
+#define MEASURE ehb_f32_ft_measure
 #endif
 
 #define TIMED 1000L /* controller updates per timing */
@@ -94,6 +102,11 @@ static float tx[EHB_NX] = HARNESS_TIMING_X, tu;
 static void ft_update(void) { ehb_f32_ft_update(&tp, tx, 0.3f, 1.0f, TIMED_DT, &tc, &tu); }
 static void sat_update(void) { ehb_f32_sat_update(&tp, tx, 0.3f, 1.0f, TIMED_DT, &tc, &tu); }
 static void empty(void) {}
+#ifdef EHB_OF
+static ehb_f32_observer to;
+static float ty[EHB_NY];
+static void measure(void) { MEASURE(&tp, &to, ty, 0.3f, 1.0f, &tc, &tu); }
+#endif
 
 static void timing(const ehb_f32_prepared* p)
 {
@@ -105,6 +118,18 @@ static void timing(const ehb_f32_prepared* p)
   ehb_f32_sat_init(&tp, tx, 0.3f, 1.0f, &tc);
   printf("insn sat_update %.0f\n",
          (double)(ticks(sat_update, TIMED) - ticks(empty, TIMED)) / per_nop / TIMED);
+#ifdef EHB_OF
+  {
+    const float p_o[EHB_NPO] = EHB_PO_DEFAULT;
+    const int states[EHB_NY] = EHB_Y_STATES;
+    int i;
+    for (i = 0; i < EHB_NY; ++i) ty[i] = tx[states[i]];
+    ehb_f32_observer_prepare(p_o, TIMED_DT, &to);
+    MEASURE_INIT(&tp, &to, ty, 0.3f, 1.0f, &tc);
+    printf("insn measure %.0f\n",
+           (double)(ticks(measure, TIMED) - ticks(empty, TIMED)) / per_nop / TIMED);
+  }
+#endif
 }
 #endif
 
@@ -121,17 +146,35 @@ int main(void)
   ehb_f32_state c;
   long k;
   int i;
+#ifdef EHB_OF
+  const float p_o[EHB_NPO] = EHB_PO_DEFAULT;
+  const int measured[EHB_NY] = EHB_Y_STATES;
+  ehb_f32_observer o;
+  float ym[EHB_NY];
+#define SENSE() for (i = 0; i < EHB_NY; ++i) ym[i] = x[measured[i]]
+#endif
 
 #ifdef EHB_K1_FACTOR /* a deliberately wrong firmware, for the check's own test */
   p.k1 *= EHB_K1_FACTOR;
 #endif
   if (plant_prepare(p_p, q_p) || ehb_f32_prepare(&p, &q) != EHB_OK) return 4;
   reference(0.0f, &y, &yd);
+#ifdef EHB_OF
+  SENSE();
+  if (ehb_f32_observer_prepare(p_o, dtc, &o) != EHB_OK) return 4;
+  if (MEASURE_INIT(&q, &o, ym, y, yd, &c) != EHB_OK) return 1;
+#else
   if (INIT(&q, x, y, yd, &c) != EHB_OK) return 1;
+#endif
   for (k = 0; k < n_steps; ++k) {
     if (k % HARNESS_HOLD == 0) { /* a controller sample; u is held until the next */
       reference((float)k * dt, &y, &yd);
+#ifdef EHB_OF
+      SENSE();
+      if (MEASURE(&q, &o, ym, y, yd, &c, &u) != EHB_OK) return 2;
+#else
       if (UPDATE(&q, x, y, yd, dtc, &c, &u) != EHB_OK) return 2;
+#endif
     }
     if (plant(x, u, q_p, dt)) return 3;
     if (k % HARNESS_EVERY == 0 || k == n_steps - 1) {

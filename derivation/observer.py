@@ -15,10 +15,10 @@ declared disturbances (unknown to the observer).  The observer
 
 has the error e = x − x̂ with ė = (A − L C) e + E w exactly, whatever the controller does:
 the dead zone drops out of it because its input is measured.  L places the eigenvalues
-of A − LC at −ω·(1, 1.25, 1.5, ...) for the model's ``bandwidth`` ω (scipy's
-``place_poles``, Kautz–Nichols–Van Dooren; the gains rounded to :data:`DIGITS`
-significant digits, so that the generated C does not depend on the last bit of a
-library's arithmetic).
+of A − LC at −ω·(1, 1.25, 1.5, ...) in each block of A for the model's ``bandwidth`` ω
+(Ackermann's formula, or scipy's ``place_poles`` for a block with several sensors; the
+gains rounded to :data:`DIGITS` significant digits, so that the generated C does not
+depend on the last bit of a library's arithmetic).
 
 Sampled every T with y and u held (zero-order hold), the update is exact for the held
 input: x̂_{k+1} = Φ x̂_k + Γ (φ(y_k, u_k) + L y_k), Φ = e^{(A−LC)T}, Γ = ∫₀ᵀ e^{(A−LC)s} ds
@@ -205,9 +205,9 @@ def design(plant: Plant, measured: tuple[str, ...], bandwidth: float,
 def _place(A: np.ndarray, C: np.ndarray, bandwidth: float) -> tuple[tuple[float, ...], ...]:
     """L with the eigenvalues of A − LC at −ω(1 + POLE_STEP k), k = 0, 1, ... within each
     block of A (its connected states, with their sensors: the gear train's load and motor
-    each get their own, and L no cross-coupling), rounded to DIGITS."""
-    from scipy.signal import place_poles
-
+    each get their own, and L no cross-coupling), rounded to DIGITS.  A block with one
+    sensor takes Ackermann's formula; one with more, scipy's place_poles
+    (Kautz–Nichols–Van Dooren)."""
     n = A.shape[0]
     linked = (A != 0) | (A.T != 0)
     L, seen = np.zeros((n, C.shape[0])), set()
@@ -224,9 +224,26 @@ def _place(A: np.ndarray, C: np.ndarray, bandwidth: float) -> tuple[tuple[float,
         rows = sorted(block)
         cols = [k for k in range(C.shape[0]) if C[k, rows].any()]
         poles = -bandwidth * (1 + POLE_STEP * np.arange(len(rows)))
-        sub = A[np.ix_(rows, rows)], C[np.ix_(cols, rows)]
-        L[np.ix_(rows, cols)] = place_poles(sub[0].T, sub[1].T, poles).gain_matrix.T
+        a, c = A[np.ix_(rows, rows)], C[np.ix_(cols, rows)]
+        L[np.ix_(rows, cols)] = _ackermann(a, c, poles) if len(cols) == 1 else _kautz(
+            a, c, poles)
     return tuple(tuple(float(f"{v:.{DIGITS}g}") + 0.0 for v in row) for row in L)
+
+
+def _ackermann(A: np.ndarray, C: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """L = p(A) O⁻¹ e_m for one sensor: O = (C; CA; ...; CA^{m−1}), p the polynomial with
+    the given roots (Ackermann's formula for the dual pair (Aᵀ, Cᵀ))."""
+    m = A.shape[0]
+    O = np.vstack([C @ np.linalg.matrix_power(A, k) for k in range(m)])
+    coeffs = np.poly(poles)
+    p = sum(c * np.linalg.matrix_power(A, m - k) for k, c in enumerate(coeffs))
+    return p @ np.linalg.solve(O, np.eye(m)[:, [-1]])
+
+
+def _kautz(A: np.ndarray, C: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    from scipy.signal import place_poles  # a slow import: only where a block needs it
+
+    return place_poles(A.T, C.T, poles).gain_matrix.T
 
 
 def decay_rate(observer: Observer, values: Mapping[str, float]) -> float:

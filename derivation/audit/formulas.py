@@ -90,12 +90,18 @@ def _parts(ctrl: Controller, kappa: sp.Expr, split: bool) -> tuple[list, list, s
     omega = OMEGA if split else 1
     lams = [G[f"lambda{m}"] for m in range(1, len(steps) + 1)]
     chi_rates = [2 * G[f"k{i}"] - w[i] * G[f"l{i}"] for i in range(1, n + 1)]
-    beta = sp.Min(*[G[f"s{i}"] * 2 ** p_of(ctrl) for i in range(1, n + 1)])
+    beta = _min([G[f"s{i}"] * 2 ** p_of(ctrl) for i in range(1, n + 1)])
     b = (sum(G[f"l{i}"] / (2 * w[i]) for i in range(1, n + 1))
          + kappa * sum(G[f"c{i}"] * ctrl.D[i] for i in steps)
          + sum(lam * ctrl.D[i] ** 2 for lam, i in zip(lams, steps, strict=True))
          / (2 * G["gamma"] * omega))
     return chi_rates, [lam * (2 - omega) for lam in lams], beta, b + _smooth_cost(ctrl)
+
+
+def _min(args: list[sp.Expr]) -> sp.Expr:
+    """Min of symbolic terms, unevaluated: sympy's own Min compares every pair of them
+    symbolically (seconds for an order-8 plant); substituting numbers evaluates it."""
+    return sp.Min(*args, evaluate=False) if len(args) > 1 else args[0]
 
 
 def _smooth_cost(ctrl: Controller) -> sp.Expr:
@@ -109,21 +115,21 @@ def _smooth_cost(ctrl: Controller) -> sp.Expr:
 def printed(ctrl: Controller, kappa: sp.Expr = KAPPA) -> Bound:
     """σ, β, b as the paper prints them under (56) (the splits' weights 1)."""
     chi_rates, lams, beta, b = _parts(ctrl, kappa, split=False)
-    return Bound("printed", sp.Min(*chi_rates, *lams), beta, b)
+    return Bound("printed", _min([*chi_rates, *lams]), beta, b)
 
 
 def first(ctrl: Controller, kappa: sp.Expr = KAPPA) -> Bound:
     """σ, β, b of (56)'s first inequality for any split weights ν_i, ω (symbols): the
     printed ones at ν_i = ω = 1."""
     chi_rates, lams, beta, b = _parts(ctrl, kappa, split=True)
-    return Bound("first", sp.Min(*chi_rates, *lams), beta, b)
+    return Bound("first", _min([*chi_rates, *lams]), beta, b)
 
 
 def corrected(ctrl: Controller, kappa: sp.Expr = KAPPA, mu: sp.Expr = MU) -> Bound:
     """σ', β', b' of the corrected (56), for the free μ (a symbol unless given) and the
     split weights ν_i, ω (symbols)."""
     chi_rates, lams, beta, b = _parts(ctrl, kappa, split=True)
-    return Bound("corrected", sp.Min(*chi_rates, *(lam - mu * beta for lam in lams)), beta,
+    return Bound("corrected", _min([*chi_rates, *(lam - mu * beta for lam in lams)]), beta,
                  b + len(lams) * beta * c_mu(p_of(ctrl), mu))
 
 

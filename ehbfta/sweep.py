@@ -81,7 +81,8 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
         found = montecarlo.findings(rows, sweep)
         text = Path(model.source).read_text(encoding="utf-8")
         worst = sorted(rows, key=lambda r: (r["stable"], -r["max_e1_after"]))[:WORST]
-        cases = [(f"run {r['run']}: {r['experiment']} {r['strategy']} {r['precision']} "
+        cases = [(f"run {r['run']}: {r['experiment']} "
+                  f"{montecarlo.label(r['strategy'], r['sensing'])} {r['precision']} "
                   f"{r['sample_period'] * 1e3:g} ms, mismatch {r['mismatch']:.0%}",
                   *montecarlo.replay(text, sweep, r["run"], builds)) for r in worst]
     info = "# The worst runs of the sweep\n\n" + "\n".join(f"- {c[0]}" for c in cases)
@@ -96,6 +97,8 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
         folder = Path(tmp)
         montecarlo.write_table(rows, folder / "sweep.parquet")
         write_cases(folder / "worst.rrd", cases, info, stride=10, plant=spec_of(model).plant)
-        names = ["sweep.parquet", "worst.rrd", *sweep_figures(rows, sweep.band, folder)]
+        names = ["sweep.parquet", "worst.rrd", *sweep_figures(
+            [r | {"strategy": montecarlo.label(r["strategy"], r["sensing"])} for r in rows],
+            sweep.band, folder)]
         files |= {n: (folder / n).read_bytes() for n in names}
     return files

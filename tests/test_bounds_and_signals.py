@@ -148,7 +148,13 @@ def test_an_interrupt_in_the_benchmark_ends_at_once(sig: signal.Signals, tmp_pat
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            start_new_session=True)
     try:
-        time.sleep(6)  # the workers are in the benchmark, the main process compiles or runs
+        deadline = time.monotonic() + 60  # until the workers are in the benchmark (a loaded
+        while time.monotonic() < deadline:  # machine takes longer to get there)
+            time.sleep(1)
+            assert run.poll() is None, run.communicate()[1][-2000:]
+            if len(_live(run.pid)) - 1 >= 2:
+                break
+        time.sleep(2)  # the solvers, not only the pool's start-up, are running
         assert run.poll() is None, run.communicate()[1][-2000:]
         workers = len(_live(run.pid)) - 1
         assert workers >= 2  # the pool's workers (and the compilers) are running

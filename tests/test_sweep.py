@@ -191,3 +191,32 @@ def test_remark3_robustness_sees_an_unstable_loop(actuator, tmp_path) -> None:
     bad = dataclasses.replace(spec, values=spec.values | {"k4": -spec.values["k4"]})
     broken = robustness(lib, bad, short, "saturated")
     assert broken.unstable == 80 and broken.worst_max_e1 == float("inf")
+
+
+def test_the_default_plan_runs_the_output_feedback_case(actuator, builds, tmp_path) -> None:
+    """The actuator preset declares [sensors]: its default plan runs every case on all
+    states and on the measured ones with the observer (issue 29); a short sweep of that
+    plan keeps every observer run stable on the mismatched plants, within twice the
+    full-state worst band.  A plan asking for the observer of a model without sensors
+    is refused in one line."""
+    import dataclasses
+
+    model, _ = actuator
+    plan = montecarlo.load_sweep(None, model)
+    assert plan.sensing == (montecarlo.FULL, montecarlo.OBSERVER)
+    assert plan.runs == 2 * montecarlo.load_sweep(None, load_model(preset_path())).runs
+    short = dataclasses.replace(SMALL, plants=4, sample_periods=(1e-3,), precisions=("double",),
+                                sensing=plan.sensing)
+    rows = montecarlo.run_sweep(model, short, builds, workers=1)
+    seen = [r for r in rows if r["sensing"] == montecarlo.OBSERVER]
+    full = [r for r in rows if r["sensing"] == montecarlo.FULL]
+    assert len(seen) == len(full) == 4 and all(r["stable"] for r in seen)
+    assert max(r["max_e1_after"] for r in seen) <= 2 * max(r["max_e1_after"] for r in full)
+    found = montecarlo.findings(rows, short)
+    assert "exp1 saturated+observer double" in found["largest_period"]
+    bad = tmp_path / "observer.toml"
+    bad.write_text('sensing = ["observer"]\n')
+    with pytest.raises(montecarlo.SweepError, match=r"sensing = \['observer'\]: allowed "
+                                                    r"\[\"full\"\] only: .* declares no "
+                                                    r"\[sensors\]"):
+        montecarlo.load_sweep(bad, load_model(preset_path()))

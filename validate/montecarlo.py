@@ -56,6 +56,8 @@ MISMATCH = 0.2  # Remark 3's ±20 %: every plant parameter's default half-range
 BANDS = {"exp1": 0.1, "exp2": 2.0, "exp3": 0.5}
 """rad: "within the band" in the findings, by default, for the paper's experiments (a few
 times the actuator preset's nominal bands)."""
+FULL, OBSERVER = "full", "observer"
+"""The sensing of a case: every state measured, or the model's [sensors] and its observer."""
 BAND_SHARE = 0.1
 """A model file's experiment: its default band is this share of the reference's peak |y_r|."""
 
@@ -78,6 +80,9 @@ class Sweep:
     precisions: tuple[str, ...] = tuple(PRECISIONS)
     experiments: tuple[str, ...] = ("exp1", "exp2")
     strategies: tuple[str, ...] = ("saturated", "finite_time")
+    # FULL: every state measured (quantised angles, noisy speeds); OBSERVER: only the
+    # model's [sensors], the observer for the rest (the default where there are sensors)
+    sensing: tuple[str, ...] = ("full",)
     encoder_counts: int = 0  # per revolution, 0: exact angles
     speed_noise: float = 0.0  # rad/s, standard deviation
     torque_noise: float = 0.0  # N m, standard deviation
@@ -88,10 +93,10 @@ class Sweep:
     chunk: int = 16  # runs per Dask task
 
     @property
-    def cases(self) -> list[tuple[str, str, str, float]]:
-        """(experiment, strategy, precision, sample period), in table order."""
-        return list(itertools.product(self.experiments, self.strategies, self.precisions,
-                                      self.sample_periods))
+    def cases(self) -> list[tuple[str, str, str, str, float]]:
+        """(experiment, strategy, sensing, precision, sample period), in table order."""
+        return list(itertools.product(self.experiments, self.strategies, self.sensing,
+                                      self.precisions, self.sample_periods))
 
     @property
     def runs(self) -> int:
@@ -143,9 +148,10 @@ def _check_size(sweep: Sweep) -> None:
     """Refuse a sweep beyond :data:`MAX_RUNS` or :data:`MAX_CHUNKS`, naming the fields."""
     if sweep.runs > MAX_RUNS:
         raise SweepError(
-            f"plants × experiments × strategies × precisions × sample_periods = "
+            f"plants × experiments × strategies × sensing × precisions × sample_periods = "
             f"{sweep.plants} × {len(sweep.experiments)} × {len(sweep.strategies)} × "
-            f"{len(sweep.precisions)} × {len(sweep.sample_periods)} = {sweep.runs} runs; "
+            f"{len(sweep.sensing)} × {len(sweep.precisions)} × {len(sweep.sample_periods)} "
+            f"= {sweep.runs} runs; "
             f"allowed at most {MAX_RUNS} runs")
     tasks = -(-sweep.runs // sweep.chunk)
     if tasks > MAX_CHUNKS:
@@ -263,8 +269,14 @@ def load_sweep(path: Path | None, model: Model) -> Sweep:
         steps = [round(p / dt) for p in periods]  # the same period, however written
         _unique("sample_periods", [periods[steps.index(k)] for k in steps])
         kw["sample_periods"] = tuple(float(p) for p in periods)
+    sensing = (FULL, OBSERVER) if model.sensors is not None else (FULL,)
+    kw["sensing"] = sensing
+    if model.sensors is None and OBSERVER in (data.get("sensing") or ()):
+        raise SweepError(f"sensing = {_shown(data['sensing'])}: allowed [\"{FULL}\"] only: "
+                         f"{shown(model.source)} declares no [sensors], which the observer "
+                         "needs")
     for key, allowed in (("precisions", tuple(PRECISIONS)), ("experiments", tuple(experiments)),
-                         ("strategies", STRATEGIES)):
+                         ("strategies", STRATEGIES), ("sensing", sensing)):
         if key in data:
             kw[key] = _choices(data, key, allowed)
     sweep = Sweep(**kw)
@@ -304,10 +316,11 @@ def plant(sweep: Sweep, j: int) -> DrawnPlant:
 
 def run_row(sweep: Sweep, i: int) -> dict:
     """What row i is (its case and its plant), before it runs."""
-    e, s, precision, period = sweep.cases[i // sweep.plants]
+    e, s, sensing, precision, period = sweep.cases[i // sweep.plants]
     j = i % sweep.plants
     p = plant(sweep, j)
-    return {"run": i, "experiment": e, "strategy": s, "precision": precision,
+    return {"run": i, "experiment": e, "strategy": s, "sensing": sensing,
+            "precision": precision,
             "sample_period": period, "plant": j, "mismatch": p.mismatch,
             "mismatch_rms": p.mismatch_rms,
             **{f"factor_{k}": v for k, v in p.factors.items()}}
@@ -363,7 +376,7 @@ def _values(spec: Spec, sweep: Sweep) -> dict[str, float]:
 def _case_inputs(spec: Spec, sweep: Sweep, i: int) -> tuple[np.ndarray, np.ndarray]:
     """Run i's true-plant parameters p_p and its C configuration cfg."""
     values = _values(spec, sweep)
-    _, _, _, period = sweep.cases[i // sweep.plants]
+    *_, period = sweep.cases[i // sweep.plants]
     pl = plant(sweep, i % sweep.plants)
     _, p_p = parameter_vectors(spec, values, values | {
         k: values[k] * f for k, f in pl.factors.items()})
@@ -387,6 +400,14 @@ def _reference(model_text: str, spec: Spec, sweep: Sweep, experiment: str
     return exp.reference(t)
 
 
+def _observer(spec: Spec, sensing: str) -> np.ndarray | None:
+    """p_o of an OBSERVER case (the nominal plant's values and the gains L), else None."""
+    if sensing != OBSERVER:
+        return None
+    assert spec.observer is not None
+    return np.array([spec.values[p.name] for p in spec.observer.params])
+
+
 def run_chunk(model_text: str, sweep: Sweep, rows: list[int], builds: str) -> list[dict]:
     """Rows of the table for the given run indices (what one Dask task computes)."""
     spec, lib = _library(model_text, builds)
@@ -396,12 +417,14 @@ def run_chunk(model_text: str, sweep: Sweep, rows: list[int], builds: str) -> li
     by_case: dict[tuple, list[int]] = {}
     for i in rows:
         by_case.setdefault(sweep.cases[i // sweep.plants], []).append(i)
-    for (e, s, precision, _), indices in by_case.items():
+    for (e, s, sensing, precision, _), indices in by_case.items():
         y, yd = _reference(model_text, spec, sweep, e)
         inputs = [_case_inputs(spec, sweep, i) for i in indices]
+        p_o = _observer(spec, sensing)
         summary = lib.sampled_batch(s, precision == FLOAT32.name, np.tile(p_c, (len(indices), 1)),
                                     np.array([p for p, _ in inputs]), y, yd, dt,
-                                    np.array([c for _, c in inputs]), round(TRANSIENT_S / dt))
+                                    np.array([c for _, c in inputs]), round(TRANSIENT_S / dt),
+                                    p_o=None if p_o is None else np.tile(p_o, (len(indices), 1)))
         span = float(np.ptp(y))
         for i, values in zip(indices, summary, strict=True):
             row = run_row(sweep, i) | dict(zip(SUMMARY, values.tolist(), strict=True))
@@ -416,13 +439,13 @@ def replay(model_text: str, sweep: Sweep, i: int, builds: str
     """Run i again with its trajectories: (t, y_r, x (N+1, 4), u (N,)); a run that blew up
     stops where it did (its later samples are NaN)."""
     spec, lib = _library(model_text, builds)
-    e, s, precision, _ = sweep.cases[i // sweep.plants]
+    e, s, sensing, precision, _ = sweep.cases[i // sweep.plants]
     p_c, _ = parameter_vectors(spec, _values(spec, sweep))
     p_p, cfg = _case_inputs(spec, sweep, i)
     y, yd = _reference(model_text, spec, sweep, e)
     dt = spec.values["dt"]
     summary, x, u = lib.sampled(s, precision == FLOAT32.name, p_c, p_p, y, yd, dt, cfg,
-                                round(TRANSIENT_S / dt))
+                                round(TRANSIENT_S / dt), p_o=_observer(spec, sensing))
     if summary[5]:  # step summary[5] - 1 made the state non-finite: nothing after it
         x[int(summary[5]):] = np.nan
         u[int(summary[5]) - 1:] = np.nan
@@ -529,12 +552,18 @@ def _median_stable(rows: list[dict]) -> float | None:
     return float(np.median(stable)) if stable else None
 
 
+def label(strategy: str, sensing: str) -> str:
+    """A strategy as the findings name it: with "+observer" on the measured states only."""
+    return strategy if sensing == FULL else f"{strategy}+{OBSERVER}"
+
+
 def findings(rows: list[dict], sweep: Sweep) -> dict:
     """Per experiment, strategy and precision: the largest sample period up to which every
     run is stable and within the experiment's band; per experiment and strategy: how many
     mismatched plants stay stable at the finest sample period (in double), and their
     worst band."""
     out: dict = {"band": sweep.band, "largest_period": {}, "mismatch": {}, "cases": []}
+    rows = [r | {"strategy": label(r["strategy"], r.get("sensing", FULL))} for r in rows]
     for (e, s, precision, period), group in _group(
             rows, "experiment", "strategy", "precision", "sample_period").items():
         out["cases"].append({"experiment": e, "strategy": s, "precision": precision,

@@ -111,6 +111,11 @@ def test_an_example_runs_through_the_pipeline(name: str, examples_run) -> None:
         assert f"| {e.name} | finite_time | " in report
     audit = json.loads((out / f"{name}_audit.json").read_text())
     assert set(audit["identities"].values()) == {"0"}
+    # a model with [sensors] (the pendulum) gets the output-feedback comparison and items
+    assert ("### Output feedback" in report) == (model.sensors is not None)
+    if model.sensors is not None:
+        assert all(f"| {e.name} | finite-time |" in report.split("### Output feedback")[1]
+                   for e in experiments_of(model, gear_train=False))
     bounds = report.split("### Physical benchmark and causal bound", 1)[1].split("###")[0]
     if not model.plant.limited:
         assert "has no input limit" in bounds

@@ -105,8 +105,9 @@ def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds, seri
 @pytest.mark.slow
 def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -> None:
     """``ehbfta sweep`` on another plant than the gear train (the pendulum): the table of
-    its own experiment, its g0 drawn within its declared range, the findings, the worst
-    runs' recording titled by its names, the figures."""
+    its own experiment, on all states and on its sensor with the observer, its g0 drawn
+    within its declared range, the findings, the worst runs' recording titled by its
+    names, the figures."""
     plan = tmp_path / "small.toml"
     plan.write_text('plants = 2\nsample_periods = [1e-4, 1e-2]\nprecisions = ["double"]\n'
                     'strategies = ["saturated"]\nduration = 1.0\n')
@@ -115,11 +116,13 @@ def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -
     assert result.returncode == 0, result.stderr[-2000:]
     out = tmp_path / "o"
     rows = read_table(out / "sweep.parquet")
-    assert len(rows) == 4 and {r["sample_period"] for r in rows} == {1e-4, 1e-2}
+    assert len(rows) == 8 and {r["sample_period"] for r in rows} == {1e-4, 1e-2}
+    assert {r["sensing"] for r in rows} == {"full", "observer"}
     assert {r["experiment"] for r in rows} == {"swing"}
     assert all(9.7 <= r["factor_g0"] * 9.81 <= 9.9 for r in rows)
     found = json.loads((out / "sweep.json").read_text())["findings"]
-    assert set(found["largest_period"]) == {"swing saturated double"}
+    assert set(found["largest_period"]) == {"swing saturated double",
+                                            "swing saturated+observer double"}
     assert "## Findings" in (out / "sweep.md").read_text()
     assert b"pendulum angle, rad" in (out / "worst.rrd").read_bytes()
     assert (out / "sweep_stability.png").read_bytes()[:4] == b"\x89PNG"

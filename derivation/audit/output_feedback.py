@@ -144,16 +144,19 @@ def control_continuity(ctrl: Controller) -> Item:
                 premises=("psi-slope",) if ctrl.delta is not None else (), basis=PROVED)
 
 
-def theorem(theorem_id: str) -> Item:
+def theorem(theorem_id: str, disturbed: bool = False) -> Item:
     """The output-feedback loop keeps the corrected theorem's ultimate bound, for small
-    enough initial estimation errors (module docstring)."""
-    return Item("of-theorem", "output feedback", "with the controller on (y, x̂), the "
-                "corrected Theorem 1's residual set is reached as e → 0, for initial "
-                "estimation errors small enough", "cascade: on a compact set V̇ <= −σ'V − "
-                "β'V^p + b' + K_c ω(|e(t)|) (ω: of-continuity's modulus), |e(t)| <= "
-                "κ e^{−ρt}|e(0)| (of-hurwitz); the comparison lemma (Khalil, Lemma 3.4).  "
-                "K_c, hence how small |e(0)| must be, is not computed", VERIFIED,
-                premises=(theorem_id, "of-error", "of-hurwitz", "of-continuity"),
+    enough initial estimation errors (module docstring); with declared disturbances in the
+    error dynamics (E ≠ 0) e tends to a ball instead of 0, and the set grows with it."""
+    claim = ("with the controller on (y, x̂), the corrected Theorem 1's residual set "
+             + ("enlarged by K_c ω(κ |E| sup|w| / ρ) is reached (the declared disturbances "
+                "keep e from 0)" if disturbed else "is reached as e → 0")
+             + ", for initial estimation errors small enough")
+    return Item("of-theorem", "output feedback", claim, "cascade: on a compact set V̇ <= "
+                "−σ'V − β'V^p + b' + K_c ω(|e(t)|) (ω: of-continuity's modulus), |e(t)| <= "
+                "κ e^{−ρt}|e(0)| + (κ/ρ)|E| sup|w| (of-hurwitz); the comparison lemma "
+                "(Khalil, Lemma 3.4).  K_c, hence how small |e(0)| must be, is not computed",
+                VERIFIED, premises=(theorem_id, "of-error", "of-hurwitz", "of-continuity"),
                 basis=EXTERNAL)
 
 
@@ -161,4 +164,4 @@ def items(plant: Plant, obs: Observer, ctrl: Controller, values: Mapping[str, fl
           theorem_id: str) -> list[Item]:
     """The output-feedback items in order (after the theorem ``theorem_id``'s)."""
     return [error_identity(plant, obs), error_hurwitz(obs, values),
-            control_continuity(ctrl), theorem(theorem_id)]
+            control_continuity(ctrl), theorem(theorem_id, bool(obs.disturbances))]

@@ -138,7 +138,7 @@ VERDICTS = frozenset({paper.REPRODUCED, paper.DIRECTION, paper.NOT_REPRODUCED, p
 """What :func:`ehbfta.validate.paper.judge` says of a simulation claim."""
 AGREEMENT = dataclass_schema(Agreement)
 
-# benchmark and causal: registered beside their types, in ehbfta.validate.optimal
+# benchmark, causal and floor: registered beside their types, in ehbfta.validate.optimal
 
 
 def benchmark_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
@@ -153,6 +153,13 @@ def causal_job(model_path: str, library: LibraryRef, experiment: str, u_max: flo
     return optimal.causal_bound(_Replays(library), _spec(model_path),
                                 experiments_by_name(load_model(model_path))[experiment],
                                 u_max).to_json()
+
+
+def floor_job(model_path: str, library: LibraryRef, experiment: str, u_max: float) -> dict:
+    """The time-invariant floor of one of the model's ramps (by name) at ``u_max``."""
+    return optimal.time_invariant_floor(
+        _Replays(library), _spec(model_path),
+        experiments_by_name(load_model(model_path))[experiment], u_max).to_json()
 
 
 register("reference", AGREEMENT)

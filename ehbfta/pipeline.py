@@ -34,6 +34,7 @@ from ehbfta.base.names import (
     build_folder,
     cache_folder,
     causal_key,
+    floor_key,
 )
 from ehbfta.base.progress import Say, counter, quiet
 from ehbfta.codegen.binding import Library
@@ -60,6 +61,7 @@ from .jobs import (
     convergence_job,
     derivation_job,
     distinct,
+    floor_job,
     labels,
     library_refs,
     reference_job,
@@ -80,6 +82,7 @@ class PresetJobs:
 
     bench: dict[str, tuple] = field(default_factory=dict)  # experiment -> benchmark
     causal: dict[str, tuple] = field(default_factory=dict)  # experiment -> causal bound
+    floor: dict[str, tuple] = field(default_factory=dict)  # ramp -> time-invariant floor
     robust: list[tuple] = field(default_factory=list)
     steps: dict[float, tuple] = field(default_factory=dict)  # dt factor -> verdicts
 
@@ -134,6 +137,8 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending:
         if exp.name in pending.causal:
             found.causal[exp.name] = optimal.CausalBound.from_json(
                 jobs.result(pending.causal[exp.name]))
+        if exp.name in pending.floor:
+            found.floors[exp.name] = optimal.Floor.from_json(jobs.result(pending.floor[exp.name]))
             for s in strategies(model, spec):
                 found.continued[(exp.name, s)] = optimal.on_continuation(lib, spec, exp, s)
         finite = {s: r for s, r in runs.items() if r is not None}
@@ -178,6 +183,10 @@ def submit_all(jobs: Jobs, models: list[Model], specs: dict[str, Spec], options:
             if e.name in ALTERNATIVES:
                 per[m.digest()].causal[e.name] = jobs.submit(
                     *causal_key(limit[0], e.name, limit[1]), causal_job, m.source,
+                    lib[m.digest()], e.name, m.plant.u_max)
+            if optimal.is_ramp(e):
+                per[m.digest()].floor[e.name] = jobs.submit(
+                    *floor_key(limit[0], e.name, limit[1]), floor_job, m.source,
                     lib[m.digest()], e.name, m.plant.u_max)
         if k == 0 and options.audit:
             first["audit"].append(jobs.submit("audit", (primary.digest(), primary.source),

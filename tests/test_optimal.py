@@ -164,3 +164,34 @@ def test_the_linear_program_refuses_a_plant_that_is_not_linear() -> None:
     with pytest.raises(ValueError, match="not linear"):
         lp.linear_model(derive(load_model(Path(__file__).parent.parent / "examples"
                                           / "pendulum.toml")))
+
+
+def test_the_time_invariant_floor_is_its_linear_programs_optimum(tmp_path: Path) -> None:
+    """Exp. 1 of the actuator preset on its linear mesh model: the floor (a constant lag
+    from 0.5 s to the corner, then the best recovery) as IPOPT finds it equals the linear
+    program's global optimum, and lies above the causal bound (a time-invariant law's
+    constant lag continues past the corner, so it is one of the causal problem's pairs
+    of histories: the floor cannot be lower); the same problem without the lag held is
+    lower, so the constraint is what the floor measures."""
+    from ehbfta.derivation.derive import derive
+    from ehbfta.derivation.model import load_model, preset_path
+    from ehbfta.derivation.spec import build_spec
+    from ehbfta.validate import lp
+    from ehbfta.validate.experiments import experiments_by_name
+
+    model = load_model(preset_path("actuator"))
+    deriv = derive(model)
+    spec = build_spec(deriv)
+    linear, rates = lp.linear_model(deriv)
+    exp1 = experiments_by_name(model)["exp1"]
+    assert optimal.is_ramp(exp1) and not optimal.is_ramp(experiments_by_name(model)["exp2"])
+    exact = lp.floor_lp(linear, exp1, model.plant.u_max)
+    assert exact > 1.2 * lp.causal_lp(linear, exp1, model.plant.u_max)
+    linear_spec = lp.linear_spec(spec, rates)
+    found = optimal.time_invariant_floor(build(spec, tmp_path / "b"), linear_spec, exp1,
+                                         model.plant.u_max)
+    assert found.optimiser_max_e1 == pytest.approx(exact, rel=5e-3)
+    _, first, _, n = optimal.causal_grid(exp1)
+    free = optimal._solve(linear_spec, n, [exp1.reference], optimal.window_test(exp1),
+                          model.plant.u_max, first=first)
+    assert free.bound < 0.5 * exact

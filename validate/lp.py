@@ -1,5 +1,5 @@
-"""An independent check of the causal bound: the same problem on the plant's linear model,
-solved as a linear program to its global optimum.
+"""An independent check of the causal bound and the time-invariant floor: the same
+problems on the plant's linear model, solved as linear programs to their global optima.
 
 The causal bound (:func:`~ehbfta.validate.optimal.causal_bound`) is a nonconvex program
 solved by IPOPT from a start, so its optimum is local.  On a plant whose model is linear
@@ -123,6 +123,35 @@ def causal_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
     bounds = [(-u_max, u_max)] * (2 * knots) + [(0, None)]
     result = linprog(cost, A_ub=vstack(blocks).tocsr(), b_ub=np.concatenate(rhs),
                      A_eq=csr_matrix(eq), b_eq=np.zeros(shared), bounds=bounds,
+                     method="highs")
+    if result.status != 0:
+        raise RuntimeError(f"the linear program did not solve: {result.message}")
+    return float(result.x[-1])
+
+
+def floor_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
+    """The time-invariant floor of a ramp on the linear model (the global optimum of
+    :func:`~ehbfta.validate.optimal.time_invariant_floor`'s problem): one torque history,
+    x1 − y_r equal to a free constant ℓ at every substep from TRANSIENT_S to the corner,
+    |x1 − y_r| <= E over the window; minimise E, on the causal bound's grid."""
+    until, first, _, knots = optimal.causal_grid(experiment)
+    g = response(model, knots, first)
+    times, _ = optimal.substep_ends(knots, first)
+    y = experiment.reference(times)[0]
+    window = optimal.window_test(experiment)
+    inside = window(times, y) if window else np.ones(len(times), bool)
+    # variables (u_1..u_n, ℓ, E); sign·(G u − y) − E <= 0 over the window
+    rows = [np.hstack([sign * g[inside], np.zeros((int(inside.sum()), 1)),
+                       -np.ones((int(inside.sum()), 1))]) for sign in (1.0, -1.0)]
+    steady = (times >= optimal.TRANSIENT_S - 1e-12) & (times <= until + 1e-12)
+    eq = np.hstack([g[steady], -np.ones((int(steady.sum()), 1)),
+                    np.zeros((int(steady.sum()), 1))])  # G u − ℓ = y there
+    cost = np.zeros(knots + 2)
+    cost[-1] = 1.0
+    result = linprog(cost, A_ub=csr_matrix(np.vstack(rows)),
+                     b_ub=np.concatenate([y[inside], -y[inside]]), A_eq=csr_matrix(eq),
+                     b_eq=y[steady], bounds=[(-u_max, u_max)] * knots + [(None, None),
+                                                                        (0, None)],
                      method="highs")
     if result.status != 0:
         raise RuntimeError(f"the linear program did not solve: {result.message}")

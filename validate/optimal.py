@@ -54,7 +54,7 @@ import casadi as ca
 import numpy as np
 
 from ehbfta.base.cache import Items, dataclass_schema, register
-from ehbfta.base.names import BENCHMARK, CAUSAL
+from ehbfta.base.names import BENCHMARK, CAUSAL, FLOOR, TRANSIENT_S
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.build import compiler
 from ehbfta.codegen.sx import to_sx
@@ -251,10 +251,12 @@ def substep_ends(n: int, first: float = KNOT_DT) -> tuple[np.ndarray, np.ndarray
 
 
 def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | None,
-           u_max: float, shared: int = 0, first: float = KNOT_DT) -> _Solution:
+           u_max: float, shared: int = 0, first: float = KNOT_DT,
+           lag: tuple[float, float] | None = None) -> _Solution:
     """The stages of the module docstring over n knots from rest at t = 0 (the first one
     ``first`` s long, the others KNOT_DT), for one torque history per reference that agree
-    over the first ``shared`` knots; the bound is the largest error over all of them."""
+    over the first ``shared`` knots; the bound is the largest error over all of them.
+    ``lag`` = (t0, t1): e1 is one constant (a variable) at every substep in [t0, t1]."""
     with tempfile.TemporaryDirectory(prefix="ehb-ocp-") as jit_dir:
         sub, lengths = substep_ends(n, first)
         rhs = _smooth_rhs(spec)
@@ -270,6 +272,7 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
         opti = ca.Opti()
         stage = opti.parameter()
         bound = opti.variable()
+        steady = opti.variable() if lag else None
         us, es, masks, ise = [], [], [], 0
         for reference in references:
             y_sub, _ = reference(sub)
@@ -290,6 +293,9 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
                 opti.set_initial(x[row, :], guess)
             if in_window.any():
                 opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
+            if lag:
+                held_lag = np.flatnonzero((sub >= lag[0] - 1e-12) & (sub <= lag[1] + 1e-12))
+                opti.subject_to(e[held_lag] == steady)
             us.append(u)
             es.append(e)
             masks.append(in_window)
@@ -451,6 +457,71 @@ def on_continuation(lib: Library, spec: Spec, experiment: Experiment, strategy: 
     alternative = replace(experiment, reference=experiment.continued)
     r = try_run(lib, spec, alternative, strategy, values=values)
     return math.inf if r is None or r.lost else metrics(r).max_after
+
+
+FLOOR_NOTE = """A controller whose law does not depend on time settles on a long ramp to a
+constant lag: whatever it does, at the ramp's corner it arrives in the ramp's steady
+state, shifted by that lag.  The time-invariant floor is the best it can then do: the
+optimal-control problem of the benchmark for the experiment's reference, with e1 held
+at one constant over the ramp from 0.5 s to the corner (the lag, chosen by the
+optimiser too) and the torque free after it (the optimal recovery, knowing the ramp has
+stopped).  A feedback law that tracks the ramp with a constant lag cannot beat it; 1.0×
+the causal bound is not reachable by one."""
+
+
+@dataclass(frozen=True)
+class Floor(_Torques):
+    """The time-invariant floor of a ramp (:data:`FLOOR_NOTE`)."""
+
+    experiment: str
+    u_max: float
+    knot_dt: float
+    first_knot: float  # s: the first knot's length, which puts a node at the corner
+    corner: float  # s: the ramp's end
+    lag: float  # the constant e1 over [0.5 s, corner] (rad)
+    u: np.ndarray  # (n,) the knot torques
+    max_e1: float  # replayed on the true plant, over the window
+    optimiser_max_e1: float
+    status: str
+    iterations: int
+    seconds: float
+
+
+register(FLOOR, dataclass_schema(Floor, u=Items(float)))
+
+
+def is_ramp(experiment: Experiment, dt: float = KNOT_DT) -> bool:
+    """The reference is a ramp from the window's start to its corner (constant ẏ_r ≠ 0):
+    the floor applies to it."""
+    if experiment.continued is None:
+        return False
+    until = corner([experiment.reference, experiment.continued], experiment.duration)
+    t = np.arange(TRANSIENT_S, until, dt)
+    _, yd = experiment.reference(t)
+    return len(t) > 1 and abs(yd[0]) > 0 and bool(np.allclose(yd, yd[0], rtol=1e-9, atol=0))
+
+
+def time_invariant_floor(lib: Library, spec: Spec, experiment: Experiment, u_max: float
+                         ) -> Floor:
+    """The floor of a ramp: the benchmark with a constant lag held from TRANSIENT_S to the
+    corner, on the causal bound's grid (a node at the corner, CAUSAL_AFTER past it);
+    replayed on the true plant like the others."""
+    if not is_ramp(experiment):
+        raise ValueError(f"{experiment.name}: not a ramp up to its corner")
+    start = time.perf_counter()
+    until, first, _, n = causal_grid(experiment)
+    short = replace(experiment, duration=float(knot_ends(n, first)[-1]))
+    best = _solve(spec, n, [experiment.reference], window_test(experiment), u_max,
+                  first=first, lag=(TRANSIENT_S, until))
+    dt = spec.values["dt"]
+    x = replay(lib, spec, short, best.u[0], dt, first)
+    t = np.arange(len(x)) * dt
+    steady = (t >= TRANSIENT_S) & (t <= until)
+    lag = float(np.median((x[:, 0] - short.reference(t)[0])[steady]))
+    max_e1, _ = _replayed(lib, spec, short, best.u[0], first)
+    return Floor(experiment.name, float(u_max), KNOT_DT, first, until, lag, best.u[0],
+                 max_e1, best.bound, best.status, best.iterations,
+                 time.perf_counter() - start)
 
 
 @dataclass(frozen=True)

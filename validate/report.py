@@ -65,6 +65,7 @@ class PresetFindings:
     verdicts: list[Verdict] = field(default_factory=list)
     benchmarks: dict[str, optimal.Benchmark] = field(default_factory=dict)
     causal: dict[str, optimal.CausalBound] = field(default_factory=dict)
+    floors: dict[str, optimal.Floor] = field(default_factory=dict)  # ramps only
     # (experiment, strategy) -> max |e1| after 0.5 s on the alternative reference
     continued: dict[tuple[str, str], float] = field(default_factory=dict)
     robustness: list[Robustness] = field(default_factory=list)
@@ -185,15 +186,16 @@ def causal_table(f: Findings) -> list[str]:
     """Each strategy on both references against the causal bound (the larger error)."""
     strategies = _strategies(f)
     lines = ["| preset | experiment | limit | causal bound: max abs(e1), "
-             f"{AFTER_TRANSIENT}, on both references (per reference) | full-preview "
-             "benchmark | " + " | ".join(
+             f"{AFTER_TRANSIENT}, on both references (per reference) | time-invariant "
+             "floor (× causal bound) | full-preview benchmark | " + " | ".join(
                  f"{LABELS[s]}: on both (× causal bound)" for s in strategies) + " |",
-             "|---|---|---|---|---|" + "---|" * len(strategies)]
+             "|---|---|---|---|---|---|" + "---|" * len(strategies)]
     for p in f.presets:
         for e, c in p.causal.items():
             per = ", ".join(f"{k} {v:.3g}" for k, v in c.per_reference.items())
-            bench = p.benchmarks.get(e)
+            bench, floor = p.benchmarks.get(e), p.floors.get(e)
             cells = [p.name, e, p.limit, f"{c.max_e1:.3g} ({per})",
+                     f"{floor.max_e1:.3g} ({floor.max_e1 / c.max_e1:.2g}×)" if floor else "—",
                      f"{bench.max_e1:.3g}" if bench else "—"]
             for s in strategies:
                 m = p.metrics.get((e, s))
@@ -326,7 +328,8 @@ def markdown(f: Findings) -> str:
         "The windows the paper's words allow, beside the primary one:", "", *window_table(f), "",
         "## The physical benchmark", "", BENCHMARK_INTRO, "",
         *benchmark_table(f), "",
-        "### The causal bound", "", optimal.CAUSAL_NOTE, "", *causal_table(f), "",
+        "### The causal bound", "", optimal.CAUSAL_NOTE, "", optimal.FLOOR_NOTE, "",
+        *causal_table(f), "",
         *sweep_section(f),
         "## Robustness to plant mismatch (Remark 3)", "",
         f"True plant's {', '.join(MISMATCHED)} each ×(1 ± {MISMATCH:g}) against the "

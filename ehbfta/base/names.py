@@ -96,8 +96,8 @@ def cache_folder(build: Path) -> Path:
 
 # --- cache keys ----------------------------------------------------------------------
 
-BENCHMARK, CAUSAL = "benchmark", "causal"
-"""Cache kinds of the physical benchmark and of the causal bound."""
+BENCHMARK, CAUSAL, FLOOR = "benchmark", "causal", "floor"
+"""Cache kinds of the physical benchmark, the causal bound and the time-invariant floor."""
 
 
 def benchmark_key(plant_digest: str, experiment: str, u_max: float) -> tuple[str, tuple]:
@@ -109,3 +109,8 @@ def benchmark_key(plant_digest: str, experiment: str, u_max: float) -> tuple[str
 def causal_key(plant_digest: str, experiment: str, u_max: float) -> tuple[str, tuple]:
     """(kind, parts) of the causal bound of one experiment at one torque limit."""
     return CAUSAL, (plant_digest, experiment, u_max)
+
+
+def floor_key(plant_digest: str, experiment: str, u_max: float) -> tuple[str, tuple]:
+    """(kind, parts) of the time-invariant floor of one ramp at one torque limit."""
+    return FLOOR, (plant_digest, experiment, u_max)

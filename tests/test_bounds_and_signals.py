@@ -148,7 +148,7 @@ def test_an_interrupt_in_the_benchmark_ends_at_once(sig: signal.Signals, tmp_pat
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            start_new_session=True)
     try:
-        deadline = time.monotonic() + 60  # until the workers are in the benchmark (a loaded
+        deadline = time.monotonic() + 120  # until the workers are in the benchmark (a loaded
         while time.monotonic() < deadline:  # machine takes longer to get there)
             time.sleep(1)
             assert run.poll() is None, run.communicate()[1][-2000:]
@@ -252,9 +252,9 @@ PLANS = {
     "sample_periods = [1e-4, 0.0001]": "sample_periods: 0.0001 is listed twice",
     "plants = 100000\nchunk = 1\nsample_periods = [" + ", ".join(
         f"{k}e-5" for k in range(1, 1001)) + "]":
-        "plants × experiments × strategies × precisions × sample_periods = 100000 × 2 × 2 × "
-        "2 × 1000 = 800000000 runs; allowed at most 1000000 runs",
-    "plants = 20000\nchunk = 1": "chunk = 1 gives 640000 tasks; allowed at most 20000",
+        "plants × experiments × strategies × sensing × precisions × sample_periods = 100000 × "
+        "2 × 2 × 2 × 2 × 1000 = 1600000000 runs; allowed at most 1000000 runs",
+    "plants = 20000\nchunk = 1": "chunk = 1 gives 1280000 tasks; allowed at most 20000",
 }
 
 

@@ -212,6 +212,49 @@ def sweep_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
             "held until the table is written; no trajectory is kept.")
 
 
+def tune_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
+    """``ehbfta tune``'s evaluation rate on a LocalCluster of one worker per core against
+    the same search on a cluster of one worker (the same seed, so the same candidates):
+    the causal objective of the actuator preset (the saturation-aware strategy on Exp. 1-3
+    and the two continuations, what issue 28's tune runs; the scores' normalisers set to
+    1, which changes no run), three generations after a warm-up that builds each
+    worker's C."""
+    from dask.distributed import Client, LocalCluster
+
+    from ehbfta.base.progress import quiet
+    from ehbfta.derivation.model import preset_path
+    from ehbfta.validate.tuning import search
+
+    model = load_model(preset_path("actuator"))
+    spec = spec_of(model)
+    cores = os.cpu_count() or 1
+    ones = {e: (1.0, 1.0) for e in ("exp1", "exp2", "exp3")}
+    setup = search.Setup(objective="causal", strategy="saturated", seed=1, benchmarks=ones)
+    gains = tuple(model.gain_values())
+    popsize = 4 + int(3 * np.log(len(search.search_space(spec, gains).lower)))  # CMA-ES's
+    walls = {}
+    for workers in (1, cores):
+        with Client(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                 dashboard_address=":0", silence_logs=50)) as client:
+            search.search(spec, model, gains, dataclasses.replace(
+                setup, evaluations=1 + workers), quiet, client=client)  # each worker's C
+            start = time.perf_counter()
+            result = search.search(spec, model, gains, dataclasses.replace(
+                setup, evaluations=1 + 3 * popsize), quiet, client=client)
+            walls[workers] = time.perf_counter() - start
+            client.cluster.close()
+    efficiency = walls[1] / (cores * walls[cores])
+    return ([(f"`ehbfta tune`: {result.evaluations} evaluations (actuator, causal), one "
+              "worker", walls[1], "s", ""),
+             (f"same on {cores} workers", walls[cores], "s", ""),
+             ("tune throughput / (cores × one worker's)", efficiency, "×", ">= 0.8 ×")],
+            f"Tune: {result.evaluations} evaluations of the causal objective (the start and "
+            f"three generations of {popsize}) in {walls[cores]:.1f} s on {cores} Dask "
+            f"workers against {walls[1]:.1f} s on one: {efficiency:.0%} of {cores} × its "
+            f"rate ({walls[1] / result.evaluations:.2f} s per evaluation); each generation "
+            f"is split into {search.SHARES} tasks per worker and waits for the last.")
+
+
 API_FUZZ_ITERATIONS = 1_000_000
 """Parameter draws per precision of the typed C API's fuzz (tests/test_c_api_safety.py runs
 20,000): each is a prepare, an init and 1-6 updates, about 5 calls."""
@@ -365,6 +408,9 @@ def main() -> int:
     say("sweep: 2,000 five-second runs on a local Dask cluster")
     sweep_rows, sweep_note = sweep_throughput()
     rows += sweep_rows
+    say("tune: four CMA-ES generations on a local Dask cluster")
+    tune_rows, tune_note = tune_throughput()
+    rows += tune_rows
     say("fuzz: 2,000 mutated model files through `ehbfta codegen`")
     sys.path.insert(0, str(root))
     from tests.fuzz import fuzz_cli
@@ -399,7 +445,7 @@ def main() -> int:
         f"vs Python reference {py_time * 5e5 / c['ft_simulate_5s']:.0f}x; Python binding "
         f"overhead on the 5-s run {binding_sim / c['ft_simulate_5s']:.2f}x.",
     ]
-    notes.append(sweep_note)
+    notes += [sweep_note, tune_note]
     notes.append(f"Fuzz: of 2,000 mutants of the paper preset, {fuzz['generated']} generated "
                  f"the C (exit 0) and {fuzz['refused']} were refused with one line and exit 2; "
                  "none wrote outside its --out.")

@@ -329,9 +329,11 @@ def cmd_tune(args: argparse.Namespace) -> int:
                         "gains), not a folder")
     check_output(out.parent, (out.name, f"{out.stem}_report.md"))
     checked_build(args.build)
+    _check_scheduler(args.scheduler)
     start = time.perf_counter()
     setup = Setup(objective=args.objective, strategy=args.strategy,
-                  evaluations=args.evaluations, seed=args.seed, workers=max(1, args.jobs))
+                  evaluations=args.evaluations, seed=args.seed, workers=max(1, args.jobs),
+                  scheduler=args.scheduler)
     files = tune_command(model, spec, setup, args.build, out, say)
     paths = write_files(out.parent, files, command="tune")
     say(f"tuned in {time.perf_counter() - start:.0f} s")
@@ -356,7 +358,23 @@ def _tune_options(p: argparse.ArgumentParser) -> None:
                    help="candidate gain sets to simulate, the starting gains included: the "
                         "search runs at most this many (default 400)")
     p.add_argument("--seed", type=int, default=1, help="seed of the search (default 1)")
-    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--jobs", type=int, default=2,
+                   help="workers of the local Dask cluster (default 2)")
+    p.add_argument("--scheduler", default=None,
+                   help="an existing Dask scheduler, tcp://HOST:PORT (default: a local "
+                        "cluster of --jobs workers)")
+
+
+def _check_scheduler(scheduler: str | None) -> None:
+    """A --scheduler address of the right form that answers (ehbfta sweep and tune)."""
+    from .sweep import check_scheduler
+
+    if scheduler is None:
+        return
+    if not scheduler.startswith(("tcp://", "tls://")):
+        raise UserError(f"--scheduler {scheduler}: allowed a Dask scheduler address "
+                        "tcp://HOST:PORT (or tls://)")
+    check_scheduler(scheduler)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -510,7 +528,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ehbfta.derivation.model import preset_path
     from ehbfta.validate.montecarlo import load_sweep
 
-    from .sweep import check_scheduler, sweep_command
+    from .sweep import sweep_command
 
     model = _checked(args.model or preset_path("actuator")).model
     sweep = load_sweep(args.plan, model)
@@ -518,8 +536,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise UserError(f"--scheduler {args.scheduler}: allowed a Dask scheduler address "
                         "tcp://HOST:PORT (or tls://)")
     out = checked_out(args.out, "sweep")
-    if args.scheduler is not None:
-        check_scheduler(args.scheduler)
+    _check_scheduler(args.scheduler)
     start = time.perf_counter()
     files = sweep_command(model, sweep, args.scheduler, args.workers, say)
     paths = write_files(out, files, command="sweep")

@@ -102,8 +102,7 @@ def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: P
             bench |= {n: (c.max_e1, bench[n][1])
                       for n, c in causal_bounds(lib, spec, model, cache, say).items()}
         setup = replace(setup, benchmarks=bench)
-    model_path = model.source if Path(model.source).exists() else None
-    result = search(spec, model_path, str(lib.path), tuple(model.gain_values()), setup, say)
+    result = search(spec, model, tuple(model.gain_values()), setup, say)
     provenance = {
         "command": shlex.join(["ehbfta", *sys.argv[1:]]) if sys.argv[0].endswith(
             ("ehbfta", "__main__.py")) else "ehbfta tune",

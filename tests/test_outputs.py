@@ -252,7 +252,7 @@ def test_tune_refuses_a_hand_written_model_file_and_report(tmp_path: Path, capsy
     assert not (tmp_path / "b").exists()  # refused before the work
 
 
-def _count(setup, values):  # the search's evaluation, counted (in the worker)
+def _count(_model, _builds, setup, values):  # the search's evaluation, counted
     from ehbfta.validate.tuning.objectives import Score
 
     with open(os.environ["EHBFTA_TEST_EVALUATIONS"], "a") as f:
@@ -264,19 +264,23 @@ def _count(setup, values):  # the search's evaluation, counted (in the worker)
 
 def test_evaluations_is_the_most_the_search_runs(tmp_path: Path, monkeypatch) -> None:
     """Before: --evaluations 1 ran 12 (the start, then a whole first generation)."""
+    from dask.distributed import Client
+
     from ehbfta.base.progress import quiet
     from ehbfta.options import checked
     from ehbfta.validate.tuning import search
 
     found = checked(None)
     monkeypatch.setattr(search, "_evaluate", _count)
-    monkeypatch.setattr(search, "_init", lambda *args: None)
-    for n in (1, 2, 12, 30):
-        counted = tmp_path / f"count-{n}"
-        monkeypatch.setenv("EHBFTA_TEST_EVALUATIONS", str(counted))
-        result = search.search(found.spec, None, "unused", tuple(found.model.gain_values()),
-                               search.Setup(objective="claims", evaluations=n, workers=1), quiet)
-        assert len(counted.read_text()) == result.evaluations == n
+    with Client(processes=False, n_workers=1, threads_per_worker=1,
+                dashboard_address=":0") as client:  # in this process: the patch holds
+        for n in (1, 2, 12, 30):
+            counted = tmp_path / f"count-{n}"
+            monkeypatch.setenv("EHBFTA_TEST_EVALUATIONS", str(counted))
+            result = search.search(found.spec, found.model, tuple(found.model.gain_values()),
+                                   search.Setup(objective="claims", evaluations=n), quiet,
+                                   client=client)
+            assert len(counted.read_text()) == result.evaluations == n
 
 
 # --- 7: a symbolic link, and the folders' mode -------------------------------------------

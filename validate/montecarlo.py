@@ -25,6 +25,7 @@ again, and the table keeps exactly one row per run index.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import itertools
 import json
@@ -37,6 +38,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -465,25 +467,12 @@ def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = N
     private folder, :func:`private_folder`: the workers' machines must be able to create
     it, and a folder there that another user could write is refused);
     ``step`` is called once per finished chunk."""
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
 
     text = Path(model.source).read_text(encoding="utf-8")
-    own = None
-    if client is None:
-        if scheduler:
-            try:  # (ehbfta sweep has tried the address already: this is for the API)
-                own = Client(scheduler, timeout="5s")
-            except (OSError, TimeoutError) as exc:
-                raise UserError(f"--scheduler {scheduler}: unreachable ({str(exc)[:120]}); "
-                                "allowed: the address of a running Dask scheduler") from None
-        else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", silence_logs=50)
-            own = Client(cluster)
-        client = own
-    try:
-        futures = [client.submit(run_chunk, text, sweep, rows, builds, pure=False,  # type: ignore[attr-defined]
-                                 retries=3, key=f"ehbfta-sweep-{k}-{rows[0]}")
+    with dask_client(scheduler, workers, client) as dask:
+        futures = [dask.submit(run_chunk, text, sweep, rows, builds, pure=False,
+                               retries=3, key=f"ehbfta-sweep-{k}-{rows[0]}")
                    for k, rows in enumerate(chunks(sweep))]
         table: dict[int, dict] = {}
         for future in as_completed(futures):
@@ -491,22 +480,44 @@ def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = N
                 table[row["run"]] = row  # a chunk computed twice gives the same rows
             if step is not None:
                 step()
-    finally:
-        if own is not None:
-            cluster = getattr(own, "cluster", None)
-            if processes.interrupted() or isinstance(sys.exc_info()[1], KeyboardInterrupt):
-                # interrupted: the cluster's processes are killed, not closed (a graceful
-                # close waits seconds for every worker)
-                if cluster is not None:
-                    processes.kill_tree([p.pid for p in _cluster_processes(cluster)])
-            else:
-                own.close()
-                if cluster is not None:
-                    cluster.close()
     missing = sorted(set(range(sweep.runs)) - set(table))
     if missing:
         raise RuntimeError(f"sweep: {len(missing)} runs missing (first {missing[0]})")
     return [table[i] for i in range(sweep.runs)]
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None,
+                client: object | None = None) -> Iterator[Any]:
+    """A Dask client: ``client`` as it is, else one of ``scheduler``'s, else of a new
+    LocalCluster of ``workers`` processes (one thread each), closed at the end; on an
+    interrupt its processes are killed instead (a graceful close waits seconds for every
+    worker).  Used by ``ehbfta sweep`` and ``ehbfta tune``."""
+    from dask.distributed import Client, LocalCluster
+
+    if client is not None:
+        yield client
+        return
+    if scheduler:
+        try:  # (the commands have tried the address already: this is for the API)
+            own = Client(scheduler, timeout="5s")
+        except (OSError, TimeoutError) as exc:
+            raise UserError(f"--scheduler {scheduler}: unreachable ({str(exc)[:120]}); "
+                            "allowed: the address of a running Dask scheduler") from None
+    else:
+        own = Client(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0", silence_logs=50))
+    try:
+        yield own
+    finally:
+        cluster = getattr(own, "cluster", None)
+        if processes.interrupted() or isinstance(sys.exc_info()[1], KeyboardInterrupt):
+            if cluster is not None:
+                processes.kill_tree([p.pid for p in _cluster_processes(cluster)])
+        else:
+            own.close()
+            if cluster is not None:
+                cluster.close()
 
 
 def _cluster_processes(cluster: object) -> list:

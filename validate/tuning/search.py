@@ -1,17 +1,21 @@
 """The gain search of ``ehbfta tune``: CMA-ES over the design constants, on the true C.
 
 Each candidate is simulated by the compiled generated controller at the model's
-step (no surrogate), in worker processes; the objective is one of
-:mod:`.objectives`.  CMA-ES (the ``cma`` package, seeded) is used because the
-objectives are non-smooth (maxima over windows, claim counts, sign terms) and
-the dimension is small (21 constants); the search starts at the model's gains.
+step (no surrogate), on a Dask cluster (a LocalCluster of ``workers`` processes, or a
+running scheduler's, as ``ehbfta sweep`` uses): each generation's candidates are one
+task each, and every worker builds the model's C once, in a private folder of its own
+machine; the objective is one of :mod:`.objectives`.  CMA-ES (the ``cma`` package,
+seeded) is used because the objectives are non-smooth (maxima over windows, claim
+counts, sign terms) and the dimension is small (21 constants); the search starts at the
+model's gains.
 The same seed, model and budget give the same result.
 """
 
 from __future__ import annotations
 
-import functools
+import json
 import math
+import tempfile
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -19,12 +23,13 @@ from dataclasses import dataclass, field
 import cma
 import numpy as np
 
-from ehbfta.base import processes
 from ehbfta.base.progress import Say, counter
 from ehbfta.codegen.binding import Library
-from ehbfta.derivation.model import load_model
+from ehbfta.codegen.library import build
+from ehbfta.derivation.model import Model, parse_model
 from ehbfta.derivation.spec import Spec, spec_of
 from ehbfta.validate.experiments import experiments_of
+from ehbfta.validate.montecarlo import dask_client, private_folder
 
 from . import objectives
 from .space import Space, space
@@ -39,7 +44,8 @@ class Setup:
     evaluations: int = 400
     seed: int = 1
     sigma0: float = 0.5  # initial step in log coordinates (a factor e^0.5 = 1.6)
-    workers: int = 2
+    workers: int = 2  # of a LocalCluster (without a scheduler)
+    scheduler: str | None = None  # a running Dask scheduler's address, or None
     benchmarks: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
 
@@ -53,24 +59,38 @@ class SearchResult:
     history: list[float]  # best score after each generation
 
 
-_WORKER: dict = {}
+SHARES = 8
+"""Tasks per worker a generation is split into (see ``search``)."""
+_WORKER: dict[str, tuple[Spec, Library, list]] = {}
 
 
-def _init(model_path: str | None, library: str) -> None:
-    model = load_model(model_path)
-    spec = spec_of(model)
-    _WORKER.update(spec=spec, lib=Library(library),
-                   experiments=experiments_of(model, bool(spec.plant.gear_train)))
+def _worker(model_text: str, builds: str) -> tuple[Spec, Library, list]:
+    """The model (its canonical form as JSON), its spec, compiled library and experiments,
+    once per worker process, built in a private folder under ``builds``."""
+    if model_text not in _WORKER:
+        model = parse_model(json.loads(model_text))
+        spec = spec_of(model)
+        folder = private_folder(builds) / spec.model_digest[:16]
+        _WORKER[model_text] = (spec, build(spec, folder),
+                               experiments_of(model, bool(spec.plant.gear_train)))
+    return _WORKER[model_text]
 
 
-def _evaluate(setup: Setup, values: dict[str, float]) -> objectives.Score:
-    spec, lib = _WORKER["spec"], _WORKER["lib"]
+def _evaluate(model_text: str, builds: str, setup: Setup, values: dict[str, float]
+              ) -> objectives.Score:
+    spec, lib, experiments = _worker(model_text, builds)
     if setup.objective == "claims":
         return objectives.claims(lib, spec, values)
     if setup.objective == "own":
-        return objectives.own(lib, spec, values, setup.strategy, _WORKER["experiments"])
+        return objectives.own(lib, spec, values, setup.strategy, experiments)
     return objectives.tracking(lib, spec, values, setup.strategy, setup.benchmarks,
                                continued=setup.objective == "causal")
+
+
+def _evaluate_all(model_text: str, builds: str, setup: Setup,
+                  candidates: list[dict[str, float]]) -> list[objectives.Score]:
+    """One task: a share of a generation, in order."""
+    return [_evaluate(model_text, builds, setup, values) for values in candidates]
 
 
 def search_space(spec: Spec, gain_names: tuple[str, ...]) -> Space:
@@ -80,10 +100,12 @@ def search_space(spec: Spec, gain_names: tuple[str, ...]) -> Space:
                        if p.name in gain_names and p.name != "delta"), spec.values["dt"])
 
 
-def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[str, ...],
-           setup: Setup, say: Say) -> SearchResult:
-    """Minimise the objective from the model's gains; returns the best point found."""
+def search(spec: Spec, model: Model, gain_names: tuple[str, ...], setup: Setup, say: Say,
+           client: object | None = None) -> SearchResult:
+    """Minimise the objective from the model's gains; returns the best point found
+    (``client``: a Dask client to use instead of the one ``setup`` names)."""
     begin = time.perf_counter()
+    text = json.dumps(model.canonical())
     sp = search_space(spec, gain_names)
     base = dict(spec.values)
     x0 = sp.encode(base)
@@ -92,18 +114,40 @@ def search(spec: Spec, model_path: str | None, library: str, gain_names: tuple[s
         "maxfevals": setup.evaluations, "verbose": -9, "CMA_stds": np.maximum(
             (sp.upper - sp.lower) / 8, 0.05) / setup.sigma0})
     history: list[float] = []
-    with processes.pool(setup.workers, _init, (model_path, library)) as pool:
-        evaluate = functools.partial(_evaluate, setup)
-        start = pool.submit(evaluate, base | sp.decode(x0)).result()
-        best_z, best = x0, start
+    with tempfile.TemporaryDirectory(prefix="ehbfta-tune-") as builds, \
+            dask_client(setup.scheduler, setup.workers, client) as dask:
+        shared = dask.scatter([text, setup], broadcast=True, hash=False)  # once, not per task
+        workers = max(1, len(dask.scheduler_info()["workers"]))
+
+        def evaluate(candidates: list[dict[str, float]]) -> list[objectives.Score]:
+            """A generation in up to SHARES tasks per worker: few enough that scheduling
+            costs little beside a fast objective, enough that a slow candidate does not
+            hold its worker's whole share back."""
+            from dask.distributed import as_completed
+
+            tasks = min(SHARES * workers, len(candidates))
+            shares = [candidates[k::tasks] for k in range(tasks)]
+            futures = [dask.submit(_evaluate_all, shared[0], builds, shared[1], share,
+                                   pure=False) for share in shares]
+            done = {f.key: f.result() for f in as_completed(futures)}  # as the sweep waits
+            scores: list[objectives.Score] = [None] * len(candidates)  # type: ignore[list-item]
+            for k, f in enumerate(futures):
+                scores[k::tasks] = done[f.key]
+            return scores
         done = 1  # the start counts: the budget is every simulation the search runs
         step = counter(say, f"tune {setup.objective}",
                        -(-(setup.evaluations - 1) // es.popsize))
-        while done < setup.evaluations and not es.stop():
+        start = None
+        while start is None or (done < setup.evaluations and not es.stop()):
             # a generation that would overrun the budget is cut to it, and not told to
-            # CMA-ES (it learns from whole generations only): the search ends with it
+            # CMA-ES (it learns from whole generations only): the search ends with it;
+            # the start is evaluated with the first generation (asking needs no score)
             zs = es.ask()[:setup.evaluations - done]
-            scores = list(pool.map(evaluate, [base | sp.decode(z) for z in zs]))
+            scores = evaluate([base | sp.decode(z) for z in ([x0] if start is None else [])
+                               + list(zs)])
+            if start is None:
+                start, scores = scores[0], scores[1:]
+                best_z, best = x0, start
             done += len(zs)
             if len(zs) == es.popsize:
                 es.tell(zs, [s.value if math.isfinite(s.value) else 1e9 for s in scores])

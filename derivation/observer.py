@@ -244,9 +244,3 @@ def _kautz(A: np.ndarray, C: np.ndarray, poles: np.ndarray) -> np.ndarray:
     from scipy.signal import place_poles  # a slow import: only where a block needs it
 
     return place_poles(A.T, C.T, poles).gain_matrix.T
-
-
-def decay_rate(observer: Observer, values: Mapping[str, float]) -> float:
-    """min −Re λ(A − LC) at ``values``: the error's exponential rate (numerically)."""
-    M = np.array(observer.error_matrix(values), dtype=float)
-    return float(-np.max(np.linalg.eigvals(M).real))

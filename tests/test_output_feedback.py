@@ -111,6 +111,20 @@ def test_the_poles_are_where_the_bandwidth_puts_them(actuator) -> None:
     assert np.allclose(eig, [-1.25 * w, -1.25 * w, -w, -w], rtol=1e-6)
     L = np.array(deriv.observer.L)
     assert L[0, 1] == L[1, 1] == L[2, 0] == L[3, 0] == 0.0
+    # a measured state's own rate is in φ: with x1, x2, x3 measured each of x1, x2 is a
+    # block of its own (pole −ω), the motor's block keeps −ω, −1.25ω
+    from ehbfta.derivation import observer as ob
+
+    three = ob.design(deriv.plant, ("x1", "x2", "x3"), w, model.plant_values())
+    M3 = np.array(three.error_matrix(model.plant_values()), dtype=float)
+    assert np.allclose(np.sort(np.linalg.eigvals(M3).real), [-1.25 * w] + [-w] * 3,
+                       rtol=1e-6)
+    # a block with two sensors (x2 unmeasured in the rates of x1 and x3) takes place_poles
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    L3 = np.array(ob._place(A, C, w))
+    assert np.allclose(np.sort(np.linalg.eigvals(A - L3 @ C).real), [-1.5 * w, -1.25 * w, -w],
+                       rtol=1e-6)
 
 
 def test_the_generated_discretisation_is_the_matrix_exponential(actuator) -> None:

@@ -254,7 +254,7 @@ PLANS = {
         f"{k}e-5" for k in range(1, 1001)) + "]":
         "plants × experiments × strategies × sensing × precisions × sample_periods = 100000 × "
         "2 × 2 × 2 × 2 × 1000 = 1600000000 runs; allowed at most 1000000 runs",
-    "plants = 20000\nchunk = 1": "chunk = 1 gives 1280000 tasks; allowed at most 20000",
+    "plants = 10000\nchunk = 1": "chunk = 1 gives 640000 tasks; allowed at most 20000",
 }
 
 

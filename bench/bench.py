@@ -408,7 +408,7 @@ def main() -> int:
     say("sweep: 2,000 five-second runs on a local Dask cluster")
     sweep_rows, sweep_note = sweep_throughput()
     rows += sweep_rows
-    say("tune: four CMA-ES generations on a local Dask cluster")
+    say("tune: three CMA-ES generations on a local Dask cluster, against one worker")
     tune_rows, tune_note = tune_throughput()
     rows += tune_rows
     say("fuzz: 2,000 mutated model files through `ehbfta codegen`")

@@ -110,6 +110,23 @@ def plant_entries(deriv: Derivation) -> list[dict]:
     return entries
 
 
+def observer_entries(deriv: Derivation) -> list[dict]:
+    """The observer of a model with [sensors] (derivation/observer.py): x̂' per state in
+    the estimate, the measurement y and the gains L, then A − LC at the model's values."""
+    obs = deriv.observer
+    assert obs is not None
+    n, m = obs.C.shape[1], obs.C.shape[0]
+    xh = sp.Matrix([sp.Symbol(f"xh{i + 1}", real=True) for i in range(n)])
+    y = tuple(sp.Symbol(f"y{k + 1}", real=True) for k in range(m))
+    L = sp.Matrix(n, m, lambda i, k: sp.Symbol(f"L{i + 1}_{k + 1}", real=True))
+    rates = (obs.A * xh + sp.Matrix(obs.phi).xreplace(obs.output_map(y))
+             + L * (sp.Matrix(y) - obs.C * xh))
+    entries = [_entry("observer (Krener-Isidori form)", f"dxh{i + 1}/dt", rates[i])
+               for i in range(n)]
+    return [*entries, _entry("observer: A − LC at the model's values (L rounded)", "A - LC",
+                             obs.error_matrix(deriv.model.plant_values()).evalf(6))]
+
+
 def build_report(deriv: Derivation, table: list[Row], observability: dict | None = None
                  ) -> dict:
     """The content of ``derivation.json``; ``observability``: which sensors see the plant
@@ -121,6 +138,11 @@ def build_report(deriv: Derivation, table: list[Row], observability: dict | None
         "controllers": {name: controller_entries(c) for name, c in deriv.controllers.items()},
         "complexity": [asdict(row) for row in table],
         **({"observability": observability} if observability is not None else {}),
+        **({"observer": {"measured": list(deriv.model.sensors.measured),
+                         "bandwidth": deriv.model.sensors.bandwidth,
+                         "gains": [list(row) for row in deriv.observer.L],
+                         "entries": observer_entries(deriv)}}
+           if deriv.observer is not None and deriv.model.sensors is not None else {}),
         "spec": to_json(build_spec(deriv)),
     }
 
@@ -172,6 +194,13 @@ def markdown(report: dict) -> str:
     if "observability" in report:
         seen = report["observability"]
         out += ["", "## Which sensors see the plant", "", seen["note"], "", *seen["lines"]]
+    if "observer" in report:
+        o = report["observer"]
+        out += ["", "## Observer", "",
+                f"Measured: {', '.join(o['measured'])}; the observer of derivation/observer.py, "
+                f"poles −{o['bandwidth']:g}·(1, 1.25, ...) per block of A, gains L (by row) "
+                f"{o['gains']}.  The error obeys ė = (A − LC) e + E w exactly.", ""]
+        out += _entries_md(o["entries"])
     out += ["", "## Complexity explosion", "",
             "Operation count of u: command-filtered design versus classic backstepping "
             "(virtual controls differentiated analytically).", "",

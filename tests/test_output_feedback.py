@@ -303,3 +303,19 @@ def test_the_measure_api_keeps_its_contract(tmp_path: Path) -> None:
             assert run.returncode != 0 and "FAIL" in run.stdout, (label, run.stdout)
         else:
             assert run.returncode == 0 and run.stdout == "ok\n", run.stdout
+
+
+def test_the_derivation_report_shows_the_observer(actuator) -> None:
+    """derivation.md of a model with [sensors]: the observer's rates, one per state, in
+    the estimate, the measurement and the gains, and A − LC; the paper preset has none."""
+    from ehbfta.derivation.report import build_report, markdown
+
+    _, deriv, _ = actuator
+    report = build_report(deriv, [])
+    entries = report["observer"]["entries"]
+    assert [e["target"] for e in entries] == ["dxh1/dt", "dxh2/dt", "dxh3/dt", "dxh4/dt",
+                                              "A - LC"]
+    assert "L2_1*(-xh1 + y1)" in entries[1]["text"] and "xh" not in entries[1]["text"].split(
+        "Piecewise")[1]  # the dead zone is a function of the measurement only
+    assert "## Observer" in markdown(report)
+    assert "observer" not in build_report(derive(load_model(preset_path())), [])

@@ -79,7 +79,7 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
         rows = montecarlo.run_sweep(model, sweep, builds, scheduler, workers, step)
         seconds = time.perf_counter() - start
         found = montecarlo.findings(rows, sweep)
-        text = Path(model.source).read_text(encoding="utf-8")
+        text = montecarlo.model_text(model)
         worst = sorted(rows, key=lambda r: (r["stable"], -r["max_e1_after"]))[:WORST]
         cases = [(f"run {r['run']}: {r['experiment']} "
                   f"{montecarlo.label(r['strategy'], r['sensing'])} {r['precision']} "

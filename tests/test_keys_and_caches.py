@@ -326,9 +326,9 @@ def test_a_library_planted_where_others_can_write_is_never_loaded(stamp_sha: boo
     _plant(shared, marker, stamp_sha)
     shared.chmod(0o777)  # like a folder of /tmp another user made for us
     monkeypatch.setattr(montecarlo, "_BUILT", {})
-    text = preset_path("actuator").read_text()
+    text = montecarlo.model_text(load_model(preset_path("actuator")))
     with pytest.raises(UserError, match=r"not a private build folder .*mode 0700"):
-        montecarlo._library(text, str(shared))
+        montecarlo.worker_library(text, str(shared))
     assert not marker.exists()
 
 

@@ -24,6 +24,7 @@ from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import sensing
 from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.montecarlo import load_sweep
+from ehbfta.validate.runner import observer_vector
 
 from .helpers import run_cli
 
@@ -133,7 +134,7 @@ def test_the_generated_discretisation_is_the_matrix_exponential(actuator) -> Non
     _, _, spec = actuator
     o = spec.observer
     prepare, _ = observer_functions(o, "ehb")
-    p_o = sensing.observer_vector(spec)
+    p_o = observer_vector(spec)
     M = _matrix(spec)
     n = len(M)
     for T in (1e-3, 5e-2):
@@ -179,7 +180,7 @@ def test_the_float32_observer_runs_the_same_loop(actuator, library) -> None:
     cfg = np.array([round(1e-3 / dt), 2 * math.pi / 4096, 0.0, 0.0, 1.0])
     window = round(0.5 / dt)
     runs = [library.sampled("saturated", single, p_c, p_p, y, yd, dt, cfg, window,
-                            p_o=sensing.observer_vector(spec))[0] for single in (False, True)]
+                            p_o=observer_vector(spec))[0] for single in (False, True)]
     assert runs[0][0] > 0 and abs(runs[1][0] - runs[0][0]) <= 0.02 * runs[0][0], runs
 
 

@@ -223,3 +223,22 @@ def test_the_default_plan_runs_the_output_feedback_case(actuator, builds, tmp_pa
                                                     r"\[\"full\"\] only: .* declares no "
                                                     r"\[sensors\]"):
         montecarlo.load_sweep(bad, load_model(preset_path()))
+
+
+@pytest.mark.parametrize("path", [preset_path("paper"), preset_path("actuator"), PENDULUM])
+def test_a_worker_rebuilds_the_same_model(path) -> None:
+    """What a sweep or tune worker is sent (the canonical form as JSON) loads as the same
+    model: the same digest, the same parameter vectors in the same order (the C's
+    layout), the same experiments and sensors.  Sorted keys would reorder the
+    parameters, which the digest (of sorted keys) would not see."""
+    import json
+
+    model = load_model(path)
+    again = montecarlo.worker_model(montecarlo.model_text(model))
+    assert again.digest() == model.digest() and again.sensors == model.sensors
+    a, b = spec_of(model), spec_of(again)
+    assert a.controller_params == b.controller_params and a.plant.params == b.plant.params
+    assert [e.name for e in again.experiments] == [e.name for e in model.experiments]
+    shuffled = json.dumps(model.canonical(), sort_keys=True)
+    if model.plant.parameters[0].name != sorted(p.name for p in model.plant.parameters)[0]:
+        assert spec_of(montecarlo.worker_model(shuffled)).plant.params != a.plant.params

@@ -33,7 +33,6 @@ import math
 import os
 import stat
 import sys
-import tomllib
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from importlib import resources
@@ -52,7 +51,7 @@ from ehbfta.derivation.plant import build_plant, gear_train_kind
 from ehbfta.derivation.spec import Spec, spec_of
 
 from .experiments import Experiment, experiments_by_name
-from .runner import parameter_vectors
+from .runner import observer_vector, parameter_vectors
 
 MISMATCH = 0.2  # Remark 3's ±20 %: every plant parameter's default half-range
 BANDS = {"exp1": 0.1, "exp2": 2.0, "exp3": 0.5}
@@ -357,18 +356,30 @@ def private_folder(path: str | Path) -> Path:
     return path
 
 
-def _library(model_text: str, builds: str) -> tuple[Spec, Library]:
+def model_text(model: Model) -> str:
+    """What a worker is sent of a model: its canonical form as JSON (what
+    :func:`~ehbfta.derivation.model.parse_model` loads as it is)."""
+    return json.dumps(model.canonical())  # in file order: the parameters keep their order
+
+
+@functools.cache
+def worker_model(text: str) -> Model:
+    """The model of :func:`model_text`, once per worker process."""
+    return parse_model(json.loads(text), "<worker>")
+
+
+def worker_library(text: str, builds: str) -> tuple[Spec, Library]:
     """The model's spec and compiled library, once per worker process, from its build
-    folder under ``builds`` (the sweep's private folder, :func:`private_folder`, on the
-    worker's machine: created there if need be, refused if another user could write it):
-    loaded when a worker before it built the same sources there by the same command,
-    else built there (:func:`ehbfta.codegen.library.build` checks the sources and the
-    library's sha256)."""
-    if model_text not in _BUILT:
-        spec = spec_of(parse_model(tomllib.loads(model_text)))
+    folder under ``builds`` (the private folder, :func:`private_folder`, on the worker's
+    machine: created there if need be, refused if another user could write it): loaded
+    when a worker before it built the same sources there by the same command, else
+    built there (:func:`ehbfta.codegen.library.build` checks the sources and the
+    library's sha256).  ``ehbfta sweep`` and ``ehbfta tune`` run on it."""
+    if text not in _BUILT:
+        spec = spec_of(worker_model(text))
         folder = private_folder(builds) / spec.model_digest[:16]
-        _BUILT[model_text] = (spec, build(spec, folder))
-    return _BUILT[model_text]
+        _BUILT[text] = (spec, build(spec, folder))
+    return _BUILT[text]
 
 
 def _values(spec: Spec, sweep: Sweep) -> dict[str, float]:
@@ -388,9 +399,8 @@ def _case_inputs(spec: Spec, sweep: Sweep, i: int) -> tuple[np.ndarray, np.ndarr
     return p_p, cfg
 
 
-@functools.cache
-def _runs(model_text: str) -> dict[str, Experiment]:
-    return experiments_by_name(parse_model(tomllib.loads(model_text)))
+def _runs(text: str) -> dict[str, Experiment]:
+    return experiments_by_name(worker_model(text))
 
 
 def _reference(model_text: str, spec: Spec, sweep: Sweep, experiment: str
@@ -404,15 +414,12 @@ def _reference(model_text: str, spec: Spec, sweep: Sweep, experiment: str
 
 def _observer(spec: Spec, sensing: str) -> np.ndarray | None:
     """p_o of an OBSERVER case (the nominal plant's values and the gains L), else None."""
-    if sensing != OBSERVER:
-        return None
-    assert spec.observer is not None
-    return np.array([spec.values[p.name] for p in spec.observer.params])
+    return observer_vector(spec) if sensing == OBSERVER else None
 
 
 def run_chunk(model_text: str, sweep: Sweep, rows: list[int], builds: str) -> list[dict]:
     """Rows of the table for the given run indices (what one Dask task computes)."""
-    spec, lib = _library(model_text, builds)
+    spec, lib = worker_library(model_text, builds)
     p_c, _ = parameter_vectors(spec, _values(spec, sweep))
     dt = spec.values["dt"]
     out = []
@@ -440,7 +447,7 @@ def replay(model_text: str, sweep: Sweep, i: int, builds: str
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Run i again with its trajectories: (t, y_r, x (N+1, 4), u (N,)); a run that blew up
     stops where it did (its later samples are NaN)."""
-    spec, lib = _library(model_text, builds)
+    spec, lib = worker_library(model_text, builds)
     e, s, sensing, precision, _ = sweep.cases[i // sweep.plants]
     p_c, _ = parameter_vectors(spec, _values(spec, sweep))
     p_p, cfg = _case_inputs(spec, sweep, i)
@@ -469,7 +476,7 @@ def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = N
     ``step`` is called once per finished chunk."""
     from dask.distributed import as_completed
 
-    text = Path(model.source).read_text(encoding="utf-8")
+    text = model_text(model)
     with dask_client(scheduler, workers, client) as dask:
         futures = [dask.submit(run_chunk, text, sweep, rows, builds, pure=False,
                                retries=3, key=f"ehbfta-sweep-{k}-{rows[0]}")

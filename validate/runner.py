@@ -69,6 +69,14 @@ class Result:
         return self.x[:, i] if i < n else self.c[:, i - n]
 
 
+def observer_vector(spec: Spec) -> np.ndarray:
+    """p_o of a model with [sensors] at its values: the plant's parameters as the observer
+    knows them (the nominal ones), then the gains L (``ehb_params.h``: EHB_PO_*)."""
+    if spec.observer is None:
+        raise ValueError("the model declares no [sensors]: it has no observer")
+    return np.array([spec.values[p.name] for p in spec.observer.params])
+
+
 def parameter_vectors(spec: Spec, values: Mapping[str, float] | None = None,
                       plant_values: Mapping[str, float] | None = None
                       ) -> tuple[np.ndarray, np.ndarray]:

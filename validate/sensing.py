@@ -24,7 +24,7 @@ from ehbfta.derivation.spec import Spec
 from .experiments import Experiment
 from .montecarlo import Sweep, load_sweep
 from .output.recording import LABELS
-from .runner import parameter_vectors
+from .runner import observer_vector, parameter_vectors
 
 PERIOD = 1e-3
 """s: the controller's and the observer's sample period (1 kHz)."""
@@ -42,12 +42,6 @@ class OutputFeedback:
     output_feedback: float  # the same with the observer
     worst_ratio: float  # max over the seeds both loops keep of output feedback / full state
     lost: tuple[int, int]  # seeds whose run blew up or lost the reference: full state, OF
-
-
-def observer_vector(spec: Spec) -> np.ndarray:
-    """p_o at the model's values: the plant's parameters, then the gains L."""
-    assert spec.observer is not None
-    return np.array([spec.values[p.name] for p in spec.observer.params])
 
 
 def compare(lib: Library, spec: Spec, experiment: Experiment, strategy: str, sweep: Sweep

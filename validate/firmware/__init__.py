@@ -47,7 +47,7 @@ from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Model, Reference
 from ehbfta.derivation.spec import Spec, spec_of
 from ehbfta.validate.experiments import Experiment, first_experiment
-from ehbfta.validate.runner import parameter_vectors
+from ehbfta.validate.runner import observer_vector, parameter_vectors
 
 TOOLS = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
 """Command -> Debian package (newlib, for rdimon.specs: libnewlib-arm-none-eabi)."""
@@ -331,8 +331,7 @@ def firmware_check(planned: Harness, work: Path, k1_factor: float = 1.0) -> Firm
     lib = build(spec, work / "double")
     p_c, p_p = parameter_vectors(spec)
     y, yd = experiment.reference(np.arange(steps + 1) * dt)
-    p_o = (np.array([spec.values[p.name] for p in spec.observer.params]) if observed
-           else None)
+    p_o = observer_vector(spec) if observed else None
     _, x_run, _ = lib.sampled(strategy, False, p_c, p_p, y, yd, dt, [planned.hold, 0, 0, 0, 1],
                               steps, p_o=p_o)  # the double loop: the same hold and sensors,
     # exact measurements

@@ -13,7 +13,6 @@ The same seed, model and budget give the same result.
 
 from __future__ import annotations
 
-import json
 import math
 import tempfile
 import time
@@ -24,12 +23,10 @@ import cma
 import numpy as np
 
 from ehbfta.base.progress import Say, counter
-from ehbfta.codegen.binding import Library
-from ehbfta.codegen.library import build
-from ehbfta.derivation.model import Model, parse_model
-from ehbfta.derivation.spec import Spec, spec_of
+from ehbfta.derivation.model import Model
+from ehbfta.derivation.spec import Spec
 from ehbfta.validate.experiments import experiments_of
-from ehbfta.validate.montecarlo import dask_client, private_folder
+from ehbfta.validate.montecarlo import dask_client, model_text, worker_library, worker_model
 
 from . import objectives
 from .space import Space, space
@@ -61,28 +58,16 @@ class SearchResult:
 
 SHARES = 8
 """Tasks per worker a generation is split into (see ``search``)."""
-_WORKER: dict[str, tuple[Spec, Library, list]] = {}
-
-
-def _worker(model_text: str, builds: str) -> tuple[Spec, Library, list]:
-    """The model (its canonical form as JSON), its spec, compiled library and experiments,
-    once per worker process, built in a private folder under ``builds``."""
-    if model_text not in _WORKER:
-        model = parse_model(json.loads(model_text))
-        spec = spec_of(model)
-        folder = private_folder(builds) / spec.model_digest[:16]
-        _WORKER[model_text] = (spec, build(spec, folder),
-                               experiments_of(model, bool(spec.plant.gear_train)))
-    return _WORKER[model_text]
 
 
 def _evaluate(model_text: str, builds: str, setup: Setup, values: dict[str, float]
               ) -> objectives.Score:
-    spec, lib, experiments = _worker(model_text, builds)
+    spec, lib = worker_library(model_text, builds)
     if setup.objective == "claims":
         return objectives.claims(lib, spec, values)
     if setup.objective == "own":
-        return objectives.own(lib, spec, values, setup.strategy, experiments)
+        return objectives.own(lib, spec, values, setup.strategy, experiments_of(
+            worker_model(model_text), bool(spec.plant.gear_train)))
     return objectives.tracking(lib, spec, values, setup.strategy, setup.benchmarks,
                                continued=setup.objective == "causal")
 
@@ -105,7 +90,7 @@ def search(spec: Spec, model: Model, gain_names: tuple[str, ...], setup: Setup, 
     """Minimise the objective from the model's gains; returns the best point found
     (``client``: a Dask client to use instead of the one ``setup`` names)."""
     begin = time.perf_counter()
-    text = json.dumps(model.canonical())
+    text = model_text(model)
     sp = search_space(spec, gain_names)
     base = dict(spec.values)
     x0 = sp.encode(base)

@@ -147,17 +147,18 @@ def test_an_interrupt_in_the_benchmark_ends_at_once(sig: signal.Signals, tmp_pat
                "--build", str(tmp_path / "build"), "--jobs", "2"]
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            start_new_session=True)
+    def pool() -> int:  # the pool's workers: python processes of the group but the main
+        return sum("ehbfta" in line or "multiprocessing" in line
+                   for line in _live(run.pid)) - 1
+
     try:
         deadline = time.monotonic() + 120  # until the workers are in the benchmark (a loaded
-        while time.monotonic() < deadline:  # machine takes longer to get there)
-            time.sleep(1)
+        while time.monotonic() < deadline and pool() < 2:  # machine takes longer; the
+            time.sleep(1)  # compilers before them are not the pool)
             assert run.poll() is None, run.communicate()[1][-2000:]
-            if len(_live(run.pid)) - 1 >= 2:
-                break
         time.sleep(2)  # the solvers, not only the pool's start-up, are running
         assert run.poll() is None, run.communicate()[1][-2000:]
-        workers = len(_live(run.pid)) - 1
-        assert workers >= 2  # the pool's workers (and the compilers) are running
+        assert pool() >= 2  # the pool's workers are running
         start = time.monotonic()
         run.send_signal(sig)  # to the main process only
         _, err = run.communicate(timeout=15)

@@ -275,7 +275,7 @@ def tune(model: Model, objective: str = "tracking", strategy: str = "saturated",
     CompilerError
         No C compiler is found, or the generated code does not compile.
     """
-    from ehbfta.tune import tune_command
+    from ehbfta.tuner import tune_command
     from ehbfta.validate.tuning.search import Setup
 
     out = Path(f"{model.name}_tuned.toml")

@@ -319,7 +319,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     """Search the gains on the compiled controller (CMA-ES); write them as a model file."""
     from ehbfta.validate.tuning.search import Setup
 
-    from .tune import tune_command
+    from .tuner import tune_command
 
     found = _checked(args.model)
     model, spec = found.model, found.spec

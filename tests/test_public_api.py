@@ -96,10 +96,18 @@ def test_all_lists_exactly_the_modules_own_public_names(module_name: str) -> Non
 
 
 def test_the_package_re_exports_the_api() -> None:
+    """ehbfta.<name> is api.<name>, also once every module of the application layer is
+    imported: a submodule named like an API function (ehbfta/tune.py beside
+    ehbfta.tune) would replace the function on the package when first imported."""
+    import pkgutil
+
     import ehbfta
     from ehbfta import api
 
     assert set(ehbfta.__all__) - {"__version__"} == set(api.__all__)
+    for module in pkgutil.iter_modules(ehbfta.__path__):
+        if module.name != "__main__":  # (that one runs the command line)
+            importlib.import_module(f"ehbfta.{module.name}")
     assert all(getattr(ehbfta, n) is getattr(api, n) for n in api.__all__)
 
 

@@ -16,7 +16,7 @@ FOLDERS = {"ehbfta.base": ROOT / "ehbfta" / "base", "ehbfta.derivation": ROOT / 
            "ehbfta.codegen": ROOT / "codegen", "ehbfta.validate": ROOT / "validate"}
 ORDER = ("ehbfta.base", "ehbfta.derivation", "ehbfta.codegen", "ehbfta.validate")
 """Each layer may import the ones before it."""
-COMMANDS = ("ehbfta.pipeline", "ehbfta.limits", "ehbfta.sweep", "ehbfta.tune")
+COMMANDS = ("ehbfta.pipeline", "ehbfta.limits", "ehbfta.sweep", "ehbfta.tuner")
 """Application modules that implement one command each."""
 
 

@@ -144,6 +144,16 @@ class Observer:
         return {self.states[i]: y[k] for k, i in enumerate(self.measured)}
 
 
+def plant_rates(plant: Plant) -> tuple[list[sp.Expr], tuple[sp.Symbol, ...]]:
+    """ẋ as the model file writes it: every element as it is, each declared disturbance
+    as its symbol w, the input clipped as the plant receives it; and the symbols w."""
+    known = {s: p.true for s, p in plant.parts.items() if s.name in plant.splits}
+    declared = {s: p.symbol for s, p in plant.parts.items() if s.name not in plant.splits}
+    rates = [r.xreplace(known).xreplace(declared).xreplace({plant.u: saturation(plant.u)})
+             for r in plant.rates]
+    return rates, tuple(declared.values())
+
+
 def design(plant: Plant, measured: tuple[str, ...], bandwidth: float,
            values: Mapping[str, float], field: str = "sensors.measured") -> Observer:
     """The observer for the states ``measured`` (names), or :class:`ModelError` in one
@@ -170,11 +180,7 @@ def design(plant: Plant, measured: tuple[str, ...], bandwidth: float,
                              f"involves {', '.join(hidden)}, which is not measured; "
                              "allowed: sensors that give every nonsmooth element's input "
                              "(the observer form of Krener and Isidori)")
-    known = {s: p.true for s, p in plant.parts.items() if s.name in plant.splits}
-    w = tuple(p.symbol for s, p in plant.parts.items() if s.name not in plant.splits)
-    declared = {s: p.symbol for s, p in plant.parts.items() if s.name not in plant.splits}
-    rates = [r.xreplace(known).xreplace(declared).xreplace({plant.u: saturation(plant.u)})
-             for r in plant.rates]  # the input the plant receives, as in its rhs
+    rates, w = plant_rates(plant)
     moving = set(plant.x) | {plant.u} | set(w)
     A = sp.zeros(n, n)
     for i, rate in enumerate(rates):

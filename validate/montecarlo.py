@@ -393,10 +393,15 @@ def _case_inputs(spec: Spec, sweep: Sweep, i: int) -> tuple[np.ndarray, np.ndarr
     pl = plant(sweep, i % sweep.plants)
     _, p_p = parameter_vectors(spec, values, values | {
         k: values[k] * f for k, f in pl.factors.items()})
+    return p_p, sensor_config(sweep, round(period / spec.values["dt"]), pl.seed)
+
+
+def sensor_config(sweep: Sweep, every: int, seed: int) -> np.ndarray:
+    """The C's cfg of a sampled run (:data:`CONFIG`): the controller every ``every`` plant
+    steps, the sweep's encoder quantum, speed and torque noise, the noise seed."""
     quantum = 2 * math.pi / sweep.encoder_counts if sweep.encoder_counts else 0.0
-    cfg = np.array([round(period / spec.values["dt"]), quantum, sweep.speed_noise,
-                    sweep.torque_noise, pl.seed], dtype=float)
-    return p_p, cfg
+    return np.array([every, quantum, sweep.speed_noise, sweep.torque_noise, seed],
+                    dtype=float)
 
 
 def _runs(text: str) -> dict[str, Experiment]:

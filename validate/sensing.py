@@ -22,7 +22,7 @@ from ehbfta.derivation.model import Model
 from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
-from .montecarlo import Sweep, load_sweep
+from .montecarlo import Sweep, load_sweep, sensor_config
 from .output.recording import LABELS
 from .runner import observer_vector, parameter_vectors
 
@@ -53,9 +53,7 @@ def compare(lib: Library, spec: Spec, experiment: Experiment, strategy: str, swe
     t = experiment.times(dt)
     y, yd = experiment.reference(t)
     p_c, p_p = parameter_vectors(spec)
-    quantum = 2 * math.pi / sweep.encoder_counts if sweep.encoder_counts else 0.0
-    cfg = np.array([[every, quantum, sweep.speed_noise, sweep.torque_noise, seed]
-                    for seed in range(1, SEEDS + 1)], dtype=float)
+    cfg = np.array([sensor_config(sweep, every, seed) for seed in range(1, SEEDS + 1)])
     window = round(TRANSIENT_S / dt)
     rows = (np.tile(p_c, (SEEDS, 1)), np.tile(p_p, (SEEDS, 1)))
     full = lib.sampled_batch(strategy, False, *rows, y, yd, dt, cfg, window)

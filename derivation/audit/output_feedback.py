@@ -30,8 +30,8 @@ import numpy as np
 import sympy as sp
 
 from ..backstepping import Controller, sat
-from ..observer import Observer
-from ..plant import Plant, saturation
+from ..observer import Observer, plant_rates
+from ..plant import Plant
 from .verdicts import AT_VALUES, EXACT, EXTERNAL, PROVED, REFUTED, VERIFIED, Item
 
 
@@ -43,10 +43,7 @@ def error_identity(plant: Plant, obs: Observer) -> Item:
     L = sp.Matrix(n, m, lambda i, k: sp.Symbol(f"L{i + 1}_{k + 1}", real=True))
     e = sp.Matrix([sp.Symbol(f"e{i + 1}", real=True) for i in range(n)])
     x = sp.Matrix(plant.x)
-    true = {s: p.true for s, p in plant.parts.items() if s.name in plant.splits}
-    w = {s: p.symbol for s, p in plant.parts.items() if s.name not in plant.splits}
-    xdot = sp.Matrix([r.xreplace(true).xreplace(w).xreplace({plant.u: saturation(plant.u)})
-                      for r in plant.rates])
+    xdot = sp.Matrix(plant_rates(plant)[0])
     y, xh = obs.C * x, x - e
     observer = (obs.A * xh + sp.Matrix(obs.phi).xreplace(obs.output_map(tuple(y)))
                 + L * (y - obs.C * xh))

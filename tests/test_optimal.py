@@ -12,7 +12,7 @@ import pytest
 from ehbfta.codegen.library import build
 from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import optimal, paper
-from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME, Experiment, ramp, ramp_continued
+from ehbfta.validate.experiments import BY_NAME, Experiment, ramp, ramp_continued
 from ehbfta.validate.runner import run
 
 SHORT = Experiment("short", "ramp to 1 rad in 1 s, 1.2 s long", "-", ramp, 1.2)
@@ -55,9 +55,9 @@ def test_benchmark_beats_the_feedback_controller(lib, limited, best) -> None:
 def test_replay_catches_a_wrong_plant_model(lib, limited, best) -> None:
     """Optimised for a plant with a doubled load inertia, the torques miss on the true one."""
     wrong = dataclasses.replace(limited, values=limited.values | {"J_l": 2 * limited.values["J_l"]})
-    sol = optimal.optimise(wrong, SHORT, U_MAX)
+    knots, sol = optimal.optimise(wrong, SHORT, U_MAX)
     predicted = sol.bound
-    x = optimal.replay(lib, limited, SHORT, sol.u[0], limited.values["dt"])
+    x = optimal.replay(lib, limited, SHORT, sol.u[0], knots, limited.values["dt"])
     t = np.arange(len(x)) * limited.values["dt"]
     replayed = float(np.abs(x[:, 0] - SHORT.reference(t)[0]).max())
     assert replayed > 3 * predicted
@@ -67,33 +67,56 @@ def test_the_references_part_where_the_controller_can_tell_them_apart() -> None:
     """The corner, and a knot grid with a node on it: no knot straddles it (a torque shared
     past the corner would ask more of the controller than causality does, and the bound
     would be no lower bound)."""
-    # Exp. 1: at t = 1 s the held ramp already reports ẏ_r = 0 (the right derivative); the
-    # corner is on the uniform grid
+    # Exp. 1: at t = 1 s the held ramp already reports ẏ_r = 0 (the right derivative)
     assert optimal.corner([ramp, ramp_continued], 5.0) == pytest.approx(1.0, abs=1e-12)
-    assert optimal.knot_grid(1.0) == (optimal.KNOT_DT, 100)
     # Exp. 2: the first corner at 0.4π s = 1.2566 s, inside the uniform knot from 1.25 s
-    until = optimal.corner([BY_NAME["exp2"].reference, ALTERNATIVES["exp2"]], 5.0)
+    until, knots = optimal.causal_grid(BY_NAME["exp2"])
     assert until == pytest.approx(0.4 * np.pi, abs=1e-12)
-    first, shared = optimal.knot_grid(until)
-    assert first == pytest.approx(0.4 * np.pi - 1.25) and shared == 126
-    assert optimal.knot_ends(shared, first)[-1] == pytest.approx(until, abs=1e-12)
-    # the held torque follows the grid: the first knot's up to `first`, then each KNOT_DT
-    t = np.array([0.0, first - 1e-6, first, first + optimal.KNOT_DT - 1e-6,
-                  first + optimal.KNOT_DT])
-    assert optimal.held(np.arange(5.0), t, first).tolist() == [0, 0, 1, 1, 2]
+    shared = knots.knots_by(until)
+    assert knots.ends[shared - 1] == pytest.approx(until, abs=1e-12)
+    # the held torque follows the grid: knot k's from its start up to its end
+    ends = knots.ends
+    t = np.array([0.0, ends[0] - 1e-6, ends[0], until - 1e-6, until])
+    assert knots.held(np.arange(knots.n), t).tolist() == [0, 0, 1, shared - 1, shared]
+
+
+def test_every_corner_of_a_reference_is_a_node_with_fine_knots_around_it() -> None:
+    """The corners of the paper's references are found (a ramp's hold, |sin|'s folds at
+    kπ/2.5, the steps), each is a node of the grid, the knots within REFINE_S of it are
+    FINE_DT long, those away from every corner KNOT_DT, and the knots cover the run."""
+    expected = {"exp1": [1.0], "exp2": [k * 0.4 * np.pi for k in (1, 2, 3)],
+                "exp3": [0.5 * k for k in range(1, 10)]}
+    for name, at in expected.items():
+        e = BY_NAME[name]
+        assert optimal.corners(e.reference, e.duration) == pytest.approx(at, abs=1e-12)
+        knots = optimal.reference_grid(e)
+        assert knots.ends[-1] == pytest.approx(e.duration, abs=1e-12)
+        starts = knots.ends - np.asarray(knots.lengths)
+        for c in at:
+            assert np.abs(knots.ends - c).min() < 1e-12
+        near = np.array([min(abs(s - c) for c in at) < optimal.REFINE_S - 1e-9
+                         for s in starts])
+        assert np.allclose(np.asarray(knots.lengths)[near], optimal.FINE_DT)
+        far = np.array([min(abs(s - c) for c in at) > optimal.REFINE_S + optimal.KNOT_DT
+                        for s in starts])
+        assert np.allclose(np.asarray(knots.lengths)[far], optimal.KNOT_DT)
+        assert min(knots.lengths) >= optimal.FINE_DT / 2 - 1e-12
+    # a smooth reference has none
+    assert optimal.corners(ramp_continued, 5.0) == ()
 
 
 def test_not_seeing_the_corner_costs_what_the_causal_bound_says(limited) -> None:
     """Over 1.3 s of Exp. 1 at 20 N m: one torque history per reference, equal until the
     corner, cannot do as well as two that may differ from the start (the constraint
     binds), nor as well as full preview of the experiment's reference alone."""
-    n, refs = 130, [ramp, ramp_continued]
+    knots, refs = optimal.grid(1.3, [1.0]), [ramp, ramp_continued]
     window = paper.WINDOWS["after"][1]
-    causal = optimal._solve(limited, n, refs, window, U_MAX, shared=100)
-    free = optimal._solve(limited, n, refs, window, U_MAX, shared=0)
-    preview = optimal._solve(limited, n, refs[:1], window, U_MAX)
-    assert np.array_equal(causal.u[0][:100], causal.u[1][:100])
-    assert not np.allclose(causal.u[0][100:], causal.u[1][100:])
+    shared = knots.knots_by(1.0)
+    causal = optimal._solve(limited, knots, refs, window, U_MAX, shared=shared)
+    free = optimal._solve(limited, knots, refs, window, U_MAX, shared=0)
+    preview = optimal._solve(limited, knots, refs[:1], window, U_MAX)
+    assert np.array_equal(causal.u[0][:shared], causal.u[1][:shared])
+    assert not np.allclose(causal.u[0][shared:], causal.u[1][shared:])
     assert causal.bound > 2 * free.bound
     assert free.bound >= preview.bound * (1 - 1e-3)
 
@@ -124,8 +147,8 @@ def test_a_coulomb_sign_is_rounded_as_wide_as_the_knots_need() -> None:
 def test_the_causal_bound_is_the_linear_programs_global_optimum(tmp_path: Path) -> None:
     """On the actuator preset's linear mesh model (the dead zone replaced by hθ) the causal
     bound of Exp. 1 at 60 N m is convex: the linear program (exact zero-order hold, HiGHS)
-    gives its global optimum, and IPOPT on the same plant must reach it (0.013 % apart
-    when written; Exp. 2, on its grid with a node at the cusp, 0.04 %).  An issue's
+    gives its global optimum, and IPOPT on the same plant must reach it (0.02 % apart
+    when written; Exp. 2, on its grid with nodes at the cusps, 0.004 %).  An issue's
     independent LP on a 5 ms torque grid found 0.0250 rad for Exp. 1.  An
     optimiser plant with a wrong mesh stiffness (1.5 h) is caught by the comparison."""
     from ehbfta.derivation.derive import derive
@@ -147,7 +170,7 @@ def test_the_causal_bound_is_the_linear_programs_global_optimum(tmp_path: Path) 
     # Exp. 2's grid has a short first knot (the node at the cusp): the same agreement
     exact2 = lp.causal_lp(linear, exp2, model.plant.u_max)
     ipopt2 = optimal.causal_bound(library, lp.linear_spec(spec, rates), exp2, model.plant.u_max)
-    assert ipopt2.first_knot < optimal.KNOT_DT
+    assert min(ipopt2.knots) < optimal.KNOT_DT
     assert ipopt2.optimiser_max_e1 == pytest.approx(exact2, rel=5e-3)
     h = next(p for p in deriv.plant.params if p.name == "h")
     stiffer = tuple(r.xreplace({h: 1.5 * h}) for r in rates)
@@ -191,7 +214,7 @@ def test_the_time_invariant_floor_is_its_linear_programs_optimum(tmp_path: Path)
     found = optimal.time_invariant_floor(build(spec, tmp_path / "b"), linear_spec, exp1,
                                          model.plant.u_max)
     assert found.optimiser_max_e1 == pytest.approx(exact, rel=5e-3)
-    _, first, _, n = optimal.causal_grid(exp1)
-    free = optimal._solve(linear_spec, n, [exp1.reference], optimal.window_test(exp1),
-                          model.plant.u_max, first=first)
+    _, knots = optimal.causal_grid(exp1, before=False)
+    free = optimal._solve(linear_spec, knots, [exp1.reference], optimal.window_test(exp1),
+                          model.plant.u_max)
     assert free.bound < 0.5 * exact

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shlex
 import shutil
 import subprocess
@@ -75,6 +76,25 @@ def test_report_checks_all_pass(pipeline_out) -> None:
 def _verify(path: Path) -> subprocess.CompletedProcess:
     return subprocess.run([str(RERUN), "rrd", "verify", str(path)], capture_output=True,
                           text=True)
+
+
+def test_the_benchmarks_replay_is_what_the_optimiser_predicted(pipeline_out) -> None:
+    """Every windowed benchmark and causal bound the pipeline computed (the actuator preset
+    at 60 N m), replayed on the true plant (sharp dead zone, the model's dt), is within
+    2 % of the optimiser's own value on its grid (Exp. 1's benchmark: 1.1 %, 4e-5 rad).
+    On a uniform 10 ms grid Exp. 2's replay was 10.7 % high (0.0866 against 0.0783):
+    5 ms RK4 substeps across the folds, where the torque reverses and the mesh crosses
+    its gap."""
+    found = 0
+    for kind in ("benchmark", "causal", "floor"):
+        for path in (pipeline_out[0] / "build" / "cache" / kind).glob("*.json"):
+            value = json.loads(path.read_text())
+            if value.get("window", "after") is None or value["u_max"] == float("inf"):
+                continue
+            found += 1
+            assert value["max_e1"] == pytest.approx(value["optimiser_max_e1"], rel=0.02), \
+                (kind, value["experiment"])
+    assert found >= 5  # exp1, exp2: benchmark and causal bound; exp1's floor
 
 
 @pytest.mark.parametrize("preset", PRESETS)

@@ -9,7 +9,7 @@ has a certified global optimum.  Here it is written independently of casadi and 
 
 * the linear model ẋ = A x + B u from the plant's equations with every element replaced
   by its known part (:func:`linear_model`), discretised exactly over each substep
-  (matrix exponential, u held over each knot of ``KNOT_DT`` as the optimiser holds it);
+  (matrix exponential, u held over each knot of the optimiser's grid);
 * x1 at every substep is a linear map of the knot torques (a lower-triangular matrix of
   the model's step response), from rest;
 * variables: the two torque histories and the bound E; |u| <= u_max; the histories equal
@@ -79,12 +79,12 @@ def _hold(model: Linear, h: float) -> tuple[np.ndarray, np.ndarray]:
     return step[:n, :n], step[:n, n:]
 
 
-def response(model: Linear, knots: int, first: float) -> np.ndarray:
+def response(model: Linear, grid: optimal.Grid) -> np.ndarray:
     """x1 at every substep end (rows) for a unit torque held over each knot alone
     (columns), from rest: the linear map from the knot torques to x1 on the optimiser's
-    grid (the first knot ``first`` s long, the others KNOT_DT)."""
-    s = optimal.SUBSTEPS
-    _, lengths = optimal.substep_ends(knots, first)
+    grid."""
+    s, knots = optimal.SUBSTEPS, grid.n
+    _, lengths = grid.substeps()
     holds = {h: _hold(model, h) for h in set(lengths)}
     out = np.zeros((knots * s, knots))
     for k in range(knots):
@@ -100,10 +100,11 @@ def causal_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
     """The causal bound of ``experiment`` on the linear model: the global optimum E of the
     linear program (module docstring), over the same knots (a node at the corner),
     substeps, window and horizon as :func:`~ehbfta.validate.optimal.causal_bound`."""
-    _, first, shared, knots = optimal.causal_grid(experiment)
+    until, grid = optimal.causal_grid(experiment)
+    knots, shared = grid.n, grid.knots_by(until)
     references = [experiment.reference, experiment.continued]
-    g_all = response(model, knots, first)
-    times, _ = optimal.substep_ends(knots, first)
+    g_all = response(model, grid)
+    times, _ = grid.substeps()
     window = optimal.window_test(experiment)
     blocks, rhs = [], []
     for r, reference in enumerate(references):
@@ -133,10 +134,11 @@ def floor_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
     """The time-invariant floor of a ramp on the linear model (the global optimum of
     :func:`~ehbfta.validate.optimal.time_invariant_floor`'s problem): one torque history,
     x1 − y_r equal to a free constant ℓ at every substep from TRANSIENT_S to the corner,
-    |x1 − y_r| <= E over the window; minimise E, on the causal bound's grid."""
-    until, first, _, knots = optimal.causal_grid(experiment)
-    g = response(model, knots, first)
-    times, _ = optimal.substep_ends(knots, first)
+    |x1 − y_r| <= E over the window; minimise E, on the floor's grid."""
+    until, grid = optimal.causal_grid(experiment, before=False)
+    knots = grid.n
+    g = response(model, grid)
+    times, _ = grid.substeps()
     y = experiment.reference(times)[0]
     window = optimal.window_test(experiment)
     inside = window(times, y) if window else np.ones(len(times), bool)

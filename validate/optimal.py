@@ -17,12 +17,15 @@ both.
 Method (casadi + IPOPT, direct multiple shooting; the knot map and its derivatives are
 compiled to C with the project's compiler, :func:`~ehbfta.codegen.build.compiler`):
 
-* u is held over knots of ``KNOT_DT`` = 10 ms; the plant (eq. 1) advances over
-  a knot by ``SUBSTEPS`` = 2 RK4 steps, and the error is constrained at every
-  substep (5 ms), so the optimiser sees the error between knots (finer knots
-  with more substeps each barely improve the replayed bound); the causal bound's
-  grid puts a node on the corner (a short first knot, :func:`causal_grid`), so that
-  no torque is shared past it;
+* u is held over knots (:class:`Grid`) of ``KNOT_DT`` = 10 ms, with a node on every
+  corner of the reference (:func:`corners`: a ramp's hold, |sin|'s folds, a step) and
+  knots of ``FINE_DT`` = 2.5 ms within ``REFINE_S`` = 50 ms of it, where the torque
+  reverses and the mesh crosses its gap; the plant (eq. 1) advances over a knot by
+  ``SUBSTEPS`` = 2 RK4 steps, and the error is constrained at every substep, so the
+  optimiser sees the error between knots.  On a uniform 10 ms grid Exp. 2's replay
+  was 10.7 % above the optimiser's own value (0.0866 against 0.0783 rad); on this
+  one it is within 0.2 % (every windowed result within 2 %).  The causal bound's node
+  on its corner means no torque is shared past it;
 * every nonsmooth element's kinks are rounded over δ = ``DELTA`` (the dead zone's
   two by softplus, a Coulomb sign by tanh: the plant's ``smooth_rhs``,
   :mod:`ehbfta.derivation.plant`) so that IPOPT has derivatives; the plant starts
@@ -43,6 +46,7 @@ report.md says so in :data:`ehbfta.validate.report.BENCHMARK_INTRO`.
 
 from __future__ import annotations
 
+import itertools
 import math
 import tempfile
 import time
@@ -88,7 +92,7 @@ class _Torques:
 
     @classmethod
     def from_json(cls, data: dict) -> Self:
-        return cls(**(data | {"u": np.array(data["u"])}))
+        return cls(**(data | {"u": np.array(data["u"]), "knots": tuple(data["knots"])}))
 
 
 @dataclass(frozen=True)
@@ -98,8 +102,8 @@ class Benchmark(_Torques):
     experiment: str
     u_max: float
     window: str | None  # key of paper.WINDOWS that max_e1 is taken over (None: no band)
-    knot_dt: float
-    u: np.ndarray  # torque held over [k knot_dt, (k + 1) knot_dt)
+    knots: tuple[float, ...]  # s: the knots' lengths (a Grid)
+    u: np.ndarray  # the torque held over each knot
     max_e1: float  # max |e1| over the window, replayed on the true plant
     rms_e1: float  # RMS of e1 over the run, replayed
     optimiser_max_e1: float  # the optimiser's own max |e1| on its grid (smoothed plant)
@@ -151,13 +155,12 @@ def _friction_width(jacobian: Callable[[np.ndarray, float], np.ndarray], n: int)
                      f"below {STABLE / fastest:.3g} s; the benchmark's are {h:g} s")
 
 
-def _knot(rhs: ca.Function, jit_dir: str, length: float = KNOT_DT, name: str = "knot"
-          ) -> ca.Function:
-    """(x, u) -> (x after one knot of ``length`` s, x1 at each of the SUBSTEPS substeps),
-    compiled to C in ``jit_dir`` with its derivatives (IPOPT evaluates them faster than
-    casadi's virtual machine does; at -O2 the Hessian takes a third of its time at -O0,
-    and the compile a fraction of a second more)."""
-    x, u = ca.SX.sym("x", rhs.size1_in(0)), ca.SX.sym("u")
+def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
+    """(x, u, length) -> (x after one knot of ``length`` s, x1 at each of the SUBSTEPS
+    substeps), compiled to C in ``jit_dir`` with its derivatives (IPOPT evaluates them
+    faster than casadi's virtual machine does; at -O2 the Hessian takes a third of its
+    time at -O0, and the compile a fraction of a second more)."""
+    x, u, length = ca.SX.sym("x", rhs.size1_in(0)), ca.SX.sym("u"), ca.SX.sym("length")
     h = length / SUBSTEPS
     xs, x1 = x, []
     for _ in range(SUBSTEPS):
@@ -172,7 +175,7 @@ def _knot(rhs: ca.Function, jit_dir: str, length: float = KNOT_DT, name: str = "
     jit = {"jit": True, "compiler": "shell", "jit_cleanup": False,
            "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O2"],
                            "directory": jit_dir, "cleanup": False, "verbose": False}}
-    return ca.Function(name, [x, u], [xs, ca.vertcat(*x1)], jit)
+    return ca.Function("knot", [x, u, length], [xs, ca.vertcat(*x1)], jit)
 
 
 def _ipopt(opti: ca.Opti) -> None:
@@ -206,69 +209,132 @@ def corner(references: Sequence[Signal], horizon: float) -> float:
     if not found.any():
         return horizon
     k = int(np.argmax(found))
-    if k == 0:
-        return 0.0
-    lo, hi = t[k - 1], t[k]
+    return 0.0 if k == 0 else _bisect(lambda s: bool(differ(np.array([s]))[0]), t[k - 1], t[k])
+
+
+def _bisect(after: Callable[[float], bool], lo: float, hi: float) -> float:
+    """The time in (lo, hi] where ``after`` turns true, to machine precision."""
     for _ in range(60):
         mid = (lo + hi) / 2
-        lo, hi = (lo, mid) if differ(np.array([mid]))[0] else (mid, hi)
+        lo, hi = (lo, mid) if after(mid) else (mid, hi)
     return float(hi)
 
 
-def knot_grid(until: float) -> tuple[float, int]:
-    """(length of the first knot, knots that end by ``until``) for a grid with a node at
-    ``until``: whole knots of KNOT_DT after a first one that takes the remainder (a whole
-    knot where ``until`` is on the uniform grid)."""
-    whole = math.floor(until / KNOT_DT + 1e-9)
-    rest = until - whole * KNOT_DT
-    return (KNOT_DT, whole) if rest < 1e-9 else (rest, whole + 1)
+def corners(reference: Signal, horizon: float) -> tuple[float, ...]:
+    """The times in (0, horizon) where y_r or ẏ_r jumps (a ramp's hold, |sin|'s folds, a
+    step): where |Δ| between samples CORNER_SCAN apart exceeds CORNER_SHARE of that signal's
+    range, located to machine precision by bisection (a smooth reference's changes over
+    a scan step are far below that)."""
+    t = np.arange(1, round(horizon / CORNER_SCAN)) * CORNER_SCAN
+    found = []
+    for i, signal in enumerate(reference(t)):
+        span = float(np.ptp(signal))
+        if span == 0:
+            continue
+        for k in np.flatnonzero(np.abs(np.diff(signal)) > CORNER_SHARE * span):
+            before, past = signal[k], signal[k + 1]
+
+            def after(s: float, i: int = i, before: float = before, past: float = past
+                      ) -> bool:
+                value = reference(np.array([s]))[i][0]
+                return bool(abs(value - before) > abs(value - past))
+            found.append(_bisect(after, t[k], t[k + 1]))
+    return tuple(sorted(set(found)))
 
 
-def causal_grid(experiment: Experiment) -> tuple[float, float, int, int]:
-    """(corner, first knot's length, knots shared, knots) of the causal bound's problem:
-    a node at the corner, and only the window up to CAUSAL_AFTER past it (a bound over
-    part of the window is still a lower bound on the whole window's, and the problem is
-    half the size)."""
+CORNER_SCAN = 1e-4
+CORNER_SHARE = 0.05
+FINE_DT = KNOT_DT / 4
+"""s: the knots within REFINE_S of a corner (the torque changes fastest there, and the
+optimiser's RK4 substeps meet the dead zone's kinks)."""
+REFINE_S = 0.05
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The knots a torque history is held over, by their lengths (s) in time order."""
+
+    lengths: tuple[float, ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.lengths)
+
+    @property
+    def ends(self) -> np.ndarray:
+        """End times of the knots."""
+        return np.cumsum(self.lengths)
+
+    def substeps(self) -> tuple[np.ndarray, np.ndarray]:
+        """(end times, lengths) of the SUBSTEPS substeps of every knot."""
+        lengths = np.repeat(np.asarray(self.lengths) / SUBSTEPS, SUBSTEPS)
+        return np.cumsum(lengths), lengths
+
+    def knots_by(self, t: float) -> int:
+        """How many knots end by t (a node of the grid)."""
+        return int(np.count_nonzero(self.ends <= t + 1e-9))
+
+    def held(self, u_knots: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The knot torque in force at each time t (knot k over [its start, its end))."""
+        k = np.searchsorted(self.ends - 1e-12, t, side="right")
+        return np.asarray(u_knots)[np.minimum(k, self.n - 1)]
+
+
+def grid(horizon: float, nodes: Sequence[float] = (), before: bool = True) -> Grid:
+    """Knots of KNOT_DT over [0, horizon], with a node on each of ``nodes`` (the
+    references' corners) and knots of FINE_DT within REFINE_S after it (and before it,
+    with ``before``); no knot shorter than FINE_DT / 2 but where a node or the horizon
+    forces one."""
+    inner = [c for c in nodes if 0 < c < horizon]
+    near = round(REFINE_S / FINE_DT)
+    fine = {c + j * FINE_DT for c in inner for j in range(-near if before else 0, near + 1)}
+    uniform = {k * KNOT_DT for k in range(1, math.floor(horizon / KNOT_DT + 1e-9) + 1)
+               if all(not -REFINE_S * before < k * KNOT_DT - c < REFINE_S for c in inner)}
+    fixed = {*inner, horizon}
+    points = sorted(p for p in fine | uniform | fixed if 0 < p <= horizon + 1e-12)
+    kept = [0.0]
+    for p in points:
+        if p - kept[-1] >= FINE_DT / 2 or p in fixed:
+            if p - kept[-1] < FINE_DT / 2 and kept[-1] not in fixed and len(kept) > 1:
+                kept.pop()  # a free node too close to a fixed one gives way
+            kept.append(p)
+    return Grid(tuple(float(b - a) for a, b in itertools.pairwise(kept)))
+
+
+def reference_grid(experiment: Experiment, horizon: float | None = None,
+                   also: Sequence[Signal] = ()) -> Grid:
+    """The grid of a problem over ``horizon`` (default: the experiment's duration) with a
+    node on every corner of the experiment's reference and of the ``also`` references."""
+    horizon = experiment.duration if horizon is None else horizon
+    return grid(horizon, [c for r in (experiment.reference, *also) for c in corners(r, horizon)])
+
+
+def causal_grid(experiment: Experiment, before: bool = True) -> tuple[float, Grid]:
+    """(corner, grid) of the causal bound's problem: the window only up to CAUSAL_AFTER
+    past the corner (a bound over part of the window is still a lower bound on the whole
+    window's, and the problem is half the size), a node on every corner of both
+    references in it (the first is where the torque histories may part).  ``before``
+    False: no fine knots before a corner (the floor's: :data:`FLOOR_NOTE`)."""
     if experiment.continued is None:
         raise ValueError(f"{experiment.name}: no corner to continue past (a ramp or |sin| has)")
     until = corner([experiment.reference, experiment.continued], experiment.duration)
-    first, shared = knot_grid(until)
-    n = min(shared + round(CAUSAL_AFTER / KNOT_DT),
-            1 + math.floor((experiment.duration - first) / KNOT_DT + 1e-9))
-    return until, first, shared, n
+    horizon = min(until + CAUSAL_AFTER, experiment.duration)
+    return until, grid(horizon, [until, *corners(experiment.reference, horizon),
+                                 *corners(experiment.continued, horizon)], before)
 
 
-def knot_ends(n: int, first: float = KNOT_DT) -> np.ndarray:
-    """End times of n knots, the first ``first`` s long, the others KNOT_DT."""
-    return first + np.arange(n) * KNOT_DT
-
-
-def substep_ends(n: int, first: float = KNOT_DT) -> tuple[np.ndarray, np.ndarray]:
-    """(end times, lengths) of the SUBSTEPS substeps of each of n knots."""
-    lengths = np.r_[np.full(SUBSTEPS, first / SUBSTEPS),
-                    np.full((n - 1) * SUBSTEPS, KNOT_DT / SUBSTEPS)]
-    return np.cumsum(lengths), lengths
-
-
-def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | None,
-           u_max: float, shared: int = 0, first: float = KNOT_DT,
-           lag: tuple[float, float] | None = None) -> _Solution:
-    """The stages of the module docstring over n knots from rest at t = 0 (the first one
-    ``first`` s long, the others KNOT_DT), for one torque history per reference that agree
-    over the first ``shared`` knots; the bound is the largest error over all of them.
-    ``lag`` = (t0, t1): e1 is one constant (a variable) at every substep in [t0, t1]."""
+def _solve(spec: Spec, knots: Grid, references: Sequence[Signal], window: Window | None,
+           u_max: float, shared: int = 0, lag: tuple[float, float] | None = None
+           ) -> _Solution:
+    """The stages of the module docstring over the ``knots`` from rest at t = 0, for one
+    torque history per reference that agree over the first ``shared`` knots; the bound is
+    the largest error over all of them.  ``lag`` = (t0, t1): e1 is one constant (a
+    variable) at every substep in [t0, t1]."""
+    n = knots.n
     with tempfile.TemporaryDirectory(prefix="ehb-ocp-") as jit_dir:
-        sub, lengths = substep_ends(n, first)
-        rhs = _smooth_rhs(spec)
-        if first == KNOT_DT:
-            knot = _knot(rhs, jit_dir).map(n)
-        else:  # the first knot on its own, up to the node at the corner
-            lead, rest = _knot(rhs, jit_dir, first, "lead"), _knot(rhs, jit_dir).map(n - 1)
-
-            def knot(x: ca.MX, u: ca.MX) -> tuple[ca.MX, ca.MX]:
-                x0, y0 = lead(x[:, 0], u[0])
-                xs, ys = rest(x[:, 1:], u[1:])
-                return ca.horzcat(x0, xs), ca.horzcat(y0, ys)
+        sub, lengths = knots.substeps()
+        knot = _knot(_smooth_rhs(spec), jit_dir).map(n)
+        knot_lengths = ca.DM(np.asarray(knots.lengths)).T
         opti = ca.Opti()
         stage = opti.parameter()
         bound = opti.variable()
@@ -279,7 +345,7 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
             in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
             x = opti.variable(len(spec.plant.states), n + 1)
             u = opti.variable(1, n)
-            x_next, x1 = knot(x[:, :-1], u)
+            x_next, x1 = knot(x[:, :-1], u, knot_lengths)
             opti.subject_to(x[:, 1:] == x_next)
             opti.subject_to(x[:, 0] == 0)
             if np.isfinite(u_max):
@@ -288,8 +354,7 @@ def _solve(spec: Spec, n: int, references: Sequence[Signal], window: Window | No
                 opti.subject_to(u[:shared] == us[0][:shared])  # non-anticipative
             e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
             ise += ca.dot(e * e, lengths)
-            for row, guess in enumerate(_guess(spec, reference, np.r_[0.0,
-                                                                      knot_ends(n, first)])):
+            for row, guess in enumerate(_guess(spec, reference, np.r_[0.0, knots.ends])):
                 opti.set_initial(x[row, :], guess)
             if in_window.any():
                 opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
@@ -344,35 +409,29 @@ def window_test(experiment: Experiment) -> Window | None:
     return paper.WINDOWS[key][1] if key else None
 
 
-def optimise(spec: Spec, experiment: Experiment, u_max: float) -> _Solution:
-    """The best torque history with the whole reference known in advance."""
-    n = round(experiment.duration / KNOT_DT)
-    return _solve(spec, n, [experiment.reference], window_test(experiment), u_max)
-
-
-def held(u_knots: np.ndarray, t: np.ndarray, first: float = KNOT_DT) -> np.ndarray:
-    """The knot torque in force at each time t (held over each knot; the first knot
-    ``first`` s long, the others KNOT_DT)."""
-    k = np.where(t < first - 1e-12, 0, 1 + ((t - first) / KNOT_DT + 1e-9).astype(int))
-    return u_knots[np.minimum(k, len(u_knots) - 1)]
+def optimise(spec: Spec, experiment: Experiment, u_max: float) -> tuple[Grid, _Solution]:
+    """The best torque history with the whole reference known in advance, on the grid with
+    a node on each of its corners."""
+    knots = reference_grid(experiment)
+    return knots, _solve(spec, knots, [experiment.reference], window_test(experiment), u_max)
 
 
 def replay(lib: Library, spec: Spec, experiment: Experiment, u_knots: np.ndarray,
-           dt: float, first: float = KNOT_DT) -> np.ndarray:
+           knots: Grid, dt: float) -> np.ndarray:
     """x at t_k = k dt (N+1 rows) of the true plant (the compiled C) driven open loop by
     the knot torques."""
     t = experiment.times(dt)
     # the knot torques respect their own limit: the replay plant clips nothing
     p_p = [np.inf if p.name == "u_max" else spec.values[p.name] for p in spec.plant.params]
-    return lib.plant_run(np.zeros(len(spec.plant.states)), held(u_knots, t[:-1], first),
+    return lib.plant_run(np.zeros(len(spec.plant.states)), knots.held(u_knots, t[:-1]),
                          p_p, dt)
 
 
 def _replayed(lib: Library, spec: Spec, experiment: Experiment, u: np.ndarray,
-              first: float = KNOT_DT) -> tuple[float, float]:
+              knots: Grid) -> tuple[float, float]:
     """(max |e1| over the window, RMS e1) of knot torques replayed on the true plant."""
     dt = spec.values["dt"]
-    x = replay(lib, spec, experiment, u, dt, first)
+    x = replay(lib, spec, experiment, u, knots, dt)
     t = np.arange(len(x)) * dt
     y_r, _ = experiment.reference(t)
     e1 = x[:, 0] - y_r
@@ -385,9 +444,9 @@ def benchmark(lib: Library, spec: Spec, experiment: Experiment, u_max: float) ->
     """Optimise, then replay on the true plant (``lib``, the compiled C of ``spec``) at the
     model's dt (what is reported)."""
     start = time.perf_counter()
-    best = optimise(spec, experiment, u_max)
-    max_e1, rms_e1 = _replayed(lib, spec, experiment, best.u[0])
-    return Benchmark(experiment.name, float(u_max), window_of(experiment), KNOT_DT,
+    knots, best = optimise(spec, experiment, u_max)
+    max_e1, rms_e1 = _replayed(lib, spec, experiment, best.u[0], knots)
+    return Benchmark(experiment.name, float(u_max), window_of(experiment), knots.lengths,
                      best.u[0], max_e1, rms_e1, best.bound, best.status, best.iterations,
                      time.perf_counter() - start)
 
@@ -399,8 +458,8 @@ sees only y_r(t) and ẏ_r(t) cannot tell the experiment's reference from one th
 smoothly past its first corner (Exp. 1: the ramp continued; Exp. 2: 2 sin 2.5t), until the
 corner: whatever it does before, it does for both.  The causal bound is the same
 optimal-control problem for both references at once, with one torque history each,
-equal until the references differ (the torque grid has a node at that corner, so no
-torque is shared past it), minimising the larger of the two bounds; each controller is
+equal until the references differ (the torque grid has a node at every corner, so no
+torque is shared past the first), minimising the larger of the two bounds; each controller is
 scored on both references the same way.  It is a local optimum like the
 benchmark; it uses the first corner only and the window up to 1.5 s after it (later
 corners and a longer window could only raise it)."""
@@ -415,8 +474,7 @@ class CausalBound(_Torques):
 
     experiment: str
     u_max: float
-    knot_dt: float
-    first_knot: float  # s: the first knot's length, which puts a node at shared_until
+    knots: tuple[float, ...]  # s: the knots' lengths (a Grid), a node at shared_until
     shared_until: float  # s: the torque histories agree over [0, shared_until)
     u: np.ndarray  # (2, n) the two knot torque histories
     max_e1: float  # the larger of the two replayed bounds
@@ -438,13 +496,13 @@ def causal_bound(lib: Library, spec: Spec, experiment: Experiment, u_max: float
     """Optimise both references together (non-anticipative torques), replay each."""
     start = time.perf_counter()
     references = {experiment.name: experiment.reference, "continued": experiment.continued}
-    until, first, shared, n = causal_grid(experiment)
-    short = replace(experiment, duration=float(knot_ends(n, first)[-1]))
-    best = _solve(spec, n, list(references.values()), window_test(experiment), u_max, shared,
-                  first)
-    per = {name: _replayed(lib, spec, replace(short, reference=ref), u, first)[0]
+    until, knots = causal_grid(experiment)
+    short = replace(experiment, duration=float(knots.ends[-1]))
+    best = _solve(spec, knots, list(references.values()), window_test(experiment), u_max,
+                  knots.knots_by(until))
+    per = {name: _replayed(lib, spec, replace(short, reference=ref), u, knots)[0]
            for (name, ref), u in zip(references.items(), best.u, strict=True)}
-    return CausalBound(experiment.name, float(u_max), KNOT_DT, first, until,
+    return CausalBound(experiment.name, float(u_max), knots.lengths, until,
                        np.array(best.u), max(per.values()), per, best.bound, best.status,
                        best.iterations, time.perf_counter() - start)
 
@@ -466,7 +524,10 @@ optimal-control problem of the benchmark for the experiment's reference, with e1
 at one constant over the ramp from 0.5 s to the corner (the lag, chosen by the
 optimiser too) and the torque free after it (the optimal recovery, knowing the ramp has
 stopped).  A feedback law that tracks the ramp with a constant lag cannot beat it; 1.0×
-the causal bound is not reachable by one."""
+the causal bound is not reachable by one.  Its grid has no fine knots before the corner:
+there, a torque held over a few milliseconds moves e1 by less than the optimiser's
+tolerance, so "e1 constant" would no longer hold the motor in the ramp's steady state,
+and the optimiser would brake before a corner the law cannot know of."""
 
 
 @dataclass(frozen=True)
@@ -475,8 +536,7 @@ class Floor(_Torques):
 
     experiment: str
     u_max: float
-    knot_dt: float
-    first_knot: float  # s: the first knot's length, which puts a node at the corner
+    knots: tuple[float, ...]  # s: the knots' lengths (a Grid), a node at the corner
     corner: float  # s: the ramp's end
     lag: float  # the constant e1 over [0.5 s, corner] (rad)
     u: np.ndarray  # (n,) the knot torques
@@ -504,22 +564,23 @@ def is_ramp(experiment: Experiment, dt: float = KNOT_DT) -> bool:
 def time_invariant_floor(lib: Library, spec: Spec, experiment: Experiment, u_max: float
                          ) -> Floor:
     """The floor of a ramp: the benchmark with a constant lag held from TRANSIENT_S to the
-    corner, on the causal bound's grid (a node at the corner, CAUSAL_AFTER past it);
+    corner, on the causal bound's grid without fine knots before the corner (a node at the
+    corner, CAUSAL_AFTER past it);
     replayed on the true plant like the others."""
     if not is_ramp(experiment):
         raise ValueError(f"{experiment.name}: not a ramp up to its corner")
     start = time.perf_counter()
-    until, first, _, n = causal_grid(experiment)
-    short = replace(experiment, duration=float(knot_ends(n, first)[-1]))
-    best = _solve(spec, n, [experiment.reference], window_test(experiment), u_max,
-                  first=first, lag=(TRANSIENT_S, until))
+    until, knots = causal_grid(experiment, before=False)
+    short = replace(experiment, duration=float(knots.ends[-1]))
+    best = _solve(spec, knots, [experiment.reference], window_test(experiment), u_max,
+                  lag=(TRANSIENT_S, until))
     dt = spec.values["dt"]
-    x = replay(lib, spec, short, best.u[0], dt, first)
+    x = replay(lib, spec, short, best.u[0], knots, dt)
     t = np.arange(len(x)) * dt
     steady = (t >= TRANSIENT_S) & (t <= until)
     lag = float(np.median((x[:, 0] - short.reference(t)[0])[steady]))
-    max_e1, _ = _replayed(lib, spec, short, best.u[0], first)
-    return Floor(experiment.name, float(u_max), KNOT_DT, first, until, lag, best.u[0],
+    max_e1, _ = _replayed(lib, spec, short, best.u[0], knots)
+    return Floor(experiment.name, float(u_max), knots.lengths, until, lag, best.u[0],
                  max_e1, best.bound, best.status, best.iterations,
                  time.perf_counter() - start)
 
@@ -535,7 +596,7 @@ class Trace:
 
 
 def trace(lib: Library, spec: Spec, experiment: Experiment, bench: Benchmark) -> Trace:
-    dt = spec.values["dt"]
-    x = replay(lib, spec, experiment, bench.u, dt)
+    dt, knots = spec.values["dt"], Grid(bench.knots)
+    x = replay(lib, spec, experiment, bench.u, knots, dt)
     t = np.arange(len(x)) * dt
-    return Trace(t, x[:, 0], x[:, 0] - experiment.reference(t)[0], held(bench.u, t[:-1]))
+    return Trace(t, x[:, 0], x[:, 0] - experiment.reference(t)[0], knots.held(bench.u, t[:-1]))

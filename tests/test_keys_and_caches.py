@@ -182,11 +182,14 @@ def test_the_schemas_are_those_of_the_results() -> None:
     """The dataclasses' JSON has their schemas (the pipeline's run checks the rest: a job
     result is checked when it is stored)."""
     u = np.linspace(0, 1, 4)
-    bench = optimal.Benchmark("exp1", 2.0, None, 0.01, u, 0.1, 0.2, 0.1, "ok", 3, 1.5)
-    causal = optimal.CausalBound("exp1", 2.0, 0.01, 0.01, 0.5, np.vstack([u, u]), 0.1,
+    knots = (0.005, 0.01, 0.01, 0.0025)
+    bench = optimal.Benchmark("exp1", 2.0, None, knots, u, 0.1, 0.2, 0.1, "ok", 3, 1.5)
+    causal = optimal.CausalBound("exp1", 2.0, knots, 0.5, np.vstack([u, u]), 0.1,
                                  {"exp1": 0.1, "continued": 0.2}, 0.1, "ok", 3, 1.5)
-    for kind, value in (("benchmark", bench.to_json()), ("causal", causal.to_json())):
-        check(json.loads(json.dumps(value)), SCHEMAS[kind], kind)
+    floor = optimal.Floor("exp1", 2.0, knots, 1.0, -0.03, u, 0.03, 0.03, "ok", 3, 1.5)
+    for kind, value in (("benchmark", bench), ("causal", causal), ("floor", floor)):
+        check(json.loads(json.dumps(value.to_json())), SCHEMAS[kind], kind)
+        assert type(value).from_json(json.loads(json.dumps(value.to_json()))).knots == knots
     agreement = Agreement("peer", "exp1", "star", 0.0, 0.0, 1e-9, 10)
     from dataclasses import asdict
     check(json.loads(json.dumps([asdict(agreement)] * 2)), SCHEMAS["checks"])

@@ -195,12 +195,17 @@ def _bounds_lines(c: Checked, lib: Library, jobs: Jobs, handles: dict[str, tuple
             "benchmarked (each step forces abs(e1) = its height).", "",
             "| experiment | benchmark | causal bound | " + " | ".join(names) + " |",
             "|---|---|---|" + "---|" * len(names)]
+    missed = []
     for e in experiments_of(model, gear_train=False):
         if e.name not in handles:
             continue
         bench = optimal.Benchmark.from_json(jobs.result(handles[e.name]))
         causal = (optimal.CausalBound.from_json(jobs.result(handles[f"{e.name} causal"]))
                   if f"{e.name} causal" in handles else None)
+        missed += [f"{e.name}'s {what} (replayed {r.max_e1:.3g}, optimiser "
+                   f"{r.optimiser_max_e1:.3g})" for what, r in (("benchmark", bench),
+                                                                ("causal bound", causal))
+                   if r is not None and not optimal.replays_as_predicted(r)]
         cells = []
         for s in names:
             own = found.metrics.get((e.name, s))
@@ -208,10 +213,25 @@ def _bounds_lines(c: Checked, lib: Library, jobs: Jobs, handles: dict[str, tuple
             if causal is not None:
                 mine += f" / {optimal.on_continuation(lib, spec, e, s):.3g}"
             cells.append(mine)
-        out.append(f"| {e.name} | {bench.max_e1:.3g} | "
-                   f"{'—' if causal is None else format(causal.max_e1, '.3g')} | "
+        out.append(f"| {e.name} | {_bound_cell(bench)} | "
+                   f"{'—' if causal is None else _bound_cell(causal)} | "
                    + " | ".join(cells) + " |")
+    if missed:
+        out += ["", f"{MISSED} The replay on the true plant lies more than "
+                f"{optimal.REPLAY_SHARE:.0%} from the optimiser's own value: "
+                + "; ".join(missed) + ".  The optimiser's plant has its kinks rounded "
+                "(a Coulomb sign as wide as its 5 ms RK4 substeps need), and there it is "
+                "another plant: these are no bounds for this one, and a controller may "
+                "beat them."]
     return out
+
+
+MISSED = "†"
+"""Marks a benchmark or causal bound whose replay missed the optimiser's value."""
+
+
+def _bound_cell(result: optimal.Benchmark | optimal.CausalBound) -> str:
+    return f"{result.max_e1:.3g}" + ("" if optimal.replays_as_predicted(result) else MISSED)
 
 
 def _plant_lines(deriv: Derivation, name: str) -> list[str]:

@@ -26,6 +26,7 @@ from ehbfta.derivation.derive import derive
 from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_path
 from ehbfta.derivation.numeric import Trajectory
 from ehbfta.derivation.spec import spec_of, to_json
+from ehbfta.plant_pipeline import MISSED
 from ehbfta.validate.experiments import experiments_of
 from ehbfta.validate.reference import derivation_reference
 from ehbfta.validate.runner import run
@@ -127,13 +128,21 @@ def test_an_example_runs_through_the_pipeline(name: str, examples_run) -> None:
         row = next(line for line in bounds.splitlines() if line.startswith(f"| {e.name} |"))
         bench, causal, *strategies = (c.strip() for c in row.strip("|").split("|")[1:])
         # no controller beats the best open loop with full preview, nor, on the worse of
-        # the experiment and its continuation, the causal bound
+        # the experiment and its continuation, the causal bound: where the replay is what
+        # the optimiser predicted; where it is not, the report says so
+        for bound, part in ((bench, "benchmark"), (causal, "causal bound")):
+            assert bound.endswith(MISSED) == (f"{e.name}'s {part} (replayed" in bounds)
         for cell in strategies:
             own = [float(v) for v in cell.split(" / ")]
-            assert own[0] >= 0.99 * float(bench), (e.name, cell)
-            if causal != "—":
+            if not bench.endswith(MISSED):
+                assert own[0] >= 0.99 * float(bench), (e.name, cell)
+            if causal != "—" and not causal.endswith(MISSED):
                 assert max(own) >= 0.99 * float(causal), (e.name, cell)
         assert (causal != "—") == (e.continued is not None)
+    # the flexible joint's rounded friction: its optimiser plans the swing to 0, and the
+    # true plant's replay misses by 0.003 rad (a feedback law beats that); the gear train
+    # with friction replays as predicted
+    assert (MISSED in bounds) == (name == "flexible_joint")
 
 
 @pytest.mark.slow

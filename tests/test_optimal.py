@@ -105,6 +105,20 @@ def test_every_corner_of_a_reference_is_a_node_with_fine_knots_around_it() -> No
     assert optimal.corners(ramp_continued, 5.0) == ()
 
 
+def test_a_replay_that_misses_the_optimiser_is_no_bound() -> None:
+    """REPLAY_SHARE: Exp. 2's benchmark (0.0787 replayed, 0.0785 predicted) is a bound; the
+    flexible joint's swing (0.00305 replayed, 0 predicted: its rounded friction) is not,
+    nor a replay 11 % above its prediction."""
+    def result(replayed: float, predicted: float) -> optimal.Benchmark:
+        return optimal.Benchmark("e", 1.0, "after", (0.01,), np.zeros(1), replayed, 0.0,
+                                 predicted, "ok", 1, 0.0)
+    assert optimal.replays_as_predicted(result(0.0787, 0.0785))
+    assert optimal.replays_as_predicted(result(0.1, 0.091))
+    assert not optimal.replays_as_predicted(result(0.00305, 0.0))
+    assert not optimal.replays_as_predicted(result(0.1, 0.089))
+    assert not optimal.replays_as_predicted(result(0.1, 0.111))
+
+
 def test_not_seeing_the_corner_costs_what_the_causal_bound_says(limited) -> None:
     """Over 1.3 s of Exp. 1 at 20 N m: one torque history per reference, equal until the
     corner, cannot do as well as two that may differ from the start (the constraint

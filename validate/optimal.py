@@ -440,6 +440,19 @@ def _replayed(lib: Library, spec: Spec, experiment: Experiment, u: np.ndarray,
     return float(np.abs(e1[mask]).max()), float(np.sqrt(np.mean(e1 ** 2)))
 
 
+REPLAY_SHARE = 0.1
+"""A result whose replay on the true plant is further than this share of it from the
+optimiser's own value is no bound for that plant: the optimiser's plant, its kinks
+rounded (:func:`_smooth_rhs`), is another plant there (the flexible-joint example's
+Coulomb friction, rounded over about 1 cm/s, gives an optimiser's 0 on its swing
+against a replay of 0.003 rad)."""
+
+
+def replays_as_predicted(result: Benchmark | CausalBound | Floor) -> bool:
+    """The replay is within REPLAY_SHARE of the optimiser's own value."""
+    return abs(result.max_e1 - result.optimiser_max_e1) <= REPLAY_SHARE * result.max_e1
+
+
 def benchmark(lib: Library, spec: Spec, experiment: Experiment, u_max: float) -> Benchmark:
     """Optimise, then replay on the true plant (``lib``, the compiled C of ``spec``) at the
     model's dt (what is reported)."""

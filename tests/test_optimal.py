@@ -80,10 +80,11 @@ def test_the_references_part_where_the_controller_can_tell_them_apart() -> None:
     assert knots.held(np.arange(knots.n), t).tolist() == [0, 0, 1, shared - 1, shared]
 
 
-def test_every_corner_of_a_reference_is_a_node_with_fine_knots_around_it() -> None:
+def test_every_corner_of_a_reference_is_a_node() -> None:
     """The corners of the paper's references are found (a ramp's hold, |sin|'s folds at
-    kπ/2.5, the steps), each is a node of the grid, the knots within REFINE_S of it are
-    FINE_DT long, those away from every corner KNOT_DT, and the knots cover the run."""
+    kπ/2.5, the steps), each is a node of the grid (the knot it falls in is split there),
+    every other knot is KNOT_DT long, none shorter than MIN_KNOT, and the knots cover
+    the run; a smooth reference has none."""
     expected = {"exp1": [1.0], "exp2": [k * 0.4 * np.pi for k in (1, 2, 3)],
                 "exp3": [0.5 * k for k in range(1, 10)]}
     for name, at in expected.items():
@@ -91,17 +92,18 @@ def test_every_corner_of_a_reference_is_a_node_with_fine_knots_around_it() -> No
         assert optimal.corners(e.reference, e.duration) == pytest.approx(at, abs=1e-12)
         knots = optimal.reference_grid(e)
         assert knots.ends[-1] == pytest.approx(e.duration, abs=1e-12)
-        starts = knots.ends - np.asarray(knots.lengths)
+        lengths = np.asarray(knots.lengths)
+        starts = knots.ends - lengths
         for c in at:
             assert np.abs(knots.ends - c).min() < 1e-12
-        near = np.array([min(abs(s - c) for c in at) < optimal.REFINE_S - 1e-9
-                         for s in starts])
-        assert np.allclose(np.asarray(knots.lengths)[near], optimal.FINE_DT)
-        far = np.array([min(abs(s - c) for c in at) > optimal.REFINE_S + optimal.KNOT_DT
-                        for s in starts])
-        assert np.allclose(np.asarray(knots.lengths)[far], optimal.KNOT_DT)
-        assert min(knots.lengths) >= optimal.FINE_DT / 2 - 1e-12
-    # a smooth reference has none
+        beside = np.array([min(abs(s - c) for c in at) < 2 * optimal.KNOT_DT
+                           for s in starts])
+        assert np.allclose(lengths[~beside], optimal.KNOT_DT)
+        assert lengths.min() >= optimal.MIN_KNOT - 1e-12
+    assert knots.n == 500  # the steps lie on the uniform grid: no knot is split
+    # the folds at 1.2566 and 2.5133 s split a knot each; the one at 3.7699 s lies 0.1 ms
+    # before the node at 3.77 s, which gives way to it
+    assert optimal.reference_grid(BY_NAME["exp2"]).n == 502
     assert optimal.corners(ramp_continued, 5.0) == ()
 
 
@@ -162,7 +164,7 @@ def test_the_causal_bound_is_the_linear_programs_global_optimum(tmp_path: Path) 
     """On the actuator preset's linear mesh model (the dead zone replaced by hθ) the causal
     bound of Exp. 1 at 60 N m is convex: the linear program (exact zero-order hold, HiGHS)
     gives its global optimum, and IPOPT on the same plant must reach it (0.02 % apart
-    when written; Exp. 2, on its grid with nodes at the cusps, 0.004 %).  An issue's
+    when written; Exp. 2, on its grid with nodes at the cusps, 0.01 %).  An issue's
     independent LP on a 5 ms torque grid found 0.0250 rad for Exp. 1.  An
     optimiser plant with a wrong mesh stiffness (1.5 h) is caught by the comparison."""
     from ehbfta.derivation.derive import derive
@@ -228,7 +230,7 @@ def test_the_time_invariant_floor_is_its_linear_programs_optimum(tmp_path: Path)
     found = optimal.time_invariant_floor(build(spec, tmp_path / "b"), linear_spec, exp1,
                                          model.plant.u_max)
     assert found.optimiser_max_e1 == pytest.approx(exact, rel=5e-3)
-    _, knots = optimal.causal_grid(exp1, before=False)
+    _, knots = optimal.causal_grid(exp1)
     free = optimal._solve(linear_spec, knots, [exp1.reference], optimal.window_test(exp1),
                           model.plant.u_max)
     assert free.bound < 0.5 * exact

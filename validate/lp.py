@@ -135,7 +135,7 @@ def floor_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
     :func:`~ehbfta.validate.optimal.time_invariant_floor`'s problem): one torque history,
     x1 − y_r equal to a free constant ℓ at every substep from TRANSIENT_S to the corner,
     |x1 − y_r| <= E over the window; minimise E, on the floor's grid."""
-    until, grid = optimal.causal_grid(experiment, before=False)
+    until, grid = optimal.causal_grid(experiment)
     knots = grid.n
     g = response(model, grid)
     times, _ = grid.substeps()

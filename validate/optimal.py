@@ -18,14 +18,14 @@ Method (casadi + IPOPT, direct multiple shooting; the knot map and its derivativ
 compiled to C with the project's compiler, :func:`~ehbfta.codegen.build.compiler`):
 
 * u is held over knots (:class:`Grid`) of ``KNOT_DT`` = 10 ms, with a node on every
-  corner of the reference (:func:`corners`: a ramp's hold, |sin|'s folds, a step) and
-  knots of ``FINE_DT`` = 2.5 ms within ``REFINE_S`` = 50 ms of it, where the torque
-  reverses and the mesh crosses its gap; the plant (eq. 1) advances over a knot by
-  ``SUBSTEPS`` = 2 RK4 steps, and the error is constrained at every substep, so the
-  optimiser sees the error between knots.  On a uniform 10 ms grid Exp. 2's replay
-  was 10.7 % above the optimiser's own value (0.0866 against 0.0783 rad); on this
-  one it is within 0.2 % (every windowed result within 2 %).  The causal bound's node
-  on its corner means no torque is shared past it;
+  corner of the reference (:func:`corners`: a ramp's hold, |sin|'s folds, a step); the
+  plant (eq. 1) advances over a knot by ``SUBSTEPS`` = 2 RK4 steps, and the error is
+  constrained at every substep, so the optimiser sees the error between knots.  On a
+  uniform grid, where Exp. 2's folds fall inside knots, its replay was 10.7 % above
+  the optimiser's own value (0.0866 against 0.0783 rad): a torque held across a fold,
+  where the torque reverses and the mesh crosses its gap; with the nodes it is within
+  0.2 % (every windowed result within 2 %).  The causal bound's node on its corner
+  means no torque is shared past it;
 * every nonsmooth element's kinks are rounded over δ = ``DELTA`` (the dead zone's
   two by softplus, a Coulomb sign by tanh: the plant's ``smooth_rhs``,
   :mod:`ehbfta.derivation.plant`) so that IPOPT has derivatives; the plant starts
@@ -155,13 +155,14 @@ def _friction_width(jacobian: Callable[[np.ndarray, float], np.ndarray], n: int)
                      f"below {STABLE / fastest:.3g} s; the benchmark's are {h:g} s")
 
 
-def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
-    """(x, u, length) -> (x after one knot of ``length`` s, x1 at each of the SUBSTEPS
-    substeps), compiled to C in ``jit_dir`` with its derivatives (IPOPT evaluates them
-    faster than casadi's virtual machine does; at -O2 the Hessian takes a third of its
-    time at -O0, and the compile a fraction of a second more)."""
-    x, u, length = ca.SX.sym("x", rhs.size1_in(0)), ca.SX.sym("u"), ca.SX.sym("length")
-    h = length / SUBSTEPS
+def _knot(rhs: ca.Function, jit_dir: str, length: float | None = KNOT_DT) -> ca.Function:
+    """(x, u) -> (x after one knot of ``length`` s, x1 at each of the SUBSTEPS substeps),
+    compiled to C in ``jit_dir`` with its derivatives (IPOPT evaluates them faster than
+    casadi's virtual machine does; at -O2 the Hessian takes a third of its time at -O0,
+    and the compile a fraction of a second more).  ``length`` None: the length is a third
+    input (the knots a corner splits; a constant length compiles to faster code)."""
+    x, u, h_in = ca.SX.sym("x", rhs.size1_in(0)), ca.SX.sym("u"), ca.SX.sym("length")
+    h = (h_in if length is None else length) / SUBSTEPS
     xs, x1 = x, []
     for _ in range(SUBSTEPS):
         k1 = rhs(xs, u)
@@ -175,7 +176,35 @@ def _knot(rhs: ca.Function, jit_dir: str) -> ca.Function:
     jit = {"jit": True, "compiler": "shell", "jit_cleanup": False,
            "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O2"],
                            "directory": jit_dir, "cleanup": False, "verbose": False}}
-    return ca.Function("knot", [x, u, length], [xs, ca.vertcat(*x1)], jit)
+    inputs = [x, u] if length is not None else [x, u, h_in]
+    return ca.Function("knot" if length is not None else "split", inputs,
+                       [xs, ca.vertcat(*x1)], jit)
+
+
+def _knots(rhs: ca.Function, jit_dir: str, knots: Grid
+           ) -> Callable[[ca.MX, ca.MX], tuple[ca.MX, ca.MX]]:
+    """(x (n_x × n), u (1 × n)) -> (x after each knot, x1 at each substep, SUBSTEPS × n):
+    each run of KNOT_DT knots mapped over one compiled knot, the knots split at a corner
+    over one with the length as an input."""
+    whole = [abs(h - KNOT_DT) < 1e-12 for h in knots.lengths]
+    runs = [(w, len(list(group))) for w, group in itertools.groupby(whole)]
+    uniform = _knot(rhs, jit_dir) if any(whole) else None
+    split = _knot(rhs, jit_dir, None) if not all(whole) else None
+
+    def step(x: ca.MX, u: ca.MX) -> tuple[ca.MX, ca.MX]:
+        xs, x1s, k = [], [], 0
+        for w, count in runs:
+            span = slice(k, k + count)
+            if w:
+                out = uniform.map(count)(x[:, span], u[span])
+            else:
+                out = split.map(count)(x[:, span], u[span],
+                                       ca.DM(np.asarray(knots.lengths[span])).T)
+            xs.append(out[0])
+            x1s.append(out[1])
+            k += count
+        return ca.horzcat(*xs), ca.horzcat(*x1s)
+    return step
 
 
 def _ipopt(opti: ca.Opti) -> None:
@@ -244,10 +273,9 @@ def corners(reference: Signal, horizon: float) -> tuple[float, ...]:
 
 CORNER_SCAN = 1e-4
 CORNER_SHARE = 0.05
-FINE_DT = KNOT_DT / 4
-"""s: the knots within REFINE_S of a corner (the torque changes fastest there, and the
-optimiser's RK4 substeps meet the dead zone's kinks)."""
-REFINE_S = 0.05
+MIN_KNOT = KNOT_DT / 4
+"""s: no knot is shorter but where the horizon forces one: a node of the uniform grid this
+close to a corner gives way to it."""
 
 
 @dataclass(frozen=True)
@@ -280,25 +308,16 @@ class Grid:
         return np.asarray(u_knots)[np.minimum(k, self.n - 1)]
 
 
-def grid(horizon: float, nodes: Sequence[float] = (), before: bool = True) -> Grid:
-    """Knots of KNOT_DT over [0, horizon], with a node on each of ``nodes`` (the
-    references' corners) and knots of FINE_DT within REFINE_S after it (and before it,
-    with ``before``); no knot shorter than FINE_DT / 2 but where a node or the horizon
-    forces one."""
-    inner = [c for c in nodes if 0 < c < horizon]
-    near = round(REFINE_S / FINE_DT)
-    fine = {c + j * FINE_DT for c in inner for j in range(-near if before else 0, near + 1)}
+def grid(horizon: float, nodes: Sequence[float] = ()) -> Grid:
+    """Knots of KNOT_DT over [0, horizon] with a node on each of ``nodes`` (the
+    references' corners): the knot a corner falls in is split there, so that no torque
+    is held across it."""
+    inner = {c for c in nodes if 0 < c < horizon}
     uniform = {k * KNOT_DT for k in range(1, math.floor(horizon / KNOT_DT + 1e-9) + 1)
-               if all(not -REFINE_S * before < k * KNOT_DT - c < REFINE_S for c in inner)}
-    fixed = {*inner, horizon}
-    points = sorted(p for p in fine | uniform | fixed if 0 < p <= horizon + 1e-12)
-    kept = [0.0]
-    for p in points:
-        if p - kept[-1] >= FINE_DT / 2 or p in fixed:
-            if p - kept[-1] < FINE_DT / 2 and kept[-1] not in fixed and len(kept) > 1:
-                kept.pop()  # a free node too close to a fixed one gives way
-            kept.append(p)
-    return Grid(tuple(float(b - a) for a, b in itertools.pairwise(kept)))
+               if all(abs(k * KNOT_DT - c) >= MIN_KNOT for c in inner)
+               and horizon - k * KNOT_DT > 1e-9}
+    points = [0.0, *sorted(uniform | inner), horizon]
+    return Grid(tuple(float(b - a) for a, b in itertools.pairwise(points)))
 
 
 def reference_grid(experiment: Experiment, horizon: float | None = None,
@@ -309,18 +328,17 @@ def reference_grid(experiment: Experiment, horizon: float | None = None,
     return grid(horizon, [c for r in (experiment.reference, *also) for c in corners(r, horizon)])
 
 
-def causal_grid(experiment: Experiment, before: bool = True) -> tuple[float, Grid]:
+def causal_grid(experiment: Experiment) -> tuple[float, Grid]:
     """(corner, grid) of the causal bound's problem: the window only up to CAUSAL_AFTER
     past the corner (a bound over part of the window is still a lower bound on the whole
     window's, and the problem is half the size), a node on every corner of both
-    references in it (the first is where the torque histories may part).  ``before``
-    False: no fine knots before a corner (the floor's: :data:`FLOOR_NOTE`)."""
+    references in it (the first is where the torque histories may part)."""
     if experiment.continued is None:
         raise ValueError(f"{experiment.name}: no corner to continue past (a ramp or |sin| has)")
     until = corner([experiment.reference, experiment.continued], experiment.duration)
     horizon = min(until + CAUSAL_AFTER, experiment.duration)
     return until, grid(horizon, [until, *corners(experiment.reference, horizon),
-                                 *corners(experiment.continued, horizon)], before)
+                                 *corners(experiment.continued, horizon)])
 
 
 def _solve(spec: Spec, knots: Grid, references: Sequence[Signal], window: Window | None,
@@ -333,8 +351,7 @@ def _solve(spec: Spec, knots: Grid, references: Sequence[Signal], window: Window
     n = knots.n
     with tempfile.TemporaryDirectory(prefix="ehb-ocp-") as jit_dir:
         sub, lengths = knots.substeps()
-        knot = _knot(_smooth_rhs(spec), jit_dir).map(n)
-        knot_lengths = ca.DM(np.asarray(knots.lengths)).T
+        knot = _knots(_smooth_rhs(spec), jit_dir, knots)
         opti = ca.Opti()
         stage = opti.parameter()
         bound = opti.variable()
@@ -345,7 +362,7 @@ def _solve(spec: Spec, knots: Grid, references: Sequence[Signal], window: Window
             in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
             x = opti.variable(len(spec.plant.states), n + 1)
             u = opti.variable(1, n)
-            x_next, x1 = knot(x[:, :-1], u, knot_lengths)
+            x_next, x1 = knot(x[:, :-1], u)
             opti.subject_to(x[:, 1:] == x_next)
             opti.subject_to(x[:, 0] == 0)
             if np.isfinite(u_max):
@@ -537,10 +554,7 @@ optimal-control problem of the benchmark for the experiment's reference, with e1
 at one constant over the ramp from 0.5 s to the corner (the lag, chosen by the
 optimiser too) and the torque free after it (the optimal recovery, knowing the ramp has
 stopped).  A feedback law that tracks the ramp with a constant lag cannot beat it; 1.0×
-the causal bound is not reachable by one.  Its grid has no fine knots before the corner:
-there, a torque held over a few milliseconds moves e1 by less than the optimiser's
-tolerance, so "e1 constant" would no longer hold the motor in the ramp's steady state,
-and the optimiser would brake before a corner the law cannot know of."""
+the causal bound is not reachable by one."""
 
 
 @dataclass(frozen=True)
@@ -577,13 +591,12 @@ def is_ramp(experiment: Experiment, dt: float = KNOT_DT) -> bool:
 def time_invariant_floor(lib: Library, spec: Spec, experiment: Experiment, u_max: float
                          ) -> Floor:
     """The floor of a ramp: the benchmark with a constant lag held from TRANSIENT_S to the
-    corner, on the causal bound's grid without fine knots before the corner (a node at the
-    corner, CAUSAL_AFTER past it);
+    corner, on the causal bound's grid (a node at the corner, CAUSAL_AFTER past it);
     replayed on the true plant like the others."""
     if not is_ramp(experiment):
         raise ValueError(f"{experiment.name}: not a ramp up to its corner")
     start = time.perf_counter()
-    until, knots = causal_grid(experiment, before=False)
+    until, knots = causal_grid(experiment)
     short = replace(experiment, duration=float(knots.ends[-1]))
     best = _solve(spec, knots, [experiment.reference], window_test(experiment), u_max,
                   lag=(TRANSIENT_S, until))

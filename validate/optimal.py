@@ -249,6 +249,15 @@ def _bisect(after: Callable[[float], bool], lo: float, hi: float) -> float:
     return float(hi)
 
 
+CORNER_SCAN = 1e-4
+"""s: the spacing at which :func:`corners` samples a reference."""
+CORNER_SHARE = 0.05
+"""A jump between two samples larger than this share of the signal's range is a corner."""
+MIN_KNOT = KNOT_DT / 4
+"""s: no knot is shorter but where the horizon forces one: a node of the uniform grid this
+close to a corner gives way to it."""
+
+
 def corners(reference: Signal, horizon: float) -> tuple[float, ...]:
     """The times in (0, horizon) where y_r or ẏ_r jumps (a ramp's hold, |sin|'s folds, a
     step): where |Δ| between samples CORNER_SCAN apart exceeds CORNER_SHARE of that signal's
@@ -269,13 +278,6 @@ def corners(reference: Signal, horizon: float) -> tuple[float, ...]:
                 return bool(abs(value - before) > abs(value - past))
             found.append(_bisect(after, t[k], t[k + 1]))
     return tuple(sorted(set(found)))
-
-
-CORNER_SCAN = 1e-4
-CORNER_SHARE = 0.05
-MIN_KNOT = KNOT_DT / 4
-"""s: no knot is shorter but where the horizon forces one: a node of the uniform grid this
-close to a corner gives way to it."""
 
 
 @dataclass(frozen=True)
@@ -320,12 +322,9 @@ def grid(horizon: float, nodes: Sequence[float] = ()) -> Grid:
     return Grid(tuple(float(b - a) for a, b in itertools.pairwise(points)))
 
 
-def reference_grid(experiment: Experiment, horizon: float | None = None,
-                   also: Sequence[Signal] = ()) -> Grid:
-    """The grid of a problem over ``horizon`` (default: the experiment's duration) with a
-    node on every corner of the experiment's reference and of the ``also`` references."""
-    horizon = experiment.duration if horizon is None else horizon
-    return grid(horizon, [c for r in (experiment.reference, *also) for c in corners(r, horizon)])
+def reference_grid(experiment: Experiment) -> Grid:
+    """The grid of the experiment's whole run, a node on every corner of its reference."""
+    return grid(experiment.duration, corners(experiment.reference, experiment.duration))
 
 
 def causal_grid(experiment: Experiment) -> tuple[float, Grid]:

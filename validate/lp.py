@@ -134,7 +134,7 @@ def floor_lp(model: Linear, experiment: Experiment, u_max: float) -> float:
     """The time-invariant floor of a ramp on the linear model (the global optimum of
     :func:`~ehbfta.validate.optimal.time_invariant_floor`'s problem): one torque history,
     x1 − y_r equal to a free constant ℓ at every substep from TRANSIENT_S to the corner,
-    |x1 − y_r| <= E over the window; minimise E, on the floor's grid."""
+    |x1 − y_r| <= E over the window; minimise E, on the causal bound's grid (the floor's)."""
     until, grid = optimal.causal_grid(experiment)
     knots = grid.n
     g = response(model, grid)

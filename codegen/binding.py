@@ -489,7 +489,8 @@ class Library:
         Parameters
         ----------
         strategy : str
-            ``"finite_time"``, ``"star"`` or ``"saturated"``.
+            ``"finite_time"``, ``"star"``, ``"saturated"`` or, on a model with a torque
+            limit, ``"planned"`` (whose planner holds for one sample period only).
         single : bool
             True: the float32 controller (``ehb_f32_<short>_sampled``, e.g.
             ``ehb_f32_ft_sampled``); False: the double one (``ehb_<short>_sampled``).
@@ -544,8 +545,7 @@ class Library:
         status = f(*(a.ctypes.data_as(ptr) for a in arrays), ctypes.c_double(dt),
                    ctypes.c_long(n), cfg.ctypes.data_as(ptr), ctypes.c_long(window),
                    *(a.ctypes.data_as(ptr) for a in (summary, x, u)))
-        if status < 0:
-            raise RuntimeError(f"{strategy}_sampled failed")
+        _check_sampled(strategy, status, dt * float(np.atleast_1d(cfg)[0]))
         return summary, x, u
 
     def sampled_batch(self, strategy: str, single: bool, p_c, p_p, y_r, yd_r, dt: float, cfg,
@@ -605,8 +605,7 @@ class Library:
         status = f(ctypes.c_long(runs), *(a.ctypes.data_as(ptr) for a in arrays),
                    ctypes.c_double(dt), ctypes.c_long(n), cfg.ctypes.data_as(ptr),
                    ctypes.c_long(window), summary.ctypes.data_as(ptr))
-        if status < 0:
-            raise RuntimeError(f"{strategy}_sampled_batch failed")
+        _check_sampled(strategy, status, dt * float(np.atleast_1d(cfg)[0]))
         return summary
 
     def _sampled(self, strategy: str, single: bool, suffix: str, p_c, p_p, p_o, y_r, yd_r,
@@ -704,3 +703,13 @@ class Library:
         if status < 0:
             raise RuntimeError(f"{strategy}_simulate failed")
         return Run(states=states, u=u, alpha=alpha, status=int(status))
+
+
+def _check_sampled(strategy: str, status: int, period: float) -> None:
+    """A sampled run's status: -2 is the planned strategy at a period its planner is not
+    generated for, any other negative value a failed generated function."""
+    if status == -2:
+        raise BindingError(f"{strategy}: a sample period of {period:g} s; allowed: the one its "
+                           "planner is generated for (EHB_PL_PERIOD in ehb_params.h)")
+    if status < 0:
+        raise RuntimeError(f"{strategy}_sampled failed")

@@ -32,6 +32,7 @@ from .api import api_sources, layout_version
 from .banner import c_header, fill, hash_header, header_lines, template
 from .functions import CasadiCode, Sizes, casadi_code
 from .manifest import manifest
+from .planner import planner_design
 
 CFLAGS = "-std=c99 -pedantic -Wall -Wextra -Werror -O2"
 """The flags the generated C must compile cleanly with."""
@@ -166,6 +167,8 @@ def params_header(spec: Spec, z: Sizes) -> str:
                            "EHB_PP", pp)
     if spec.observer is not None:
         lines += _observer_block(spec)
+    if spec.planned is not None:
+        lines += _planned_block(spec)
     lines += ["/* The source model's values, as initializers: double p_c[EHB_NPC] = "
               "EHB_PC_DEFAULT; */",
               f"#define EHB_PC_DEFAULT {_initializer(spec.vector(spec.controller_params))}",
@@ -192,6 +195,19 @@ def _observer_block(spec: Spec) -> list[str]:
             "of each y */", "",
             *_define_block("observer parameters p_o", "EHB_PO", [p.name for p in o.params]),
             f"#define EHB_PO_DEFAULT {_initializer(spec.vector(o.params))}", ""]
+
+
+def _planned_block(spec: Spec) -> list[str]:
+    """The planned strategy's sizes and the period its planner is generated for."""
+    assert spec.planned is not None
+    c = planner_design(spec).config
+    states = ", ".join(q.name for q in spec.planned.law.states)
+    return [f"#define EHB_PL_NC {len(spec.planned.law.states)}  /* the planned strategy's "
+            f"state c = ({states}) */",
+            f"#define EHB_PL_NW {c.blocks}  /* its plan w: one torque per block of "
+            f"{c.block:g} s */",
+            f"#define EHB_PL_PERIOD {c.period!r}  /* s: the sample period its planner is "
+            "generated for */", ""]
 
 
 def _measurements(n_x: int, real: str) -> str:
@@ -254,6 +270,56 @@ def _observed_measurements(spec: Spec, real: str) -> str:
     return "".join(lines)
 
 
+def _filtered_controller(name: str, real: str) -> dict[str, str]:
+    """The sampled loop's controller of a command-filtered strategy: c from
+    ``controller_init`` at the first sample, then ``controller_update`` every sample."""
+    update, init = f"{name}_controller_update", f"{name}_controller_init"
+    return dict(
+        F1=update, F2=init,
+        STATE_DECL=f"  {real} c[EHB_NC], c_next[EHB_NC], alpha[EHB_NALPHA];\n",
+        UPDATE_BLOCK=("      carg[0] = xm; carg[1] = &yk; carg[2] = &ydk;\n"
+                      "      if (k == 0) {\n"
+                      "        carg[3] = q_c;\n"
+                      "        cres[0] = c;\n"
+                      f"        if ({init}(carg, cres, ciw, cw, 0)) return -1;\n"
+                      "      }\n"
+                      "      carg[3] = c; carg[4] = q_c; carg[5] = &dtc;\n"
+                      "      cres[0] = &uc; cres[1] = c_next; cres[2] = alpha;\n"
+                      f"      if ({update}(carg, cres, ciw, cw, 0)) return -1;\n"
+                      "      for (i = 0; i < EHB_NC; ++i) c[i] = c_next[i];\n"))
+
+
+def _planned_controller(prefix: str, real: str) -> dict[str, str]:
+    """The sampled loop's controller of the planned strategy: the plan starts at the
+    measured state (ξ = D̂ = 0, no plan, no lag); every sample ``pl_plan`` gives v and
+    moves the plan, then ``pl_update`` gives u at the plan's state before the move.
+    The planner's constants hold for one period: any other returns -2."""
+    plan, update = f"{prefix}_pl_plan", f"{prefix}_pl_update"
+    return dict(
+        F1=plan, F2=update,
+        STATE_DECL=(f"  {real} c[EHB_PL_NC] = {{0}}, c_next[EHB_PL_NC], m[EHB_NX], "
+                    "m_next[EHB_NX], w[EHB_PL_NW] = {0}, w_next[EHB_PL_NW], ell = 0, "
+                    "ell_next, v;\n"),
+        UPDATE_BLOCK=("      if (k == 0) {\n"
+                      "        if (fabs(dt * (double)every - EHB_PL_PERIOD) > "
+                      "1e-9 * EHB_PL_PERIOD) return -2;\n"
+                      "        for (i = 0; i < EHB_NX; ++i) m[i] = xm[i];\n"
+                      "      }\n"
+                      "      carg[0] = m; carg[1] = w; carg[2] = &ell; carg[3] = &yk; "
+                      "carg[4] = &ydk;\n"
+                      "      cres[0] = &v; cres[1] = m_next; cres[2] = w_next; "
+                      "cres[3] = &ell_next;\n"
+                      f"      if ({plan}(carg, cres, ciw, cw, 0)) return -1;\n"
+                      "      carg[0] = xm; carg[1] = m; carg[2] = &v; carg[3] = c; "
+                      "carg[4] = pc; carg[5] = &dtc;\n"
+                      "      cres[0] = &uc; cres[1] = c_next;\n"
+                      f"      if ({update}(carg, cres, ciw, cw, 0)) return -1;\n"
+                      "      for (i = 0; i < EHB_PL_NC; ++i) c[i] = c_next[i];\n"
+                      "      for (i = 0; i < EHB_NX; ++i) m[i] = m_next[i];\n"
+                      "      for (i = 0; i < EHB_PL_NW; ++i) w[i] = w_next[i];\n"
+                      "      ell = ell_next;\n"))
+
+
 def simulate_sources(spec: Spec) -> dict[str, str]:
     functions, prototypes, sampled = [], [], []
     for precision in PRECISIONS.values():
@@ -275,11 +341,17 @@ def simulate_sources(spec: Spec) -> dict[str, str]:
             prototypes += _prototypes(block)
             for loop_name, parts, measure in loops:
                 loop = fill(template("sampled_function.c.in"), LOOP=loop_name, REAL=real,
-                            UPDATE=f"{name}_controller_update",
-                            INIT=f"{name}_controller_init", PREFIX=prefix,
-                            PLANT="ehb_plant_step", MEASURE=measure, **parts)
+                            PREFIX=prefix, PLANT="ehb_plant_step", MEASURE=measure,
+                            **_filtered_controller(name, real), **parts)
                 functions.append(loop)
                 sampled += _prototypes(loop)
+        if spec.planned is not None:  # the planned strategy: sampled runs, full state
+            loop = fill(template("sampled_function.c.in"), LOOP=f"{prefix}_pl_sampled",
+                        REAL=real, PREFIX=prefix, PLANT="ehb_plant_step",
+                        MEASURE=_measurements(len(spec.plant.states), real),
+                        **_planned_controller(prefix, real), **_OBSERVED)
+            functions.append(loop)
+            sampled += _prototypes(loop)
     head = c_header(spec)
     return {
         "ehb_simulate.c": fill(template("simulate.c.in"), HEADER=head,

@@ -32,6 +32,7 @@ from ehbfta.base.names import DOUBLE, FINITE_TIME, PRECISIONS, SHORT
 from ehbfta.derivation.prepared import Derived, Prepared, prepare
 from ehbfta.derivation.spec import ObserverSpec, PlantSpec, Spec, StrategySpec
 
+from .planner import model_rates, plan_function, planner_design
 from .sx import Ready, tanh_by_exp, to_sx
 
 OPTIONS = {"cse": True}
@@ -71,7 +72,9 @@ def casadi_code(spec: Spec) -> CasadiCode:
     """Prepare ``spec`` once and build the functions of every precision from it."""
     prepared = prepare(spec)
     return CasadiCode(prepared, sizes(spec, prepared),
-                      {p.name: build_functions(prepared, p.prefix) for p in PRECISIONS.values()})
+                      {p.name: [*build_functions(prepared, p.prefix),
+                                *planned_functions(spec, p.prefix)]
+                       for p in PRECISIONS.values()})
 
 
 def _bind(symbols: tuple[sp.Symbol, ...], vector: ca.SX) -> dict[sp.Symbol, ca.SX]:
@@ -135,6 +138,21 @@ def controller_functions(s: StrategySpec, name: str, smooth: float | None = None
                        [ca.vertcat(*[env0[q] for q in s.states])],
                        ["x", "y_r", "yd_r", "q_c"], ["c0"], OPTIONS)
     return update, init
+
+
+def planned_update(law: StrategySpec, prefix: str) -> ca.Function:
+    """``pl_update(x, m, v, c, p_c, dt) -> (u, c_next)``: the planned law at the plan's
+    state m and torque v (derivation/backstepping.py, the planned design), then one
+    explicit Euler step of c = (ξ_1..ξ_n, D̂); it takes p_c itself, not q_c."""
+    n = (len(law.inputs) - 1) // 2
+    x, m, v = ca.SX.sym("x", n), ca.SX.sym("m", n), ca.SX.sym("v")
+    c, p, dt = ca.SX.sym("c", len(law.states)), ca.SX.sym("p_c", len(law.params)), ca.SX.sym("dt")
+    env = _assign(law, _bind(law.inputs, ca.vertcat(x, m, v)) | _bind(law.params, p)
+                  | _bind(law.states, c), None)
+    rates = ca.vertcat(*[_sx(r, env) for r in law.rates])
+    return ca.Function(f"{prefix}_pl_update", [x, m, v, c, p, dt],
+                       [env[law.output], c + dt * rates],
+                       ["x", "m", "v", "c", "p_c", "dt"], ["u", "c_next"], OPTIONS)
 
 
 def plant_step(plant: PlantSpec, name: str) -> ca.Function:
@@ -235,3 +253,12 @@ def build_functions(prepared: Prepared, prefix: str = DOUBLE.prefix) -> list[ca.
     if spec.observer is not None:
         functions += observer_functions(spec.observer, prefix)
     return functions
+
+
+def planned_functions(spec: Spec, prefix: str = DOUBLE.prefix) -> list[ca.Function]:
+    """The planned strategy's ``pl_plan`` and ``pl_update`` (none without one); the planner
+    is made from the unprepared spec, its constants at the model's values."""
+    if spec.planned is None:
+        return []
+    return [plan_function(planner_design(spec), model_rates(spec.plant, spec.values), prefix),
+            planned_update(spec.planned.law, prefix)]

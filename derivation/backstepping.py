@@ -47,6 +47,20 @@ only drives ξ.  sat() is NaN-safe: a non-finite u_c gives u = 0.
 
 dᾱ_i/dt in α_{i+1} is the filter's own derivative (α_i − ᾱ_i)/ε_i, so no
 virtual control is ever differentiated: each α_{i+1} holds α_i once.
+
+**Planned design** (``planned=True``, with saturation; not in the paper): a planner
+replaces the command filters.  It runs a copy of the model, m' = f(m) + g m_next + Δ̂(m)
+(m_{n+1} = v, the planned torque, |v| < u_max), and ᾱ_i = m_i for every i, ᾱ_1 = m_1
+in place of y_r.  The law takes dᾱ_i/dt as the plan's rate without its remainder,
+f_i(m) + g_i m_{i+1}, so that it reads
+
+    α_{i+1} = m_{i+1} + [f_i(m) − f_i(x) − tanh(χ_i/c_i) D̂_m − k_i z_i − g_{i−1} z_{i−1}
+              − s_i sig^r(χ_i)] / g_i,
+
+and on the model (x = m, ξ = D̂ = 0) it is the plan itself: α_{i+1} = m_{i+1}, u_c = v.
+The χ dynamics are those above with Δ_i replaced by Δ_i(x) − Δ̂_i(m): what the estimates
+have to dominate is the remainder's variation, not the remainder.  x1 − y_r is
+χ_1 + ξ_1 + (m_1 − y_r), the last term the planner's own error.
 """
 
 from __future__ import annotations
@@ -143,6 +157,9 @@ class Controller:
     V: dict[int, sp.Expr]
     chi_symbols: dict[int, sp.Symbol]  # coordinates χ_i for the Lyapunov analysis
     applied: sp.Expr  # the plant's input, in virtual[n+1]
+    targets: dict[int, sp.Expr]  # ᾱ_1..ᾱ_n: y_r and the filter outputs, or the plan m_i
+    plan: dict[int, sp.Symbol]  # the planned design's m_1..m_n, then v at n + 1; else {}
+    remainder: dict[int, sp.Symbol]  # its Δ̂_m (the model's remainder at m), by step
 
     @property
     def n(self) -> int:
@@ -157,6 +174,19 @@ class Controller:
     def states(self) -> tuple[sp.Symbol, ...]:
         """Controller state order: ᾱ_2..ᾱ_n, ξ_1..ξ_n, D̂ by step."""
         return (*self.abar.values(), *self.xi.values(), *self.Dhat.values())
+
+    @property
+    def planned(self) -> bool:
+        """A planner, not command filters, gives ᾱ_i (see the module docstring)."""
+        return bool(self.plan)
+
+    def seen(self, i: int) -> sp.Expr:
+        """The disturbance the χ dynamics of step i see: Δ_i, or Δ_i − Δ̂_i with a plan."""
+        return self.Delta[i] - self.remainder[i] if self.planned else self.Delta[i]
+
+    def plan_rates(self) -> dict[int, sp.Expr]:
+        """The plan's rates without its remainder (see :func:`plan_rates`)."""
+        return plan_rates(self.system, self.plan)
 
     def expand(self, expr: sp.Expr) -> sp.Expr:
         """Substitute the control laws top-down until no virtual-control symbol is left."""
@@ -175,21 +205,34 @@ class Controller:
                                                   start=1)
         }
         field_ |= self.rates
+        if self.planned:  # the planner's model, its torque v a free input
+            field_ |= {self.plan[i]: rate + self.remainder.get(i, 0)
+                       for i, rate in self.plan_rates().items()}
         return {q: self.expand(rate) for q, rate in field_.items()}
 
     def to_chi(self, expr: sp.Expr) -> sp.Expr:
-        """Rewrite in the coordinates χ_i (x_i = χ_i + ξ_i + ᾱ_i, ᾱ_1 = y_r)."""
-        abar = {1: self.y_r, **self.abar}
+        """Rewrite in the coordinates χ_i (x_i = χ_i + ξ_i + ᾱ_i)."""
         return expr.xreplace({
-            x: self.chi_symbols[i] + self.xi[i] + abar[i]
+            x: self.chi_symbols[i] + self.xi[i] + self.targets[i]
             for i, x in enumerate(self.system.x, start=1)
         })
 
 
+def plan_rates(system: StrictFeedback, plan: dict[int, sp.Symbol]) -> dict[int, sp.Expr]:
+    """f_i(m) + g_i m_{i+1} (m_{n+1} = v): the dᾱ_i/dt the planned law takes, and the
+    planner's linear model."""
+    on_plan = {x: plan[i] for i, x in enumerate(system.x, start=1)}
+    return {i: f.xreplace(on_plan) + g * plan[i + 1]
+            for i, (f, g) in enumerate(zip(system.f, system.g, strict=True), start=1)}
+
+
 def design(system: StrictFeedback, finite_time: bool = True,
-           saturation: bool = False, smooth: bool = False) -> Controller:
+           saturation: bool = False, smooth: bool = False, planned: bool = False) -> Controller:
     """Build the command-filtered adaptive backstepping controller step by step (with
-    ``smooth``, the power terms are ψ_δ and δ is a gain, ``delta``)."""
+    ``smooth``, the power terms are ψ_δ and δ is a gain, ``delta``; with ``planned``, a
+    planner in place of the filters, which needs ``saturation``)."""
+    if planned and not saturation:
+        raise ValueError("the planned design passes the limit: it needs saturation=True")
     n = system.n
     steps = range(1, n + 1)
     pos = {"positive": True}
@@ -201,14 +244,18 @@ def design(system: StrictFeedback, finite_time: bool = True,
     gains |= {f"c{i}": sp.Symbol(f"c{i}", **pos) for i in system.disturbed}
     gains |= {"gamma": sp.Symbol("gamma", **pos)}
     gains |= {f"lambda{m}": sp.Symbol(f"lambda{m}", **pos) for m in m_of.values()}
-    gains |= {f"eps{i}": sp.Symbol(f"eps{i}", **pos) for i in range(2, n + 1)}
+    if not planned:
+        gains |= {f"eps{i}": sp.Symbol(f"eps{i}", **pos) for i in range(2, n + 1)}
     if smooth and finite_time:
         gains |= {"delta": sp.Symbol("delta", **pos)}
     if not finite_time:
         gains = {k: v for k, v in gains.items() if not (k[0] == "s" or k == "r")}
     command = sp.Symbol("u_c", real=True) if saturation else system.u
     applied = sat(command) if saturation else command
-    abar = _symbols("abar", range(2, n + 1), real=True)
+    abar = {} if planned else _symbols("abar", range(2, n + 1), real=True)
+    plan = _symbols("m", range(1, n + 2), real=True) if planned else {}
+    remainder = {i: sp.Symbol(f"Deltahat{m}", real=True) for i, m in m_of.items()} \
+        if planned else {}
     xi = _symbols("xi", steps, real=True)
     Dhat = {i: sp.Symbol(f"Dhat{m}", real=True) for i, m in m_of.items()}
     D = {i: sp.Symbol(f"D{m}", **pos) for i, m in m_of.items()}
@@ -216,8 +263,11 @@ def design(system: StrictFeedback, finite_time: bool = True,
     virtual = _symbols("alpha", range(2, n + 1), real=True) | {n + 1: command}
 
     G = gains
-    abar_all = {1: y_r, **abar}
-    abar_rate = {1: yd_r} | {i: (virtual[i] - abar[i]) / G[f"eps{i}"] for i in abar}
+    if planned:  # ᾱ_i = m_i, and the plan's rate without its remainder
+        abar_all, abar_rate = {i: plan[i] for i in steps}, plan_rates(system, plan)
+    else:
+        abar_all = {1: y_r, **abar}
+        abar_rate = {1: yd_r} | {i: (virtual[i] - abar[i]) / G[f"eps{i}"] for i in abar}
     z = {i: system.x[i - 1] - abar_all[i] for i in steps}
     chi = {i: z[i] - xi[i] for i in steps}
     laws, rates, V = {}, {}, {}
@@ -231,7 +281,7 @@ def design(system: StrictFeedback, finite_time: bool = True,
             sig(chi[i], G["r"]) if "delta" not in G else smooth_power(chi[i], G["r"], G["delta"]))
         laws[i + 1] = (-f - adapt + abar_rate[i] - k * z[i] - g_prev * z.get(i - 1, 0)
                        - power) / g
-        coupling = g * (abar[i + 1] - virtual[i + 1] + xi[i + 1]) if i < n else \
+        coupling = g * (abar_all[i + 1] - virtual[i + 1] + xi[i + 1]) if i < n else \
             g * (system.u - command)  # 0 without saturation
         rates[xi[i]] = -k * xi[i] + coupling - g_prev * xi.get(i - 1, 0) - l * sp.sign(xi[i])
         V[i] = V_prev + chi[i] ** 2 / 2
@@ -247,5 +297,6 @@ def design(system: StrictFeedback, finite_time: bool = True,
         abar=abar, xi=xi, Dhat=Dhat, D=D, Delta=Delta, gains=gains, virtual=virtual, laws=laws,
         z=z, chi=chi,
         rates={q: rates[q] for q in (*abar.values(), *xi.values(), *Dhat.values())}, V=V,
-        chi_symbols=_symbols("chi", steps, real=True), applied=applied,
+        chi_symbols=_symbols("chi", steps, real=True), applied=applied, targets=abar_all,
+        plan=plan, remainder=remainder,
     )

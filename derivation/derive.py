@@ -1,4 +1,4 @@
-"""The derivation of one model: plant, both controller strategies, their checks.
+"""The derivation of one model: plant, the controller strategies, the planned design.
 
 This is the single entry point later stages use (directly or through
 ``derivation.json``, see :mod:`derivation.report`).
@@ -32,6 +32,7 @@ class Derivation:
     plant: Plant
     controllers: dict[str, Controller]
     observer: Observer | None = None  # the model's [sensors]: the output-feedback case
+    planned: Controller | None = None  # the planned design (a planner for the filters)
 
     @property
     def controller_params(self) -> tuple[sp.Symbol, ...]:
@@ -56,4 +57,7 @@ def derive(model: Model) -> Derivation:
     sensors = model.sensors
     observer = (observer_design(plant, sensors.measured, sensors.bandwidth,
                                 model.plant_values()) if sensors is not None else None)
-    return Derivation(model=model, plant=plant, controllers=controllers, observer=observer)
+    planned = (design(plant.system, finite_time=True, saturation=True, smooth=smooth,
+                      planned=True) if model.plant.limited else None)
+    return Derivation(model=model, plant=plant, controllers=controllers, observer=observer,
+                      planned=planned)

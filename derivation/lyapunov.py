@@ -26,7 +26,7 @@ def chi_dynamics(ctrl: Controller) -> dict[int, sp.Expr]:
     """Closed-loop χ̇_i in χ coordinates (eqs. 16, 26, 37, 46 with the laws substituted).
 
     For a correct design this is −k_i χ_i − g_{i−1} χ_{i−1} + g_i χ_{i+1} + Δ_i
-    − tanh(χ_i/c_i) D̂_m − s_i sig^r(χ_i) + l_i sign(ξ_i).
+    − tanh(χ_i/c_i) D̂_m − s_i sig^r(χ_i) + l_i sign(ξ_i) (Δ_i − Δ̂_i with a plan).
     """
     field = ctrl.closed_loop()
     rates = {}
@@ -79,7 +79,7 @@ def canonical_rate(ctrl: Controller, adaptive_law: bool = True,
         if i > last:
             continue
         D, tanh = ctrl.D[i], sp.tanh(chi[i] / G[f"c{i}"])
-        total += chi[i] * ctrl.Delta[i] - chi[i] * tanh * D
+        total += chi[i] * ctrl.seen(i) - chi[i] * tanh * D
         if adaptive_law:
             total += G[f"lambda{m}"] / G["gamma"] * (D - Dhat) * Dhat
         else:

@@ -15,13 +15,14 @@ from pathlib import Path
 
 import sympy as sp
 
+from .backstepping import Controller
 from .derive import Derivation, derive
 from .model import Model, Range
 from .observer import Observer
 from .plant import gear_train_kind
 from .reading import MAGNITUDE
 
-FORMAT = "ehbfta-derivation/1"
+FORMAT = "ehbfta-derivation/2"
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,16 @@ class StrategySpec:
         to; empty for a strategy without them ("*")."""
         return {p.exp for _, e in self.assignments for p in e.atoms(sp.Pow)
                 if p.exp.is_integer is not True}
+
+
+@dataclass(frozen=True)
+class PlannedSpec:
+    """The planned design (derivation/backstepping.py, derivation/planner.py): the law,
+    whose inputs are x1..xn, the plan m1..mn and its torque v, and the plan's rates
+    without their remainder (the planner's linear model), in the same symbols."""
+
+    law: StrategySpec
+    nominal: tuple[sp.Expr, ...]  # f_i(m) + g_i m_{i+1}, in m, v and p_c
 
 
 @dataclass(frozen=True)
@@ -94,6 +105,7 @@ class Spec:
     plant: PlantSpec
     strategies: dict[str, StrategySpec]
     observer: ObserverSpec | None = None
+    planned: PlannedSpec | None = None
 
     @property
     def controller_params(self) -> tuple[sp.Symbol, ...]:
@@ -117,23 +129,31 @@ def build_spec(deriv: Derivation) -> Spec:
     exact = {r: sp.Rational(fixed.numerator, fixed.denominator)} if isinstance(
         fixed, Fraction) else {}
     params = tuple(p for p in deriv.controller_params if p not in exact)
-    strategies = {}
-    for name, ctrl in deriv.controllers.items():
+
+    def strategy(name: str, ctrl: Controller) -> StrategySpec:
         n = ctrl.n
         laws = tuple((ctrl.virtual[i], ctrl.laws[i]) for i in range(2, n + 2))
         if ctrl.saturation:  # the command u_c, then the input the plant receives
             laws += ((ctrl.system.u, ctrl.applied),)
-        strategies[name] = StrategySpec(
+        reference = tuple(ctrl.plan.values()) if ctrl.planned else (ctrl.y_r, ctrl.yd_r)
+        return StrategySpec(
             name=name,
-            inputs=(*ctrl.system.x, ctrl.y_r, ctrl.yd_r),
+            inputs=(*ctrl.system.x, *reference),
             states=ctrl.states,
             params=params,
             assignments=tuple((t, e.xreplace(exact)) for t, e in coefficients + laws),
             output=ctrl.system.u,
             virtual=tuple(ctrl.virtual[i] for i in range(2, n + 1)),
             rates=tuple(ctrl.rates[q].xreplace(exact) for q in ctrl.states),
-            init=tuple((ctrl.abar[i], ctrl.virtual[i]) for i in range(2, n + 1)),
+            init=tuple((ctrl.abar[i], ctrl.virtual[i]) for i in ctrl.abar),
         )
+
+    strategies = {name: strategy(name, ctrl) for name, ctrl in deriv.controllers.items()}
+    planned = None
+    if deriv.planned is not None:
+        named = {sp.Symbol(k, real=True): v for k, v in deriv.plant.coefficients.items()}
+        planned = PlannedSpec(law=strategy("planned", deriv.planned), nominal=tuple(
+            r.xreplace(named) for r in deriv.planned.plan_rates().values()))
     p = deriv.plant
     plant = PlantSpec(states=p.x, input=p.u, params=p.params, rhs=p.rhs,
                       gear_train=gear_train_kind(p), descriptions=p.descriptions,
@@ -147,7 +167,7 @@ def build_spec(deriv: Derivation) -> Spec:
         ranges |= dict.fromkeys(gains, Range(-MAGNITUDE[1], MAGNITUDE[1]))
     return Spec(model_digest=model.digest(), model_source=project_path(model.source),
                 model_values=model.canonical(), values=values, ranges=ranges,
-                plant=plant, strategies=strategies, observer=observer)
+                plant=plant, strategies=strategies, observer=observer, planned=planned)
 
 
 def _observer_spec(obs: Observer, params: tuple[sp.Symbol, ...]
@@ -206,19 +226,30 @@ def to_json(spec: Spec) -> dict:
         },
         "ranges": {k: [r.lo, r.hi, r.lo_closed, r.hi_closed, r.unlimited]
                    for k, r in spec.ranges.items()},
-        "strategies": {
-            name: {
-                "inputs": _sreprs(s.inputs), "states": _sreprs(s.states),
-                "params": _sreprs(s.params),
-                "assignments": [[sp.srepr(t), sp.srepr(e)] for t, e in s.assignments],
-                "output": sp.srepr(s.output), "virtual": _sreprs(s.virtual),
-                "rates": [sp.srepr(e) for e in s.rates],
-                "init": [[sp.srepr(a), sp.srepr(b)] for a, b in s.init],
-            }
-            for name, s in spec.strategies.items()
-        },
+        "strategies": {name: _strategy_json(s) for name, s in spec.strategies.items()},
         **({"observer": _observer_json(spec.observer)} if spec.observer else {}),
+        **({"planned": {"law": _strategy_json(spec.planned.law),
+                        "nominal": [sp.srepr(e) for e in spec.planned.nominal]}}
+           if spec.planned else {}),
     }
+
+
+def _strategy_json(s: StrategySpec) -> dict:
+    return {"inputs": _sreprs(s.inputs), "states": _sreprs(s.states),
+            "params": _sreprs(s.params),
+            "assignments": [[sp.srepr(t), sp.srepr(e)] for t, e in s.assignments],
+            "output": sp.srepr(s.output), "virtual": _sreprs(s.virtual),
+            "rates": [sp.srepr(e) for e in s.rates],
+            "init": [[sp.srepr(a), sp.srepr(b)] for a, b in s.init]}
+
+
+def _strategy_from(name: str, s: dict) -> StrategySpec:
+    return StrategySpec(
+        name=name, inputs=_exprs(s["inputs"]), states=_exprs(s["states"]),
+        params=_exprs(s["params"]),
+        assignments=tuple((_parse(t), _parse(e)) for t, e in s["assignments"]),
+        output=_parse(s["output"]), virtual=_exprs(s["virtual"]), rates=_exprs(s["rates"]),
+        init=tuple((_parse(a), _parse(b)) for a, b in s["init"]))
 
 
 def _observer_json(o: ObserverSpec) -> dict:
@@ -245,16 +276,10 @@ def from_json(data: dict) -> Spec:
                       params=_exprs(p["params"]), rhs=_exprs(p["rhs"]),
                       gear_train=p["gear_train"], descriptions=p["descriptions"],
                       smooth_rhs=_exprs(p["smooth_rhs"]))
-    strategies = {
-        name: StrategySpec(
-            name=name, inputs=_exprs(s["inputs"]), states=_exprs(s["states"]),
-            params=_exprs(s["params"]),
-            assignments=tuple((_parse(t), _parse(e)) for t, e in s["assignments"]),
-            output=_parse(s["output"]), virtual=_exprs(s["virtual"]), rates=_exprs(s["rates"]),
-            init=tuple((_parse(a), _parse(b)) for a, b in s["init"]),
-        )
-        for name, s in data["strategies"].items()
-    }
+    strategies = {name: _strategy_from(name, s) for name, s in data["strategies"].items()}
+    pl = data.get("planned")
+    planned = None if pl is None else PlannedSpec(law=_strategy_from("planned", pl["law"]),
+                                                  nominal=_exprs(pl["nominal"]))
     o = data.get("observer")
     observer = None if o is None else ObserverSpec(
         measured=tuple(o["measured"]), estimate=_exprs(o["estimate"]),
@@ -265,4 +290,4 @@ def from_json(data: dict) -> Spec:
                 model_values=data["model"],
                 values=data["values"],
                 ranges={k: Range(*v) for k, v in data["ranges"].items()}, plant=plant,
-                strategies=strategies, observer=observer)
+                strategies=strategies, observer=observer, planned=planned)

@@ -42,7 +42,7 @@ from ehbfta.codegen.library import build, structure_key
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.spec import Spec
 from ehbfta.options import Checked, Options
-from ehbfta.validate import montecarlo, optimal, paper, sensing, torque_limits
+from ehbfta.validate import montecarlo, optimal, paper, planning, sensing, torque_limits
 from ehbfta.validate.experiments import ALTERNATIVES, EXPERIMENTS
 from ehbfta.validate.output.figures import figure
 from ehbfta.validate.output.recording import write_recording
@@ -137,6 +137,8 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending:
         if exp.name in pending.causal:
             found.causal[exp.name] = optimal.CausalBound.from_json(
                 jobs.result(pending.causal[exp.name]))
+            if spec.planned is not None:
+                found.planned[exp.name] = planning.score(lib, spec, exp)
         if exp.name in pending.floor:
             found.floors[exp.name] = optimal.Floor.from_json(jobs.result(pending.floor[exp.name]))
             for s in strategies(model, spec):

@@ -125,8 +125,8 @@ long ehb_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_real pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
-      uc = 0, alpha[EHB_NALPHA];
+  casadi_real pc[EHB_NPC], q_c[EHB_NQC], xm[EHB_NX], yk, ydk, dtc, uc = 0;
+  casadi_real c[EHB_NC], c_next[EHB_NC], alpha[EHB_NALPHA];
   double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
@@ -263,8 +263,8 @@ long ehb_star_sampled(const double* p_c, const double* p_p, const double* y_r,
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_real pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
-      uc = 0, alpha[EHB_NALPHA];
+  casadi_real pc[EHB_NPC], q_c[EHB_NQC], xm[EHB_NX], yk, ydk, dtc, uc = 0;
+  casadi_real c[EHB_NC], c_next[EHB_NC], alpha[EHB_NALPHA];
   double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
@@ -401,8 +401,8 @@ long ehb_sat_sampled(const double* p_c, const double* p_p, const double* y_r,
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_real pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
-      uc = 0, alpha[EHB_NALPHA];
+  casadi_real pc[EHB_NPC], q_c[EHB_NQC], xm[EHB_NX], yk, ydk, dtc, uc = 0;
+  casadi_real c[EHB_NC], c_next[EHB_NC], alpha[EHB_NALPHA];
   double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
@@ -539,8 +539,8 @@ long ehb_f32_ft_sampled(const double* p_c, const double* p_p, const double* y_r,
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
-      uc = 0, alpha[EHB_NALPHA];
+  casadi_float pc[EHB_NPC], q_c[EHB_NQC], xm[EHB_NX], yk, ydk, dtc, uc = 0;
+  casadi_float c[EHB_NC], c_next[EHB_NC], alpha[EHB_NALPHA];
   double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
@@ -677,8 +677,8 @@ long ehb_f32_star_sampled(const double* p_c, const double* p_p, const double* y_
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
-      uc = 0, alpha[EHB_NALPHA];
+  casadi_float pc[EHB_NPC], q_c[EHB_NQC], xm[EHB_NX], yk, ydk, dtc, uc = 0;
+  casadi_float c[EHB_NC], c_next[EHB_NC], alpha[EHB_NALPHA];
   double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];
@@ -815,8 +815,8 @@ long ehb_f32_sat_sampled(const double* p_c, const double* p_p, const double* y_r
   double* pres[ehb_plant_step_SZ_RES];
   casadi_int piw[MAX2(ehb_plant_step_SZ_IW, 1)];
   double pw[MAX2(ehb_plant_step_SZ_W, 1)];
-  casadi_float pc[EHB_NPC], q_c[EHB_NQC], c[EHB_NC], c_next[EHB_NC], xm[EHB_NX], yk, ydk, dtc,
-      uc = 0, alpha[EHB_NALPHA];
+  casadi_float pc[EHB_NPC], q_c[EHB_NQC], xm[EHB_NX], yk, ydk, dtc, uc = 0;
+  casadi_float c[EHB_NC], c_next[EHB_NC], alpha[EHB_NALPHA];
   double q_p[EHB_NQP];
   const long every = cfg[0] >= 1.0 ? (long)cfg[0] : 1;
   const double q = cfg[1], sigma_speed = cfg[2], sigma_torque = cfg[3];

@@ -16,6 +16,7 @@ from .experiments import EXPERIMENTS
 from .metrics import SETTLE_SHARE, Metrics
 from .output.recording import LABELS
 from .paper import Verdict
+from .planning import PlannedScore
 from .reference import CONVERGENCE_SHARE, Agreement, Convergence
 from .robustness import MISMATCH, MISMATCHED, Robustness
 from .torque_limits import smallest_limit
@@ -68,6 +69,7 @@ class PresetFindings:
     floors: dict[str, optimal.Floor] = field(default_factory=dict)  # ramps only
     # (experiment, strategy) -> max |e1| after 0.5 s on the alternative reference
     continued: dict[tuple[str, str], float] = field(default_factory=dict)
+    planned: dict[str, PlannedScore] = field(default_factory=dict)  # where there is a bound
     robustness: list[Robustness] = field(default_factory=list)
     output_feedback: list[str] = field(default_factory=list)  # validate/sensing.py's lines
     # dt factor -> claim key -> verdict, the claims judged again at a finer step
@@ -183,13 +185,17 @@ def benchmark_table(f: Findings) -> list[str]:
 
 
 def causal_table(f: Findings) -> list[str]:
-    """Each strategy on both references against the causal bound (the larger error)."""
+    """Each strategy on both references against the causal bound (the larger error), the
+    planned strategy last, sampled at its period."""
     strategies = _strategies(f)
+    planned = any(p.planned for p in f.presets)
     lines = ["| preset | experiment | limit | causal bound: max abs(e1), "
              f"{AFTER_TRANSIENT}, on both references (per reference) | time-invariant "
              "floor (× causal bound) | full-preview benchmark | " + " | ".join(
-                 f"{LABELS[s]}: on both (× causal bound)" for s in strategies) + " |",
-             "|---|---|---|---|---|---|" + "---|" * len(strategies)]
+                 f"{LABELS[s]}: on both (× causal bound)" for s in strategies)
+             + (" | planned, sampled with zero-order hold: on both (× causal bound)"
+                if planned else "") + " |",
+             "|---|---|---|---|---|---|" + "---|" * (len(strategies) + planned)]
     for p in f.presets:
         for e, c in p.causal.items():
             per = ", ".join(f"{k} {v:.3g}" for k, v in c.per_reference.items())
@@ -204,6 +210,11 @@ def causal_table(f: Findings) -> list[str]:
                     continue
                 both = max(m.max_after, p.continued[(e, s)])
                 cells.append(f"{both:.3g} ({both / c.max_e1:.2g}×)")
+            if planned:
+                q = p.planned.get(e)
+                cells.append("—" if q is None else
+                             f"{q.both:.3g} ({q.both / c.max_e1:.3g}×; {e} {q.own:.3g}, "
+                             f"continued {q.continued:.3g}; every {1e3 * q.period:g} ms)")
             lines.append("| " + " | ".join(cells) + " |")
     return lines
 

@@ -1,0 +1,64 @@
+"""The planned strategy on the experiments: sampled-data runs at its controller period.
+
+The planner (derivation/planner.py) is generated for one sample period, so the
+planned strategy runs only as the firmware would: the plant integrated at the model's
+dt, the controller every period with its torque held (zero-order hold), through the
+generated ``ehb_pl_sampled``.  It is scored as the causal bound scores the others: max
+|e1| after the transient on the experiment's reference and on its continuation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ehbfta.base.names import PLANNED, TRANSIENT_S
+from ehbfta.codegen.binding import Library
+from ehbfta.codegen.planner import planner_design
+from ehbfta.derivation.spec import Spec
+
+from .experiments import Experiment
+from .runner import parameter_vectors
+
+
+@dataclass(frozen=True)
+class PlannedScore:
+    """max |e1| for t >= TRANSIENT_S on an experiment and on its continuation (rad; inf:
+    the run blew up), the peak torque over both (N m) and the sample period (s)."""
+
+    own: float
+    continued: float
+    peak_u: float
+    period: float
+
+    @property
+    def both(self) -> float:
+        """The larger of the two errors: what the causal bound is compared with."""
+        return max(self.own, self.continued)
+
+
+def sampled(lib: Library, spec: Spec, experiment: Experiment,
+            single: bool = False) -> tuple[float, float]:
+    """One run of the planned strategy from rest: (max |e1| after the transient, peak |u|);
+    (inf, inf) when the state became non-finite."""
+    dt, period = spec.values["dt"], planner_design(spec).config.period
+    every = round(period / dt)
+    if not math.isclose(every * dt, period, rel_tol=1e-9):
+        raise ValueError(f"dt = {dt:g} s does not divide the planner's period {period:g} s")
+    t = experiment.times(dt)
+    y_r, yd_r = experiment.reference(t)
+    p_c, p_p = parameter_vectors(spec)
+    summary, _, _ = lib.sampled(PLANNED, single, p_c, p_p, y_r, yd_r, dt,
+                                np.array([every, 0.0, 0.0, 0.0, 1.0]),
+                                int(np.searchsorted(t, TRANSIENT_S - dt / 2)))
+    return (math.inf, math.inf) if summary[5] else (float(summary[0]), float(summary[2]))
+
+
+def score(lib: Library, spec: Spec, experiment: Experiment) -> PlannedScore:
+    """The planned strategy on ``experiment`` and on its continuation."""
+    assert experiment.continued is not None
+    own, peak = sampled(lib, spec, experiment)
+    continued, peak_c = sampled(lib, spec, replace(experiment, reference=experiment.continued))
+    return PlannedScore(own, continued, max(peak, peak_c), planner_design(spec).config.period)

@@ -137,12 +137,12 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending:
         if exp.name in pending.causal:
             found.causal[exp.name] = optimal.CausalBound.from_json(
                 jobs.result(pending.causal[exp.name]))
+            for s in strategies(model, spec):
+                found.continued[(exp.name, s)] = optimal.on_continuation(lib, spec, exp, s)
             if spec.planned is not None:
                 found.planned[exp.name] = planning.score(lib, spec, exp)
         if exp.name in pending.floor:
             found.floors[exp.name] = optimal.Floor.from_json(jobs.result(pending.floor[exp.name]))
-            for s in strategies(model, spec):
-                found.continued[(exp.name, s)] = optimal.on_continuation(lib, spec, exp, s)
         finite = {s: r for s, r in runs.items() if r is not None}
         trace = optimal.trace(lib, spec, exp, best) if best else None
         rrd = f"{name}/{exp.name}.rrd"

@@ -97,6 +97,20 @@ def test_the_benchmarks_replay_is_what_the_optimiser_predicted(pipeline_out) -> 
     assert found >= 5  # exp1, exp2: benchmark and causal bound; exp1's floor
 
 
+def test_the_planned_strategy_is_within_1_5_times_the_causal_bound(pipeline_out) -> None:
+    """Issue 28's target: one gain set (the actuator preset's), sampled at 1 kHz with
+    zero-order hold under ±60 N m, max |e1| after 0.5 s within 1.5× the causal bound on
+    all four references (Exp. 1 and its continued ramp, Exp. 2 and 2 sin 2.5t)."""
+    report = (pipeline_out[0] / "out" / "report.md").read_text()
+    rows = [line for line in report.splitlines() if line.startswith("| actuator | exp")
+            and "every 1 ms" in line]
+    assert {row.split(" | ")[1] for row in rows} == {"exp1", "exp2"}
+    for row in rows:
+        cell = row.split(" | ")[-1]
+        ratio = float(cell.split("(")[1].split("×")[0])
+        assert ratio <= 1.5, row
+
+
 @pytest.mark.parametrize("preset", PRESETS)
 @pytest.mark.parametrize("name", [e.name for e in EXPERIMENTS])
 def test_recording_verifies(pipeline_out, preset: str, name: str) -> None:

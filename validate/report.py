@@ -316,6 +316,10 @@ def summary(f: Findings) -> list[str]:
             if c is not None:
                 both = [f"{LABELS[s]} {max(m.max_after, p.continued[(e, s)]) / c.max_e1:.2g}×"
                         for (ee, s), m in p.metrics.items() if ee == e and (ee, s) in p.continued]
+                if e in p.planned:
+                    q = p.planned[e]
+                    both.append(f"planned (sampled every {1e3 * q.period:g} ms) "
+                                f"{q.both / c.max_e1:.3g}×")
                 lines.append(f"- {p.name}, {e}, without preview: no controller that sees "
                              f"only y_r(t), ẏ_r(t) can do better than {c.max_e1:.3g} rad on "
                              f"both this reference and its continuation past the first "

@@ -24,7 +24,7 @@ from ehbfta.base.progress import Say, counter, quiet
 from ..backstepping import Controller
 from ..derive import Derivation
 from ..numeric import Trajectory
-from . import identities, inequalities, lemma, output_feedback, saturation, theorem
+from . import identities, inequalities, lemma, output_feedback, planned, saturation, theorem
 from .formulas import (
     KAPPA,
     MU,
@@ -226,6 +226,9 @@ def run_audit(deriv: Derivation, run: tuple[Trajectory, np.ndarray] | None = Non
                                            deriv.model.plant_values(), "theorem-corrected")
         group("the saturation-aware strategy")
         items += _saturation_items(deriv, saturated_run, along)
+        if deriv.planned is not None:
+            group("the planned strategy")
+            items += planned.items(deriv.planned)
         group("(56) against V̇4 over the reachable states")
         items.insert(searched_at, reachable.result())
     group(None)

@@ -41,17 +41,26 @@ def model_rates(plant: PlantSpec, values: dict[str, float]) -> ca.Function:
     return ca.Function("model_rates", [m, v], [ca.vertcat(*[to_sx(e, env) for e in plant.rhs])])
 
 
+def _clip(x: ca.SX | ca.MX, lo: ca.SX | ca.MX, hi: ca.SX | ca.MX) -> ca.SX | ca.MX:
+    """x within [lo, hi] by comparisons (inline selects in C, where fminf/fmaxf are calls
+    into the C library on a Cortex-M4)."""
+    low = ca.if_else(x < lo, lo, x)
+    return ca.if_else(low > hi, hi, low)
+
+
 def _fista_step(d: PlannerDesign) -> ca.Function:
-    """One projected-gradient step with momentum β on the box [lo, hi]: the state is
-    (z, v_prev), z the extrapolated point, v_prev the last projected one."""
+    """One projected-gradient step with momentum β on the box [lo, hi].  The state it
+    carries is (z, v_prev, s g0, lo, hi): z the extrapolated point, v_prev the last
+    projected one, then the step s = 1/λ_max(H) times the gradient's constant term and the
+    box, passed on unchanged (so that the fold copies them once, not once per iteration)."""
     N = d.config.blocks
-    state, beta = ca.SX.sym("state", 2 * N), ca.SX.sym("beta")
-    g0, lo, hi = ca.SX.sym("g0", N), ca.SX.sym("lo", N), ca.SX.sym("hi", N)
-    z, previous = state[:N], state[N:]
-    gradient = ca.mtimes(ca.DM(d.H), z) + g0
-    projected = ca.fmin(ca.fmax(z - d.step * gradient, lo), hi)
-    return ca.Function("fista_step", [state, beta, g0, lo, hi],
-                       [ca.vertcat(projected + beta * (projected - previous), projected)])
+    state, beta = ca.SX.sym("state", 5 * N), ca.SX.sym("beta")
+    z, previous, g0, lo, hi = (state[k * N:(k + 1) * N] for k in range(5))
+    step = ca.mtimes(ca.DM(d.step * d.H), z) + g0  # s (H z + g0)
+    projected = _clip(z - step, lo, hi)
+    return ca.Function("fista_step", [state, beta],
+                       [ca.vertcat(projected + beta * (projected - previous), projected,
+                                   g0, lo, hi)])
 
 
 def momentum(iterations: int) -> np.ndarray:
@@ -76,12 +85,13 @@ def plan_function(d: PlannerDesign, rates: ca.Function, prefix: str) -> ca.Funct
     a, v_ss = ace[:n], ace[n] + ace[n + 1] * ca.DM(np.arange(N) * c.block)
     lo, hi = -d.limit - v_ss, d.limit - v_ss  # step 4
     g0 = ca.mtimes(ca.DM(d.K0), m - a)
-    start = ca.fmin(ca.fmax(ca.vertcat(w[1:], w[N - 1]) - v_ss, lo), hi)
+    share = T / c.block  # the last plan moved on by one period: each block takes that
+    start = _clip((1 - share) * w + share * ca.vertcat(w[1:], w[N - 1]) - v_ss, lo,
+                  hi)  # share of the next one
     fold = _fista_step(d).fold(c.iterations)
-    final = fold(ca.vertcat(start, start), ca.DM(momentum(c.iterations)).T,
-                 ca.repmat(g0, 1, c.iterations), ca.repmat(lo, 1, c.iterations),
-                 ca.repmat(hi, 1, c.iterations))
-    plan = final[N:] + v_ss
+    final = fold(ca.vertcat(start, start, d.step * g0, lo, hi),
+                 ca.DM(momentum(c.iterations)).T)
+    plan = final[N:2 * N] + v_ss
     v = plan[0]
     h, state = T / c.substeps, m  # step 5: RK4 of the model, v held
     for _ in range(c.substeps):

@@ -42,14 +42,14 @@ class PlannerConfig:
     period: float = 1e-3  # s: the controller's sample period T
     block: float = 0.015  # s: one torque block of the plan
     blocks: int = 12  # blocks in the horizon (0.18 s)
-    iterations: int = 80  # FISTA steps per sample
+    iterations: int = 20  # FISTA steps per sample
     share: float = 0.98  # |v| <= share * u_max
     position: float = 1.0  # Q's weight on δx_1 (rad^-2)
     speed: float = 1e-3  # Q's weight on δx_2
     effort: float = 1e-6  # R (N^-2 m^-2)
     lag: float = 0.036  # s^2/rad: the target lag on a ramp is lag * ẏ_r |ẏ_r|
     lag_time: float = 0.2  # s
-    substeps: int = 10  # RK4 steps of the model per sample
+    substeps: int = 2  # RK4 steps of the model per sample
 
 
 @dataclass(frozen=True)

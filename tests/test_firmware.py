@@ -43,6 +43,9 @@ def test_the_m4_run_matches_the_host(tmp_path: Path) -> None:
     assert 500 < check["insn_ft"] < 20000 and 500 < check["insn_sat"] < 20000
     assert check["measured"] == ["x1", "x3"]
     assert check["insn_sat"] < check["insn_measure"] < 0.2 * 168e6 * 1e-3
+    # the planned strategy's sample (issue 28's budget: 20 % of 1 ms at 168 MHz): its
+    # planner's 20 iterations of a 12 × 12 product alone are 2880 multiply-adds
+    assert 2880 < check["insn_planned"] < 0.2 * 168e6 * 1e-3
     assert 5000 < check["text_bytes"] < 200000
     # the typed API's frame plus the casadi function's work arrays; only the C library's
     # frames (expf, and sqrtf's errno path without -fno-math-errno) are not counted

@@ -98,6 +98,7 @@ class FirmwareCheck:
     seconds: float
     measured: list[str] | None = None  # a model with [sensors]: what the run measures
     insn_measure: int = -1  # and the instructions per measure call (controller + observer)
+    insn_planned: int = -1  # a model with a limit: per planned sample (planner and law)
 
     @property
     def matches(self) -> bool:
@@ -352,7 +353,8 @@ def firmware_check(planned: Harness, work: Path, k1_factor: float = 1.0) -> Firm
         stack_unknown=sorted(set(unknown_ft) | set(unknown_sat)),
         seconds=time.perf_counter() - start,
         measured=[spec.plant.states[i].name for i in spec.observer.measured] if observed
-        else None, insn_measure=insn.get("measure", -1))
+        else None, insn_measure=insn.get("measure", -1),
+        insn_planned=insn.get("pl_update", -1))
 
 
 def _observed(check: FirmwareCheck, clock_mhz: float) -> str:
@@ -366,6 +368,18 @@ def _observed(check: FirmwareCheck, clock_mhz: float) -> str:
             f"double `*_of_sampled` loop.  One measure call: {check.insn_measure} "
             f"instructions, at {clock_mhz:.0f} MHz at least {us:.1f} µs, "
             f"{us / 1000:.1%} of a 1 kHz period (the budget: 20 %).\n")
+
+
+def _planned(check: FirmwareCheck, clock_mhz: float) -> str:
+    """The planned strategy's cost paragraph (empty for a model without a limit)."""
+    if check.insn_planned < 0:
+        return ""
+    us = check.insn_planned / clock_mhz
+    return (f"\n**The planned strategy** (a model with a torque limit): one sample, the "
+            f"planner's fixed count of FISTA iterations and its model's RK4 steps, then the "
+            f"law, through the generated functions: {check.insn_planned} instructions, at "
+            f"{clock_mhz:.0f} MHz at least {us:.1f} µs, {us / 1000:.1%} of a 1 kHz period "
+            "(the budget: 20 %).\n")
 
 
 def markdown(check: FirmwareCheck, clock_mhz: float = 168.0) -> str:
@@ -395,7 +409,7 @@ samples bit-identical.
 {rows}
 
 {check.input}, deployed: max abs(M4 − host float32) = {check.u_m4_vs_host:.3g}.
-{_observed(check, clock_mhz)}
+{_observed(check, clock_mhz)}{_planned(check, clock_mhz)}
 **Cost on the M4** (instructions counted by QEMU with -icount, through SysTick):
 finite-time update {check.insn_ft} instructions, saturation-aware {check.insn_sat}.  A
 Cortex-M4 takes at least a cycle per instruction, so at {clock_mhz:.0f} MHz the finite-time

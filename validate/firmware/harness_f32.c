@@ -102,6 +102,30 @@ static float tx[EHB_NX] = HARNESS_TIMING_X, tu;
 static void ft_update(void) { ehb_f32_ft_update(&tp, tx, 0.3f, 1.0f, TIMED_DT, &tc, &tu); }
 static void sat_update(void) { ehb_f32_sat_update(&tp, tx, 0.3f, 1.0f, TIMED_DT, &tc, &tu); }
 static void empty(void) {}
+#ifdef EHB_PL_NW
+/* The planned strategy's sample (a model with a torque limit): the planner, then its law,
+ * through the generated functions; the FISTA iterations are a fixed count, so the cost
+ * does not depend on the state. */
+#define PL_MAX(a, b) ((a) > (b) ? (a) : (b))
+static const float* pl_arg[PL_MAX(ehb_f32_pl_plan_SZ_ARG, ehb_f32_pl_update_SZ_ARG)];
+static float* pl_res[PL_MAX(ehb_f32_pl_plan_SZ_RES, ehb_f32_pl_update_SZ_RES)];
+static casadi_int pl_iw[PL_MAX(ehb_f32_pl_plan_SZ_IW, ehb_f32_pl_update_SZ_IW) + 1];
+static float pl_w[PL_MAX(ehb_f32_pl_plan_SZ_W, ehb_f32_pl_update_SZ_W) + 1];
+static float pl_m[EHB_NX] = HARNESS_TIMING_X, pl_m_next[EHB_NX], pl_plan[EHB_PL_NW],
+    pl_plan_next[EHB_PL_NW], pl_ell, pl_ell_next, pl_v, pl_c[EHB_PL_NC], pl_c_next[EHB_PL_NC],
+    pl_p[EHB_NPC] = EHB_PC_DEFAULT, pl_y = 0.3f, pl_yd = 1.0f, pl_dt = (float)EHB_PL_PERIOD;
+static void pl_update(void)
+{
+  pl_arg[0] = pl_m; pl_arg[1] = pl_plan; pl_arg[2] = &pl_ell; pl_arg[3] = &pl_y;
+  pl_arg[4] = &pl_yd;
+  pl_res[0] = &pl_v; pl_res[1] = pl_m_next; pl_res[2] = pl_plan_next; pl_res[3] = &pl_ell_next;
+  ehb_f32_pl_plan(pl_arg, pl_res, pl_iw, pl_w, 0);
+  pl_arg[0] = tx; pl_arg[1] = pl_m; pl_arg[2] = &pl_v; pl_arg[3] = pl_c; pl_arg[4] = pl_p;
+  pl_arg[5] = &pl_dt;
+  pl_res[0] = &tu; pl_res[1] = pl_c_next;
+  ehb_f32_pl_update(pl_arg, pl_res, pl_iw, pl_w, 0);
+}
+#endif
 #ifdef EHB_OF
 static ehb_f32_observer to;
 static float ty[EHB_NY];
@@ -118,6 +142,10 @@ static void timing(const ehb_f32_prepared* p)
   ehb_f32_sat_init(&tp, tx, 0.3f, 1.0f, &tc);
   printf("insn sat_update %.0f\n",
          (double)(ticks(sat_update, TIMED) - ticks(empty, TIMED)) / per_nop / TIMED);
+#ifdef EHB_PL_NW
+  printf("insn pl_update %.0f\n",
+         (double)(ticks(pl_update, TIMED) - ticks(empty, TIMED)) / per_nop / TIMED);
+#endif
 #ifdef EHB_OF
   {
     const float p_o[EHB_NPO] = EHB_PO_DEFAULT;

@@ -49,18 +49,17 @@ dᾱ_i/dt in α_{i+1} is the filter's own derivative (α_i − ᾱ_i)/ε_i, so n
 virtual control is ever differentiated: each α_{i+1} holds α_i once.
 
 **Planned design** (``planned=True``, with saturation; not in the paper): a planner
-replaces the command filters.  It runs a copy of the model, m' = f(m) + g m_next + Δ̂(m)
-(m_{n+1} = v, the planned torque, |v| < u_max), and ᾱ_i = m_i for every i, ᾱ_1 = m_1
-in place of y_r.  The law takes dᾱ_i/dt as the plan's rate without its remainder,
-f_i(m) + g_i m_{i+1}, so that it reads
-
-    α_{i+1} = m_{i+1} + [f_i(m) − f_i(x) − tanh(χ_i/c_i) D̂_m − k_i z_i − g_{i−1} z_{i−1}
-              − s_i sig^r(χ_i)] / g_i,
-
-and on the model (x = m, ξ = D̂ = 0) it is the plan itself: α_{i+1} = m_{i+1}, u_c = v.
-The χ dynamics are those above with Δ_i replaced by Δ_i(x) − Δ̂_i(m): what the estimates
-have to dominate is the remainder's variation, not the remainder.  x1 − y_r is
-χ_1 + ξ_1 + (m_1 − y_r), the last term the planner's own error.
+(derivation/planner.py) runs a copy of the model, m' = f(m) + g m_next + Δ̂(m)
+(m_{n+1} = v, the planned torque, |v| < u_max), and gives the law its reference and
+feedforward.  ᾱ_1 = m_1 takes the place of y_r, and the command filters filter only
+the law's correction to the plan: ᾱ_i = m_i + δ̄_i, ε_i dδ̄_i/dt + δ̄_i = α_i − m_i, with
+dᾱ_i/dt = ṁ_i + dδ̄_i/dt, ṁ_i taken as the plan's rate without its remainder,
+f_i(m) + g_i m_{i+1}.  On the model (x = m, δ̄ = ξ = D̂ = 0) the law is the plan itself,
+α_{i+1} = m_{i+1} and u_c = v, with no filter lag on a ramp; off it, the corrections pass
+the filters and ξ as in the paper.  The χ dynamics are those above with Δ_i replaced by
+Δ_i(x) − Δ̂_i(m): what the estimates have to dominate is the remainder's variation, not
+the remainder.  x1 − y_r is χ_1 + ξ_1 + (m_1 − y_r), the last term the planner's own
+error.
 """
 
 from __future__ import annotations
@@ -143,7 +142,7 @@ class Controller:
     saturation: bool
     y_r: sp.Symbol
     yd_r: sp.Symbol
-    abar: dict[int, sp.Symbol]  # filter outputs ᾱ_2..ᾱ_n
+    abar: dict[int, sp.Symbol]  # filter outputs ᾱ_2..ᾱ_n (planned: the corrections δ̄_i)
     xi: dict[int, sp.Symbol]  # compensation signals ξ_1..ξ_n
     Dhat: dict[int, sp.Symbol]  # estimates D̂_m, keyed by step
     D: dict[int, sp.Symbol]  # unknown bounds D_m, keyed by step
@@ -157,7 +156,7 @@ class Controller:
     V: dict[int, sp.Expr]
     chi_symbols: dict[int, sp.Symbol]  # coordinates χ_i for the Lyapunov analysis
     applied: sp.Expr  # the plant's input, in virtual[n+1]
-    targets: dict[int, sp.Expr]  # ᾱ_1..ᾱ_n: y_r and the filter outputs, or the plan m_i
+    targets: dict[int, sp.Expr]  # ᾱ_1..ᾱ_n: y_r and the filter outputs, or m_i + δ̄_i
     plan: dict[int, sp.Symbol]  # the planned design's m_1..m_n, then v at n + 1; else {}
     remainder: dict[int, sp.Symbol]  # its Δ̂_m (the model's remainder at m), by step
 
@@ -172,7 +171,7 @@ class Controller:
 
     @property
     def states(self) -> tuple[sp.Symbol, ...]:
-        """Controller state order: ᾱ_2..ᾱ_n, ξ_1..ξ_n, D̂ by step."""
+        """Controller state order: ᾱ_2..ᾱ_n (planned: δ̄_2..δ̄_n), ξ_1..ξ_n, D̂ by step."""
         return (*self.abar.values(), *self.xi.values(), *self.Dhat.values())
 
     @property
@@ -244,15 +243,14 @@ def design(system: StrictFeedback, finite_time: bool = True,
     gains |= {f"c{i}": sp.Symbol(f"c{i}", **pos) for i in system.disturbed}
     gains |= {"gamma": sp.Symbol("gamma", **pos)}
     gains |= {f"lambda{m}": sp.Symbol(f"lambda{m}", **pos) for m in m_of.values()}
-    if not planned:
-        gains |= {f"eps{i}": sp.Symbol(f"eps{i}", **pos) for i in range(2, n + 1)}
+    gains |= {f"eps{i}": sp.Symbol(f"eps{i}", **pos) for i in range(2, n + 1)}
     if smooth and finite_time:
         gains |= {"delta": sp.Symbol("delta", **pos)}
     if not finite_time:
         gains = {k: v for k, v in gains.items() if not (k[0] == "s" or k == "r")}
     command = sp.Symbol("u_c", real=True) if saturation else system.u
     applied = sat(command) if saturation else command
-    abar = {} if planned else _symbols("abar", range(2, n + 1), real=True)
+    abar = _symbols("dbar" if planned else "abar", range(2, n + 1), real=True)
     plan = _symbols("m", range(1, n + 2), real=True) if planned else {}
     remainder = {i: sp.Symbol(f"Deltahat{m}", real=True) for i, m in m_of.items()} \
         if planned else {}
@@ -263,8 +261,11 @@ def design(system: StrictFeedback, finite_time: bool = True,
     virtual = _symbols("alpha", range(2, n + 1), real=True) | {n + 1: command}
 
     G = gains
-    if planned:  # ᾱ_i = m_i, and the plan's rate without its remainder
-        abar_all, abar_rate = {i: plan[i] for i in steps}, plan_rates(system, plan)
+    if planned:  # ᾱ_i = m_i + δ̄_i, the plan's rate without its remainder plus δ̄_i's
+        nominal = plan_rates(system, plan)
+        abar_all = {1: plan[1]} | {i: plan[i] + abar[i] for i in abar}
+        abar_rate = {1: nominal[1]} | {
+            i: nominal[i] + (virtual[i] - plan[i] - abar[i]) / G[f"eps{i}"] for i in abar}
     else:
         abar_all = {1: y_r, **abar}
         abar_rate = {1: yd_r} | {i: (virtual[i] - abar[i]) / G[f"eps{i}"] for i in abar}
@@ -291,7 +292,7 @@ def design(system: StrictFeedback, finite_time: bool = True,
                               - G[f"lambda{m}"] * Dhat[i])
             V[i] += (D[i] - Dhat[i]) ** 2 / (2 * G["gamma"])
         V_prev = V[i]
-    rates = {a: abar_rate[i] for i, a in abar.items()} | rates
+    rates = {a: abar_rate[i] - (nominal[i] if planned else 0) for i, a in abar.items()} | rates
     return Controller(
         system=system, finite_time=finite_time, saturation=saturation, y_r=y_r, yd_r=yd_r,
         abar=abar, xi=xi, Dhat=Dhat, D=D, Delta=Delta, gains=gains, virtual=virtual, laws=laws,

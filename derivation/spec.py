@@ -145,7 +145,8 @@ def build_spec(deriv: Derivation) -> Spec:
             output=ctrl.system.u,
             virtual=tuple(ctrl.virtual[i] for i in range(2, n + 1)),
             rates=tuple(ctrl.rates[q].xreplace(exact) for q in ctrl.states),
-            init=tuple((ctrl.abar[i], ctrl.virtual[i]) for i in ctrl.abar),
+            init=() if ctrl.planned else tuple((ctrl.abar[i], ctrl.virtual[i])
+                                               for i in ctrl.abar),
         )
 
     strategies = {name: strategy(name, ctrl) for name, ctrl in deriv.controllers.items()}

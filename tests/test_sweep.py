@@ -207,7 +207,12 @@ def test_the_default_plan_runs_the_output_feedback_case(actuator, builds, tmp_pa
     model, _ = actuator
     plan = montecarlo.load_sweep(None, model)
     assert plan.sensing == (montecarlo.FULL, montecarlo.OBSERVER)
-    assert plan.runs == 2 * montecarlo.load_sweep(None, load_model(preset_path())).runs
+    paper = montecarlo.load_sweep(None, load_model(preset_path()))  # no limit: no planned
+    assert "planned" in plan.strategies and "planned" not in paper.strategies
+    # twice the cases, and the planned strategy's: 2 experiments × 2 precisions at its one
+    # period, on every state
+    assert plan.runs == 2 * paper.runs + 2 * 2 * plan.plants
+    assert {(c[2], c[4]) for c in plan.cases if c[1] == "planned"} == {(montecarlo.FULL, 1e-3)}
     short = dataclasses.replace(SMALL, plants=4, sample_periods=(1e-3,), precisions=("double",),
                                 sensing=plan.sensing)
     rows = montecarlo.run_sweep(model, short, builds, workers=1)
@@ -217,6 +222,10 @@ def test_the_default_plan_runs_the_output_feedback_case(actuator, builds, tmp_pa
     assert max(r["max_e1_after"] for r in seen) <= 2 * max(r["max_e1_after"] for r in full)
     found = montecarlo.findings(rows, short)
     assert "exp1 saturated+observer double" in found["largest_period"]
+    planned = tmp_path / "planned.toml"
+    planned.write_text('strategies = ["planned"]\n')
+    with pytest.raises(montecarlo.SweepError, match=r"strategies = \['planned'\]: allowed"):
+        montecarlo.load_sweep(planned, load_model(preset_path()))
     bad = tmp_path / "observer.toml"
     bad.write_text('sensing = ["observer"]\n')
     with pytest.raises(montecarlo.SweepError, match=r"sensing = \['observer'\]: allowed "

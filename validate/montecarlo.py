@@ -43,10 +43,11 @@ import numpy as np
 
 from ehbfta.base import processes
 from ehbfta.base.errors import UserError
-from ehbfta.base.names import FLOAT32, PRECISIONS, STRATEGIES, TRANSIENT_S
+from ehbfta.base.names import FLOAT32, PLANNED, PRECISIONS, STRATEGIES, TRANSIENT_S
 from ehbfta.codegen.binding import CONFIG, SUMMARY, Library
 from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Model, parse_model, read_toml
+from ehbfta.derivation.planner import PlannerConfig
 from ehbfta.derivation.plant import build_plant, gear_train_kind
 from ehbfta.derivation.spec import Spec, spec_of
 
@@ -95,9 +96,11 @@ class Sweep:
 
     @property
     def cases(self) -> list[tuple[str, str, str, str, float]]:
-        """(experiment, strategy, sensing, precision, sample period), in table order."""
-        return list(itertools.product(self.experiments, self.strategies, self.sensing,
-                                      self.precisions, self.sample_periods))
+        """(experiment, strategy, sensing, precision, sample period), in table order; the
+        planned strategy only where it runs (:func:`runs_at`)."""
+        return [c for c in itertools.product(self.experiments, self.strategies, self.sensing,
+                                             self.precisions, self.sample_periods)
+                if runs_at(c[1], c[2], c[4])]
 
     @property
     def runs(self) -> int:
@@ -190,6 +193,16 @@ PAPER_KEYS = ("experiments", "band", "mismatch")
 """The default plan's keys that name the paper's model: its experiments and parameters."""
 
 
+PLANNED_PERIOD = PlannerConfig().period
+"""The one sample period the planned strategy's planner is generated for (s)."""
+
+
+def runs_at(strategy: str, sensing: str, period: float) -> bool:
+    """Whether a case exists: the planned strategy runs on every state at its planner's
+    period only (its generated loop has no observer, its planner one period)."""
+    return strategy != PLANNED or (sensing == FULL and math.isclose(period, PLANNED_PERIOD))
+
+
 def default_plan() -> Path:
     """The package's default plan (written for the gear train's presets)."""
     return Path(str(resources.files("ehbfta.validate") / "sweeps" / "default.toml"))
@@ -200,6 +213,8 @@ def _default_data(model: Model) -> dict:
     :data:`PAPER_KEYS` (its own experiments, their bands and every parameter's mismatch
     instead) and without the sample periods below the model's dt."""
     data = read_toml(default_plan().read_text(encoding="utf-8"), "default plan", SweepError)
+    if not model.plant.limited:  # the planned strategy plans within a limit
+        data["strategies"] = [s for s in data["strategies"] if s != PLANNED]
     if not gear_train_kind(build_plant(model.plant)):
         data = {k: v for k, v in data.items() if k not in PAPER_KEYS}
         data["sample_periods"] = [p for p in data["sample_periods"] if p >= model.dt
@@ -276,8 +291,9 @@ def load_sweep(path: Path | None, model: Model) -> Sweep:
         raise SweepError(f"sensing = {_shown(data['sensing'])}: allowed [\"{FULL}\"] only: "
                          f"{shown(model.source)} declares no [sensors], which the observer "
                          "needs")
+    strategies = (*STRATEGIES, PLANNED) if model.plant.limited else STRATEGIES
     for key, allowed in (("precisions", tuple(PRECISIONS)), ("experiments", tuple(experiments)),
-                         ("strategies", STRATEGIES), ("sensing", sensing)):
+                         ("strategies", strategies), ("sensing", sensing)):
         if key in data:
             kw[key] = _choices(data, key, allowed)
     sweep = Sweep(**kw)
@@ -595,20 +611,24 @@ def findings(rows: list[dict], sweep: Sweep) -> dict:
                              "median": _median_stable(group)})
     for (e, s, precision), group in _group(rows, "experiment", "strategy", "precision").items():
         largest = None  # "stays within" up to a period: every period up to it passes
-        for p in sorted(sweep.sample_periods):
+        for p in sorted({r["sample_period"] for r in group}):  # the periods it runs at
             if _worst([r for r in group if r["sample_period"] == p]) > sweep.band[e]:
                 break
             largest = p
         out["largest_period"][f"{e} {s} {precision}"] = largest
-    finest = min(sweep.sample_periods)
     precision = "double" if "double" in sweep.precisions else sweep.precisions[0]
-    for (e, s), group in _group([r for r in rows if r["sample_period"] == finest and
-                                 r["precision"] == precision and r["plant"] > 0],
+    for (e, s), group in _group([r for r in rows if r["precision"] == precision],
                                 "experiment", "strategy").items():
-        out["mismatch"][f"{e} {s}"] = {"plants": len(group),
-                                       "stable": sum(r["stable"] for r in group),
-                                       "worst": _worst(group), "precision": precision,
-                                       "sample_period": finest}
+        finest = min(r["sample_period"] for r in group)  # the strategy's own finest
+        at = [r for r in group if r["sample_period"] == finest]
+        mismatched, nominal = [r for r in at if r["plant"] > 0], [r for r in at if not r["plant"]]
+        if not mismatched:
+            continue
+        out["mismatch"][f"{e} {s}"] = {"plants": len(mismatched),
+                                       "stable": sum(r["stable"] for r in mismatched),
+                                       "worst": _worst(mismatched), "precision": precision,
+                                       "sample_period": finest,
+                                       "nominal": _worst(nominal) if nominal else None}
     return out
 
 
@@ -626,17 +646,26 @@ def finding_lines(found: dict, sweep: Sweep) -> list[str]:
     lines, y = [], sweep.units[0]
     for key, period in found["largest_period"].items():
         e, s, precision = key.split()
+        periods = sorted({c[4] for c in sweep.cases if c[0] == e and label(c[1], c[2]) == s})
+        if len(periods) == 1:  # the planned strategy: its one period
+            lines.append(f"- {e}, {s}, {precision}: " + (
+                "every run stable and within" if period else "not every run stable and within")
+                + f" {sweep.band[e]:g} {y} at its sample period of {periods[0] * 1e3:g} ms")
+            continue
         lines.append(f"- {e}, {s}, {precision}: " + (
             f"every run stable and within {sweep.band[e]:g} {y} up to a sample period of "
             f"**{period * 1e3:g} ms**" if period else
-            f"not within {sweep.band[e]:g} {y} even at {min(sweep.sample_periods) * 1e3:g} ms")
-            + ("" if period is None or period == max(sweep.sample_periods) else
-               f" (not at {min(p for p in sweep.sample_periods if p > period) * 1e3:g} ms)"))
+            f"not within {sweep.band[e]:g} {y} even at {periods[0] * 1e3:g} ms")
+            + ("" if period is None or period == periods[-1] else
+               f" (not at {min(p for p in periods if p > period) * 1e3:g} ms)"))
     for key, m in found["mismatch"].items():
         e, s = key.split()
+        nominal = m.get("nominal")
+        against = (f" ({m['worst'] / nominal:.2g}× the nominal plant's {nominal:.3g})"
+                   if nominal and math.isfinite(m["worst"]) else "")
         lines.append(f"- {e}, {s}: {m['stable']} of {m['plants']} mismatched plants stable "
                      f"({m['precision']}, {m['sample_period'] * 1e3:g} ms); worst band "
-                     f"{m['worst']:.3g} {y}")
+                     f"{m['worst']:.3g} {y}{against}")
     return lines
 
 

@@ -1,13 +1,14 @@
 """The planned strategy (not in the paper): what the proof still gives with a planner.
 
-The planner's model state m takes the place of the filter outputs (ᾱ_i = m_i, ᾱ_1 = m_1
-for y_r), so x1 − y_r = χ_1 + ξ_1 + (m_1 − y_r):
+The planner's model state m gives the law its reference (ᾱ_1 = m_1 for y_r) and
+feedforward (ᾱ_i = m_i + δ̄_i, the filters on the corrections only), so
+x1 − y_r = χ_1 + ξ_1 + (m_1 − y_r):
 
 * the χ dynamics, hence (53)-(54) and the χ part of the proof, are those of the
   saturation-aware design with Δ_i replaced by Δ_i(x) − Δ̂_i(m), the remainder's variation
   between plant and plan (for the gear train's dead zone d in [−hα, 0], again within
   hα): checked as an exact identity;
-* on the model (x = m, ξ = 0, D̂ = 0) the law is the plan, α_{i+1} = m_{i+1} and
+* on the model (x = m, δ̄ = ξ = D̂ = 0) the law is the plan, α_{i+1} = m_{i+1} and
   u_c = v: the filter errors η_i of the ξ bound (the saturation-aware input-to-state item)
   are then 0, and with |v| <= share·u_max the limit is not reached: ξ stays 0;
 * the plan's own error m_1 − y_r comes from no proof: it is what the planner trades
@@ -36,10 +37,10 @@ def identity(ctrl: Controller) -> Item:
 
 
 def on_model(ctrl: Controller) -> Item:
-    """The law on the model: α_{i+1} − m_{i+1} and u_c − v with x = m, ξ = 0, D̂ = 0."""
+    """The law on the model: α_{i+1} − m_{i+1} and u_c − v with x = m, δ̄ = ξ = D̂ = 0."""
     sys = ctrl.system
     rest = {x: ctrl.plan[i] for i, x in enumerate(sys.x, start=1)}
-    rest |= dict.fromkeys((*ctrl.xi.values(), *ctrl.Dhat.values()), 0)
+    rest |= dict.fromkeys((*ctrl.abar.values(), *ctrl.xi.values(), *ctrl.Dhat.values()), 0)
     gaps = {}
     for i in range(2, ctrl.n + 2):
         law = ctrl.laws[i]
@@ -48,9 +49,9 @@ def on_model(ctrl: Controller) -> Item:
         name = f"α{i} − m{i}" if i <= ctrl.n else "u_c − v"
         gaps[name] = sp.simplify(law.xreplace(rest) - ctrl.plan[i])
     exact = all(g == 0 for g in gaps.values())
-    return Item("plan-model", "the planned law on the model", "with x = m, ξ = 0, D̂ = 0 the "
-                "law is the plan: α_{i+1} = m_{i+1}, u_c = v", "each law with the lower ones "
-                "substituted, at x = m, ξ = 0, D̂ = 0, sympy simplify",
+    return Item("plan-model", "the planned law on the model", "with x = m, δ̄ = ξ = D̂ = 0 "
+                "the law is the plan: α_{i+1} = m_{i+1}, u_c = v", "each law with the lower ones "
+                "substituted, at x = m, δ̄ = ξ = D̂ = 0, sympy simplify",
                 VERIFIED if exact else REFUTED, {k: str(v) for k, v in gaps.items()},
                 correction="x1 − y_r = χ_1 + ξ_1 + (m_1 − y_r): the last term is the "
                            "planner's own error, measured, not proved",

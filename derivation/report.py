@@ -7,6 +7,7 @@ from dataclasses import asdict
 
 import sympy as sp
 
+from ehbfta.base.names import PLANNED
 from ehbfta.base.version import __version__
 
 from .backstepping import Controller
@@ -54,7 +55,10 @@ def _entry(label: str, target: str, expr: sp.Expr, expanded: sp.Expr | None = No
 LAW_EQS = {2: "(19)", 3: "(29)", 4: "(40)", 5: "(49)"}
 TITLES = {"finite_time": "finite-time design", "star": '"*" design (no power terms)',
           "saturated": "saturation-aware finite-time design (not in the paper: u = sat(u_c), "
-                       "ξ̇4 absorbs b4 (u − u_c))"}
+                       "ξ̇4 absorbs b4 (u − u_c))",
+          PLANNED: "planned design (not in the paper: the law tracks a planner's copy of "
+                     "the model, m, with its torque v as feedforward; the filters pass only "
+                     "the correction δ̄_i = ᾱ_i − m_i)"}
 XI_EQS = {1: "(13)", 2: "(23)", 3: "(34)", 4: "(44)"}
 V_EQS = {1: "(17)", 2: "(27)", 3: "(38)", 4: "(47)"}
 
@@ -135,7 +139,8 @@ def build_report(deriv: Derivation, table: list[Row], observability: dict | None
         "generator": {"ehbfta": __version__, "sympy": sp.__version__},
         "model": {"source": deriv.model.source, "digest": deriv.model.digest()},
         "plant": plant_entries(deriv),
-        "controllers": {name: controller_entries(c) for name, c in deriv.controllers.items()},
+        "controllers": {name: controller_entries(c) for name, c in (
+            deriv.controllers | ({PLANNED: deriv.planned} if deriv.planned else {})).items()},
         "complexity": [asdict(row) for row in table],
         **({"observability": observability} if observability is not None else {}),
         **({"observer": {"measured": list(deriv.model.sensors.measured),

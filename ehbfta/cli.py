@@ -351,9 +351,12 @@ def _tune_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objective", choices=OBJECTIVES, default="tracking",
                    help="claims: the paper's claims, then the least torque; tracking: the "
                         "error against the physical benchmark under the limit (default); "
-                        "causal: Exp. 1 and 2 on both references against the causal bound")
+                        "causal: Exp. 1 and 2 on both references against the causal bound; "
+                        "robust: the planned strategy, the same against the causal bound "
+                        "plus its worst mismatched plant against the nominal one")
     p.add_argument("--strategy", choices=STRATEGIES, default="saturated",
-                   help="the strategy the tracking objective tunes (default: saturated)")
+                   help="the strategy the tracking objective tunes (default: saturated; "
+                        "the robust objective tunes the planned one)")
     p.add_argument("--evaluations", type=int, default=400,
                    help="candidate gain sets to simulate, the starting gains included: the "
                         "search runs at most this many (default 400)")

@@ -6,7 +6,10 @@ Objectives (:mod:`ehbfta.validate.tuning.objectives`):
   reproduce, then the least peak torque (this is how the paper preset's gains
   were found);
 * ``tracking``: under the model's torque limit, the error after the transient
-  in units of the physical benchmark (how the actuator preset's were found).
+  in units of the physical benchmark (how the actuator preset's were found);
+* ``causal``: the same against the causal bound, on both references;
+* ``robust``: the planned strategy against the causal bound, and its worst mismatched
+  plant against the nominal one.
 
 The search (:mod:`ehbfta.validate.tuning.search`) runs the compiled controller.
 The written file is the source model with its ``[controller]`` table replaced
@@ -25,17 +28,21 @@ from pathlib import Path
 
 from ehbfta.base.cache import Cache
 from ehbfta.base.errors import UserError
-from ehbfta.base.names import benchmark_key, cache_folder, causal_key
+from ehbfta.base.names import PLANNED, benchmark_key, cache_folder, causal_key
 from ehbfta.base.progress import Say
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.library import build
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.spec import Spec
-from ehbfta.validate import optimal
+from ehbfta.validate import montecarlo, optimal
 from ehbfta.validate.experiments import ALTERNATIVES, BY_NAME
 from ehbfta.validate.tuning import modelfile
 from ehbfta.validate.tuning.report import search_report
 from ehbfta.validate.tuning.search import Setup, search
+
+ROBUST_PLANTS = 8
+"""The robust objective's mismatched plants: the default sweep's plants 1..8 (±20 %), on
+its sensors."""
 
 
 def code_date() -> str:
@@ -86,7 +93,7 @@ def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: P
         raise UserError(f"--objective {setup.objective}: {model.source} is not the paper's gear "
                         "train, whose claims and optimal-control benchmark that objective "
                         "uses; allowed: --objective own (the model's experiments)")
-    if setup.objective in ("tracking", "causal") and not model.plant.limited:
+    if setup.objective in ("tracking", "causal", "robust") and not model.plant.limited:
         raise UserError(f"{model.source}: plant.u_max is absent: the {setup.objective} "
                         "objective needs a torque limit (allowed: u_max > 0 N m)")
     if setup.objective == "own" and setup.strategy == "saturated" and not model.plant.limited:
@@ -102,6 +109,15 @@ def tune_command(model: Model, spec: Spec, setup: Setup, build_dir: Path, out: P
             bench |= {n: (c.max_e1, bench[n][1])
                       for n, c in causal_bounds(lib, spec, model, cache, say).items()}
         setup = replace(setup, benchmarks=bench)
+    if setup.objective == "robust":  # the planned strategy: causal bounds, mismatched plants
+        cache = Cache(cache_folder(build_dir))
+        sweep = montecarlo.load_sweep(None, model)
+        setup = replace(setup, strategy=PLANNED, benchmarks={
+            n: (c.max_e1, c.max_e1) for n, c in causal_bounds(lib, spec, model, cache,
+                                                               say).items()},
+            plants=tuple(montecarlo.plant(sweep, j).factors
+                         for j in range(1, ROBUST_PLANTS + 1)),
+            sensors=tuple(montecarlo.sensor_config(sweep, 1, sweep.seed)[1:]))
     result = search(spec, model, tuple(model.gain_values()), setup, say)
     provenance = {
         "command": shlex.join(["ehbfta", *sys.argv[1:]]) if sys.argv[0].endswith(

@@ -170,3 +170,31 @@ def test_float32_plans_as_double(spec, lib) -> None:
     e64, u64 = sampled(lib, spec, exp)
     e32, u32 = sampled(lib, spec, exp, single=True)
     assert e32 == pytest.approx(e64, rel=0.02) and u32 == pytest.approx(u64, rel=0.02)
+
+
+def test_the_robust_objective_scores_the_plan_and_the_mismatch(spec, lib) -> None:
+    """The planned strategy's tuning objective: each experiment's error on both references
+    in units of its causal bound, plus the worst mismatched plant's error in units of the
+    nominal one (1 with no plant drawn, more with one); an unstable gain set (ε_2 far
+    below the 1 ms sample period: its Euler step diverges, the limit holds u) scores
+    far worse."""
+    from ehbfta.validate.tuning import objectives
+
+    bounds = {"exp1": (0.0251, 0.0), "exp2": (0.547, 0.0)}
+    alone = objectives.robust(lib, spec, spec.values, bounds, ())
+    assert alone.detail["exp1 worst mismatched / nominal"] == 1.0
+    assert 1.3 < alone.detail["exp1 on both / causal bound"] < 1.5
+    heavier = objectives.robust(lib, spec, spec.values, bounds, ({"J_l": 1.2, "N0": 0.8},))
+    assert heavier.detail["exp1 worst mismatched / nominal"] > 1.05
+    assert heavier.value > alone.value
+    unstable = objectives.robust(lib, spec, dict(spec.values) | {"eps2": 1e-5}, bounds, ())
+    assert unstable.value > 10 * alone.value
+
+
+def test_the_robust_tune_needs_a_torque_limit(tmp_path: Path) -> None:
+    from .helpers import run_cli
+
+    result = run_cli("tune", "--objective", "robust", "--out", tmp_path / "t.toml",
+                     "--build", tmp_path / "b")
+    assert result.returncode == 2 and "plant.u_max is absent" in result.stderr
+    assert not (tmp_path / "t.toml").exists()

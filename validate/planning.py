@@ -10,6 +10,7 @@ generated ``ehb_pl_sampled``.  It is scored as the causal bound scores the other
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -26,7 +27,8 @@ from .runner import parameter_vectors
 @dataclass(frozen=True)
 class PlannedScore:
     """max |e1| for t >= TRANSIENT_S on an experiment and on its continuation (rad; inf:
-    the run blew up), the peak torque over both (N m) and the sample period (s)."""
+    the run blew up or lost the reference), the peak torque over both (N m) and the
+    sample period (s)."""
 
     own: float
     continued: float
@@ -39,21 +41,31 @@ class PlannedScore:
         return max(self.own, self.continued)
 
 
-def sampled(lib: Library, spec: Spec, experiment: Experiment,
-            single: bool = False) -> tuple[float, float]:
+def sampled(lib: Library, spec: Spec, experiment: Experiment, single: bool = False,
+            values: Mapping[str, float] | None = None,
+            plant_values: Mapping[str, float] | None = None,
+            sensors: tuple[float, float, float, int] = (0.0, 0.0, 0.0, 1)
+            ) -> tuple[float, float]:
     """One run of the planned strategy from rest: (max |e1| after the transient, peak |u|);
-    (inf, inf) when the state became non-finite."""
+    (inf, inf) when the state became non-finite or the run lost the reference (somewhere
+    |e1| > twice the reference's range, as :attr:`~.runner.Result.lost`).  ``values``,
+    ``plant_values``: as :func:`~.runner.parameter_vectors` takes them (the planner keeps
+    the model's);
+    ``sensors``: the angle quantum (rad), the speed and torque noise σ and the noise seed
+    of the C's sampled loop (default: exact)."""
     dt, period = spec.values["dt"], planner_design(spec).config.period
     every = round(period / dt)
     if not math.isclose(every * dt, period, rel_tol=1e-9):
         raise ValueError(f"dt = {dt:g} s does not divide the planner's period {period:g} s")
     t = experiment.times(dt)
     y_r, yd_r = experiment.reference(t)
-    p_c, p_p = parameter_vectors(spec)
+    p_c, p_p = parameter_vectors(spec, values, plant_values)
     summary, _, _ = lib.sampled(PLANNED, single, p_c, p_p, y_r, yd_r, dt,
-                                np.array([every, 0.0, 0.0, 0.0, 1.0]),
+                                np.array([every, *sensors], dtype=float),
                                 int(np.searchsorted(t, TRANSIENT_S - dt / 2)))
-    return (math.inf, math.inf) if summary[5] else (float(summary[0]), float(summary[2]))
+    if summary[5] or summary[4] > 2 * np.ptp(y_r):
+        return math.inf, math.inf
+    return float(summary[0]), float(summary[2])
 
 
 def score(lib: Library, spec: Spec, experiment: Experiment) -> PlannedScore:

@@ -27,6 +27,14 @@
   (span = max y_r − min y_r): Σ max |e1|(t >= 0.5 s) / span + 0.2 Σ RMS e1 / span,
   + 10 Σ (share of the samples at ±u_max) where there is a limit.
 
+* ``robust`` — the planned strategy, sampled at its planner's period: Exp. 1 and 2
+  each on both references in units of the causal bound (the larger error, as
+  ``causal``), + for each the worst of a fixed draw of mismatched plants (the default
+  sweep's first ones, ±20 %) in units of the nominal plant's error, every run on the
+  default sweep's sensors (encoder quantum, speed and torque noise).  On the model the
+  planned law is the plan whatever its gains, so the first term holds the planner to
+  its numbers and the second is what the gains buy.
+
 A run that blows up or loses the reference scores as the worst case.
 """
 
@@ -34,7 +42,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -42,7 +50,7 @@ from ehbfta.base.names import PAPER_STRATEGIES, TRANSIENT_S
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation.spec import Spec
 
-from .. import optimal, paper
+from .. import optimal, paper, planning
 from ..experiments import ALTERNATIVES, BY_NAME, EXPERIMENTS, Experiment
 from ..metrics import SETTLE_SHARE, tail_error
 from ..runner import Result, run_each
@@ -151,4 +159,32 @@ def tracking(lib: Library, spec: Spec, values: Mapping[str, float], strategy: st
         value += SATURATION_WEIGHT * at_limit
         detail[f"{name} share of time at the limit"] = at_limit
         peak = max(peak, float(np.abs(r.u).max()))
+    return Score(value, 0, peak, detail)
+
+
+def robust(lib: Library, spec: Spec, values: Mapping[str, float],
+           bounds: Mapping[str, tuple[float, float]],
+           plants: tuple[Mapping[str, float], ...],
+           sensors: tuple[float, float, float, int] = (0.0, 0.0, 0.0, 1)) -> Score:
+    """The ``robust`` objective (see the module docstring); ``bounds``: experiment -> (the
+    causal bound, unused); ``plants``: the mismatched plants, parameter -> true / nominal;
+    ``sensors``: as :func:`..planning.sampled` takes them."""
+    value, detail, peak = 0.0, {}, 0.0
+    for name in ALTERNATIVES:
+        exp = BY_NAME[name]
+        own, p_own = planning.sampled(lib, spec, exp, values=values, sensors=sensors)
+        other, p_other = planning.sampled(lib, spec, replace(exp, reference=exp.continued),
+                                          values=values, sensors=sensors)
+        worst = max((planning.sampled(lib, spec, exp, values=values, plant_values=dict(
+            values) | {k: values[k] * f for k, f in factors.items()}, sensors=sensors)[0]
+            for factors in plants), default=own)
+        if not all(math.isfinite(v) for v in (own, other, worst)) or own == 0:
+            value += LOST
+            detail[name] = math.inf
+            continue
+        both = max(own, other) / bounds[name][0]
+        value += both + worst / own
+        detail |= {f"{name} on both / causal bound": both,
+                   f"{name} worst mismatched / nominal": worst / own}
+        peak = max(peak, p_own, p_other)
     return Score(value, 0, peak, detail)

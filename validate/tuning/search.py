@@ -44,6 +44,8 @@ class Setup:
     workers: int = 2  # of a LocalCluster (without a scheduler)
     scheduler: str | None = None  # a running Dask scheduler's address, or None
     benchmarks: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    plants: tuple[Mapping[str, float], ...] = ()  # robust: mismatched plants (true/nominal)
+    sensors: tuple[float, float, float, int] = (0.0, 0.0, 0.0, 1)  # robust: quantum, noise
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,9 @@ def _evaluate(model_text: str, builds: str, setup: Setup, values: dict[str, floa
     spec, lib = worker_library(model_text, builds)
     if setup.objective == "claims":
         return objectives.claims(lib, spec, values)
+    if setup.objective == "robust":
+        return objectives.robust(lib, spec, values, setup.benchmarks, setup.plants,
+                                 setup.sensors)
     if setup.objective == "own":
         return objectives.own(lib, spec, values, setup.strategy, experiments_of(
             worker_model(model_text), bool(spec.plant.gear_train)))

@@ -212,6 +212,38 @@ def sweep_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
             "held until the table is written; no trajectory is kept.")
 
 
+def planned_sample() -> tuple[list[tuple[str, float, str, str]], str]:
+    """One controller sample of the planned strategy (planner and law) against one of the
+    saturation-aware strategy, both at 1 kHz in the generated sampled loop (actuator
+    preset, double, Exp. 1): each run's time less the plant's alone (``ehb_plant_run``
+    under the same torques), per sample."""
+    from ehbfta.derivation.model import preset_path
+
+    spec = spec_of(load_model(preset_path("actuator")))
+    dt, every = spec.values["dt"], 100
+    y, yd = BY_NAME["exp1"].reference(np.arange(500001) * dt)
+    p_c, p_p = parameter_vectors(spec)
+    cfg = np.array([every, 0.0, 0.0, 0.0, 1.0])
+    samples = 500000 // every
+    with tempfile.TemporaryDirectory() as builds:
+        lib = build(spec, Path(builds))
+        per = {}
+        for strategy in ("saturated", "planned"):
+            _, _, u = lib.sampled(strategy, False, p_c, p_p, y, yd, dt, cfg, 50000)
+            plant = median_time(lambda u=u: lib.plant_run(np.zeros(4), u, p_p, dt), 7)
+            loop = median_time(lambda s=strategy: lib.sampled(s, False, p_c, p_p, y, yd, dt,
+                                                              cfg, 50000), 7)
+            per[strategy] = max(loop - plant, 0.0) / samples
+    ratio = per["planned"] / per["saturated"]
+    return ([("planned strategy: one 1 kHz sample (planner + law), host C",
+              per["planned"] * 1e6, "µs", ""),
+             ("same / one saturation-aware sample", ratio, "×", "")],
+            f"Planned strategy: one sample (20 FISTA steps of a 12-block plan, 2 RK4 steps "
+            f"of the model, then the law) takes {per['planned'] * 1e6:.2f} µs here, "
+            f"{ratio:.0f}× a saturation-aware sample; on the emulated Cortex-M4 it is "
+            "counted in instructions by `ehbfta firmware` (docs/firmware.md).")
+
+
 def tune_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
     """``ehbfta tune``'s evaluation rate on a LocalCluster of one worker per core against
     the same search on a cluster of one worker (the same seed, so the same candidates):
@@ -408,6 +440,9 @@ def main() -> int:
     say("sweep: 2,000 five-second runs on a local Dask cluster")
     sweep_rows, sweep_note = sweep_throughput()
     rows += sweep_rows
+    say("planned strategy: one 1 kHz sample against a saturation-aware one")
+    planned_rows, planned_note = planned_sample()
+    rows += planned_rows
     say("tune: three CMA-ES generations on a local Dask cluster, against one worker")
     tune_rows, tune_note = tune_throughput()
     rows += tune_rows
@@ -445,7 +480,7 @@ def main() -> int:
         f"vs Python reference {py_time * 5e5 / c['ft_simulate_5s']:.0f}x; Python binding "
         f"overhead on the 5-s run {binding_sim / c['ft_simulate_5s']:.2f}x.",
     ]
-    notes += [sweep_note, tune_note]
+    notes += [sweep_note, planned_note, tune_note]
     notes.append(f"Fuzz: of 2,000 mutants of the paper preset, {fuzz['generated']} generated "
                  f"the C (exit 0) and {fuzz['refused']} were refused with one line and exit 2; "
                  "none wrote outside its --out.")

@@ -29,8 +29,9 @@ def identity(ctrl: Controller) -> Item:
     residual = identity_residual(ctrl, adaptive_law=True)
     return Item("plan-54", "(53)-(54), planned", "V̇4 is that of the saturation-aware design "
                 "with Δ_i − Δ̂_i in place of Δ_i, whatever the plan", "chain rule along the "
-                "closed loop with the planner's model m' = f(m) + g m_next + Δ̂ as the "
-                "filters, sympy expand against the exact (54)",
+                "closed loop with ᾱ_i = m_i + δ̄_i, the planner's model m' = f(m) + g m_next "
+                "+ Δ̂ and the filters on the corrections δ̄_i, sympy expand against the exact "
+                "(54)",
                 VERIFIED if residual == 0 else REFUTED, {"residual": str(residual)},
                 correction="D_m must bound |Δ_i(x) − Δ̂_i(m)|, not |Δ_i|",
                 premises=("sat-54",), basis=EXACT)
@@ -53,9 +54,9 @@ def on_model(ctrl: Controller) -> Item:
                 "the law is the plan: α_{i+1} = m_{i+1}, u_c = v", "each law with the lower ones "
                 "substituted, at x = m, δ̄ = ξ = D̂ = 0, sympy simplify",
                 VERIFIED if exact else REFUTED, {k: str(v) for k, v in gaps.items()},
-                correction="x1 − y_r = χ_1 + ξ_1 + (m_1 − y_r): the last term is the "
-                           "planner's own error, measured, not proved",
-                premises=("plan-54", "sat-iss"), basis=EXACT)
+                correction="x1 − y_r = χ_1 + ξ_1 + (m_1 − y_r): on the model ξ is not "
+                           "driven (the sat-iss bound with η_i = 0) and the last term, the "
+                           "planner's own error, is measured, not proved", basis=EXACT)
 
 
 def items(ctrl: Controller) -> list[Item]:

@@ -140,7 +140,9 @@ def validate_preset(model: Model, spec: Spec, lib: Library, jobs: Jobs, pending:
             for s in strategies(model, spec):
                 found.continued[(exp.name, s)] = optimal.on_continuation(lib, spec, exp, s)
             if spec.planned is not None:
-                found.planned[exp.name] = planning.score(lib, spec, exp)
+                found.planned_note = planning.unsteppable(spec) or ""
+                if not found.planned_note:
+                    found.planned[exp.name] = planning.score(lib, spec, exp)
         if exp.name in pending.floor:
             found.floors[exp.name] = optimal.Floor.from_json(jobs.result(pending.floor[exp.name]))
         finite = {s: r for s, r in runs.items() if r is not None}

@@ -11,10 +11,11 @@ from pathlib import Path
 from urllib.parse import urlsplit
 
 from ehbfta.base.errors import UserError
+from ehbfta.base.names import PLANNED
 from ehbfta.base.progress import Say, counter
 from ehbfta.derivation.model import Model
 from ehbfta.derivation.spec import spec_of
-from ehbfta.validate import montecarlo
+from ehbfta.validate import montecarlo, planning
 from ehbfta.validate.experiments import experiments_by_name
 from ehbfta.validate.output.figures import sweep_figures
 from ehbfta.validate.output.recording import write_cases
@@ -68,6 +69,10 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
                   say: Say) -> dict[str, str | bytes]:
     """Every file ``ehbfta sweep`` writes, by name."""
     start = time.perf_counter()
+    if PLANNED in sweep.strategies:  # refused before the work, as every bad input
+        reason = planning.unsteppable(spec_of(model))
+        if reason is not None:
+            raise UserError(f"strategies: planned: {reason}")
     where = scheduler or f"a local Dask cluster ({workers or 'all'} workers)"
     say(f"sweep: {sweep.runs} runs in {-(-sweep.runs // sweep.chunk)} chunks on {where}: "
         + estimate(model, sweep, workers, scheduler=scheduler is not None))

@@ -198,3 +198,33 @@ def test_the_robust_tune_needs_a_torque_limit(tmp_path: Path) -> None:
                      "--build", tmp_path / "b")
     assert result.returncode == 2 and "plant.u_max is absent" in result.stderr
     assert not (tmp_path / "t.toml").exists()
+
+
+def test_gains_the_planners_period_cannot_step_are_refused(tmp_path: Path) -> None:
+    """The flexible joint's filters (ε = 1e-4 s, made for its 10 µs step) cannot be stepped
+    once per 1 ms sample: its planned runs are refused in one line naming the gain, a
+    sweep of them before any work; the robust objective scores such a candidate as lost."""
+    from ehbfta.base.errors import UserError
+    from ehbfta.validate.planning import unsteppable
+    from ehbfta.validate.tuning import objectives
+
+    from .helpers import run_cli
+
+    root = Path(__file__).resolve().parent.parent
+    joint = spec_of(load_model(root / "examples" / "flexible_joint.toml"))
+    assert unsteppable(joint) == ("controller.eps2 = 0.0001: the planned strategy steps its "
+                                  "filter once per 1 ms sample; allowed eps2 > T / 2 = "
+                                  "0.0005 s")
+    actuator = spec_of(load_model(ACTUATOR))
+    assert unsteppable(actuator) is None
+    assert "k3 < 2 / T" in unsteppable(actuator, dict(actuator.values) | {"k3": 2500.0})
+    with pytest.raises(UserError, match="eps2"):
+        sampled(None, joint, BY_NAME["exp1"])  # refused before the library is touched
+    lost = objectives.robust(None, actuator, dict(actuator.values) | {"eps4": 1e-4}, {}, ())
+    assert lost.value >= objectives.LOST
+    plan = tmp_path / "plan.toml"
+    plan.write_text('strategies = ["planned"]\nsample_periods = [1e-3]\nplants = 2\n')
+    result = run_cli("sweep", "--model", root / "examples" / "flexible_joint.toml", "--plan",
+                     plan, "--out", tmp_path / "s")
+    assert result.returncode == 2 and "strategies: planned: controller.eps2" in result.stderr
+    assert not (tmp_path / "s").exists()

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ehbfta.base.errors import UserError
 from ehbfta.base.names import PLANNED, TRANSIENT_S
 from ehbfta.codegen.binding import Library
 from ehbfta.codegen.planner import planner_design
@@ -41,6 +42,25 @@ class PlannedScore:
         return max(self.own, self.continued)
 
 
+def unsteppable(spec: Spec, values: Mapping[str, float] | None = None) -> str | None:
+    """Why the planner's period cannot step these gains' controller states, or None: each
+    sample takes one explicit Euler step of δ̄_i (rate −δ̄_i/ε_i) and of ξ_i (rate
+    −k_i ξ_i), stable only for T < 2 ε_i and T < 2 / k_i (necessary, not sufficient: the
+    loop couples them)."""
+    values = spec.values if values is None else values
+    period = planner_design(spec).config.period
+    for i in range(1, len(spec.plant.states) + 1):
+        if values[f"k{i}"] * period >= 2:
+            return (f"controller.k{i} = {values[f'k{i}']:g}: the planned strategy steps ξ{i} "
+                    f"once per {period * 1e3:g} ms sample; allowed k{i} < 2 / T = "
+                    f"{2 / period:g} /s")
+        if i > 1 and values[f"eps{i}"] <= period / 2:
+            return (f"controller.eps{i} = {values[f'eps{i}']:g}: the planned strategy steps "
+                    f"its filter once per {period * 1e3:g} ms sample; allowed eps{i} > T / 2 "
+                    f"= {period / 2:g} s")
+    return None
+
+
 def sampled(lib: Library, spec: Spec, experiment: Experiment, single: bool = False,
             values: Mapping[str, float] | None = None,
             plant_values: Mapping[str, float] | None = None,
@@ -53,6 +73,9 @@ def sampled(lib: Library, spec: Spec, experiment: Experiment, single: bool = Fal
     the model's);
     ``sensors``: the angle quantum (rad), the speed and torque noise σ and the noise seed
     of the C's sampled loop (default: exact)."""
+    reason = unsteppable(spec, values)
+    if reason is not None:
+        raise UserError(reason)
     dt, period = spec.values["dt"], planner_design(spec).config.period
     every = round(period / dt)
     if not math.isclose(every * dt, period, rel_tol=1e-9):

@@ -70,6 +70,7 @@ class PresetFindings:
     # (experiment, strategy) -> max |e1| after 0.5 s on the alternative reference
     continued: dict[tuple[str, str], float] = field(default_factory=dict)
     planned: dict[str, PlannedScore] = field(default_factory=dict)  # where there is a bound
+    planned_note: str = ""  # why the planned strategy was not run (its period, the gains)
     robustness: list[Robustness] = field(default_factory=list)
     output_feedback: list[str] = field(default_factory=list)  # validate/sensing.py's lines
     # dt factor -> claim key -> verdict, the claims judged again at a finer step
@@ -188,7 +189,7 @@ def causal_table(f: Findings) -> list[str]:
     """Each strategy on both references against the causal bound (the larger error), the
     planned strategy last, sampled at its period."""
     strategies = _strategies(f)
-    planned = any(p.planned for p in f.presets)
+    planned = any(p.planned or p.planned_note for p in f.presets)
     lines = ["| preset | experiment | limit | causal bound: max abs(e1), "
              f"{AFTER_TRANSIENT}, on both references (per reference) | time-invariant "
              "floor (× causal bound) | full-preview benchmark | " + " | ".join(
@@ -212,7 +213,8 @@ def causal_table(f: Findings) -> list[str]:
                 cells.append(f"{both:.3g} ({both / c.max_e1:.2g}×)")
             if planned:
                 q = p.planned.get(e)
-                cells.append("—" if q is None else
+                cells.append((f"not run: {p.planned_note}" if p.planned_note else "—")
+                             if q is None else
                              f"{q.both:.3g} ({q.both / c.max_e1:.3g}×; {e} {q.own:.3g}, "
                              f"continued {q.continued:.3g}; every {1e3 * q.period:g} ms)")
             lines.append("| " + " | ".join(cells) + " |")

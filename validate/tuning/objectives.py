@@ -169,6 +169,8 @@ def robust(lib: Library, spec: Spec, values: Mapping[str, float],
     """The ``robust`` objective (see the module docstring); ``bounds``: experiment -> (the
     causal bound, unused); ``plants``: the mismatched plants, parameter -> true / nominal;
     ``sensors``: as :func:`..planning.sampled` takes them."""
+    if planning.unsteppable(spec, values) is not None:  # a candidate 1 ms cannot step
+        return Score(LOST * len(ALTERNATIVES), 0, math.inf, {})
     value, detail, peak = 0.0, {}, 0.0
     for name in ALTERNATIVES:
         exp = BY_NAME[name]

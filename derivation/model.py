@@ -15,6 +15,10 @@ tables (:mod:`.plantfile`); the rest is::
     [sensors]    optional: measured = ["x1", "x3"], the states a sensor gives, and
                  bandwidth = ω (rad/s): the output-feedback controller runs on them and
                  an observer whose error decays at about ω (derivation/observer.py)
+    [planner]    optional, for a plant with a torque limit: the planned strategy's
+                 planner (derivation/planner.py: PlannerConfig's keys, period, block,
+                 blocks, iterations, share, position, speed, effort, lag, lag_time,
+                 substeps, each within RANGES; the defaults where absent)
     [experiments] optional: references on x_1 by name (see :class:`Reference`); the
                  paper's gear train runs the paper's three when there are none
     [provenance] optional: where the values came from (strings and numbers,
@@ -29,12 +33,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields, replace
 from fractions import Fraction
 from importlib import resources
 from pathlib import Path
 
 from .observer import design
+from .planner import INTEGERS, RANGES, PlannerConfig
 from .plant import PlantModel, build_plant
 from .plantfile import EQUATION_TABLES, PAPER_TABLES, read_plant
 from .reading import MAGNITUDE, MAX_DEPTH, ModelError, Range, Reader, read_toml
@@ -135,6 +140,12 @@ class Model:
     provenance: dict = field(default_factory=dict)
     experiments: tuple[Reference, ...] = ()
     sensors: Sensors | None = None
+    planner: PlannerConfig | None = None  # [planner]; None: the defaults
+
+    @property
+    def planner_config(self) -> PlannerConfig:
+        """The planned strategy's planner settings: the model file's, else the defaults."""
+        return self.planner or PlannerConfig()
 
     @property
     def name(self) -> str:
@@ -162,6 +173,8 @@ class Model:
         if self.sensors is not None:
             data["sensors"] = {"measured": list(self.sensors.measured),
                                "bandwidth": self.sensors.bandwidth}
+        if self.planner is not None:
+            data["planner"] = asdict(self.planner)
         return data
 
     def digest(self) -> str:
@@ -174,7 +187,7 @@ class Model:
         data = self.canonical()
         data["input"].pop("limit", None)
         return _sha256({k: v for k, v in data.items()
-                        if k not in ("controller", "experiments", "sensors")})
+                        if k not in ("controller", "experiments", "sensors", "planner")})
 
     def plant_values(self) -> dict[str, float]:
         """Plant parameter values by symbol name, and u_max."""
@@ -182,8 +195,7 @@ class Model:
 
     def with_plant(self, **values: float) -> Model:
         """The same model with some plant parameters (or u_max) changed."""
-        return Model(self.plant.with_values(**values), self.gains, self.dt, self.source,
-                     self.provenance, self.experiments, self.sensors)
+        return replace(self, plant=self.plant.with_values(**values))
 
     def tuned_for(self) -> str:
         """The plant and step as ``[provenance] tuned_for`` records them: what the gains of
@@ -247,7 +259,7 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
     """Validate parsed TOML data and build a :class:`Model`."""
     reader = Reader(source)
     reader.keys("", data, {*EQUATION_TABLES, *PAPER_TABLES, "controller", "simulation",
-                           "experiments", "provenance", "sensors"})
+                           "experiments", "provenance", "sensors", "planner"})
     plant = read_plant(data, reader)
     system = build_plant(plant).system
     n = system.n
@@ -282,7 +294,8 @@ def parse_model(data: dict, source: str = "<model>") -> Model:
             raise reader.error(f"provenance.{key}", v, "a string or a number")
     experiments = _experiments(reader, data.get("experiments"), plant, dt)
     sensors = _sensors(reader, data.get("sensors"), plant)
-    model = Model(plant, gains, dt, source, dict(provenance), experiments, sensors)
+    planner = _planner(reader, data.get("planner"), plant, dt)
+    model = Model(plant, gains, dt, source, dict(provenance), experiments, sensors, planner)
     # implied by the checks above (which word the message per field); checked here so that
     # every model the loader accepts is one the generated ehb_prepare accepts too
     ranges = model.ranges()
@@ -331,6 +344,43 @@ def _experiments(reader: Reader, table: object, plant: PlantModel, dt: float
                                "<= 1000 s")
         out.append(Reference(name, shape, tuple(fields), duration))
     return tuple(out)
+
+
+def _planner(reader: Reader, table: object, plant: PlantModel, dt: float
+             ) -> PlannerConfig | None:
+    """[planner]: PlannerConfig's keys, each within RANGES (whole numbers where the setting
+    counts), the period a whole multiple of dt and at most one block; only with a limit."""
+    if table is None:
+        return None
+    names = [f.name for f in fields(PlannerConfig)]
+    if not isinstance(table, dict):
+        raise reader.error("planner", table, f"a table of {', '.join(names)}")
+    reader.keys("planner", table, set(names))
+    if not plant.limited:
+        raise ModelError(f"{reader.source}: [planner] needs a torque limit (input.limit): "
+                         "the planned strategy plans within it")
+    given: dict[str, float | int] = {}
+    for key in table:
+        low, high = RANGES[key]
+        value = table[key]
+        whole = isinstance(value, int) and not isinstance(value, bool)
+        if key in INTEGERS:
+            if not whole or not low <= value <= high:
+                raise reader.error(f"planner.{key}", value, f"a whole number in "
+                                   f"[{low:g}, {high:g}]")
+            given[key] = value
+            continue
+        number = reader.number(table, "planner", key)
+        if not low <= number <= high:
+            raise reader.error(f"planner.{key}", value, f"{low:g} <= {key} <= {high:g}")
+        given[key] = number
+    config = PlannerConfig(**given)  # type: ignore[arg-type]
+    steps = config.period / dt
+    if abs(steps - round(steps)) > 1e-6 * steps or config.period > config.block:
+        raise reader.error("planner.period", config.period,
+                           f"a whole multiple of simulation.dt = {dt:g} s, at most "
+                           f"planner.block = {config.block:g} s")
+    return config
 
 
 def _sensors(reader: Reader, table: object, plant: PlantModel) -> Sensors | None:

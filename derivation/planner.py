@@ -28,16 +28,16 @@ values once: the generated planner holds them as constants.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
-import scipy.linalg as sl
 import sympy as sp
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """The planner's settings (see the module docstring for each step)."""
+    """The planner's settings (see the module docstring for each step): the model file's
+    optional ``[planner]`` table, each key within :data:`RANGES`."""
 
     period: float = 1e-3  # s: the controller's sample period T
     block: float = 0.015  # s: one torque block of the plan
@@ -50,6 +50,16 @@ class PlannerConfig:
     lag: float = 0.036  # s^2/rad: the target lag on a ramp is lag * ẏ_r |ẏ_r|
     lag_time: float = 0.2  # s
     substeps: int = 2  # RK4 steps of the model per sample
+
+
+RANGES: dict[str, tuple[float, float]] = {
+    "period": (1e-6, 0.1), "block": (1e-6, 1.0), "blocks": (1, 64), "iterations": (1, 1000),
+    "share": (0.01, 1.0), "position": (1e-9, 1e9), "speed": (0.0, 1e9), "effort": (1e-12, 1e9),
+    "lag": (0.0, 10.0), "lag_time": (1e-6, 100.0), "substeps": (1, 100)}
+"""The admissible range of each setting (both ends included); blocks, iterations and
+substeps are whole numbers, and the period must also be a whole multiple of the model's
+dt and at most one block."""
+INTEGERS = {f.name for f in fields(PlannerConfig) if f.type in (int, "int")}
 
 
 @dataclass(frozen=True)
@@ -103,6 +113,8 @@ def steady_map(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 def _discrete(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
     """x_{j+1} = Ad x_j + Bd v_j for v held over T (Van Loan's block exponential)."""
+    import scipy.linalg as sl  # here: the model loader imports this module for its settings
+
     n = len(B)
     M = np.zeros((n + 1, n + 1))
     M[:n, :n], M[:n, n] = A, B
@@ -113,6 +125,8 @@ def _discrete(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.nd
 def design_planner(A: np.ndarray, B: np.ndarray, u_max: float,
                    config: PlannerConfig) -> PlannerDesign:
     """The condensed QP of step 4 and the steady-state map of step 3."""
+    import scipy.linalg as sl
+
     n, N = len(B), config.blocks
     Ad, Bd = _discrete(A, B, config.block)
     Q = np.zeros((n, n))

@@ -228,3 +228,67 @@ def test_gains_the_planners_period_cannot_step_are_refused(tmp_path: Path) -> No
                      plan, "--out", tmp_path / "s")
     assert result.returncode == 2 and "strategies: planned: controller.eps2" in result.stderr
     assert not (tmp_path / "s").exists()
+
+
+def _with_planner(tmp_path: Path, table: str, source: Path = ACTUATOR) -> Path:
+    path = tmp_path / "planned.toml"
+    path.write_text(source.read_text().split("\n[provenance]")[0] + "\n[planner]\n" + table)
+    return path
+
+
+def test_the_planner_settings_come_from_the_model_file(tmp_path: Path) -> None:
+    """[planner] sets the generated planner (its period, blocks, lag...), is part of the
+    model's digest, and reaches the planned run: at a 2 ms period the run samples every
+    2 ms and the C is generated for it."""
+    from ehbfta.codegen.emit import generate
+
+    model = load_model(_with_planner(tmp_path, "period = 2e-3\nblock = 0.02\nblocks = 10\n"
+                                               "iterations = 15\nlag = 0.03\n"))
+    assert model.digest() != load_model(ACTUATOR).digest()
+    assert model.plant_digest() == load_model(ACTUATOR).plant_digest()  # the same plant
+    spec = spec_of(model)
+    d = planner_design(spec)
+    assert (d.config.period, d.config.blocks, d.config.iterations, d.config.lag) == \
+        (2e-3, 10, 15, 0.03) and d.H.shape == (10, 10)
+    assert "#define EHB_PL_PERIOD 0.002" in generate(spec)["ehb_params.h"]
+    lib = build(spec, tmp_path / "b")
+    error, peak = sampled(lib, spec, dataclasses.replace(BY_NAME["exp1"], duration=1.5))
+    assert 0 < error < 0.1 and peak <= spec.values["u_max"]
+
+
+@pytest.mark.parametrize(("table", "message"), [
+    ("horizon = 1.0\n", "unknown key [planner] 'horizon'"),
+    ("blocks = 0\n", "planner.blocks = 0: allowed a whole number in [1, 64]"),
+    ("blocks = 2.5\n", "planner.blocks = 2.5: allowed a whole number"),
+    ("share = 1.5\n", "planner.share = 1.5: allowed 0.01 <= share <= 1"),
+    ("period = 1.5e-5\n", "planner.period = 1.5e-05: allowed a whole multiple of "
+                          "simulation.dt = 1e-05 s"),
+    ("period = 0.02\nblock = 0.01\n", "at most planner.block = 0.01 s"),
+])
+def test_a_bad_planner_table_is_refused_by_field(tmp_path: Path, table: str, message: str
+                                                 ) -> None:
+    from ehbfta.derivation.reading import ModelError
+
+    with pytest.raises(ModelError, match=message.replace("[", r"\[").replace("]", r"\]")
+                       .replace("+", r"\+").replace(".", r"\.")):
+        load_model(_with_planner(tmp_path, table))
+
+
+def test_a_planner_table_needs_a_limit(tmp_path: Path) -> None:
+    from ehbfta.derivation.model import preset_path
+    from ehbfta.derivation.reading import ModelError
+
+    with pytest.raises(ModelError, match=r"\[planner\] needs a torque limit"):
+        load_model(_with_planner(tmp_path, "lag = 0.03\n", preset_path("paper")))
+
+
+def test_the_documented_planner_table_is_the_defaults() -> None:
+    """docs/plants.md shows a [planner] table with every key: it must be the defaults."""
+    import tomllib
+
+    from ehbfta.derivation.planner import RANGES
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "plants.md").read_text()
+    block = text.split("```toml\n[planner]\n", 1)[1].split("```", 1)[0]
+    shown = tomllib.loads(block)
+    assert shown == dataclasses.asdict(PlannerConfig()) and set(shown) == set(RANGES)

@@ -91,6 +91,7 @@ class Sweep:
     u_max: float | None = None  # N m; None: the model's
     duration: float | None = None  # s; None: each experiment's own
     band: dict[str, float] = field(default_factory=lambda: dict(BANDS))  # of x1, per experiment
+    planned_period: float = PlannerConfig().period  # s: the model's planner's, its one period
     units: tuple[str, str, str] = ("rad", "rad/s", "N m")  # of x1, x2 and u (the model's)
     chunk: int = 16  # runs per Dask task
 
@@ -100,7 +101,7 @@ class Sweep:
         planned strategy only where it runs (:func:`runs_at`)."""
         return [c for c in itertools.product(self.experiments, self.strategies, self.sensing,
                                              self.precisions, self.sample_periods)
-                if runs_at(c[1], c[2], c[4])]
+                if runs_at(c[1], c[2], c[4], self.planned_period)]
 
     @property
     def runs(self) -> int:
@@ -193,14 +194,10 @@ PAPER_KEYS = ("experiments", "band", "mismatch")
 """The default plan's keys that name the paper's model: its experiments and parameters."""
 
 
-PLANNED_PERIOD = PlannerConfig().period
-"""The one sample period the planned strategy's planner is generated for (s)."""
-
-
-def runs_at(strategy: str, sensing: str, period: float) -> bool:
+def runs_at(strategy: str, sensing: str, period: float, planned_period: float) -> bool:
     """Whether a case exists: the planned strategy runs on every state at its planner's
     period only (its generated loop has no observer, its planner one period)."""
-    return strategy != PLANNED or (sensing == FULL and math.isclose(period, PLANNED_PERIOD))
+    return strategy != PLANNED or (sensing == FULL and math.isclose(period, planned_period))
 
 
 def default_plan() -> Path:
@@ -215,6 +212,8 @@ def _default_data(model: Model) -> dict:
     data = read_toml(default_plan().read_text(encoding="utf-8"), "default plan", SweepError)
     if not model.plant.limited:  # the planned strategy plans within a limit
         data["strategies"] = [s for s in data["strategies"] if s != PLANNED]
+    elif not any(math.isclose(p, model.planner_config.period) for p in data["sample_periods"]):
+        data["sample_periods"].append(model.planner_config.period)  # its one period
     if not gear_train_kind(build_plant(model.plant)):
         data = {k: v for k, v in data.items() if k not in PAPER_KEYS}
         data["sample_periods"] = [p for p in data["sample_periods"] if p >= model.dt
@@ -261,6 +260,7 @@ def load_sweep(path: Path | None, model: Model) -> Sweep:
                           for k in table}
     kw["admissible"] = admissible(model, kw["mismatch"])
     kw["units"] = model.plant.units
+    kw["planned_period"] = model.planner_config.period
     experiments = experiments_by_name(model)
     if model.experiments:  # a model file's references, each with its band
         smooth = tuple(e.name for e in model.experiments if e.shape != "steps")
@@ -297,6 +297,11 @@ def load_sweep(path: Path | None, model: Model) -> Sweep:
         if key in data:
             kw[key] = _choices(data, key, allowed)
     sweep = Sweep(**kw)
+    if PLANNED in sweep.strategies and not any(
+            math.isclose(p, sweep.planned_period) for p in sweep.sample_periods):
+        raise SweepError(f"sample_periods = {_shown(list(sweep.sample_periods))}: allowed a "
+                         f"list holding the planner's period, {sweep.planned_period:g} s "
+                         "(planner.period), where strategies holds planned")
     _check_size(sweep)
     return sweep
 

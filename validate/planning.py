@@ -18,7 +18,7 @@ import numpy as np
 from ehbfta.base.errors import UserError
 from ehbfta.base.names import PLANNED, TRANSIENT_S
 from ehbfta.codegen.binding import Library
-from ehbfta.codegen.planner import planner_design
+from ehbfta.codegen.planner import planner_config
 from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
@@ -48,7 +48,10 @@ def unsteppable(spec: Spec, values: Mapping[str, float] | None = None) -> str | 
     −k_i ξ_i), stable only for T < 2 ε_i and T < 2 / k_i (necessary, not sufficient: the
     loop couples them)."""
     values = spec.values if values is None else values
-    period = planner_design(spec).config.period
+    period, dt = planner_config(spec).period, spec.values["dt"]
+    if not math.isclose(round(period / dt) * dt, period, rel_tol=1e-9):
+        return (f"planner.period = {period:g} s: the planned strategy's planner runs every "
+                f"period; allowed a whole multiple of simulation.dt = {dt:g} s")
     for i in range(1, len(spec.plant.states) + 1):
         if values[f"k{i}"] * period >= 2:
             return (f"controller.k{i} = {values[f'k{i}']:g}: the planned strategy steps ξ{i} "
@@ -76,10 +79,8 @@ def sampled(lib: Library, spec: Spec, experiment: Experiment, single: bool = Fal
     reason = unsteppable(spec, values)
     if reason is not None:
         raise UserError(reason)
-    dt, period = spec.values["dt"], planner_design(spec).config.period
+    dt, period = spec.values["dt"], planner_config(spec).period
     every = round(period / dt)
-    if not math.isclose(every * dt, period, rel_tol=1e-9):
-        raise ValueError(f"dt = {dt:g} s does not divide the planner's period {period:g} s")
     t = experiment.times(dt)
     y_r, yd_r = experiment.reference(t)
     p_c, p_p = parameter_vectors(spec, values, plant_values)
@@ -96,4 +97,4 @@ def score(lib: Library, spec: Spec, experiment: Experiment) -> PlannedScore:
     assert experiment.continued is not None
     own, peak = sampled(lib, spec, experiment)
     continued, peak_c = sampled(lib, spec, replace(experiment, reference=experiment.continued))
-    return PlannedScore(own, continued, max(peak, peak_c), planner_design(spec).config.period)
+    return PlannedScore(own, continued, max(peak, peak_c), planner_config(spec).period)

@@ -21,7 +21,7 @@ from ehbfta.derivation.spec import PlantSpec, Spec
 from .sx import to_sx
 
 
-def planner_config(spec: Spec) -> PlannerConfig:
+def spec_settings(spec: Spec) -> PlannerConfig:
     """The model file's ``[planner]`` settings, else the defaults."""
     return PlannerConfig(**spec.model_values.get("planner", {}))
 
@@ -35,7 +35,7 @@ def planner_design(spec: Spec, config: PlannerConfig | None = None) -> PlannerDe
     values = {sp.Symbol(k, real=True): v for k, v in spec.values.items()}
     values |= {sp.Symbol(k, positive=True): v for k, v in spec.values.items()}
     A, B = linear_model(spec.planned.nominal, plan, torque, values)
-    return design_planner(A, B, spec.values["u_max"], config or planner_config(spec))
+    return design_planner(A, B, spec.values["u_max"], config or spec_settings(spec))
 
 
 def model_rates(plant: PlantSpec, values: dict[str, float]) -> ca.Function:

@@ -18,7 +18,7 @@ import numpy as np
 from ehbfta.base.errors import UserError
 from ehbfta.base.names import PLANNED, TRANSIENT_S
 from ehbfta.codegen.binding import Library
-from ehbfta.codegen.planner import planner_config
+from ehbfta.codegen.planner import spec_settings
 from ehbfta.derivation.spec import Spec
 
 from .experiments import Experiment
@@ -48,7 +48,7 @@ def unsteppable(spec: Spec, values: Mapping[str, float] | None = None) -> str | 
     −k_i ξ_i), stable only for T < 2 ε_i and T < 2 / k_i (necessary, not sufficient: the
     loop couples them)."""
     values = spec.values if values is None else values
-    period, dt = planner_config(spec).period, spec.values["dt"]
+    period, dt = spec_settings(spec).period, spec.values["dt"]
     if not math.isclose(round(period / dt) * dt, period, rel_tol=1e-9):
         return (f"planner.period = {period:g} s: the planned strategy's planner runs every "
                 f"period; allowed a whole multiple of simulation.dt = {dt:g} s")
@@ -79,7 +79,7 @@ def sampled(lib: Library, spec: Spec, experiment: Experiment, single: bool = Fal
     reason = unsteppable(spec, values)
     if reason is not None:
         raise UserError(reason)
-    dt, period = spec.values["dt"], planner_config(spec).period
+    dt, period = spec.values["dt"], spec_settings(spec).period
     every = round(period / dt)
     t = experiment.times(dt)
     y_r, yd_r = experiment.reference(t)
@@ -97,4 +97,4 @@ def score(lib: Library, spec: Spec, experiment: Experiment) -> PlannedScore:
     assert experiment.continued is not None
     own, peak = sampled(lib, spec, experiment)
     continued, peak_c = sampled(lib, spec, replace(experiment, reference=experiment.continued))
-    return PlannedScore(own, continued, max(peak, peak_c), planner_config(spec).period)
+    return PlannedScore(own, continued, max(peak, peak_c), spec_settings(spec).period)

@@ -32,7 +32,7 @@ from .api import api_sources, layout_version
 from .banner import c_header, fill, hash_header, header_lines, template
 from .functions import CasadiCode, Sizes, casadi_code
 from .manifest import manifest
-from .planner import planner_design
+from .planner import spec_settings
 
 CFLAGS = "-std=c99 -pedantic -Wall -Wextra -Werror -O2"
 """The flags the generated C must compile cleanly with."""
@@ -200,7 +200,7 @@ def _observer_block(spec: Spec) -> list[str]:
 def _planned_block(spec: Spec) -> list[str]:
     """The planned strategy's sizes and the period its planner is generated for."""
     assert spec.planned is not None
-    c = planner_design(spec).config
+    c = spec_settings(spec)
     states = ", ".join(q.name for q in spec.planned.law.states)
     return [f"#define EHB_PL_NC {len(spec.planned.law.states)}  /* the planned strategy's "
             f"state c = ({states}) */",

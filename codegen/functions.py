@@ -29,6 +29,7 @@ import casadi as ca
 import sympy as sp
 
 from ehbfta.base.names import DOUBLE, FINITE_TIME, PRECISIONS, SHORT
+from ehbfta.derivation.planner import PlannerDesign
 from ehbfta.derivation.prepared import Derived, Prepared, prepare
 from ehbfta.derivation.spec import ObserverSpec, PlantSpec, Spec, StrategySpec
 
@@ -71,9 +72,10 @@ class CasadiCode:
 def casadi_code(spec: Spec) -> CasadiCode:
     """Prepare ``spec`` once and build the functions of every precision from it."""
     prepared = prepare(spec)
+    design = planner_design(spec) if spec.planned is not None else None  # once, both precisions
     return CasadiCode(prepared, sizes(spec, prepared),
                       {p.name: [*build_functions(prepared, p.prefix),
-                                *planned_functions(spec, p.prefix)]
+                                *planned_functions(spec, design, p.prefix)]
                        for p in PRECISIONS.values()})
 
 
@@ -255,10 +257,11 @@ def build_functions(prepared: Prepared, prefix: str = DOUBLE.prefix) -> list[ca.
     return functions
 
 
-def planned_functions(spec: Spec, prefix: str = DOUBLE.prefix) -> list[ca.Function]:
-    """The planned strategy's ``pl_plan`` and ``pl_update`` (none without one); the planner
-    is made from the unprepared spec, its constants at the model's values."""
-    if spec.planned is None:
+def planned_functions(spec: Spec, design: PlannerDesign | None,
+                      prefix: str = DOUBLE.prefix) -> list[ca.Function]:
+    """The planned strategy's ``pl_plan`` and ``pl_update`` (none without one): the planner
+    of ``design`` (its constants at the model's values) on the unprepared spec's plant."""
+    if spec.planned is None or design is None:
         return []
-    return [plan_function(planner_design(spec), model_rates(spec.plant, spec.values), prefix),
+    return [plan_function(design, model_rates(spec.plant, spec.values), prefix),
             planned_update(spec.planned.law, prefix)]

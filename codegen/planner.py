@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-import sympy as sp
 
 from ehbfta.derivation.planner import PlannerConfig, PlannerDesign, design_planner, linear_model
 from ehbfta.derivation.spec import PlantSpec, Spec
@@ -32,8 +31,8 @@ def planner_design(spec: Spec, config: PlannerConfig | None = None) -> PlannerDe
     law = spec.planned.law
     n = len(spec.plant.states)
     plan, torque = law.inputs[n:2 * n], law.inputs[2 * n]
-    values = {sp.Symbol(k, real=True): v for k, v in spec.values.items()}
-    values |= {sp.Symbol(k, positive=True): v for k, v in spec.values.items()}
+    values = {s: spec.values[s.name] for e in spec.planned.nominal for s in e.free_symbols
+              if s.name in spec.values}  # the parameters, whatever their assumptions
     A, B = linear_model(spec.planned.nominal, plan, torque, values)
     return design_planner(A, B, spec.values["u_max"], config or spec_settings(spec))
 

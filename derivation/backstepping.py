@@ -176,7 +176,7 @@ class Controller:
 
     @property
     def planned(self) -> bool:
-        """A planner, not command filters, gives ᾱ_i (see the module docstring)."""
+        """A planner gives ᾱ_i its reference and feedforward (see the module docstring)."""
         return bool(self.plan)
 
     def seen(self, i: int) -> sp.Expr:

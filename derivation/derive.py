@@ -32,7 +32,7 @@ class Derivation:
     plant: Plant
     controllers: dict[str, Controller]
     observer: Observer | None = None  # the model's [sensors]: the output-feedback case
-    planned: Controller | None = None  # the planned design (a planner for the filters)
+    planned: Controller | None = None  # the planned design (a model with a torque limit)
 
     @property
     def controller_params(self) -> tuple[sp.Symbol, ...]:
@@ -48,8 +48,9 @@ class Derivation:
 
 
 def derive(model: Model) -> Derivation:
-    """Derive the plant (eqs. 1-8), the controllers (eqs. 9-51) and, for a model with
-    [sensors], the observer (derivation/observer.py)."""
+    """Derive the plant (eqs. 1-8), the controllers (eqs. 9-51), for a model with a torque
+    limit the planned design, and for a model with [sensors] the observer
+    (derivation/observer.py)."""
     plant = build_plant(model.plant)
     smooth = model.gains.delta is not None
     controllers = {name: design(plant.system, **options, smooth=smooth)

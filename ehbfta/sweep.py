@@ -69,8 +69,9 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
                   say: Say) -> dict[str, str | bytes]:
     """Every file ``ehbfta sweep`` writes, by name."""
     start = time.perf_counter()
+    spec = spec_of(model)
     if PLANNED in sweep.strategies:  # refused before the work, as every bad input
-        reason = planning.unsteppable(spec_of(model))
+        reason = planning.unsteppable(spec)
         if reason is not None:
             raise UserError(f"strategies: planned: {reason}")
     where = scheduler or f"a local Dask cluster ({workers or 'all'} workers)"
@@ -101,7 +102,7 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         montecarlo.write_table(rows, folder / "sweep.parquet")
-        write_cases(folder / "worst.rrd", cases, info, stride=10, plant=spec_of(model).plant)
+        write_cases(folder / "worst.rrd", cases, info, stride=10, plant=spec.plant)
         names = ["sweep.parquet", "worst.rrd", *sweep_figures(
             [r | {"strategy": montecarlo.label(r["strategy"], r["sensing"])} for r in rows],
             sweep.band, folder)]

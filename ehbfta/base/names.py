@@ -19,8 +19,9 @@ saturation-aware finite-time design (u = sat(u_c), ξ_n absorbing the difference
 PAPER_STRATEGIES = (FINITE_TIME, STAR)
 """The two strategies the paper compares (its simulation claims are about them)."""
 PLANNED = "planned"
-"""The planned strategy (a planner in place of the command filters; sampled runs only, on
-a model with a torque limit): not one of :data:`STRATEGIES`, which every run covers."""
+"""The planned strategy (a planner gives the law its reference and feedforward; sampled
+runs only, on a model with a torque limit): not one of :data:`STRATEGIES`, which every run
+covers."""
 SHORT = {FINITE_TIME: "ft", STAR: "star", SATURATED: "sat", PLANNED: "pl"}
 """C name of each strategy (``ehb_<short>_update``)."""
 

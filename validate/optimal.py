@@ -46,10 +46,13 @@ report.md says so in :data:`ehbfta.validate.report.BENCHMARK_INTRO`.
 
 from __future__ import annotations
 
+import atexit
 import itertools
 import math
+import shutil
 import tempfile
 import time
+from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Self
@@ -155,12 +158,38 @@ def _friction_width(jacobian: Callable[[np.ndarray, float], np.ndarray], n: int)
                      f"below {STABLE / fastest:.3g} s; the benchmark's are {h:g} s")
 
 
-def _knot(rhs: ca.Function, jit_dir: str, length: float | None = KNOT_DT) -> ca.Function:
+_COMPILED: dict[tuple[str, float | None], ca.Function] = {}
+"""(the serialized ẋ, the knot length) -> its compiled knot (:func:`_knot`), for this
+process: a plant's knots are the same in every problem of it (its experiments, the causal
+bound, the floor)."""
+_SOLVED: deque[ca.Opti] = deque(maxlen=8)
+"""The last problems this process solved.  casadi keeps a Function's derivatives (the
+knots', compiled when a problem first asks for one) only while something uses them: held
+here, the next problem of the plant finds them compiled (the actuator preset's Exp. 3
+takes 1.6 s after Exp. 1 and 2 instead of 3.7 s; each problem holds a few MB)."""
+_JIT_FOLDER: list[str] = []
+
+
+def _jit_folder() -> str:
+    """This process's private folder (0700, removed at exit) for the compiled knots: a
+    derivative is compiled when a problem first asks for it, so the folder outlives any
+    one problem (a worker forked from this process writes into it too; the process that
+    made it removes it)."""
+    if not _JIT_FOLDER:
+        _JIT_FOLDER.append(tempfile.mkdtemp(prefix="ehb-ocp-"))
+        atexit.register(shutil.rmtree, _JIT_FOLDER[0], ignore_errors=True)
+    return _JIT_FOLDER[0]
+
+
+def _knot(rhs: ca.Function, length: float | None = KNOT_DT) -> ca.Function:
     """(x, u) -> (x after one knot of ``length`` s, x1 at each of the SUBSTEPS substeps),
-    compiled to C in ``jit_dir`` with its derivatives (IPOPT evaluates them faster than
-    casadi's virtual machine does; at -O2 the Hessian takes a third of its time at -O0,
-    and the compile a fraction of a second more).  ``length`` None: the length is a third
-    input (the knots a corner splits; a constant length compiles to faster code)."""
+    compiled to C with its derivatives (IPOPT evaluates them faster than casadi's virtual
+    machine does; at -O2 the Hessian takes a third of its time at -O0) once per plant and
+    process (:data:`_COMPILED`).  ``length`` None: the length is a third input (the knots
+    a corner splits; a constant length compiles to faster code)."""
+    key = (rhs.serialize(), length)
+    if key in _COMPILED:
+        return _COMPILED[key]
     x, u, h_in = ca.SX.sym("x", rhs.size1_in(0)), ca.SX.sym("u"), ca.SX.sym("length")
     h = (h_in if length is None else length) / SUBSTEPS
     xs, x1 = x, []
@@ -172,24 +201,23 @@ def _knot(rhs: ca.Function, jit_dir: str, length: float | None = KNOT_DT) -> ca.
         xs = xs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         x1.append(xs[0])
     cc = compiler()
-    # the files go with jit_dir (casadi's own clean-up would run after it is gone)
     jit = {"jit": True, "compiler": "shell", "jit_cleanup": False,
            "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O2"],
-                           "directory": jit_dir, "cleanup": False, "verbose": False}}
+                           "directory": _jit_folder(), "cleanup": False, "verbose": False}}
     inputs = [x, u] if length is not None else [x, u, h_in]
-    return ca.Function("knot" if length is not None else "split", inputs,
-                       [xs, ca.vertcat(*x1)], jit)
+    _COMPILED[key] = ca.Function("knot" if length is not None else "split", inputs,
+                                 [xs, ca.vertcat(*x1)], jit)
+    return _COMPILED[key]
 
 
-def _knots(rhs: ca.Function, jit_dir: str, knots: Grid
-           ) -> Callable[[ca.MX, ca.MX], tuple[ca.MX, ca.MX]]:
+def _knots(rhs: ca.Function, knots: Grid) -> Callable[[ca.MX, ca.MX], tuple[ca.MX, ca.MX]]:
     """(x (n_x × n), u (1 × n)) -> (x after each knot, x1 at each substep, SUBSTEPS × n):
     each run of KNOT_DT knots mapped over one compiled knot, the knots split at a corner
     over one with the length as an input."""
     whole = [abs(h - KNOT_DT) < 1e-12 for h in knots.lengths]
     runs = [(w, len(list(group))) for w, group in itertools.groupby(whole)]
-    uniform = _knot(rhs, jit_dir) if any(whole) else None
-    split = _knot(rhs, jit_dir, None) if not all(whole) else None
+    uniform = _knot(rhs) if any(whole) else None
+    split = _knot(rhs, None) if not all(whole) else None
 
     def step(x: ca.MX, u: ca.MX) -> tuple[ca.MX, ca.MX]:
         xs, x1s, k = [], [], 0
@@ -348,58 +376,58 @@ def _solve(spec: Spec, knots: Grid, references: Sequence[Signal], window: Window
     the largest error over all of them.  ``lag`` = (t0, t1): e1 is one constant (a
     variable) at every substep in [t0, t1]."""
     n = knots.n
-    with tempfile.TemporaryDirectory(prefix="ehb-ocp-") as jit_dir:
-        sub, lengths = knots.substeps()
-        knot = _knots(_smooth_rhs(spec), jit_dir, knots)
-        opti = ca.Opti()
-        stage = opti.parameter()
-        bound = opti.variable()
-        steady = opti.variable() if lag else None
-        us, es, masks, ise = [], [], [], 0
-        for reference in references:
-            y_sub, _ = reference(sub)
-            in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
-            x = opti.variable(len(spec.plant.states), n + 1)
-            u = opti.variable(1, n)
-            x_next, x1 = knot(x[:, :-1], u)
-            opti.subject_to(x[:, 1:] == x_next)
-            opti.subject_to(x[:, 0] == 0)
-            if np.isfinite(u_max):
-                opti.subject_to(opti.bounded(-u_max, u, u_max))
-            if us and shared:
-                opti.subject_to(u[:shared] == us[0][:shared])  # non-anticipative
-            e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
-            ise += ca.dot(e * e, lengths)
-            for row, guess in enumerate(_guess(spec, reference, np.r_[0.0, knots.ends])):
-                opti.set_initial(x[row, :], guess)
-            if in_window.any():
-                opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
-            if lag:
-                held_lag = np.flatnonzero((sub >= lag[0] - 1e-12) & (sub <= lag[1] + 1e-12))
-                opti.subject_to(e[held_lag] == steady)
-            us.append(u)
-            es.append(e)
-            masks.append(in_window)
-        mask, e = np.concatenate(masks), ca.vertcat(*es)
-        # one NLP for both stages (built and expanded once): stage = 1 minimises ∫ e1²;
-        # stage = 0 the bound, with ∫ e1² as the tie-break among the histories that reach it
-        mean_ise = ise / (len(references) * sub[-1])
-        opti.minimize(stage * ise + (1 - stage) * (bound + TIE_BREAK * mean_ise))
-        _ipopt(opti)
-        opti.set_value(stage, 1)
-        opti.set_initial(bound, 10.0)
+    sub, lengths = knots.substeps()
+    knot = _knots(_smooth_rhs(spec), knots)
+    opti = ca.Opti()
+    _SOLVED.append(opti)
+    stage = opti.parameter()
+    bound = opti.variable()
+    steady = opti.variable() if lag else None
+    us, es, masks, ise = [], [], [], 0
+    for reference in references:
+        y_sub, _ = reference(sub)
+        in_window = window(sub, y_sub) if window else np.zeros(len(sub), bool)
+        x = opti.variable(len(spec.plant.states), n + 1)
+        u = opti.variable(1, n)
+        x_next, x1 = knot(x[:, :-1], u)
+        opti.subject_to(x[:, 1:] == x_next)
+        opti.subject_to(x[:, 0] == 0)
+        if np.isfinite(u_max):
+            opti.subject_to(opti.bounded(-u_max, u, u_max))
+        if us and shared:
+            opti.subject_to(u[:shared] == us[0][:shared])  # non-anticipative
+        e = ca.vec(x1) - y_sub  # x1 is SUBSTEPS x n: vec() is in time order
+        ise += ca.dot(e * e, lengths)
+        for row, guess in enumerate(_guess(spec, reference, np.r_[0.0, knots.ends])):
+            opti.set_initial(x[row, :], guess)
+        if in_window.any():
+            opti.subject_to(opti.bounded(-bound, e[np.flatnonzero(in_window)], bound))
+        if lag:
+            held_lag = np.flatnonzero((sub >= lag[0] - 1e-12) & (sub <= lag[1] + 1e-12))
+            opti.subject_to(e[held_lag] == steady)
+        us.append(u)
+        es.append(e)
+        masks.append(in_window)
+    mask, e = np.concatenate(masks), ca.vertcat(*es)
+    # one NLP for both stages (built and expanded once): stage = 1 minimises ∫ e1²;
+    # stage = 0 the bound, with ∫ e1² as the tie-break among the histories that reach it
+    mean_ise = ise / (len(references) * sub[-1])
+    opti.minimize(stage * ise + (1 - stage) * (bound + TIE_BREAK * mean_ise))
+    _ipopt(opti)
+    opti.set_value(stage, 1)
+    opti.set_initial(bound, 10.0)
+    sol = opti.solve_limited()
+    iterations = int(sol.stats()["iter_count"])
+    if mask.any():
+        opti.set_initial(sol.value_variables())
+        opti.set_initial(bound, float(np.abs(sol.value(e))[mask].max()))
+        opti.set_value(stage, 0)
         sol = opti.solve_limited()
-        iterations = int(sol.stats()["iter_count"])
-        if mask.any():
-            opti.set_initial(sol.value_variables())
-            opti.set_initial(bound, float(np.abs(sol.value(e))[mask].max()))
-            opti.set_value(stage, 0)
-            sol = opti.solve_limited()
-            iterations += int(sol.stats()["iter_count"])
-        errors = np.abs(np.asarray(sol.value(e)).ravel())
-        return _Solution([np.atleast_1d(np.asarray(sol.value(u)).ravel()) for u in us],
-                         float(errors[mask].max() if mask.any() else errors.max()),
-                         str(sol.stats()["return_status"]), iterations)
+        iterations += int(sol.stats()["iter_count"])
+    errors = np.abs(np.asarray(sol.value(e)).ravel())
+    return _Solution([np.atleast_1d(np.asarray(sol.value(u)).ravel()) for u in us],
+                     float(errors[mask].max() if mask.any() else errors.max()),
+                     str(sol.stats()["return_status"]), iterations)
 
 
 def _guess(spec: Spec, reference: Signal, times: np.ndarray) -> list[np.ndarray]:

@@ -17,8 +17,6 @@ from ehbfta.derivation.model import Model
 from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import montecarlo, planning
 from ehbfta.validate.experiments import experiments_by_name
-from ehbfta.validate.output.figures import sweep_figures
-from ehbfta.validate.output.recording import write_cases
 
 WORST = 3
 """How many of the worst runs are replayed into ``worst.rrd``."""
@@ -99,6 +97,10 @@ def sweep_command(model: Model, sweep: montecarlo.Sweep, scheduler: str | None, 
             "sweep": montecarlo.as_json(sweep),
             "findings": found, "summary": montecarlo.finding_lines(found, sweep),
             "worst": [r["run"] for r in worst]}, indent=1, default=str) + "\n"}
+    # the plotting and recording libraries only now: a refused plan is one line at once
+    from ehbfta.validate.output.figures import sweep_figures
+    from ehbfta.validate.output.recording import write_cases
+
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         montecarlo.write_table(rows, folder / "sweep.parquet")

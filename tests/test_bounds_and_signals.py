@@ -140,10 +140,12 @@ def _live(group: int) -> list[str]:
 
 @pytest.mark.parametrize("sig", [signal.SIGINT])  # SIGTERM: test_outputs.py, same path
 def test_an_interrupt_in_the_benchmark_ends_at_once(sig: signal.Signals, tmp_path: Path) -> None:
-    """``limits`` from a cold build: its workers solve the optimal-control benchmarks (casadi
-    and IPOPT, which turn a KeyboardInterrupt into a three-line solver error) while the
-    main process compiles and simulates."""
-    command = [sys.executable, "-m", "ehbfta", "limits", "--out", str(tmp_path / "out"),
+    """``limits`` of the paper preset from a cold build: its workers solve the
+    optimal-control benchmarks (casadi and IPOPT, which turn a KeyboardInterrupt into a
+    three-line solver error) while the main process simulates (one model: one library to
+    compile before the workers start)."""
+    command = [sys.executable, "-m", "ehbfta", "limits", "--model",
+               str(preset_path("paper")), "--out", str(tmp_path / "out"),
                "--build", str(tmp_path / "build"), "--jobs", "2"]
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            start_new_session=True)
@@ -167,7 +169,8 @@ def test_an_interrupt_in_the_benchmark_ends_at_once(sig: signal.Signals, tmp_pat
         if run.poll() is None:
             os.killpg(run.pid, signal.SIGKILL)
             run.wait()
-    lines = err.strip().splitlines()
+    # the progress lines of the work done before the signal aside, one line: no solver's
+    lines = [line for line in err.strip().splitlines() if not line.startswith("[ehbfta] ")]
     assert run.returncode == cli.EXIT_INTERRUPTED, err[-2000:]
     assert lines == [processes.INTERRUPTED_LINE], err[-2000:]
     assert took < 4, took

@@ -184,8 +184,9 @@ def _jit_folder() -> str:
 def _knot(rhs: ca.Function, length: float | None = KNOT_DT) -> ca.Function:
     """(x, u) -> (x after one knot of ``length`` s, x1 at each of the SUBSTEPS substeps),
     compiled to C with its derivatives (IPOPT evaluates them faster than casadi's virtual
-    machine does; at -O2 the Hessian takes a third of its time at -O0) once per plant and
-    process (:data:`_COMPILED`).  ``length`` None: the length is a third input (the knots
+    machine does) once per plant and process (:data:`_COMPILED`).  At -O1: the actuator
+    preset's three benchmarks in one process take 14.0 s, against 15.2 s at -O2 (whose
+    compiles take longer than its faster Hessian saves) and 19.7 s at -O0.  ``length`` None: the length is a third input (the knots
     a corner splits; a constant length compiles to faster code)."""
     key = (rhs.serialize(), length)
     if key in _COMPILED:
@@ -202,7 +203,7 @@ def _knot(rhs: ca.Function, length: float | None = KNOT_DT) -> ca.Function:
         x1.append(xs[0])
     cc = compiler()
     jit = {"jit": True, "compiler": "shell", "jit_cleanup": False,
-           "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O2"],
+           "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O1"],
                            "directory": _jit_folder(), "cleanup": False, "verbose": False}}
     inputs = [x, u] if length is not None else [x, u, h_in]
     _COMPILED[key] = ca.Function("knot" if length is not None else "split", inputs,

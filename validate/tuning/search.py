@@ -19,7 +19,6 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-import cma
 import numpy as np
 
 from ehbfta.base.progress import Say, counter
@@ -94,6 +93,8 @@ def search(spec: Spec, model: Model, gain_names: tuple[str, ...], setup: Setup, 
            client: object | None = None) -> SearchResult:
     """Minimise the objective from the model's gains; returns the best point found
     (``client``: a Dask client to use instead of the one ``setup`` names)."""
+    import cma  # here, not at the top: a refused tune is one line without importing scipy
+
     begin = time.perf_counter()
     text = model_text(model)
     sp = search_space(spec, gain_names)

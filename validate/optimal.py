@@ -186,8 +186,9 @@ def _knot(rhs: ca.Function, length: float | None = KNOT_DT) -> ca.Function:
     compiled to C with its derivatives (IPOPT evaluates them faster than casadi's virtual
     machine does) once per plant and process (:data:`_COMPILED`).  At -O1: the actuator
     preset's three benchmarks in one process take 14.0 s, against 15.2 s at -O2 (whose
-    compiles take longer than its faster Hessian saves) and 19.7 s at -O0.  ``length`` None: the length is a third input (the knots
-    a corner splits; a constant length compiles to faster code)."""
+    compiles take longer than its faster Hessian saves) and 19.7 s at -O0.  ``length``
+    None: the length is a third input (the knots a corner splits; a constant length
+    compiles to faster code)."""
     key = (rhs.serialize(), length)
     if key in _COMPILED:
         return _COMPILED[key]

@@ -83,12 +83,14 @@ def test_the_float32_c_computes_in_float() -> None:
 @pytest.fixture(scope="module")
 def examples_run(tmp_path_factory) -> tuple[Path, str]:
     """``ehbfta pipeline`` with every example (one run, one report: none is the gear
-    train): the output folder and the report."""
+    train): the output folder and the report.  In one process (``--jobs 0``: the suite's
+    workers fill the cores already, and one process compiles each plant's benchmark
+    knots once; the pool's path is the two-models test's below)."""
     tmp = tmp_path_factory.mktemp("examples")
     out = tmp / "out"
     result = run_cli("pipeline", *(a for name in PLANTS
                                    for a in ("--model", EXAMPLES / f"{name}.toml")),
-                     "--out", out, "--build", tmp / "build")
+                     "--out", out, "--build", tmp / "build", "--jobs", "0")
     assert result.returncode == 0, result.stderr[-2000:]
     return out, (out / "report.md").read_text()
 

@@ -28,11 +28,14 @@ def deriv(paper_model: Model) -> Derivation:
 
 @pytest.fixture(scope="session")
 def pipeline_out(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
-    """``ehbfta pipeline`` on both presets, from an empty build folder (a cold run)."""
+    """``ehbfta pipeline`` on both presets, from an empty build folder (a cold run), with
+    its own TMPDIR (``tmp``: what the run and its workers leave there)."""
     from .helpers import run_cli
 
     root = tmp_path_factory.mktemp("pipeline")
-    result = run_cli("pipeline", "--out", root / "out", "--build", root / "build")
+    (root / "tmp").mkdir()
+    result = run_cli("pipeline", "--out", root / "out", "--build", root / "build",
+                     tmpdir=root / "tmp")
     assert result.returncode == 0, result.stderr[-3000:]
     return root, result
 

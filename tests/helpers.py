@@ -22,13 +22,14 @@ from ehbfta.derivation.model import MAGNITUDE, Model, preset_path
 from ehbfta.derivation.plant import Plant, build_plant, gear_train
 
 
-def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = True
-            ) -> subprocess.CompletedProcess:
+def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = True,
+            tmpdir: Path | None = None) -> subprocess.CompletedProcess:
     """Run ``ehbfta`` in a subprocess (as a user would) and capture its output.
 
     The command shares the run's result cache (``conftest.RESULTS_FOR_COMMANDS``) unless
-    ``shared_results`` is False: a test of what a cold run computes must say so."""
-    env = dict(os.environ)
+    ``shared_results`` is False: a test of what a cold run computes must say so.
+    ``tmpdir``: the command's TMPDIR (to see what it leaves there)."""
+    env = dict(os.environ) | ({"TMPDIR": str(tmpdir)} if tmpdir is not None else {})
     shared = env.pop("EHBFTA_TEST_RESULT_CACHE", None)
     if shared and shared_results:
         env[SHARED] = shared

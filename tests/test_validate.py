@@ -45,6 +45,9 @@ def test_pipeline_writes_everything_and_says_where(pipeline_out) -> None:
         assert f"{RERUN} {out / preset / 'exp1.rrd'}" in result.stdout
     assert f"report: {out / 'report.md'}" in result.stdout
     assert not [p for p in root.iterdir() if p.name.startswith(".out-")]
+    # nothing left in TMPDIR: not the folders of the benchmark's compiled knots, which
+    # the pool's workers (leaving without atexit) made and removed themselves
+    assert list((root / "tmp").iterdir()) == []
     # the web-viewer hint opens a recording of this run, named in full
     hint = shlex.split(next(line for line in result.stdout.splitlines() if " view " in line)
                        .strip().removeprefix("(or: ").removesuffix(")"))

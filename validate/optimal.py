@@ -46,9 +46,9 @@ report.md says so in :data:`ehbfta.validate.report.BENCHMARK_INTRO`.
 
 from __future__ import annotations
 
-import atexit
 import itertools
 import math
+import multiprocessing.util
 import shutil
 import tempfile
 import time
@@ -173,11 +173,13 @@ _JIT_FOLDER: list[str] = []
 def _jit_folder() -> str:
     """This process's private folder (0700, removed at exit) for the compiled knots: a
     derivative is compiled when a problem first asks for it, so the folder outlives any
-    one problem (a worker forked from this process writes into it too; the process that
-    made it removes it)."""
+    one problem.  A worker forked from this process writes into it too, and the process
+    that made it removes it: a pool's worker too, which leaves by ``os._exit`` (no
+    atexit), running only multiprocessing's own finalizers."""
     if not _JIT_FOLDER:
         _JIT_FOLDER.append(tempfile.mkdtemp(prefix="ehb-ocp-"))
-        atexit.register(shutil.rmtree, _JIT_FOLDER[0], ignore_errors=True)
+        multiprocessing.util.Finalize(None, shutil.rmtree, args=(_JIT_FOLDER[0],),
+                                      kwargs={"ignore_errors": True}, exitpriority=0)
     return _JIT_FOLDER[0]
 
 

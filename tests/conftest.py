@@ -67,15 +67,20 @@ def pytest_unconfigure(config: pytest.Config) -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-LONGEST_FIRST = ("test_any_plant.py", "test_optimal.py", "test_sweep.py", "test_codegen.py",
-                 "test_viewer.py", "test_validate.py", "test_keys_and_caches.py",
-                 "test_output_feedback.py", "test_audit.py", "test_robustness.py",
+LONGEST_FIRST = ("test_any_plant.py", "test_validate.py", "test_optimal.py", "test_sweep.py",
+                 "test_codegen.py", "test_viewer.py", "test_output_feedback.py",
+                 "test_audit.py", "test_robustness.py", "test_keys_and_caches.py",
                  "test_design.py", "test_control.py", "test_firmware.py", "test_limits.py",
                  "test_install.py", "test_types.py", "test_complexity.py")
 """Files whose tests take longest (tens of seconds each, the sums of `--durations=0` per
-file, 2026-12-18), longest first: handed out first,
-so that the two workers finish together instead of one running a long file alone at
-the end (`--dist loadfile` hands out files in collection order)."""
+file, 2026-12-18), longest first: handed out first, so that the two workers finish
+together instead of one running a long file alone at the end (`--dist loadfile` hands
+out files in collection order).  Out of that order: test_validate.py second, and
+test_keys_and_caches.py later than its length would put it, so that the presets'
+pipeline (the paper model's references, checks and claims) is in the shared result cache
+when test_keys_and_caches.py validates the same paper model (a/x.toml holds the preset's
+text: the same digest; that validate takes 29 s of CPU cold, 16 s with the pipeline's
+results)."""
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

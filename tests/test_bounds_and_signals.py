@@ -147,8 +147,10 @@ def test_an_interrupt_in_the_benchmark_ends_at_once(sig: signal.Signals, tmp_pat
     command = [sys.executable, "-m", "ehbfta", "limits", "--model",
                str(preset_path("paper")), "--out", str(tmp_path / "out"),
                "--build", str(tmp_path / "build"), "--jobs", "2"]
+    (tmp_path / "tmp").mkdir()  # its TMPDIR: what the run and its killed workers leave
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           start_new_session=True)
+                           start_new_session=True,
+                           env=os.environ | {"TMPDIR": str(tmp_path / "tmp")})
     def pool() -> int:  # the pool's workers: python processes of the group but the main
         return sum("ehbfta" in line or "multiprocessing" in line
                    for line in _live(run.pid)) - 1
@@ -177,6 +179,8 @@ def test_an_interrupt_in_the_benchmark_ends_at_once(sig: signal.Signals, tmp_pat
     time.sleep(0.5)
     assert _live(run.pid) == []  # every worker (and compiler) is gone too
     assert not (tmp_path / "out").exists()
+    # nor the workers' compiled knots (a compiler killed mid-run may leave its own files)
+    assert not list((tmp_path / "tmp").glob("ehb-ocp-*"))
 
 
 def test_an_error_a_solver_made_of_the_interrupt_is_the_interrupt(monkeypatch, capsys) -> None:

@@ -167,20 +167,22 @@ _SOLVED: deque[ca.Opti] = deque(maxlen=8)
 knots', compiled when a problem first asks for one) only while something uses them: held
 here, the next problem of the plant finds them compiled (the actuator preset's Exp. 3
 takes 1.6 s after Exp. 1 and 2 instead of 3.7 s; each problem holds a few MB)."""
-_JIT_FOLDER: list[str] = []
+def _private_folder() -> str:
+    """A new private folder (0700), removed when the process that made it exits: by
+    multiprocessing's finalizers, which run in a pool's worker too (it leaves by
+    ``os._exit``, without atexit)."""
+    folder = tempfile.mkdtemp(prefix="ehb-ocp-")
+    multiprocessing.util.Finalize(None, shutil.rmtree, args=(folder,),
+                                  kwargs={"ignore_errors": True}, exitpriority=0)
+    return folder
 
 
-def _jit_folder() -> str:
-    """This process's private folder (0700, removed at exit) for the compiled knots: a
-    derivative is compiled when a problem first asks for it, so the folder outlives any
-    one problem.  A worker forked from this process writes into it too, and the process
-    that made it removes it: a pool's worker too, which leaves by ``os._exit`` (no
-    atexit), running only multiprocessing's own finalizers."""
-    if not _JIT_FOLDER:
-        _JIT_FOLDER.append(tempfile.mkdtemp(prefix="ehb-ocp-"))
-        multiprocessing.util.Finalize(None, shutil.rmtree, args=(_JIT_FOLDER[0],),
-                                      kwargs={"ignore_errors": True}, exitpriority=0)
-    return _JIT_FOLDER[0]
+JIT_FOLDER = _private_folder()
+"""Where this process's knots are compiled, made when the module is imported: a
+derivative is compiled when a problem first asks for it, so the folder outlives any one
+problem.  The workers of a pool forked after the import (the pipeline's, the limits')
+compile into it too, and leave it to this process, which removes it even where it killed
+them (an interrupt)."""
 
 
 def _knot(rhs: ca.Function, length: float | None = KNOT_DT) -> ca.Function:
@@ -207,7 +209,7 @@ def _knot(rhs: ca.Function, length: float | None = KNOT_DT) -> ca.Function:
     cc = compiler()
     jit = {"jit": True, "compiler": "shell", "jit_cleanup": False,
            "jit_options": {"compiler": cc, "linker": cc, "flags": ["-O1"],
-                           "directory": _jit_folder(), "cleanup": False, "verbose": False}}
+                           "directory": JIT_FOLDER, "cleanup": False, "verbose": False}}
     inputs = [x, u] if length is not None else [x, u, h_in]
     _COMPILED[key] = ca.Function("knot" if length is not None else "split", inputs,
                                  [xs, ca.vertcat(*x1)], jit)

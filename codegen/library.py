@@ -10,15 +10,14 @@ it compiled; a library that is not that file (emptied, overwritten) is compiled 
 
 from __future__ import annotations
 
-import atexit
 import hashlib
 import json
 import os
 import shutil
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
+from ehbfta.base import processes
 from ehbfta.base.errors import UserError
 from ehbfta.base.files import Lock, remove_stale
 from ehbfta.base.names import DOUBLE, LIBRARY, BuildFolder
@@ -100,11 +99,11 @@ _COPIES: list[Path] = []
 
 
 def _copy(library: Path, sha: str) -> Path:
-    """The library as ``libehb-<sha256>.so`` in this process's private folder (0700, removed
-    at exit), copied if it has the sha256 ``sha`` (else a BindingError)."""
+    """The library as ``libehb-<sha256>.so`` in this process's private folder
+    (:func:`~ehbfta.base.processes.own_folder`), copied if it has the sha256 ``sha`` (else
+    a BindingError)."""
     if not _COPIES:
-        _COPIES.append(Path(tempfile.mkdtemp(prefix="ehbfta-libraries-")))
-        atexit.register(shutil.rmtree, _COPIES[0], ignore_errors=True)
+        _COPIES.append(Path(processes.own_folder("ehbfta-libraries-")))
     copy = _COPIES[0] / f"libehb-{sha}.so"
     if not copy.is_file():
         data = library.read_bytes()

@@ -48,9 +48,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import multiprocessing.util
-import shutil
-import tempfile
 import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
@@ -60,6 +57,7 @@ from typing import Self
 import casadi as ca
 import numpy as np
 
+from ehbfta.base import processes
 from ehbfta.base.cache import Items, dataclass_schema, register
 from ehbfta.base.names import BENCHMARK, CAUSAL, FLOOR, TRANSIENT_S
 from ehbfta.codegen.binding import Library
@@ -167,17 +165,9 @@ _SOLVED: deque[ca.Opti] = deque(maxlen=8)
 knots', compiled when a problem first asks for one) only while something uses them: held
 here, the next problem of the plant finds them compiled (the actuator preset's Exp. 3
 takes 1.6 s after Exp. 1 and 2 instead of 3.7 s; each problem holds a few MB)."""
-def _private_folder() -> str:
-    """A new private folder (0700), removed when the process that made it exits: by
-    multiprocessing's finalizers, which run in a pool's worker too (it leaves by
-    ``os._exit``, without atexit)."""
-    folder = tempfile.mkdtemp(prefix="ehb-ocp-")
-    multiprocessing.util.Finalize(None, shutil.rmtree, args=(folder,),
-                                  kwargs={"ignore_errors": True}, exitpriority=0)
-    return folder
 
 
-JIT_FOLDER = _private_folder()
+JIT_FOLDER = processes.own_folder("ehb-ocp-")
 """Where this process's knots are compiled, made when the module is imported: a
 derivative is compiled when a problem first asks for it, so the folder outlives any one
 problem.  The workers of a pool forked after the import (the pipeline's, the limits')

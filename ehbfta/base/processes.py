@@ -10,14 +10,20 @@ take one path, a ``KeyboardInterrupt`` in the main process, remembered by
 as casadi's IPOPT does, cannot hide it).  Workers ignore SIGINT (a Ctrl-C reaches the
 whole process group) and die at SIGTERM; a pool shut down while an interrupt is on its
 way up kills its workers instead of waiting for their jobs.
+
+A process's own temporary folder (:func:`own_folder`) is removed when that process exits,
+a pool's worker included.
 """
 
 from __future__ import annotations
 
 import ctypes
+import multiprocessing.util
 import os
+import shutil
 import signal
 import sys
+import tempfile
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, process
 from types import FrameType
@@ -173,3 +179,14 @@ def keep_freed_memory(limit: int = 1 << 30) -> None:
     if mallopt is not None:
         mallopt(M_MMAP_THRESHOLD, limit)
         mallopt(M_TRIM_THRESHOLD, limit)
+
+
+def own_folder(prefix: str) -> str:
+    """A new private folder (0700) in TMPDIR, removed when the process that made it exits:
+    by multiprocessing's finalizers, which run in a pool's worker too (it leaves by
+    ``os._exit``, without atexit); a worker forked after it was made uses it and leaves it
+    to its maker."""
+    folder = tempfile.mkdtemp(prefix=prefix)
+    multiprocessing.util.Finalize(None, shutil.rmtree, args=(folder,),
+                                  kwargs={"ignore_errors": True}, exitpriority=0)
+    return folder

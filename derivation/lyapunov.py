@@ -22,6 +22,19 @@ import sympy as sp
 from .backstepping import Controller, power_rate
 
 
+def expanded(expr: sp.Expr) -> sp.Expr:
+    """``sp.expand(expr)`` with each Piecewise (the saturation sat(u_c) of eq. 2)
+    held as one symbol: the same value, and where a Piecewise cancels it cancels whole.
+    sympy's expand rebuilds every Piecewise it passes through, and rebuilding one
+    re-evaluates its conditions (|u_c| <= u_max) by assumption queries over the whole
+    expression of u_c: eq. (53) of the saturated design of a 4-state chain took 5.6 s
+    that way and takes 0.4 s this way (test_design.py)."""
+    held = {p: sp.Dummy("piecewise") for p in expr.atoms(sp.Piecewise)}
+    if not held:
+        return sp.expand(expr)
+    return sp.expand(expr.xreplace(held)).xreplace({d: p for p, d in held.items()})
+
+
 def chi_dynamics(ctrl: Controller) -> dict[int, sp.Expr]:
     """Closed-loop χ̇_i in χ coordinates (eqs. 16, 26, 37, 46 with the laws substituted).
 
@@ -33,7 +46,7 @@ def chi_dynamics(ctrl: Controller) -> dict[int, sp.Expr]:
     for i in range(1, ctrl.n + 1):
         chi = ctrl.chi[i]
         rate = sum(sp.diff(chi, q) * field[q] for q in field) + sp.diff(chi, ctrl.y_r) * ctrl.yd_r
-        rates[i] = sp.expand(ctrl.to_chi(rate))
+        rates[i] = expanded(ctrl.to_chi(rate))
     return rates
 
 
@@ -52,7 +65,7 @@ def lyapunov_rate(ctrl: Controller, adaptive_law: bool = True,
     rate = ctrl.to_chi(rate)
     # χ sig^r(χ) = |χ|^(r+1): rewrite sign(χ) = |χ|/χ (both sides vanish at χ = 0).
     rate = rate.xreplace({sp.sign(c): sp.Abs(c) / c for c in ctrl.chi_symbols.values()})
-    return sp.expand(rate)
+    return expanded(rate)
 
 
 def estimate_rate_symbol(Dhat: sp.Symbol) -> sp.Symbol:
@@ -91,5 +104,5 @@ def canonical_rate(ctrl: Controller, adaptive_law: bool = True,
 def identity_residual(ctrl: Controller, adaptive_law: bool = True,
                       step: int | None = None) -> sp.Expr:
     """V̇ − RHS of eq. (53)/(54) (or of step ``step``), expanded: 0 when the design is right."""
-    return sp.expand(lyapunov_rate(ctrl, adaptive_law, step)
-                     - canonical_rate(ctrl, adaptive_law, step))
+    return expanded(lyapunov_rate(ctrl, adaptive_law, step)
+                    - canonical_rate(ctrl, adaptive_law, step))

@@ -23,7 +23,7 @@ from .backstepping import Controller, power_rate
 
 
 def expanded(expr: sp.Expr) -> sp.Expr:
-    """``sp.expand(expr)`` with each Piecewise (the saturation sat(u_c) of eq. 2)
+    """``sp.expand(expr)`` with each Piecewise (sat(u_c) of the saturation-aware design)
     held as one symbol: the same value, and where a Piecewise cancels it cancels whole.
     sympy's expand rebuilds every Piecewise it passes through, and rebuilding one
     re-evaluates its conditions (|u_c| <= u_max) by assumption queries over the whole

@@ -29,13 +29,16 @@ def deriv(paper_model: Model) -> Derivation:
 @pytest.fixture(scope="session")
 def pipeline_out(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     """``ehbfta pipeline`` on both presets, from an empty build folder (a cold run), with
-    its own TMPDIR (``tmp``: what the run and its workers leave there)."""
+    its own TMPDIR (``tmp``: what the run leaves there).  In one process (``--jobs 0``):
+    the suite's workers fill the cores already, and beside them the pool's made the run
+    take 88 to 142 s of CPU (four suites, 2026-12-25) instead of 74 s; the pool's own
+    test is test_validate.py's test_a_pools_workers_leave_nothing_in_tmpdir."""
     from .helpers import run_cli
 
     root = tmp_path_factory.mktemp("pipeline")
     (root / "tmp").mkdir()
     result = run_cli("pipeline", "--out", root / "out", "--build", root / "build",
-                     tmpdir=root / "tmp")
+                     "--jobs", "0", tmpdir=root / "tmp")
     assert result.returncode == 0, result.stderr[-3000:]
     return root, result
 

@@ -85,8 +85,9 @@ def examples_run(tmp_path_factory) -> tuple[Path, str]:
     """``ehbfta pipeline`` with every example (one run, one report: none is the gear
     train): the output folder and the report.  In one process (``--jobs 0``: the suite's
     workers fill the cores already, and one process compiles each plant's benchmark
-    knots once; the two-models test below runs this pipeline with its pool, and the
-    presets' pipeline its benchmarks in the pool's workers)."""
+    knots once; the two-models test below runs this pipeline with its pool, and
+    test_validate.py's test_a_pools_workers_leave_nothing_in_tmpdir benchmarks in the
+    pool's workers)."""
     tmp = tmp_path_factory.mktemp("examples")
     out = tmp / "out"
     result = run_cli("pipeline", *(a for name in PLANTS

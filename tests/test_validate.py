@@ -45,8 +45,8 @@ def test_pipeline_writes_everything_and_says_where(pipeline_out) -> None:
         assert f"{RERUN} {out / preset / 'exp1.rrd'}" in result.stdout
     assert f"report: {out / 'report.md'}" in result.stdout
     assert not [p for p in root.iterdir() if p.name.startswith(".out-")]
-    # nothing left in TMPDIR: not the folders of the benchmark's compiled knots, which
-    # the pool's workers (leaving without atexit) made and removed themselves
+    # nothing left in TMPDIR: not the folder of the benchmark's compiled knots (the pool's
+    # workers' own: test_a_pools_workers_leave_nothing_in_tmpdir)
     assert list((root / "tmp").iterdir()) == []
     # the web-viewer hint opens a recording of this run, named in full
     hint = shlex.split(next(line for line in result.stdout.splitlines() if " view " in line)
@@ -55,6 +55,28 @@ def test_pipeline_writes_everything_and_says_where(pipeline_out) -> None:
     args = dict(zip(hint[4::2], hint[5::2], strict=True))
     assert args["--out"] == str(out) and args["--preset"] in PRESETS
     assert (out / args["--preset"] / f"{hint[2]}.rrd").is_file()
+
+
+def test_a_pools_workers_leave_nothing_in_tmpdir(tmp_path: Path) -> None:
+    """A cold ``validate`` with the pool (``--jobs 2``) whose benchmark and causal bound
+    its workers solve: a torque-limited plant (the flexible joint) on one short ramp.  The
+    workers leave by ``os._exit``, without atexit, and compile the knots into their
+    maker's folder; nothing is left in TMPDIR.  (The presets' pipeline runs without the
+    pool: conftest.pipeline_out.)"""
+    text = (Path(__file__).resolve().parent.parent / "examples" / "flexible_joint.toml"
+            ).read_text()
+    head, _ = text.split("\n[experiments]\n")
+    model = tmp_path / "short.toml"
+    model.write_text(head + '\n[experiments]\nramp = { shape = "ramp", slope = 1.0, '
+                     'hold = 0.5, duration = 1.0 }\n')
+    (tmp_path / "tmp").mkdir()
+    result = run_cli("validate", "--model", model, "--out", tmp_path / "out", "--build",
+                     tmp_path / "build", "--jobs", "2", shared_results=False,
+                     tmpdir=tmp_path / "tmp")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert {p.parent.name for p in (tmp_path / "build" / "cache").glob("*/*.json")} >= {
+        "benchmark", "causal"}  # the problems were solved, not found
+    assert list((tmp_path / "tmp").iterdir()) == []
 
 
 def test_report_checks_all_pass(pipeline_out) -> None:

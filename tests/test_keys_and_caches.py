@@ -81,7 +81,7 @@ def test_validate_two_models_with_one_stem(
     da, db = load_model(a).digest(), load_model(b).digest()
     out, builds = tmp_path / "out", tmp_path / "build"
     args = ("validate", "--model", a, "--model", b, "--model", a, "--out", out,
-            "--build", builds)
+            "--build", builds, "--jobs", "0")  # no pool beside the suite's workers
     first = run_cli(*args)
     assert first.returncode == 0, first.stderr[-3000:]
     report = (out / "report.md").read_text()

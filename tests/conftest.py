@@ -31,8 +31,9 @@ def pipeline_out(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     """``ehbfta pipeline`` on both presets, from an empty build folder (a cold run), with
     its own TMPDIR (``tmp``: what the run leaves there).  In one process (``--jobs 0``):
     the suite's workers fill the cores already, and beside them the pool's made the run
-    take 88 to 142 s of CPU (four suites, 2026-12-25) instead of 74 s; the pool's own
-    test is test_validate.py's test_a_pools_workers_leave_nothing_in_tmpdir."""
+    take 88, 97, 112 and 142 s of CPU (four suites, 2026-12-25), against 74 and 88 s
+    without it (two suites); the pool's own test is test_validate.py's
+    test_a_pools_workers_leave_nothing_in_tmpdir."""
     from .helpers import run_cli
 
     root = tmp_path_factory.mktemp("pipeline")

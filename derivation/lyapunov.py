@@ -30,8 +30,6 @@ def expanded(expr: sp.Expr) -> sp.Expr:
     expression of u_c: eq. (53) of the saturated design of a 4-state chain took 5.6 s
     that way and takes 0.4 s this way (test_design.py)."""
     held = {p: sp.Dummy("piecewise") for p in expr.atoms(sp.Piecewise)}
-    if not held:
-        return sp.expand(expr)
     return sp.expand(expr.xreplace(held)).xreplace({d: p for p, d in held.items()})
 
 

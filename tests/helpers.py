@@ -71,6 +71,9 @@ def preset_with(tmp_path: Path, name: str = "model.toml", source: Path | None = 
     return path
 
 
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+"""The shipped example model files."""
+
 TABLES = Path(__file__).parent / "paper_tables.toml"
 """The paper preset in the paper's [plant]/[dead_zone] layout."""
 

@@ -31,9 +31,8 @@ from ehbfta.validate.experiments import experiments_of
 from ehbfta.validate.reference import derivation_reference
 from ehbfta.validate.runner import run
 
-from .helpers import TABLES, run_cli
+from .helpers import EXAMPLES, TABLES, run_cli
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 PLANTS = ("pendulum", "flexible_joint", "gear_train_friction", "chain8")
 
 

@@ -14,9 +14,7 @@ from ehbfta.codegen.build import compiler
 from ehbfta.derivation.model import load_model, preset_path
 from ehbfta.validate import firmware
 
-from .helpers import run_cli
-
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+from .helpers import EXAMPLES, run_cli
 
 pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
 

@@ -11,6 +11,8 @@ from ehbfta.limits import limits_command
 from ehbfta.options import Options, checked, model_paths
 from ehbfta.validate import paper, torque_limits
 
+from .helpers import EXAMPLES
+
 
 def _sweep(folder: Path, monkeypatch, u_max: float) -> dict[str, list[dict]]:
     """Each preset's rows of ``ehbfta limits`` at the one limit u_max (no benchmarks)."""
@@ -47,7 +49,7 @@ def test_another_plant_sweeps_its_own_limits(tmp_path: Path, monkeypatch) -> Non
     and at each limit no strategy beats the benchmark of its swing (the best torque
     history within that limit, with full preview)."""
     monkeypatch.setattr(torque_limits, "FACTORS", (0.25, 1.0))
-    pendulum = Path(__file__).resolve().parent.parent / "examples" / "pendulum.toml"
+    pendulum = EXAMPLES / "pendulum.toml"
     options = Options(models=(pendulum,), out=tmp_path / "out", build=tmp_path / "build",
                       stride=1, jobs=0)
     limits_command(options, [checked(pendulum)], quiet)

@@ -9,7 +9,7 @@ from ehbfta.codegen import observability as ob
 from ehbfta.derivation.model import load_model, preset_path
 from ehbfta.derivation.plant import build_plant
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+from .helpers import EXAMPLES
 
 
 def _ranks(path: Path, values: dict | None = None) -> dict[tuple, dict[str, int | None]]:

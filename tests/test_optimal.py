@@ -15,6 +15,8 @@ from ehbfta.validate import optimal, paper
 from ehbfta.validate.experiments import BY_NAME, Experiment, ramp, ramp_continued
 from ehbfta.validate.runner import run
 
+from .helpers import EXAMPLES
+
 SHORT = Experiment("short", "ramp to 1 rad in 1 s, 1.2 s long", "-", ramp, 1.2)
 U_MAX = 20.0
 
@@ -153,8 +155,7 @@ def test_a_coulomb_sign_is_rounded_as_wide_as_the_knots_need() -> None:
         optimal._friction_width(lambda _x, _w: np.array([[-1000.0]]), 1)
     from ehbfta.derivation.model import load_model
 
-    spec = spec_of(load_model(Path(__file__).resolve().parent.parent / "examples"
-                              / "flexible_joint.toml"))
+    spec = spec_of(load_model(EXAMPLES / "flexible_joint.toml"))
     rhs = optimal._smooth_rhs(spec)
     slope = (float(rhs([0, 1e-3, 0, 0], 0)[1]) - float(rhs([0, -1e-3, 0, 0], 0)[1])) / 2e-3
     assert -1.0 / h < slope < -0.25 / h  # the friction's slope at rest, within STABLE
@@ -201,8 +202,7 @@ def test_the_linear_program_refuses_a_plant_that_is_not_linear() -> None:
     from ehbfta.validate import lp
 
     with pytest.raises(ValueError, match="not linear"):
-        lp.linear_model(derive(load_model(Path(__file__).parent.parent / "examples"
-                                          / "pendulum.toml")))
+        lp.linear_model(derive(load_model(EXAMPLES / "pendulum.toml")))
 
 
 def test_the_time_invariant_floor_is_its_linear_programs_optimum(tmp_path: Path) -> None:

@@ -26,9 +26,8 @@ from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.montecarlo import load_sweep
 from ehbfta.validate.runner import observer_vector
 
-from .helpers import run_cli
+from .helpers import EXAMPLES, run_cli
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 ACTUATOR = preset_path("actuator")
 
 

@@ -21,7 +21,7 @@ from ehbfta.validate.metrics import corners, metrics, settling_time
 from ehbfta.validate.output.recording import signals
 from ehbfta.validate.runner import Result, SimulationError, run
 
-from .helpers import preset_with, read_series, run_cli
+from .helpers import EXAMPLES, preset_with, read_series, run_cli
 
 pytestmark = pytest.mark.slow  # tens of seconds: `make test` runs it, `make quick` skips it
 
@@ -45,8 +45,8 @@ def test_pipeline_writes_everything_and_says_where(pipeline_out) -> None:
         assert f"{RERUN} {out / preset / 'exp1.rrd'}" in result.stdout
     assert f"report: {out / 'report.md'}" in result.stdout
     assert not [p for p in root.iterdir() if p.name.startswith(".out-")]
-    # nothing left in TMPDIR: not the folder of the benchmark's compiled knots (the pool's
-    # workers' own: test_a_pools_workers_leave_nothing_in_tmpdir)
+    # nothing left in TMPDIR: not the folder of the benchmark's compiled knots (with the
+    # pool's workers: test_a_pools_workers_leave_nothing_in_tmpdir)
     assert list((root / "tmp").iterdir()) == []
     # the web-viewer hint opens a recording of this run, named in full
     hint = shlex.split(next(line for line in result.stdout.splitlines() if " view " in line)
@@ -58,17 +58,14 @@ def test_pipeline_writes_everything_and_says_where(pipeline_out) -> None:
 
 
 def test_a_pools_workers_leave_nothing_in_tmpdir(tmp_path: Path) -> None:
-    """A cold ``validate`` with the pool (``--jobs 2``) whose benchmark and causal bound
-    its workers solve: a torque-limited plant (the flexible joint) on one short ramp.  The
-    workers leave by ``os._exit``, without atexit, and compile the knots into their
-    maker's folder; nothing is left in TMPDIR.  (The presets' pipeline runs without the
-    pool: conftest.pipeline_out.)"""
-    text = (Path(__file__).resolve().parent.parent / "examples" / "flexible_joint.toml"
-            ).read_text()
-    head, _ = text.split("\n[experiments]\n")
-    model = tmp_path / "short.toml"
-    model.write_text(head + '\n[experiments]\nramp = { shape = "ramp", slope = 1.0, '
-                     'hold = 0.5, duration = 1.0 }\n')
+    """A cold ``validate`` with the pool (``--jobs 2``) of a torque-limited plant (the
+    flexible joint) on one short ramp: its benchmark and causal bound go to the pool's
+    workers first.  The workers leave by ``os._exit``, without atexit, and compile the
+    knots into their maker's folder; nothing is left in TMPDIR.  (The presets' pipeline
+    runs without the pool: conftest.pipeline_out.)"""
+    model = preset_with(tmp_path, "short.toml", source=EXAMPLES / "flexible_joint.toml",
+                        experiments__ramp='{ shape = "ramp", slope = 1.0, hold = 0.5, '
+                                          'duration = 1.0 }', experiments__swing=None)
     (tmp_path / "tmp").mkdir()
     result = run_cli("validate", "--model", model, "--out", tmp_path / "out", "--build",
                      tmp_path / "build", "--jobs", "2", shared_results=False,

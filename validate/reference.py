@@ -38,9 +38,7 @@ import itertools
 import re
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ehbfta.codegen.binding import Library
 from ehbfta.derivation.numeric import closed_loop, simulate
@@ -49,7 +47,6 @@ from ehbfta.derivation.spec import Spec
 from .experiments import Experiment
 from .metrics import metrics
 from .runner import Result, run
-from .systems import loop_system
 
 REFERENCE_TOL = 1e-9
 FLOOR_RUNS = 10
@@ -175,6 +172,8 @@ def smooth_window(result: Result, spec: Spec, length: int) -> slice:
 
 def plant_integration(spec: Spec, result: Result, length: int = 1000) -> Agreement:
     """RK4 against solve_ivp (DOP853) on a smooth window, with the run's held torques."""
+    from scipy.integrate import solve_ivp  # here: a run whose results are cached needs none
+
     window = smooth_window(result, spec, length)
     loop = closed_loop(spec, result.strategy, spec.values, result.dt)
     x = result.x[window.start]
@@ -192,6 +191,10 @@ def plant_integration(spec: Spec, result: Result, length: int = 1000) -> Agreeme
 
 def peer(lib: Library, spec: Spec, result: Result, seconds: float = PEER_SECONDS) -> Agreement:
     """python-control: plant nlsys + compiled controller, interconnected, vs the C run."""
+    import control as ct  # here: its import takes a second, and a cached run needs none
+
+    from .systems import loop_system
+
     e, strategy, dt = result.experiment, result.strategy, result.dt
     n = round(seconds / dt)
     n_x = result.x.shape[1]

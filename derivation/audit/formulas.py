@@ -37,7 +37,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
-from scipy.optimize import minimize
 
 from ..backstepping import Controller
 
@@ -202,6 +201,8 @@ class SplitSearch:
         from there (Nelder–Mead, restarted where it stops, deterministic); the joint result
         is kept only where it is smaller.  ``joint=False``: the first stage only (the
         paper's splits with their best μ)."""
+        from scipy.optimize import minimize  # here: a run whose audit is cached needs none
+
         start = np.zeros(len(self.names))  # ν_i = ω = 1 (the logit of 1/2 is 0)
         if self.ctrl.Dhat:
             top = math.log(self.lam_min / self.beta)

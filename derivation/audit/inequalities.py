@@ -19,7 +19,6 @@ import numpy as np
 import sympy as sp
 import z3
 from flint import arb
-from scipy.optimize import minimize
 
 from ..backstepping import Controller, power_rate, smooth_power
 from ..lyapunov import canonical_rate
@@ -549,6 +548,8 @@ def reachable_search(ctrl: Controller, v4dot: Callable, printed: Bound, values: 
     dead zone's d in [−hα, 0] fixes both disturbances, Δ_1 = N0 d/J_l in [−D_1, 0] and
     Δ_2 = −d/J_m in [0, D_2] with Δ_1/D_1 = −Δ_2/D_2; χ, sign ξ free.
     """
+    from scipy.optimize import minimize  # here: a run whose audit is cached needs none
+
     rng = np.random.default_rng(seed)
     D = np.array([float(ctrl.D[i].xreplace(values)) for i in ctrl.Dhat])
     sigma, beta, b = printed.at(values)

@@ -13,7 +13,6 @@ import math
 import numpy as np
 import sympy as sp
 import z3
-from scipy.integrate import solve_ivp
 
 from ..backstepping import Controller
 from .formulas import ETA, Bound, residual_V
@@ -76,6 +75,8 @@ def lemma_conclusion(bound: Bound, printed: Bound, values: dict, p: float) -> It
 
 def comparison_runs(bound: Bound, values: dict, p: float) -> Item:
     """The T1 bound of (60) on the comparison ODE at the model's constants (a sample)."""
+    from scipy.integrate import solve_ivp  # here: a run whose audit is cached needs none
+
     sigma, beta, b = bound.at(values)
     worst, runs = -math.inf, 0
     for eta in (0.25, 0.5, 0.75):

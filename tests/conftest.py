@@ -75,7 +75,7 @@ LONGEST_FIRST = ("test_any_plant.py", "test_validate.py", "test_optimal.py", "te
                  "test_codegen.py", "test_viewer.py", "test_output_feedback.py",
                  "test_audit.py", "test_robustness.py", "test_keys_and_caches.py",
                  "test_design.py", "test_control.py", "test_firmware.py", "test_limits.py",
-                 "test_install.py", "test_types.py", "test_complexity.py")
+                 "test_install.py", "test_complexity.py")
 """Files whose tests take longest (tens of seconds each, the sums of `--durations=0` per
 file, 2026-12-18), longest first: handed out first, so that the two workers finish
 together instead of one running a long file alone at the end.  `--dist loadfile

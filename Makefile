@@ -9,25 +9,29 @@ APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
 .PHONY: run test quick bench regen lint clean tools firmware-check
 
+# --no-compile: Python compiles a module when it is first imported; compiling every file
+# of every package at install took half of the install (59 s against 28 s).
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile -e '.[dev]'
 	@touch $(STAMP)
 
-TOOLS := chromium:chromium cmake:cmake pkg-config:pkg-config g++:g++ \
+TOOLS := chromium:chromium+fonts-liberation cmake:cmake pkg-config:pkg-config g++:g++ \
          arm-none-eabi-gcc:gcc-arm-none-eabi qemu-system-arm:qemu-system-arm
-# command:Debian package, for what the tests drive: the web viewer (chromium), the
-# generated CMake package, its pkg-config file and its C++ consumer, the Cortex-M4 run
-# (and newlib for it, found by its rdimon.specs).
+# command:Debian packages (+ between them), for what the tests drive: the web viewer
+# (chromium, and the fonts it recommends), the generated CMake package, its pkg-config file
+# and its C++ consumer, the Cortex-M4 run (and newlib for it, found by its rdimon.specs).
+# Not what they only recommend: about 2 GB that no test uses (the Arm C++ library, 1.6 GB;
+# qemu's EFI firmware, network boot ROMs, GUI and block modules).
 
 tools:          ## Debian packages the tests drive, installed when missing
-	@missing=$$(for t in $(TOOLS); do command -v $${t%%:*} >/dev/null 2>&1 || echo $${t#*:}; done; \
+	@missing=$$(for t in $(TOOLS); do command -v $${t%%:*} >/dev/null 2>&1 || echo $${t#*:} | tr + ' '; done; \
 	  command -v arm-none-eabi-gcc >/dev/null 2>&1 && \
 	  [ -f "$$(arm-none-eabi-gcc -print-file-name=rdimon.specs)" ] || echo libnewlib-arm-none-eabi); \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages the tests need: $$missing"; \
-	  $(APT) update -qq && DEBIAN_FRONTEND=noninteractive $(APT) install -y -qq $$missing \
-	    >/dev/null || { echo "could not install $$missing: install them (apt-get install $$missing)"; exit 1; }; \
+	  $(APT) update -qq && DEBIAN_FRONTEND=noninteractive \
+	    $(APT) install -y -qq --no-install-recommends $$missing >/dev/null || { echo "could not install $$missing: install them (apt-get install $$missing)"; exit 1; }; \
 	fi
 
 run: $(STAMP)   ## the main job on both presets (paper, actuator)

@@ -9,11 +9,9 @@ APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
 .PHONY: run test quick bench regen lint clean tools firmware-check
 
-# --no-compile: Python compiles a module when it is first imported; compiling every file
-# of every package at install took half of the install (59 s against 28 s).
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
 	@touch $(STAMP)
 
 TOOLS := chromium:chromium+fonts-liberation cmake:cmake pkg-config:pkg-config g++:g++ \

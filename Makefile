@@ -9,9 +9,16 @@ APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
 .PHONY: run test quick bench regen lint clean tools firmware-check
 
+# The packages' .pyc are written here, on every core (pip writes them one by one: the
+# install took 59 s, now 45 s), and must be: where PYTHONDONTWRITEBYTECODE is set, no later
+# process writes one, and each would compile sympy from source.  As with pip, a file that
+# does not compile is left to its import.
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile -e '.[dev]'
+	@$(BIN)/python -m compileall -q -j 0 \
+	  "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" \
+	  >/dev/null || true
 	@touch $(STAMP)
 
 TOOLS := chromium:chromium+fonts-liberation cmake:cmake pkg-config:pkg-config g++:g++ \

@@ -36,7 +36,8 @@ tools:          ## Debian packages the tests drive, installed when missing
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages the tests need: $$missing"; \
 	  $(APT) update -qq && DEBIAN_FRONTEND=noninteractive \
-	    $(APT) install -y -qq --no-install-recommends $$missing >/dev/null || { echo "could not install $$missing: install them (apt-get install $$missing)"; exit 1; }; \
+	    $(APT) install -y -qq --no-install-recommends $$missing >/dev/null || { \
+	    echo "could not install $$missing: install them (apt-get install $$missing)"; exit 1; }; \
 	fi
 
 run: $(STAMP)   ## the main job on both presets (paper, actuator)

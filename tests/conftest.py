@@ -39,7 +39,7 @@ def pipeline_out(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     root = tmp_path_factory.mktemp("pipeline")
     (root / "tmp").mkdir()
     result = run_cli("pipeline", "--out", root / "out", "--build", root / "build",
-                     "--jobs", "0", tmpdir=root / "tmp")
+                     "--jobs", "0", tmpdir=root / "tmp", fresh=True)
     assert result.returncode == 0, result.stderr[-3000:]
     return root, result
 

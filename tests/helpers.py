@@ -3,14 +3,18 @@ recording back, serving one in the web viewer."""
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import dataclasses
+import json
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,8 +27,14 @@ from ehbfta.derivation.plant import Plant, build_plant, gear_train
 
 
 def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = True,
-            tmpdir: Path | None = None) -> subprocess.CompletedProcess:
+            tmpdir: Path | None = None, fresh: bool = False) -> subprocess.CompletedProcess:
     """Run ``ehbfta`` in a subprocess (as a user would) and capture its output.
+
+    The subprocess is forked by this worker's command server (:mod:`tests.cli_server`)
+    from a Python that has imported ``ehbfta.cli``: the same ``main()``, argv,
+    environment, working folder, streams and exit status as ``python -m ehbfta``, without
+    the 0.7 s of CPU each fresh interpreter spends importing.  ``fresh``: a new
+    ``python -m ehbfta`` (the main job's fixtures, conftest.py).
 
     The command shares the run's result cache (``conftest.RESULTS_FOR_COMMANDS``) unless
     ``shared_results`` is False: a test of what a cold run computes must say so.
@@ -33,8 +43,45 @@ def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = T
     shared = env.pop("EHBFTA_TEST_RESULT_CACHE", None)
     if shared and shared_results:
         env[SHARED] = shared
-    return subprocess.run([sys.executable, "-m", "ehbfta", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd, check=False, env=env)
+    argv = [str(a) for a in args]
+    command = [sys.executable, "-m", "ehbfta", *argv]
+    if fresh:
+        return subprocess.run(command, capture_output=True, text=True, cwd=cwd, check=False,
+                              env=env)
+    return _COMMANDS.run(command, argv, Path(cwd or os.getcwd()).absolute(), env)
+
+
+class _CommandServer:
+    """This process's :mod:`tests.cli_server`, started at the first command; it ends
+    with its input, when this process does."""
+
+    def __init__(self) -> None:
+        self._server: subprocess.Popen | None = None
+        self._folder: Path | None = None
+
+    def run(self, command: list[str], argv: list[str], cwd: Path, env: dict[str, str]
+            ) -> subprocess.CompletedProcess:
+        if self._server is None or self._server.poll() is not None:
+            self._folder = Path(tempfile.mkdtemp(prefix="ehbfta-test-commands-"))
+            atexit.register(shutil.rmtree, self._folder, ignore_errors=True)
+            self._server = subprocess.Popen(
+                [sys.executable, str(Path(__file__).with_name("cli_server.py"))],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        assert self._server.stdin and self._server.stdout and self._folder
+        streams = {name: self._folder / name for name in ("stdout", "stderr")}
+        request = {"argv": argv, "cwd": str(cwd), "env": env} | {
+            name: str(path) for name, path in streams.items()}
+        self._server.stdin.write(json.dumps(request) + "\n")
+        self._server.stdin.flush()
+        reply = self._server.stdout.readline()
+        assert reply, f"the command server ended (exit {self._server.wait()})"
+        out, err = (path.read_bytes().decode().replace("\r\n", "\n")
+                    for path in streams.values())
+        return subprocess.CompletedProcess(
+            command, os.waitstatus_to_exitcode(json.loads(reply)["status"]), out, err)
+
+
+_COMMANDS = _CommandServer()
 
 
 def preset_with(tmp_path: Path, name: str = "model.toml", source: Path | None = None,

@@ -91,7 +91,7 @@ def examples_run(tmp_path_factory) -> tuple[Path, str]:
     out = tmp / "out"
     result = run_cli("pipeline", *(a for name in PLANTS
                                    for a in ("--model", EXAMPLES / f"{name}.toml")),
-                     "--out", out, "--build", tmp / "build", "--jobs", "0")
+                     "--out", out, "--build", tmp / "build", "--jobs", "0", fresh=True)
     assert result.returncode == 0, result.stderr[-2000:]
     return out, (out / "report.md").read_text()
 

@@ -12,11 +12,12 @@ APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 # The packages' .pyc are written here, on every core (pip writes them one by one: the
 # install took 59 s, now 45 s), and must be: where PYTHONDONTWRITEBYTECODE is set, no later
 # process writes one, and each would compile sympy from source.  As with pip, a file that
-# does not compile is left to its import.
+# does not compile is left to its import; unlike pip, the packages' own tests and
+# benchmarks, which nothing here imports, get none (2,000 of 7,300 files: 11 s, now 8 s).
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile -e '.[dev]'
-	@$(BIN)/python -m compileall -q -j 0 \
+	@$(BIN)/python -m compileall -q -j 0 -x '/(tests?|benchmarks)/' \
 	  "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" \
 	  >/dev/null || true
 	@touch $(STAMP)

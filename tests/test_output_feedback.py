@@ -285,19 +285,22 @@ def test_the_measure_api_keeps_its_contract(tmp_path: Path) -> None:
                    "  if (o->valid != EHB_PREPARED_VALID) return EHB_ERR_UNPREPARED;\n"
                    "  observed_double", "  observed_double")}
     assert len({*mutants.values()}) == 3
+    import subprocess
+
+    cc = [*compiler().split(), *CFLAGS.split(), "-I", str(tmp_path)]
+    for name, text in files.items():  # the headers, and the controller compiled once
+        (tmp_path / name).write_text(text)
+    controller = tmp_path / "ehb_controller.o"
+    subprocess.run([*cc, "-c", str(tmp_path / "ehb_controller.c"), "-o", str(controller)],
+                   check=True, capture_output=True, text=True)
     for label, source in mutants.items():
         folder = tmp_path / (label.replace(" ", "_") or "as_generated")
         folder.mkdir()
-        for name, text in files.items():
-            (folder / name).write_text(text)
         (folder / "ehb_api.c").write_text(source)
         (folder / "contract.c").write_text(CONTRACT)
-        build_cmd = [*compiler().split(), *CFLAGS.split(), "-I", str(folder),
-                     *(str(folder / f) for f in ("contract.c", "ehb_api.c", "ehb_controller.c")),
-                     "-lm", "-o", str(folder / "contract")]
-        import subprocess
-
-        subprocess.run(build_cmd, check=True, capture_output=True, text=True)
+        subprocess.run([*cc, str(folder / "contract.c"), str(folder / "ehb_api.c"),
+                        str(controller), "-lm", "-o", str(folder / "contract")],
+                       check=True, capture_output=True, text=True)
         run = subprocess.run([str(folder / "contract")], capture_output=True, text=True)
         if label:
             assert run.returncode != 0 and "FAIL" in run.stdout, (label, run.stdout)

@@ -2,12 +2,16 @@
 
 A fresh ``python -m ehbfta`` spends about 0.7 s of CPU starting Python and importing what
 ``ehbfta.cli`` imports (sympy above all) before its ``main()`` runs; the suite starts some
-eighty commands.  This server imports ``ehbfta.cli`` once, then forks a child per command.
-The child becomes what ``python -m ehbfta ARGS`` would be at that point: the command's
+eighty commands.  This server imports ``ehbfta.cli`` once, and what its parser imports
+(every command imports it before it parses), then forks a child per command.  The child
+becomes what ``python -m ehbfta ARGS`` would be at that point: the command's
 working folder, its environment (TMPDIR and the tempfile module's choice included), its
 argv and ``sys.path[0]``, its stdout and stderr in files, standard input /dev/null; it
 then runs ``sys.exit(main())`` and leaves as any Python process does (atexit, the
-finalizers, the streams flushed).  Its exit status is the command's.
+finalizers, the streams flushed).  Its exit status is the command's.  The server's
+objects are frozen out of the garbage collector (``gc.freeze``, as its documentation
+advises before a fork): without it, a child's exit touched every page it shares with the
+server, and took 0.37 s of CPU, now 0.07 s.
 
 Protocol: one JSON request per line on standard input (argv, cwd, env, stdout and stderr
 paths); one reply per line on standard output, ``{"status": <waitpid status>}``.  The
@@ -16,6 +20,7 @@ server ends at the end of its input.
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import sys
@@ -47,7 +52,10 @@ def serve() -> None:
     null = os.open(os.devnull, os.O_RDWR)
     os.dup2(null, 0)  # a command's standard input; its stdout is its own file
     os.dup2(null, 1)
-    import ehbfta.cli  # noqa: F401  (what `python -m ehbfta` imports before main())
+    import ehbfta.cli  # what `python -m ehbfta` imports before main()
+
+    ehbfta.cli.parser()  # and what main() imports before it parses (no command's own work)
+    gc.freeze()  # what a child's collections and exit leave alone: its pages stay shared
 
     for line in requests:
         sys.stdout.flush()

@@ -27,7 +27,8 @@ from ehbfta.derivation.plant import Plant, build_plant, gear_train
 
 
 def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = True,
-            tmpdir: Path | None = None, fresh: bool = False) -> subprocess.CompletedProcess:
+            tmpdir: Path | None = None, env: dict[str, str] | None = None,
+            fresh: bool = False) -> subprocess.CompletedProcess:
     """Run ``ehbfta`` in a subprocess (as a user would) and capture its output.
 
     The subprocess is forked by this worker's command server (:mod:`tests.cli_server`)
@@ -38,8 +39,9 @@ def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = T
 
     The command shares the run's result cache (``conftest.RESULTS_FOR_COMMANDS``) unless
     ``shared_results`` is False: a test of what a cold run computes must say so.
-    ``tmpdir``: the command's TMPDIR (to see what it leaves there)."""
-    env = dict(os.environ) | ({"TMPDIR": str(tmpdir)} if tmpdir is not None else {})
+    ``tmpdir``: the command's TMPDIR (to see what it leaves there); ``env``: other
+    variables set for it."""
+    env = dict(os.environ) | (env or {}) | ({"TMPDIR": str(tmpdir)} if tmpdir else {})
     shared = env.pop("EHBFTA_TEST_RESULT_CACHE", None)
     if shared and shared_results:
         env[SHARED] = shared

@@ -10,7 +10,6 @@ import re
 import shlex
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,7 @@ from ehbfta.codegen.emit import CFLAGS, generate
 from ehbfta.derivation.numeric import closed_loop, rk4
 from ehbfta.derivation.spec import Spec, build_spec, spec_of
 
-from .helpers import asymmetric
+from .helpers import asymmetric, run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -455,10 +454,8 @@ def test_missing_compiler_is_one_clear_error(monkeypatch, tmp_path: Path) -> Non
 
 
 def test_missing_compiler_from_the_command_line(tmp_path: Path) -> None:
-    env = dict(os.environ, CC="/nonexistent/cc")
-    result = subprocess.run([sys.executable, "-m", "ehbfta", "validate", "--out",
-                             str(tmp_path / "out"), "--build", str(tmp_path / "b")],
-                            capture_output=True, text=True, env=env)
+    result = run_cli("validate", "--out", tmp_path / "out", "--build", tmp_path / "b",
+                     env={"CC": "/nonexistent/cc"})
     assert result.returncode == 2
     assert result.stderr.strip().splitlines()[-1].startswith("ehbfta: error: no C compiler")
     assert "Traceback" not in result.stderr and not (tmp_path / "out").exists()

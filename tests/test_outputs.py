@@ -24,6 +24,8 @@ import pytest
 from ehbfta.base.files import MARKER, StagedFolder, write_files
 from ehbfta.derivation.model import preset_path
 
+from .helpers import run_cli
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -494,7 +496,7 @@ def test_a_killed_builds_staging_is_removed(tmp_path: Path, paper_model, monkeyp
 
 def test_a_bad_provenance_value_names_its_key(tmp_path: Path) -> None:
     """Not the whole [provenance] table: the key whose value is wrong."""
-    from .helpers import preset_with, run_cli
+    from .helpers import preset_with
 
     bad = preset_with(tmp_path, "bad.toml", provenance__seed="true")
     result = run_cli("codegen", "--model", bad, "--out", tmp_path / "o")
@@ -507,10 +509,8 @@ def test_a_bad_provenance_value_names_its_key(tmp_path: Path) -> None:
 def test_a_failing_compiler_names_the_build_folder(tmp_path: Path) -> None:
     """CC=false: the message names the build folder the user chose, not a staging folder
     that is gone by the time it is read."""
-    env = {**os.environ, "CC": "false"}
-    result = subprocess.run([sys.executable, "-m", "ehbfta", "validate", "--out",
-                             str(tmp_path / "o"), "--build", str(tmp_path / "b")],
-                            capture_output=True, text=True, env=env, timeout=300)
+    result = run_cli("validate", "--out", tmp_path / "o", "--build", tmp_path / "b",
+                     env={"CC": "false"})
     line = result.stderr.strip().splitlines()[-1]
     assert result.returncode == 2 and str(tmp_path / "b") in line, result.stderr[-1000:]
     assert ".generated." not in line

@@ -1,8 +1,8 @@
 """Starts ``ehbfta`` commands for the tests (:func:`tests.helpers.run_cli`) by forking.
 
-A fresh ``python -m ehbfta`` spends about 0.7 s of CPU starting Python and importing what
-``ehbfta.cli`` imports (sympy above all) before its ``main()`` runs; the suite starts some
-eighty commands.  This server imports ``ehbfta.cli`` once, and what its parser imports
+A fresh ``python -m ehbfta`` spends about a second of CPU starting Python, importing what
+``ehbfta.cli`` imports (sympy above all) and tearing it all down again; the suite starts
+some eighty commands.  This server imports ``ehbfta.cli`` once, and what its parser imports
 (every command imports it before it parses), then forks a child per command.  The child
 becomes what ``python -m ehbfta ARGS`` would be at that point: the command's
 working folder, its environment (TMPDIR and the tempfile module's choice included), its

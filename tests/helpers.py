@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -34,8 +35,9 @@ def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = T
     The subprocess is forked by this worker's command server (:mod:`tests.cli_server`)
     from a Python that has imported ``ehbfta.cli``: the same ``main()``, argv,
     environment, working folder, streams and exit status as ``python -m ehbfta``, without
-    the 0.7 s of CPU each fresh interpreter spends importing.  ``fresh``: a new
-    ``python -m ehbfta`` (the main job's fixtures, conftest.py).
+    the second of CPU each fresh interpreter spends on its imports (test_command_server.py
+    compares the two).  ``fresh``: a new ``python -m ehbfta`` (the main job's fixtures,
+    conftest.py).
 
     The command shares the run's result cache (``conftest.RESULTS_FOR_COMMANDS``) unless
     ``shared_results`` is False: a test of what a cold run computes must say so.
@@ -55,14 +57,21 @@ def run_cli(*args: str | Path, cwd: Path | None = None, shared_results: bool = T
 
 class _CommandServer:
     """This process's :mod:`tests.cli_server`, started at the first command; it ends
-    with its input, when this process does."""
+    with its input, when this process does.  One command at a time (a thread's waits for
+    another's)."""
 
     def __init__(self) -> None:
         self._server: subprocess.Popen | None = None
         self._folder: Path | None = None
+        self._lock = threading.Lock()
 
     def run(self, command: list[str], argv: list[str], cwd: Path, env: dict[str, str]
             ) -> subprocess.CompletedProcess:
+        with self._lock:
+            return self._run(command, argv, cwd, env)
+
+    def _run(self, command: list[str], argv: list[str], cwd: Path, env: dict[str, str]
+             ) -> subprocess.CompletedProcess:
         if self._server is None or self._server.poll() is not None:
             self._folder = Path(tempfile.mkdtemp(prefix="ehbfta-test-commands-"))
             atexit.register(shutil.rmtree, self._folder, ignore_errors=True)

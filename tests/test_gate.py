@@ -11,16 +11,14 @@ import sympy as sp
 
 from ehbfta.derivation.audit.theorem import conditions_at
 
-from .helpers import run_cli
+from .helpers import EXAMPLES, run_cli
 
 pytestmark = pytest.mark.slow  # an audit: `make test` runs it, `make quick` skips it
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_a_design_the_theorem_covers_passes(tmp_path: Path) -> None:
     """(The presets, whose gains it does not cover, are in test_audit.py.)"""
-    result = run_cli("audit", "--model", ROOT / "examples" / "theorem_covered.toml",
+    result = run_cli("audit", "--model", EXAMPLES / "theorem_covered.toml",
                      "--gate", "--out", tmp_path / "o", "--build", tmp_path / "b")
     assert result.returncode == 0, result.stderr[-2000:]
     data = json.loads((tmp_path / "o" / "audit.json").read_text())

@@ -208,10 +208,9 @@ def test_gains_the_planners_period_cannot_step_are_refused(tmp_path: Path) -> No
     from ehbfta.validate.planning import unsteppable
     from ehbfta.validate.tuning import objectives
 
-    from .helpers import run_cli
+    from .helpers import EXAMPLES, run_cli
 
-    root = Path(__file__).resolve().parent.parent
-    joint = spec_of(load_model(root / "examples" / "flexible_joint.toml"))
+    joint = spec_of(load_model(EXAMPLES / "flexible_joint.toml"))
     assert unsteppable(joint) == ("controller.eps2 = 0.0001: the planned strategy steps its "
                                   "filter once per 1 ms sample; allowed eps2 > T / 2 = "
                                   "0.0005 s")
@@ -224,7 +223,7 @@ def test_gains_the_planners_period_cannot_step_are_refused(tmp_path: Path) -> No
     assert lost.value >= objectives.LOST
     plan = tmp_path / "plan.toml"
     plan.write_text('strategies = ["planned"]\nsample_periods = [1e-3]\nplants = 2\n')
-    result = run_cli("sweep", "--model", root / "examples" / "flexible_joint.toml", "--plan",
+    result = run_cli("sweep", "--model", EXAMPLES / "flexible_joint.toml", "--plan",
                      plan, "--out", tmp_path / "s")
     assert result.returncode == 2 and "strategies: planned: controller.eps2" in result.stderr
     assert not (tmp_path / "s").exists()

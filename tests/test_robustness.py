@@ -18,7 +18,7 @@ from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_
 from ehbfta.derivation.spec import spec_of
 
 from .fuzz import fuzz_cli, mutate
-from .helpers import TABLES, preset_with, run_cli
+from .helpers import EXAMPLES, TABLES, preset_with, run_cli
 
 COMMANDS = {  # command -> extra arguments that keep it short
     "derive": ["--classic-budget", "0.1"],
@@ -74,7 +74,7 @@ def _bad_models(tmp_path: Path) -> dict[str, tuple[Path, str]]:
     return cases
 
 
-PENDULUM = Path(__file__).resolve().parent.parent / "examples" / "pendulum.toml"
+PENDULUM = EXAMPLES / "pendulum.toml"
 
 
 def _bad_equation_models(write) -> dict[str, tuple[Path, str]]:

@@ -7,7 +7,6 @@ import dataclasses
 import json
 import os
 import signal
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +18,7 @@ from ehbfta.validate import montecarlo
 from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.runner import parameter_vectors, run
 
-from .helpers import read_table, run_cli
+from .helpers import EXAMPLES, read_table, run_cli
 
 SMALL = montecarlo.Sweep(plants=3, sample_periods=(1e-5, 1e-3), precisions=("double", "float32"),
                  experiments=("exp1",), strategies=("saturated",), encoder_counts=4096,
@@ -128,7 +127,7 @@ def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -
     assert (out / "sweep_stability.png").read_bytes()[:4] == b"\x89PNG"
 
 
-PENDULUM = Path(__file__).resolve().parent.parent / "examples" / "pendulum.toml"
+PENDULUM = EXAMPLES / "pendulum.toml"
 
 
 def test_the_default_plan_for_another_plant_is_its_own(tmp_path) -> None:
@@ -145,11 +144,11 @@ def test_the_default_plan_for_another_plant_is_its_own(tmp_path) -> None:
     widths = [abs(montecarlo.plant(sweep, j).factors["m"] - 1) for j in range(1, 200)]
     assert 0.19 < max(widths) <= 0.2  # m's range (0.1..10) leaves ±20 % whole
     assert sweep.units == ("rad", "rad/s", "N m")  # as its descriptions end
-    chain = montecarlo.load_sweep(None, load_model(PENDULUM.parent / "chain8.toml"))
+    chain8 = load_model(EXAMPLES / "chain8.toml")
+    chain = montecarlo.load_sweep(None, chain8)
     assert chain.units == ("1", "1", "1")  # dimensionless, as chain8.toml says
     text = montecarlo.markdown({"largest_period": {"sine saturated double": 1e-3},
-                                "mismatch": {}, "cases": []}, chain, load_model(PENDULUM.parent /
-                                                                   "chain8.toml"), 1.0, "x")
+                                "mismatch": {}, "cases": []}, chain, chain8, 1.0, "x")
     assert "within 0.1 1 up to" in text and " rad" not in text
     slow = dataclasses.replace(model, dt=0.03)  # no default period is a multiple of it
     assert montecarlo._default_data(slow)["sample_periods"] == [0.03]

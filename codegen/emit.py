@@ -72,7 +72,7 @@ def single_precision(src: str) -> str:
     return banner + _LITERAL.sub(lambda m: float_literal(float(m.group(1))), body)
 
 
-_SPARSITY = re.compile(r"static const casadi_int casadi_s(\d+)\[\d+\] = \{([^}]*)\};")
+_SPARSITY = re.compile(r"static const casadi_int casadi_s(\d+)\[\d+\] =\s*\{([^}]*)\};")
 
 
 def stable_names(src: str) -> str:

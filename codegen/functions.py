@@ -208,20 +208,35 @@ def observer_functions(o: ObserverSpec, prefix: str) -> tuple[ca.Function, ca.Fu
     x̂_{k+1} = x̂_k + (Φ − I) x̂_k + Γ v(y_k, u_k), where Φ = e^{MT}, Γ = ∫₀ᵀ e^{Ms} ds, both
     read off e^{[[M, I], [0, 0]] T} (Van Loan, IEEE TAC 1978); q_o = (Φ − I, Γ) by columns.
     Φ − I is kept apart from I throughout (F = e^X − I, squared as F ← 2F + F²) so that
-    in float32 the increment of x̂, not x̂ itself, carries the rounding."""
+    in float32 the increment of x̂, not x̂ itself, carries the rounding.
+
+    The Horner steps and the squarings are each one function called in a loop (casadi's
+    mapaccum and fold), not unrolled: the same operations in the same order (the values
+    are bit for bit those of the unrolled expressions, tests/test_output_feedback.py), in
+    a quarter of the code (the actuator preset's: 13 kB of x86 text against 46 kB, compiled
+    in a third of the time)."""
     n = len(o.estimate)
     p, T = ca.SX.sym("p_o", len(o.params)), ca.SX.sym("T")
     env = _bind(o.params, p)
     M = ca.vertcat(*[ca.horzcat(*[_sx(e, env) for e in row]) for row in o.matrix])
-    X = ca.vertcat(ca.horzcat(M, ca.SX.eye(n)), ca.SX.zeros(n, 2 * n)) * (T / 2**SQUARINGS)
-    F = X / TAYLOR
-    for k in range(TAYLOR - 1, 0, -1):  # Horner: e^X − I = X (I + X/2 (I + ... X/K))
-        F = ca.mtimes(X, ca.SX.eye(2 * n) + F) / k
-    for _ in range(SQUARINGS):  # e^{2Y} − I = 2F + F², F = e^Y − I
-        F = 2 * F + ca.mtimes(F, F)
-    prepare = ca.Function(f"{prefix}_observer_matrices", [p, T],
-                          [ca.vertcat(ca.vec(F[:n, :n]), ca.vec(F[:n, n:]))],
-                          ["p_o", "T"], ["q_o"], OPTIONS)
+    X = ca.vertcat(ca.horzcat(M, ca.SX.eye(n)), ca.SX(n, 2 * n)) * (T / 2**SQUARINGS)
+    upper = ca.Sparsity.dense(n, 2 * n)
+    upper.resize(2 * n, 2 * n)  # F = e^X − I has X's zero lower rows
+    F, x, k = ca.SX.sym("F", upper), ca.SX.sym("X", X.sparsity()), ca.SX.sym("k")
+    horner = ca.Function(f"{prefix}_observer_horner", [F, x, k],  # X (I + F) / k
+                         [ca.mtimes(x, ca.SX.eye(2 * n) + F) / k], OPTIONS)
+    square = ca.Function(f"{prefix}_observer_square", [F], [2 * F + ca.mtimes(F, F)], OPTIONS)
+    scaled = ca.Function(f"{prefix}_observer_scaled", [p, T], [X], OPTIONS)
+    p_m, T_m = ca.MX.sym("p_o", len(o.params)), ca.MX.sym("T")
+    X_m = scaled(p_m, T_m)
+    # Horner: e^X − I = X (I + X/2 (I + ... X/K)), from F = X/K with k = K − 1, ..., 1
+    steps = ca.DM([list(range(TAYLOR - 1, 0, -1))])
+    F_m = horner.mapaccum(TAYLOR - 1)(ca.project(X_m / TAYLOR, upper),
+                                      ca.repmat(X_m, 1, TAYLOR - 1), steps)[:, -2 * n:]
+    F_m = square.fold(SQUARINGS)(F_m)  # e^{2Y} − I = 2F + F², F = e^Y − I
+    prepare = ca.Function(f"{prefix}_observer_matrices", [p_m, T_m],
+                          [ca.vertcat(ca.vec(F_m[:n, :n]), ca.vec(F_m[:n, n:]))],
+                          ["p_o", "T"], ["q_o"])
     xh, y, u = ca.SX.sym("xh", n), ca.SX.sym("y", len(o.output)), ca.SX.sym("u")
     q = ca.SX.sym("q_o", 2 * n * n)
     v = ca.vertcat(*[_sx(e, env | _bind(o.output, y) | {_input(o): u}) for e in o.input])

@@ -144,6 +144,48 @@ def test_the_generated_discretisation_is_the_matrix_exponential(actuator) -> Non
         assert np.allclose(q[n * n:].reshape(n, n, order="F"), block[:n, n:], atol=1e-12)
 
 
+def _unrolled(o, taylor: int, squarings: int):
+    """observer_prepare as matrix expressions: the series and the squarings written out
+    (the generated function calls one Horner step and one squaring in loops)."""
+    import casadi as ca
+
+    from ehbfta.codegen.functions import _bind, _sx
+
+    n = len(o.estimate)
+    p, T = ca.SX.sym("p_o", len(o.params)), ca.SX.sym("T")
+    env = _bind(o.params, p)
+    M = ca.vertcat(*[ca.horzcat(*[_sx(e, env) for e in row]) for row in o.matrix])
+    X = ca.vertcat(ca.horzcat(M, ca.SX.eye(n)), ca.SX.zeros(n, 2 * n)) * (T / 2**squarings)
+    F = X / taylor
+    for k in range(taylor - 1, 0, -1):
+        F = ca.mtimes(X, ca.SX.eye(2 * n) + F) / k
+    for _ in range(squarings):
+        F = 2 * F + ca.mtimes(F, F)
+    return ca.Function("unrolled", [p, T], [ca.vertcat(ca.vec(F[:n, :n]), ca.vec(F[:n, n:]))])
+
+
+def test_the_looped_discretisation_is_the_written_out_one(actuator) -> None:
+    """observer_prepare loops over one Horner step and one squaring: to the last bit what
+    the series and the squarings written out give, at the preset's values and at 50 draws
+    of them and of T.  The comparison sees two Taylor terms less (at 50 ms; at 1 ms the
+    last three are below rounding), and one squaring less (the
+    same exponential, rounded otherwise)."""
+    from ehbfta.codegen.functions import SQUARINGS, TAYLOR
+
+    _, _, spec = actuator
+    prepare, _ = observer_functions(spec.observer, "ehb")
+    p_o = observer_vector(spec)
+    rng = np.random.default_rng(3)
+    draws = [(p_o, 1e-3)] + [(p_o * rng.uniform(0.5, 2.0, p_o.shape), rng.uniform(1e-4, 5e-2))
+                             for _ in range(50)]
+    written = _unrolled(spec.observer, TAYLOR, SQUARINGS)
+    for p, T in draws:
+        assert np.array_equal(np.asarray(prepare(p, T)), np.asarray(written(p, T))), T
+    for taylor, squarings in ((TAYLOR - 2, SQUARINGS), (TAYLOR, SQUARINGS - 1)):
+        other = _unrolled(spec.observer, taylor, squarings)
+        assert not np.array_equal(np.asarray(prepare(p_o, 5e-2)), np.asarray(other(p_o, 5e-2)))
+
+
 @pytest.fixture(scope="module")
 def library(actuator, tmp_path_factory):
     return build(actuator[2], tmp_path_factory.mktemp("of") / "build")

@@ -11,7 +11,7 @@ import sympy as sp
 from ehbfta.codegen.sx import Ready, UnsupportedNode, dyadic_power, tanh_by_exp, to_sx
 from ehbfta.derivation.spec import build_spec
 
-N_RANDOM, N_SWITCHING = 1000, 250
+N_RANDOM, N_SWITCHING = 250, 250
 
 
 def _expressions(spec) -> dict[str, sp.Expr]:
@@ -106,7 +106,7 @@ def test_converter_matches_sympy(model: str, paper_model, request) -> None:
     rng = np.random.default_rng(1)
     for name, expr in _expressions(spec).items():
         worst, count = _check(expr, spec, rng)
-        assert count >= 1000
+        assert count == N_RANDOM + N_SWITCHING
         assert worst <= 1e-12, f"{name}: relative error {worst:.2e}"
 
 

@@ -11,7 +11,10 @@ then runs ``sys.exit(main())`` and leaves as any Python process does (atexit, th
 finalizers, the streams flushed).  Its exit status is the command's.  The server's
 objects are frozen out of the garbage collector (``gc.freeze``, as its documentation
 advises before a fork): without it, a child's exit touched every page it shares with the
-server, and took 0.37 s of CPU, now 0.07 s.
+server, and took 0.37 s of CPU, now 0.07 s.  The server also imports matplotlib's pyplot
+on the Agg backend (what the figures import first, about half a second of CPU): the one
+module imported ahead of the command (rerun is not: its import starts threads, which a
+forked child would not have).
 
 Protocol: one JSON request per line on standard input (argv, cwd, env, stdout and stderr
 paths); one reply per line on standard output, ``{"status": <waitpid status>}``.  The
@@ -55,6 +58,13 @@ def serve() -> None:
     import ehbfta.cli  # what `python -m ehbfta` imports before main()
 
     ehbfta.cli.parser()  # and what main() imports before it parses (no command's own work)
+    # and pyplot on the Agg backend, as the figures import it: 0.4-0.7 s of CPU in each
+    # command that draws (validate, pipeline, sweep, tune); not rerun (threads, see above)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+
     gc.freeze()  # what a child's collections and exit leave alone: its pages stay shared
 
     for line in requests:

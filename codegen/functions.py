@@ -213,8 +213,9 @@ def observer_functions(o: ObserverSpec, prefix: str) -> tuple[ca.Function, ca.Fu
     The Horner steps and the squarings are each one function called in a loop (casadi's
     mapaccum and fold), not unrolled: the same operations in the same order (the values
     are bit for bit those of the unrolled expressions, tests/test_output_feedback.py), in
-    a quarter of the code (the actuator preset's: 13 kB of x86 text against 46 kB, compiled
-    in a third of the time)."""
+    a quarter of the code: the actuator preset's function alone is 13 kB of x86 text
+    against 46 kB and compiles at -O2 in 0.5 s against 1.4 s; its ehb_controller.c, 6,436
+    lines against 9,630, in 1.36 s against 1.73 s (the least of 8 alternating compiles)."""
     n = len(o.estimate)
     p, T = ca.SX.sym("p_o", len(o.params)), ca.SX.sym("T")
     env = _bind(o.params, p)

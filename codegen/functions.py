@@ -202,6 +202,12 @@ SQUARINGS = 10
 TAYLOR = 8
 
 
+def observer_matrix(o: ObserverSpec, p_o: ca.SX) -> ca.SX:
+    """The observer's M = A − LC (derivation/observer.py) in terms of its parameters p_o."""
+    env = _bind(o.params, p_o)
+    return ca.vertcat(*[ca.horzcat(*[_sx(e, env) for e in row]) for row in o.matrix])
+
+
 def observer_functions(o: ObserverSpec, prefix: str) -> tuple[ca.Function, ca.Function]:
     """``observer_matrices(p_o, T) -> q_o`` and ``observer_step(xh, y, u, p_o, q_o) -> xh_next``
     of the sampled observer (derivation/observer.py): with y and u held over the period T,
@@ -219,8 +225,8 @@ def observer_functions(o: ObserverSpec, prefix: str) -> tuple[ca.Function, ca.Fu
     n = len(o.estimate)
     p, T = ca.SX.sym("p_o", len(o.params)), ca.SX.sym("T")
     env = _bind(o.params, p)
-    M = ca.vertcat(*[ca.horzcat(*[_sx(e, env) for e in row]) for row in o.matrix])
-    X = ca.vertcat(ca.horzcat(M, ca.SX.eye(n)), ca.SX(n, 2 * n)) * (T / 2**SQUARINGS)
+    X = ca.vertcat(ca.horzcat(observer_matrix(o, p), ca.SX.eye(n)),
+                   ca.SX(n, 2 * n)) * (T / 2**SQUARINGS)
     upper = ca.Sparsity.dense(n, 2 * n)
     upper.resize(2 * n, 2 * n)  # F = e^X − I has X's zero lower rows
     F, x, k = ca.SX.sym("F", upper), ca.SX.sym("X", X.sparsity()), ca.SX.sym("k")

@@ -58,9 +58,7 @@ def serve() -> None:
     import ehbfta.cli  # what `python -m ehbfta` imports before main()
 
     ehbfta.cli.parser()  # and what main() imports before it parses (no command's own work)
-    # and pyplot on the Agg backend, as the figures import it: 0.4-0.7 s of CPU in each
-    # command that draws (validate, pipeline, sweep, tune); not rerun (threads, see above)
-    import matplotlib
+    import matplotlib  # and pyplot, as the figures import it (the module docstring)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot

@@ -131,6 +131,8 @@ def preset_with(tmp_path: Path, name: str = "model.toml", source: Path | None = 
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 """The shipped example model files."""
+PENDULUM = EXAMPLES / "pendulum.toml"
+"""The example with a sine in its equations, a sensor list and no input limit."""
 
 TABLES = Path(__file__).parent / "paper_tables.toml"
 """The paper preset in the paper's [plant]/[dead_zone] layout."""

@@ -149,13 +149,12 @@ def _unrolled(o, taylor: int, squarings: int):
     (the generated function calls one Horner step and one squaring in loops)."""
     import casadi as ca
 
-    from ehbfta.codegen.functions import _bind, _sx
+    from ehbfta.codegen.functions import observer_matrix
 
     n = len(o.estimate)
     p, T = ca.SX.sym("p_o", len(o.params)), ca.SX.sym("T")
-    env = _bind(o.params, p)
-    M = ca.vertcat(*[ca.horzcat(*[_sx(e, env) for e in row]) for row in o.matrix])
-    X = ca.vertcat(ca.horzcat(M, ca.SX.eye(n)), ca.SX.zeros(n, 2 * n)) * (T / 2**squarings)
+    X = ca.vertcat(ca.horzcat(observer_matrix(o, p), ca.SX.eye(n)),
+                   ca.SX.zeros(n, 2 * n)) * (T / 2**squarings)
     F = X / taylor
     for k in range(taylor - 1, 0, -1):
         F = ca.mtimes(X, ca.SX.eye(2 * n) + F) / k
@@ -168,8 +167,8 @@ def test_the_looped_discretisation_is_the_written_out_one(actuator) -> None:
     """observer_prepare loops over one Horner step and one squaring: to the last bit what
     the series and the squarings written out give, at the preset's values and at 50 draws
     of them and of T.  The comparison sees two Taylor terms less (at 50 ms; at 1 ms the
-    last three are below rounding), and one squaring less (the
-    same exponential, rounded otherwise)."""
+    last three are below rounding), and one squaring less (the same exponential, rounded
+    otherwise)."""
     from ehbfta.codegen.functions import SQUARINGS, TAYLOR
 
     _, _, spec = actuator

@@ -18,7 +18,7 @@ from ehbfta.derivation.model import ModelError, load_model, parse_model, preset_
 from ehbfta.derivation.spec import spec_of
 
 from .fuzz import fuzz_cli, mutate
-from .helpers import EXAMPLES, TABLES, preset_with, run_cli
+from .helpers import PENDULUM, TABLES, preset_with, run_cli
 
 COMMANDS = {  # command -> extra arguments that keep it short
     "derive": ["--classic-budget", "0.1"],
@@ -72,9 +72,6 @@ def _bad_models(tmp_path: Path) -> dict[str, tuple[Path, str]]:
                         controller__l="[0.05, 0.05, 0.05, 0.05]"),
                                "the linearised closed loop is unstable")
     return cases
-
-
-PENDULUM = EXAMPLES / "pendulum.toml"
 
 
 def _bad_equation_models(write) -> dict[str, tuple[Path, str]]:

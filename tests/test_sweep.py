@@ -18,7 +18,7 @@ from ehbfta.validate import montecarlo
 from ehbfta.validate.experiments import BY_NAME
 from ehbfta.validate.runner import parameter_vectors, run
 
-from .helpers import EXAMPLES, read_table, run_cli
+from .helpers import EXAMPLES, PENDULUM, read_table, run_cli
 
 SMALL = montecarlo.Sweep(plants=3, sample_periods=(1e-5, 1e-3), precisions=("double", "float32"),
                  experiments=("exp1",), strategies=("saturated",), encoder_counts=4096,
@@ -125,9 +125,6 @@ def test_the_command_writes_the_table_the_summary_and_the_worst_runs(tmp_path) -
     assert "## Findings" in (out / "sweep.md").read_text()
     assert b"pendulum angle, rad" in (out / "worst.rrd").read_bytes()
     assert (out / "sweep_stability.png").read_bytes()[:4] == b"\x89PNG"
-
-
-PENDULUM = EXAMPLES / "pendulum.toml"
 
 
 def test_the_default_plan_for_another_plant_is_its_own(tmp_path) -> None:

@@ -13,6 +13,7 @@ import math
 import os
 import re
 import shlex
+import subprocess
 import sys
 import threading
 import time
@@ -402,22 +403,32 @@ def cmd_view(args: argparse.Namespace) -> int:
     # to this process does not reach)
     binary = Path(rerun_cli.__file__).with_name("rerun")
     rerun = binary if binary.is_file() else Path(sys.executable).with_name("rerun")
-    command = [str(rerun), str(path), "--bind", args.bind]
+    command = [str(rerun), "--bind", args.bind]
     if args.web:
         if args.web_port == args.grpc_port:
             raise UserError(f"--web-port {args.web_port} and --grpc-port {args.grpc_port}: "
                             "allowed: two different ports")
         for option, port in (("--web-port", args.web_port), ("--grpc-port", args.grpc_port)):
             _check_port(args.bind, port, option)
-        command += ["--web-viewer", "--web-viewer-port", str(args.web_port),
+        command += ["-", "--web-viewer", "--web-viewer-port", str(args.web_port),
                     "--port", str(args.grpc_port)]
         host = ("localhost" if args.bind in ("127.0.0.1", "0.0.0.0", "::") else
                 f"[{args.bind}]" if ":" in args.bind else args.bind)
         print(f"web viewer: http://{host}:{args.web_port}/?url=rerun%2Bhttp%3A%2F%2F"
               f"{host.replace(':', '%3A')}%3A{args.grpc_port}%2Fproxy", flush=True)
+        # the server reads the recording on stdin from a pipe that stays open, not the file
+        # (validate.output.feeder: once a source it reads ends, it keeps a core busy)
+        read, write = os.pipe()
+        subprocess.run([sys.executable, "-m", "ehbfta.validate.output.feeder", str(path),
+                        str(write)], pass_fds=(write,), check=True)
+        os.close(write)
+        os.dup2(read, 0)
+        os.close(read)
     elif not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
         raise UserError("no display for the native viewer: use --web (and open the printed "
                         "address in a browser)")
+    else:
+        command.insert(1, str(path))
     sys.stdout.flush()
     os.execv(command[0], command)  # the viewer replaces this process: a signal reaches it
 

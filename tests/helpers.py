@@ -172,9 +172,9 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def served(out: Path) -> Iterator[tuple[str, int]]:
-    """`ehbfta view exp1 --web` on ``out``: (the page's address, the gRPC port), once the
-    web server answers; the viewer and anything it started stop afterwards."""
+def served(out: Path) -> Iterator[tuple[str, int, int]]:
+    """`ehbfta view exp1 --web` on ``out``: (the page's address, the gRPC port, the viewer's
+    pid), once the web server answers; the viewer and anything it started stop afterwards."""
     web, grpc = free_port(), free_port()
     viewer = subprocess.Popen([sys.executable, "-m", "ehbfta", "view", "exp1", "--web",
                                "--out", str(out), "--web-port", str(web), "--grpc-port",
@@ -189,9 +189,10 @@ def served(out: Path) -> Iterator[tuple[str, int]]:
                 if s.connect_ex(("127.0.0.1", web)) == 0:
                     break
             time.sleep(0.2)
-        yield url, grpc
+        yield url, grpc, viewer.pid
     finally:
-        os.killpg(viewer.pid, signal.SIGTERM)
+        with contextlib.suppress(ProcessLookupError):  # a test may have ended them all
+            os.killpg(viewer.pid, signal.SIGTERM)
         viewer.wait(timeout=10)
 
 

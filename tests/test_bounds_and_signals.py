@@ -392,13 +392,55 @@ def _listening(ports: set[int]) -> dict[int, str]:
 
 
 def test_the_web_viewer_listens_on_localhost_only(recording: Path) -> None:
-    with served(recording) as (url, grpc):
+    with served(recording) as (url, grpc, _):
         web = int(url.split("localhost:")[1].split("/")[0])
         deadline, found = time.monotonic() + 12, {}
         while time.monotonic() < deadline and len(found) < 2:
             time.sleep(0.2)
             found = _listening({web, grpc})
     assert found == {web: "127.0.0.1", grpc: "127.0.0.1"}, found
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a running process, from /proc."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _feeders(out: Path) -> list[int]:
+    """Pids of the processes feeding a recording of ``out`` to a viewer."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            command = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"ehbfta.validate.output.feeder" in command and any(
+                str(out).encode() in part for part in command):
+            found.append(int(entry.name))
+    return found
+
+
+def test_the_web_viewers_server_idles_and_its_feeder_ends_with_it(recording: Path) -> None:
+    """Rerun's server, given the recording as a file, keeps a core busy for as long as it
+    runs; fed on a pipe that stays open (ehbfta.validate.output.feeder), it idles once it
+    has read it: some 2 s in which it uses 0.1 s of CPU or less come within 20 s.  The
+    feeder ends when the viewer does, even killed alone."""
+    with served(recording) as (_, _, pid):
+        deadline, samples, idle = time.monotonic() + 20, [], False
+        while time.monotonic() < deadline and not idle:
+            time.sleep(0.25)
+            samples.append((time.monotonic(), _cpu_seconds(pid)))
+            idle = any(samples[-1][0] - t >= 2 and samples[-1][1] - cpu <= 0.1
+                       for t, cpu in samples)
+        assert idle, [(round(t - samples[0][0], 1), cpu) for t, cpu in samples[::8]]
+        feeders = _feeders(recording)
+        assert len(feeders) == 1, feeders
+        os.kill(pid, signal.SIGKILL)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and _feeders(recording):
+            time.sleep(0.1)
+        assert not _feeders(recording)
 
 
 def test_a_wake_up_of_a_closed_pool_pipe_prints_nothing() -> None:

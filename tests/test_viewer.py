@@ -28,9 +28,9 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 SCALE = 0.5
 """Device pixels per CSS pixel: the viewer lays out as in a 1400 x 900 window and is drawn
-at 700 x 450.  Software WebGL's time is its pixels: the legends test took 25.9-26.3 s of
-CPU at scale 1 and 19.8-20.4 s at 0.5 (run alone; 9 s against 3 s in Chromium's GPU
-process).  Lengths in pixels below are scaled by it."""
+at 700 x 450.  Software WebGL's time is its pixels: the legends test takes 10.3-12.4 s of
+CPU at scale 1 and 8.4-9.4 s at 0.5 (run alone, twice each).  Lengths in pixels below are
+scaled by it."""
 
 
 class Browser:
@@ -197,7 +197,7 @@ def test_legends_leave_the_plotted_data_visible(exp1, tmp_path: Path) -> None:
                                                recording.mesh_bounds(run, gap, n0)))
     name = run["finite_time"].experiment.name
     shots = {}
-    with served(out) as (url, grpc):
+    with served(out) as (url, grpc, _):
         browser = Browser(tmp_path / "profile")
         try:
             browser.send("Page.navigate", url=url + "&renderer=webgl")

@@ -251,10 +251,11 @@ def tune_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
     and the two continuations, what issue 28's tune runs; the scores' normalisers set to
     1, which changes no run), three generations after a warm-up that builds each
     worker's C."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     from ehbfta.base.progress import quiet
     from ehbfta.derivation.model import preset_path
+    from ehbfta.validate.montecarlo import local_cluster
     from ehbfta.validate.tuning import search
 
     model = load_model(preset_path("actuator"))
@@ -266,15 +267,13 @@ def tune_throughput() -> tuple[list[tuple[str, float, str, str]], str]:
     popsize = 4 + int(3 * np.log(len(search.search_space(spec, gains).lower)))  # CMA-ES's
     walls = {}
     for workers in (1, cores):
-        with Client(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                 dashboard_address=":0", silence_logs=50)) as client:
+        with local_cluster(workers) as cluster, Client(cluster) as client:
             search.search(spec, model, gains, dataclasses.replace(
                 setup, evaluations=1 + workers), quiet, client=client)  # each worker's C
             start = time.perf_counter()
             result = search.search(spec, model, gains, dataclasses.replace(
                 setup, evaluations=1 + 3 * popsize), quiet, client=client)
             walls[workers] = time.perf_counter() - start
-            client.cluster.close()
     efficiency = walls[1] / (cores * walls[cores])
     return ([(f"`ehbfta tune`: {result.evaluations} evaluations (actuator, causal), one "
               "worker", walls[1], "s", ""),

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import os
 import signal
+import sys
 
 import numpy as np
 import pytest
@@ -81,13 +82,15 @@ def test_the_table_is_the_same_whatever_the_workers(actuator, builds, serial) ->
 
 @pytest.mark.slow
 def test_a_killed_worker_loses_no_row_and_duplicates_none(actuator, builds, serial) -> None:
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     model, _ = actuator
     expected = serial
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", silence_logs=50) as cluster, \
-            Client(cluster) as client:
+    with montecarlo.local_cluster(2) as cluster, Client(cluster) as client:
+        # forked from a server that imported them: a spawned worker holds none before a task
+        names = montecarlo.WORKER_MODULES  # (the function sent names no module of them)
+        preloaded = client.run(lambda names=names: [m for m in names if m in sys.modules])
+        assert list(preloaded.values()) == [list(names)] * 2, preloaded
         pids = list(client.run(os.getpid).values())
         killed: list[int] = []
 

@@ -523,33 +523,68 @@ def run_sweep(model: Model, sweep: Sweep, builds: str, scheduler: str | None = N
 def dask_client(scheduler: str | None = None, workers: int | None = None,
                 client: object | None = None) -> Iterator[Any]:
     """A Dask client: ``client`` as it is, else one of ``scheduler``'s, else of a new
-    LocalCluster of ``workers`` processes (one thread each), closed at the end; on an
-    interrupt its processes are killed instead (a graceful close waits seconds for every
-    worker).  Used by ``ehbfta sweep`` and ``ehbfta tune``."""
-    from dask.distributed import Client, LocalCluster
+    :func:`local_cluster` of ``workers`` processes, closed at the end (but on an interrupt).
+    Used by ``ehbfta sweep`` and ``ehbfta tune``."""
+    from dask.distributed import Client
 
     if client is not None:
         yield client
         return
-    if scheduler:
-        try:  # (the commands have tried the address already: this is for the API)
-            own = Client(scheduler, timeout="5s")
-        except (OSError, TimeoutError) as exc:
-            raise UserError(f"--scheduler {scheduler}: unreachable ({str(exc)[:120]}); "
-                            "allowed: the address of a running Dask scheduler") from None
-    else:
-        own = Client(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                  dashboard_address=":0", silence_logs=50))
-    try:
-        yield own
-    finally:
-        cluster = getattr(own, "cluster", None)
-        if processes.interrupted() or isinstance(sys.exc_info()[1], KeyboardInterrupt):
-            if cluster is not None:
-                processes.kill_tree([p.pid for p in _cluster_processes(cluster)])
+    with contextlib.ExitStack() as stack:
+        if scheduler:
+            try:  # (the commands have tried the address already: this is for the API)
+                own = Client(scheduler, timeout="5s")
+            except (OSError, TimeoutError) as exc:
+                raise UserError(f"--scheduler {scheduler}: unreachable ({str(exc)[:120]}); "
+                                "allowed: the address of a running Dask scheduler") from None
         else:
-            own.close()
-            if cluster is not None:
+            own = Client(stack.enter_context(local_cluster(workers)))
+        try:
+            yield own
+        finally:
+            if not _interrupted():
+                own.close()
+
+
+def _interrupted() -> bool:
+    """This process is being interrupted (a signal, or a KeyboardInterrupt propagating)."""
+    return processes.interrupted() or isinstance(sys.exc_info()[1], KeyboardInterrupt)
+
+
+WORKER_MODULES = ("distributed", "ehbfta.validate.montecarlo", "ehbfta.validate.tuning.search")
+"""What every worker of :func:`local_cluster` imports before its first task: its
+forkserver imports them once (about 1 s of CPU), not each worker on its own."""
+
+
+@contextlib.contextmanager
+def local_cluster(workers: int | None) -> Iterator[Any]:
+    """A LocalCluster of ``workers`` processes (one thread each; None: one per core),
+    closed at the end; on an interrupt its processes are killed instead (a graceful close
+    waits seconds for every worker).
+
+    Its workers are forked from one forkserver that has imported :data:`WORKER_MODULES`,
+    not spawned: a spawned worker imports numpy, casadi, sympy and distributed itself, and
+    Dask's own forkserver preloads only distributed and its dependencies
+    (tests/test_sweep.py took 27.7 s of CPU spawned, 22.0 s with Dask's preload)."""
+    import multiprocessing
+    import multiprocessing.forkserver
+
+    import dask
+    from dask.distributed import LocalCluster
+
+    # a server already running keeps its modules: Dask's list, set when a nanny starts a
+    # worker, applies only to a server that is not running yet
+    multiprocessing.set_forkserver_preload(list(WORKER_MODULES))
+    multiprocessing.forkserver.ensure_running()
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=50)
+        try:
+            yield cluster
+        finally:
+            if _interrupted():
+                processes.kill_tree([p.pid for p in _cluster_processes(cluster)])
+            else:
                 cluster.close()
 
 

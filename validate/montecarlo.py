@@ -563,9 +563,10 @@ def local_cluster(workers: int | None) -> Iterator[Any]:
     waits seconds for every worker).
 
     Its workers are forked from one forkserver that has imported :data:`WORKER_MODULES`,
-    not spawned: a spawned worker imports numpy, casadi, sympy and distributed itself, and
-    Dask's own forkserver preloads only distributed and its dependencies
-    (tests/test_sweep.py took 27.7 s of CPU spawned, 22.0 s with Dask's preload)."""
+    not spawned: a spawned worker imports distributed (0.6 s of CPU) and the sweep's
+    modules (numpy, casadi, sympy: 0.6 s more) itself, and Dask's own forkserver preloads
+    only distributed and its dependencies.  tests/test_sweep.py, every process sampled:
+    25.0-30.1 s of CPU spawned, 20.4-24.8 s forked (three runs each)."""
     import multiprocessing
     import multiprocessing.forkserver
 

@@ -28,7 +28,7 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 SCALE = 0.5
 """Device pixels per CSS pixel: the viewer lays out as in a 1400 x 900 window and is drawn
-at 700 x 450.  Software WebGL's time is its pixels: the legends test takes 10.3-12.4 s of
+at 700 x 450.  Software WebGL's time is its pixels: the legends test takes 10.2-12.4 s of
 CPU at scale 1 and 8.4-9.4 s at 0.5 (run alone, twice each).  Lengths in pixels below are
 scaled by it."""
 

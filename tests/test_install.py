@@ -20,10 +20,22 @@ ROOT = Path(__file__).resolve().parent.parent
 TYPED = ("ehbfta.api", "ehbfta.control", "ehbfta.options", "ehbfta.base.cache")
 
 
+LOCAL = {".git", ".venv", "build", "out", "ehbfta.egg-info", ".pytest_cache", ".ruff_cache"}
+"""What the checkout holds beside its sources (the venv, outputs, caches): not copied."""
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
+    """The wheel of the working tree, built from a copy of it: pip builds in the source
+    folder, and setuptools would leave ``build/lib`` (a stale copy of the package) and
+    ``build/bdist.*`` in the checkout, inside ehbfta's default build folder."""
+    import shutil
+
+    source = tmp_path_factory.mktemp("source") / "ehbfta"
+    shutil.copytree(ROOT, source, ignore=lambda folder, names: [
+        n for n in names if n == "__pycache__" or (Path(folder) == ROOT and n in LOCAL)])
     wheels = tmp_path_factory.mktemp("wheel")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", str(ROOT),
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", str(source),
                     "-w", str(wheels)], check=True, capture_output=True)
     return next(wheels.glob("ehbfta-*.whl"))
 

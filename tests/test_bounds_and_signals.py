@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 
 from ehbfta import cli
@@ -402,23 +403,16 @@ def test_the_web_viewer_listens_on_localhost_only(recording: Path) -> None:
 
 
 def _cpu_seconds(pid: int) -> float:
-    """User + system CPU time of a running process, from /proc."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    """User + system CPU time of a running process."""
+    times = psutil.Process(pid).cpu_times()
+    return times.user + times.system
 
 
 def _feeders(out: Path) -> list[int]:
     """Pids of the processes feeding a recording of ``out`` to a viewer."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        try:
-            command = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if b"ehbfta.validate.output.feeder" in command and any(
-                str(out).encode() in part for part in command):
-            found.append(int(entry.name))
-    return found
+    return [p.pid for p in psutil.process_iter(["cmdline"])
+            if "ehbfta.validate.output.feeder" in (p.info["cmdline"] or [])
+            and any(str(out) in part for part in p.info["cmdline"])]
 
 
 def test_the_web_viewers_server_idles_and_its_feeder_ends_with_it(recording: Path) -> None:

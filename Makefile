@@ -9,17 +9,15 @@ APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
 .PHONY: run test quick bench regen lint clean tools firmware-check
 
-# The packages' .pyc are written here, on every core (pip writes them one by one: the
-# install took 59 s, now 45 s), and must be: where PYTHONDONTWRITEBYTECODE is set, no later
-# process writes one, and each would compile sympy from source.  As with pip, a file that
-# does not compile is left to its import; unlike pip, the packages' own tests and
-# benchmarks, which nothing here imports, get none (2,000 of 7,300 files: 11 s, now 8 s).
+# uv installs (resolving, fetching and unpacking in parallel): a cold install took 40 s with
+# pip, 25 s with uv (2026-12-25, both from empty caches).  The packages' .pyc are written
+# here, on every core, and must be: where PYTHONDONTWRITEBYTECODE is set, no later process
+# writes one, and each would compile sympy from source.
+UV := uv==0.13.15
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile -e '.[dev]'
-	@$(BIN)/python -m compileall -q -j 0 -x '/(tests?|benchmarks)/' \
-	  "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" \
-	  >/dev/null || true
+	$(BIN)/python -m pip install -qq --disable-pip-version-check $(UV)
+	$(BIN)/uv pip install --quiet --python $(BIN)/python --compile-bytecode -e '.[dev]'
 	@touch $(STAMP)
 
 TOOLS := chromium:chromium+fonts-liberation cmake:cmake pkg-config:pkg-config g++:g++ \

@@ -20,6 +20,11 @@ $(STAMP): pyproject.toml
 	$(BIN)/uv pip install --quiet --python $(BIN)/python --compile-bytecode -e '.[dev]'
 	@touch $(STAMP)
 
+# The project's own modules are byte-compiled before a run (up-to-date ones are skipped), as
+# the installed packages were: where PYTHONDONTWRITEBYTECODE is set, each fresh process
+# (the suite starts about fifty) would compile them again, 0.3 s of CPU each.
+PYC := $(BIN)/python -m compileall -q -j 0 ehbfta derivation codegen validate
+
 TOOLS := chromium:chromium+fonts-liberation cmake:cmake pkg-config:pkg-config g++:g++ \
          arm-none-eabi-gcc:gcc-arm-none-eabi qemu-system-arm:qemu-system-arm
 # command:Debian packages (+ between them), for what the tests drive: the web viewer
@@ -40,12 +45,15 @@ tools:          ## Debian packages the tests drive, installed when missing
 	fi
 
 run: $(STAMP)   ## the main job on both presets (paper, actuator)
+	@$(PYC)
 	$(BIN)/ehbfta pipeline
 
 test: $(STAMP) tools  ## the whole test suite, one worker per core (a test file stays on one worker)
+	@$(PYC)
 	$(BIN)/python -m pytest -n auto --dist loadfile --no-loadscope-reorder
 
 quick: $(STAMP) tools ## the suite without the tests marked slow (the full pipeline, packaging, viewer)
+	@$(PYC)
 	$(BIN)/python -m pytest -n auto --dist loadfile --no-loadscope-reorder -m "not slow"
 
 bench: $(STAMP) ## speed targets; writes bench/results.md

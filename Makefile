@@ -9,6 +9,10 @@ APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
 .PHONY: run test quick bench regen lint clean tools firmware-check
 
+# Prerequisites are made two at a time: `make test` sets up the venv and installs the Debian
+# packages at once (a fresh machine: 35.6 s, against 45.2 s one after the other).
+MAKEFLAGS += --jobs=2
+
 # uv installs (resolving, fetching and unpacking in parallel): a cold install took 40 s with
 # pip, 25 s with uv (2026-12-25, both from empty caches).  The packages' .pyc are written
 # here, on every core, and must be: where PYTHONDONTWRITEBYTECODE is set, no later process

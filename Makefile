@@ -16,12 +16,14 @@ MAKEFLAGS += --jobs=2
 # uv installs (resolving, fetching and unpacking in parallel): a cold install took 40 s with
 # pip, 25 s with uv (2026-12-25, both from empty caches).  The packages' .pyc are written
 # here, on every core, and must be: where PYTHONDONTWRITEBYTECODE is set, no later process
-# writes one, and each would compile sympy from source.
+# writes one, and each would compile sympy from source.  uv's cache stays in the venv (its
+# files are hard links of the venv's), so `make clean` removes all that the set-up wrote.
 UV := uv==0.13.15
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -qq --disable-pip-version-check $(UV)
-	$(BIN)/uv pip install --quiet --python $(BIN)/python --compile-bytecode -e '.[dev]'
+	UV_CACHE_DIR=$(VENV)/.uv-cache $(BIN)/uv pip install --quiet --python $(BIN)/python \
+	  --compile-bytecode -e '.[dev]'
 	@touch $(STAMP)
 
 # The project's own modules are byte-compiled before a run (up-to-date ones are skipped), as

@@ -34,11 +34,6 @@ from ehbfta.validate.runner import run
 from .helpers import EXAMPLES, TABLES, run_cli
 
 PLANTS = ("pendulum", "flexible_joint", "gear_train_friction", "chain8")
-PIPELINE_PLANTS = ("pendulum", "flexible_joint", "chain8")
-"""The examples the pipeline test runs: all but gear_train_friction, whose run took 50 s of
-CPU against 30 s for the other three together (2026-12-25), four optimal-control problems
-most of it; what only it showed, that a gear train with friction replays as the optimiser
-predicted, is test_optimal.py's test_the_gear_train_with_friction_replays_as_predicted."""
 
 
 def _closed_loop(spec) -> dict:
@@ -86,15 +81,15 @@ def test_the_float32_c_computes_in_float() -> None:
 
 @pytest.fixture(scope="module")
 def examples_run(tmp_path_factory) -> tuple[Path, str]:
-    """``ehbfta pipeline`` with the examples of :data:`PIPELINE_PLANTS` (one run, one
-    report: none is the gear train): the output folder and the report.  In one process
-    (``--jobs 0``: the suite's workers fill the cores already, and one process compiles
-    each plant's benchmark knots once; the two-models test below runs this pipeline with
-    its pool, and test_validate.py's test_a_pools_workers_leave_nothing_in_tmpdir
-    benchmarks in the pool's workers)."""
+    """``ehbfta pipeline`` with every example (one run, one report: none is the gear
+    train): the output folder and the report.  In one process (``--jobs 0``: the suite's
+    workers fill the cores already, and one process compiles each plant's benchmark
+    knots once; the two-models test below runs this pipeline with its pool, and
+    test_validate.py's test_a_pools_workers_leave_nothing_in_tmpdir benchmarks in the
+    pool's workers)."""
     tmp = tmp_path_factory.mktemp("examples")
     out = tmp / "out"
-    result = run_cli("pipeline", *(a for name in PIPELINE_PLANTS
+    result = run_cli("pipeline", *(a for name in PLANTS
                                    for a in ("--model", EXAMPLES / f"{name}.toml")),
                      "--out", out, "--build", tmp / "build", "--jobs", "0", fresh=True)
     assert result.returncode == 0, result.stderr[-2000:]
@@ -102,7 +97,7 @@ def examples_run(tmp_path_factory) -> tuple[Path, str]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", PIPELINE_PLANTS)
+@pytest.mark.parametrize("name", PLANTS)
 def test_an_example_runs_through_the_pipeline(name: str, examples_run) -> None:
     """``ehbfta pipeline --model examples/NAME.toml``: exit 0, a report with the derived
     plant, the tracking of every experiment, the C against the derivation (agreeing) and
@@ -148,7 +143,8 @@ def test_an_example_runs_through_the_pipeline(name: str, examples_run) -> None:
                 assert max(own) >= 0.99 * float(causal), (e.name, cell)
         assert (causal != "—") == (e.continued is not None)
     # the flexible joint's rounded friction: its optimiser plans the swing to 0, and the
-    # true plant's replay misses by 0.003 rad (a feedback law beats that)
+    # true plant's replay misses by 0.003 rad (a feedback law beats that); the gear train
+    # with friction replays as predicted
     assert (MISSED in bounds) == (name == "flexible_joint")
 
 

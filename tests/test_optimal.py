@@ -9,18 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehbfta.base.names import TRANSIENT_S
 from ehbfta.codegen.library import build
-from ehbfta.derivation.model import load_model
 from ehbfta.derivation.spec import spec_of
 from ehbfta.validate import optimal, paper
-from ehbfta.validate.experiments import (
-    BY_NAME,
-    Experiment,
-    experiments_by_name,
-    ramp,
-    ramp_continued,
-)
+from ehbfta.validate.experiments import BY_NAME, Experiment, ramp, ramp_continued
 from ehbfta.validate.runner import run
 
 from .helpers import EXAMPLES
@@ -71,30 +63,6 @@ def test_replay_catches_a_wrong_plant_model(lib, limited, best) -> None:
     t = np.arange(len(x)) * limited.values["dt"]
     replayed = float(np.abs(x[:, 0] - SHORT.reference(t)[0]).max())
     assert replayed > 3 * predicted
-
-
-def test_the_gear_train_with_friction_replays_as_predicted(tmp_path: Path) -> None:
-    """The gear train with Coulomb friction (examples/gear_train_friction.toml) over its
-    Exp. 2 up to 1.6 s, past the first fold, where the load reverses and the rounded sign
-    flips: the benchmark's replay on the true plant is what the optimiser predicted
-    (within REPLAY_SHARE: 0.0784 against 0.0783 rad), and neither controller beats it.  The
-    same torques replayed on the plant without its friction (F_c = 0) miss by more than
-    REPLAY_SHARE (0.106 rad).  It was the pipeline test's run of the example that showed
-    this (tests/test_any_plant.py's PIPELINE_PLANTS), at 50 s of CPU."""
-    model = load_model(EXAMPLES / "gear_train_friction.toml")
-    spec, u_max = spec_of(model), model.plant.u_max
-    fold = dataclasses.replace(experiments_by_name(model)["exp2"], duration=1.6)
-    lib = build(spec, tmp_path / "build")
-    best = optimal.benchmark(lib, spec, fold, u_max)
-    assert best.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-    assert optimal.replays_as_predicted(best), best
-    for strategy in ("finite_time", "saturated"):
-        r = run(lib, spec, fold, strategy)
-        assert np.abs(r.e1[r.t >= TRANSIENT_S]).max() >= best.max_e1, strategy
-    frictionless = dataclasses.replace(spec, values=spec.values | {"F_c": 0.0})
-    replayed, _ = optimal._replayed(lib, frictionless, fold, best.u, optimal.Grid(best.knots))
-    missed = dataclasses.replace(best, max_e1=replayed)
-    assert not optimal.replays_as_predicted(missed), missed.max_e1
 
 
 def test_the_references_part_where_the_controller_can_tell_them_apart() -> None:

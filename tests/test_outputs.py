@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from ehbfta.base.files import MARKER, StagedFolder, write_files
+from ehbfta.base.files import MARKER, STAGING, StagedFolder, write_files
 from ehbfta.derivation.model import preset_path
 
 from .helpers import run_cli
@@ -440,6 +440,27 @@ def test_sigterm_leaves_no_staging_folder(tmp_path: Path) -> None:
     assert err.strip().splitlines()[-1] == "ehbfta: interrupted; nothing was written"
     assert "Traceback" not in err
     assert not out.exists() and not leftovers(tmp_path)
+
+
+@pytest.mark.parametrize("made", ["out", "the staging folder"])
+def test_an_interrupt_right_after_a_folder_is_made_leaves_nothing(made: str, tmp_path: Path,
+                                                                 monkeypatch) -> None:
+    """The signal of the test above can land just after a folder is made and before the
+    code that removes it on the way out knows of it (seen once in a loaded suite: out/ was
+    left, the staging folder in it).  Interrupted as soon as out/, or the staging folder in
+    it, exists, a staged run leaves neither."""
+    real = os.mkdir
+
+    def mkdir(path, *args, **kwargs) -> None:
+        real(path, *args, **kwargs)
+        name = Path(path).name
+        if (name == "out") if made == "out" else name.startswith(STAGING):
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "mkdir", mkdir)
+    with pytest.raises(KeyboardInterrupt), StagedFolder(tmp_path / "out"):
+        pass
+    assert not (tmp_path / "out").exists() and not leftovers(tmp_path)
 
 
 def test_an_interrupt_while_files_move_leaves_every_file_whole(tmp_path: Path,

@@ -42,6 +42,7 @@ import glob
 import hashlib
 import json
 import os
+import secrets
 import shutil
 import signal
 import stat
@@ -423,12 +424,12 @@ def _made(folder: Path) -> Iterator[None]:
     while not os.path.lexists(at):
         missing.append(at)
         at = at.parent
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"{folder}: cannot make the folder ({exc.strerror}); allowed: a "
-                          "folder this user may write") from None
-    try:
+    try:  # made inside the try: an interrupt right after the making still removes it
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"{folder}: cannot make the folder ({exc.strerror}); allowed: "
+                              "a folder this user may write") from None
         yield
     finally:
         for made in missing:  # the deepest first
@@ -493,12 +494,27 @@ def _staged(folder: Path, shown: Path, command: str, supersedes: Collection[str]
     """A staging folder inside ``folder`` (its lock held), whose files are placed
     (:func:`_place`) when the block succeeds; removed in any case."""
     _clean_stale(folder)
-    staging = None
-    try:
-        staging = Path(tempfile.mkdtemp(prefix=STAGING, dir=folder))
-        (staging / ".pid").write_text(str(os.getpid()))
+    with _scratch(folder) as staging:
         yield staging
         _place(folder, shown, staging, command, supersedes, option)
+
+
+@contextlib.contextmanager
+def _scratch(folder: Path) -> Iterator[Path]:
+    """A new staging folder in ``folder`` (mode 0700, this process's pid in its ``.pid``),
+    removed on the way out however the block ends.  Its name is chosen before it is made:
+    mkdtemp gives the name only after making the folder, and an interrupt in between left
+    it behind, and ``folder`` with it (seen once in a loaded suite)."""
+    staging = None
+    try:
+        while staging is None:
+            staging = folder / f"{STAGING}{secrets.token_hex(4)}"
+            try:
+                staging.mkdir(mode=0o700)
+            except FileExistsError:  # another's: not this block's to remove
+                staging = None
+        (staging / ".pid").write_text(str(os.getpid()))
+        yield staging
     finally:
         if staging is not None:
             shutil.rmtree(staging, ignore_errors=True)
@@ -545,11 +561,8 @@ def adopt(target: str | Path, names: Iterable[str], command: str,
             path = folder / rel
             if record.conflict(rel) is not None and path.is_file() and not path.is_symlink():
                 record.files[rel] = {"sha256": _digest(path), "command": command}
-        staging = Path(tempfile.mkdtemp(prefix=STAGING, dir=folder))
-        try:
+        with _scratch(folder) as staging:
             record.save(staging)
-        finally:
-            shutil.rmtree(staging, ignore_errors=True)
 
 
 class StagedFolder:

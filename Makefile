@@ -7,11 +7,11 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 APT    := $(shell [ "$$(id -u)" = 0 ] && echo apt-get || echo sudo apt-get)
 
-.PHONY: run test quick bench regen lint clean tools firmware-check
+.PHONY: run test quick bench regen lint clean tools setup firmware-check
 
-# Prerequisites are made two at a time: `make test` sets up the venv and installs the Debian
-# packages at once (a fresh machine: 35.6 s, against 45.2 s one after the other).
-MAKEFLAGS += --jobs=2
+# The suite's set-up: the venv and the Debian packages at once (a fresh machine: 35.6 s,
+# against 45.2 s one after the other); only these two, so that `make clean test` stays in order.
+SETUP := $(MAKE) --no-print-directory --jobs=2 setup
 
 # uv installs (resolving, fetching and unpacking in parallel): a cold install took 40 s with
 # pip, 25 s with uv (2026-12-25, both from empty caches).  The packages' .pyc are written
@@ -50,15 +50,20 @@ tools:          ## Debian packages the tests drive, installed when missing
 	    echo "could not install $$missing: install them (apt-get install $$missing)"; exit 1; }; \
 	fi
 
+setup: $(STAMP) tools  ## the venv and the Debian packages (make test and quick make it)
+	@:
+
 run: $(STAMP)   ## the main job on both presets (paper, actuator)
 	@$(PYC)
 	$(BIN)/ehbfta pipeline
 
-test: $(STAMP) tools  ## the whole test suite, one worker per core (a test file stays on one worker)
+test:  ## the whole test suite, one worker per core (a test file stays on one worker)
+	@$(SETUP)
 	@$(PYC)
 	$(BIN)/python -m pytest -n auto --dist loadfile --no-loadscope-reorder
 
-quick: $(STAMP) tools ## the suite without the tests marked slow (the full pipeline, packaging, viewer)
+quick: ## the suite without the tests marked slow (the full pipeline, packaging, viewer)
+	@$(SETUP)
 	@$(PYC)
 	$(BIN)/python -m pytest -n auto --dist loadfile --no-loadscope-reorder -m "not slow"
 

@@ -21,7 +21,14 @@ from pathlib import Path
 
 import pytest
 
-from ehbfta.base.files import MARKER, STAGING, StagedFolder, write_files
+from ehbfta.base.files import (
+    MARKER,
+    RESERVED,
+    STAGING,
+    StagedFolder,
+    check_folder,
+    write_files,
+)
 from ehbfta.derivation.model import preset_path
 
 from .helpers import run_cli
@@ -461,6 +468,25 @@ def test_an_interrupt_right_after_a_folder_is_made_leaves_nothing(made: str, tmp
     with pytest.raises(KeyboardInterrupt), StagedFolder(tmp_path / "out"):
         pass
     assert not (tmp_path / "out").exists() and not leftovers(tmp_path)
+
+
+def test_an_interrupt_right_after_the_write_probe_is_made_leaves_nothing(
+        tmp_path: Path, monkeypatch) -> None:
+    """The same for the file that tries whether a folder can be written: interrupted as
+    soon as it exists, it is deleted (tempfile.mkstemp, as it was made, left it)."""
+    real = os.open
+
+    def open_(path, *args, **kwargs) -> int:
+        fd = real(path, *args, **kwargs)
+        if Path(path).name.startswith(f"{RESERVED}probe-"):
+            os.close(fd)
+            raise KeyboardInterrupt
+        return fd
+
+    monkeypatch.setattr(os, "open", open_)
+    with pytest.raises(KeyboardInterrupt):
+        check_folder(tmp_path / "new")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_an_interrupt_while_files_move_leaves_every_file_whole(tmp_path: Path,

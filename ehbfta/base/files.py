@@ -46,7 +46,6 @@ import secrets
 import shutil
 import signal
 import stat
-import tempfile
 import threading
 from collections.abc import Collection, Iterable, Iterator, Mapping
 from pathlib import Path, PurePosixPath
@@ -75,11 +74,16 @@ class OutputError(UserError):
 
 
 def _probe(folder: Path) -> None:
-    """Create and delete a file in ``folder``: the only sure test of writability."""
+    """Create and delete a file in ``folder``: the only sure test of writability.  Its name
+    is chosen before it is made (as :func:`_scratch` chooses its folder's): an interrupt
+    right after the making still deletes it."""
+    probe = folder / f"{RESERVED}probe-{secrets.token_hex(8)}"
     try:
-        fd, name = tempfile.mkstemp(prefix=f"{RESERVED}probe-", dir=folder)
-        os.close(fd)
-        os.unlink(name)
+        try:
+            os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+        finally:
+            with contextlib.suppress(FileNotFoundError):
+                probe.unlink()
     except OSError as exc:
         raise OutputError(f"{folder}: cannot write there ({exc.strerror}); allowed: a "
                           "writable folder") from None

@@ -47,7 +47,7 @@ import shutil
 import signal
 import stat
 import threading
-from collections.abc import Collection, Iterable, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
 from pathlib import Path, PurePosixPath
 
 from ehbfta.base.errors import UserError
@@ -74,19 +74,38 @@ class OutputError(UserError):
 
 
 def _probe(folder: Path) -> None:
-    """Create and delete a file in ``folder``: the only sure test of writability.  Its name
-    is chosen before it is made (as :func:`_scratch` chooses its folder's): an interrupt
-    right after the making still deletes it."""
-    probe = folder / f"{RESERVED}probe-{secrets.token_hex(8)}"
+    """Create and delete a file in ``folder``: the only sure test of writability."""
     try:
-        try:
-            os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
-        finally:
-            with contextlib.suppress(FileNotFoundError):
-                probe.unlink()
+        with _made_new(folder, f"{RESERVED}probe-",
+                       lambda p: os.close(os.open(p, os.O_CREAT | os.O_EXCL | os.O_WRONLY,
+                                                  0o600)),
+                       lambda p: p.unlink(missing_ok=True)):
+            pass
     except OSError as exc:
         raise OutputError(f"{folder}: cannot write there ({exc.strerror}); allowed: a "
                           "writable folder") from None
+
+
+@contextlib.contextmanager
+def _made_new(folder: Path, prefix: str, make: Callable[[Path], None],
+              remove: Callable[[Path], None]) -> Iterator[Path]:
+    """``folder``/``prefix``+random, made by ``make`` (which must fail with FileExistsError
+    where the name is taken: another's, tried again), removed by ``remove`` on the way out
+    however the block ends.  The name is chosen before the making, so that an interrupt
+    right after it still removes what was made (mkdtemp and mkstemp give the name only
+    after making it: an interrupt in between left it, seen once in a loaded suite)."""
+    made = None
+    try:
+        while made is None:
+            made = folder / f"{prefix}{secrets.token_hex(4)}"
+            try:
+                make(made)
+            except FileExistsError:  # another's: not this block's to remove
+                made = None
+        yield made
+    finally:
+        if made is not None:
+            remove(made)
 
 
 def private_folder(variable: str) -> Path | None:
@@ -506,22 +525,11 @@ def _staged(folder: Path, shown: Path, command: str, supersedes: Collection[str]
 @contextlib.contextmanager
 def _scratch(folder: Path) -> Iterator[Path]:
     """A new staging folder in ``folder`` (mode 0700, this process's pid in its ``.pid``),
-    removed on the way out however the block ends.  Its name is chosen before it is made:
-    mkdtemp gives the name only after making the folder, and an interrupt in between left
-    it behind, and ``folder`` with it (seen once in a loaded suite)."""
-    staging = None
-    try:
-        while staging is None:
-            staging = folder / f"{STAGING}{secrets.token_hex(4)}"
-            try:
-                staging.mkdir(mode=0o700)
-            except FileExistsError:  # another's: not this block's to remove
-                staging = None
+    removed on the way out however the block ends (:func:`_made_new`)."""
+    with _made_new(folder, STAGING, lambda p: p.mkdir(mode=0o700),
+                   lambda p: shutil.rmtree(p, ignore_errors=True)) as staging:
         (staging / ".pid").write_text(str(os.getpid()))
         yield staging
-    finally:
-        if staging is not None:
-            shutil.rmtree(staging, ignore_errors=True)
 
 
 def write_files(out_dir: str | Path, files: Mapping[str, str | bytes],

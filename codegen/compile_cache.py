@@ -52,6 +52,17 @@ def entry(flags: Sequence[str], sources: Sequence[Path], suffix: str) -> Path | 
     return folder / f"{key.hexdigest()}{suffix}"
 
 
+def linked(flags: Sequence[str], parts: Sequence[Path | None], suffix: str) -> Path | None:
+    """Where the output of linking the objects kept at ``parts`` (their :func:`entry`) with
+    ``flags`` is kept, or None: an object without an entry."""
+    if not parts or any(part is None for part in parts):
+        return None
+    key = hashlib.sha256(" ".join(flags).encode())
+    for part in parts:
+        key.update(b"\0" + part.name.encode())  # type: ignore[union-attr]
+    return parts[0].parent / f"{key.hexdigest()}{suffix}"  # type: ignore[union-attr]
+
+
 def fetch(cached: Path | None, target: Path) -> bool:
     """Copy the cached output to ``target`` (whole, by a rename) if there is one."""
     if cached is None or not cached.is_file():

@@ -24,7 +24,7 @@ from ehbfta.base.names import DOUBLE, LIBRARY, BuildFolder
 from ehbfta.derivation.spec import Spec, to_json
 
 from .binding import BindingError, Library
-from .build import CompilerError, compile_command, compile_library
+from .build import OBJECTS, CompilerError, compile_command, compile_library
 from .emit import generate
 
 
@@ -149,8 +149,8 @@ def build(spec: Spec, path: str | Path) -> Library:
     files = generate(spec)
     command = " ".join(compile_command(Path(folder.sources.name), Path(folder.library.name)))
     with Lock(folder.path / "library", wait=True):
-        # what a killed build left (its staged sources, its half-compiled library)
-        for prefix in (f".{folder.sources.name}.", f".{LIBRARY}."):
+        # what a killed build left (its staged sources, objects, half-linked library)
+        for prefix in (f".{folder.sources.name}.", OBJECTS, f".{LIBRARY}."):
             remove_stale(folder.path, prefix)
         sha = _up_to_date(folder, files, command)
         if sha is not None:

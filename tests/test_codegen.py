@@ -509,40 +509,52 @@ def test_a_model_change_touches_only_the_functions_whose_math_changed(
 def test_the_compile_cache_copies_only_what_the_same_command_compiled(tmp_path: Path,
                                                                       monkeypatch) -> None:
     """A second compile of the same code is a copy, also from sources that differ only in
-    their comments (a generated file's header names the model's path); a changed source,
+    their comments (a generated file's header names the model's path); a changed source
+    compiles alone (the other's object is a copy) and the library links both; a changed
     header or flag compiles again; a cache folder others can write to is not used."""
-    import ehbfta.codegen.build as build_module
+    import ctypes
 
     cache = tmp_path / "cache"
     cache.mkdir(mode=0o700)
     monkeypatch.setenv(COMPILE_CACHE, str(cache))
+    compiled: list[str] = []  # the sources each compile (not a preprocessing) was given
+    real_popen = subprocess.Popen  # subprocess.run starts one too
+
+    def popen(command: list[str], **kwargs) -> subprocess.Popen:
+        if "-E" not in command:
+            compiled.extend(Path(a).name for a in command if a.endswith(".c"))
+        return real_popen(command, **kwargs)
+
+    monkeypatch.setattr(subprocess, "Popen", popen)
     src = tmp_path / "src"
     src.mkdir()
     (src / "a.h").write_text("#define ONE 1\n")
     (src / "a.c").write_text('/* from /home/x.toml */\n#include "a.h"\n'
                              "int f(void) { return ONE; }\n")
-    first = compile_library(src, tmp_path / "b1", sources=("a.c",))
-    assert len(list(cache.glob("*.so"))) == 1
+    (src / "b.c").write_text("int g(void) { return 10; }\n")
+
+    def built(folder: str, cflags: str = "-O2") -> Path:
+        compiled.clear()
+        return compile_library(src, tmp_path / folder, cflags=cflags, sources=("a.c", "b.c"))
+
+    first = built("b1")
+    assert sorted(compiled) == ["a.c", "b.c"] and len(list(cache.glob("*.so"))) == 1
     (src / "a.c").write_text('/* from /tmp/y.toml */\n#include "a.h"\n'
                              "int f(void) { return ONE; }\n")
-    real_run = build_module.subprocess.run
-
-    def preprocess_only(command: list[str], **kwargs):
-        assert "-E" in command, "compiled again"
-        return real_run(command, **kwargs)
-
-    monkeypatch.setattr(build_module.subprocess, "run", preprocess_only)
-    again = compile_library(src, tmp_path / "b2", sources=("a.c",))
-    assert again.read_bytes() == first.read_bytes()
-    monkeypatch.undo()
-    monkeypatch.setenv(COMPILE_CACHE, str(cache))
+    assert built("b2").read_bytes() == first.read_bytes() and compiled == []
+    (src / "b.c").write_text("int g(void) { return 20; }\n")
+    third = ctypes.CDLL(str(built("b3")))
+    assert compiled == ["b.c"] and (third.f(), third.g()) == (1, 20)
     (src / "a.h").write_text("#define ONE 2\n")
-    compile_library(src, tmp_path / "b3", sources=("a.c",))
-    compile_library(src, tmp_path / "b4", cflags="-O0", sources=("a.c",))
-    assert len(list(cache.glob("*.so"))) == 3
+    built("b4")
+    assert compiled == ["a.c"]
+    built("b5", "-O0")
+    assert sorted(compiled) == ["a.c", "b.c"] and len(list(cache.glob("*.so"))) == 4
+    kept = sorted(cache.iterdir())
     cache.chmod(0o777)
-    compile_library(src, tmp_path / "b5", cflags="-O1", sources=("a.c",))
-    assert len(list(cache.glob("*.so"))) == 3  # not written to (nor read from)
+    built("b6", "-O1")
+    assert sorted(compiled) == ["a.c", "b.c"] and sorted(cache.iterdir()) == kept
+    assert not [p for p in tmp_path.glob("b*/.*")]  # no objects or partial library left
 
 
 def test_the_compiler_wrapper_copies_what_the_same_command_compiled(tmp_path: Path,

@@ -518,8 +518,9 @@ def test_an_interrupt_while_files_move_leaves_every_file_whole(tmp_path: Path,
 
 
 def test_a_killed_builds_staging_is_removed(tmp_path: Path, paper_model, monkeypatch) -> None:
-    """Before: SIGKILL during a compile left `.generated.<pid>` (and `.libehb.so.<pid>`)
-    for good.  The next build of the folder removes them (whatever its compile does)."""
+    """Before: SIGKILL during a compile left `.generated.<pid>` (and `.libehb.so.<pid>`,
+    `.objects.<pid>`) for good.  The next build of the folder removes them (whatever its
+    compile does); a failed compile leaves no objects of its own."""
     from ehbfta.codegen.build import CompilerError
     from ehbfta.codegen.library import build
     from ehbfta.derivation.spec import spec_of
@@ -529,12 +530,15 @@ def test_a_killed_builds_staging_is_removed(tmp_path: Path, paper_model, monkeyp
     (tmp_path / f".generated.{dead}").mkdir()
     (tmp_path / f".generated.{dead}" / "ehb_api.c").write_text("half\n")
     (tmp_path / f".libehb.so.{dead}").write_text("half\n")
+    (tmp_path / f".objects.{dead}").mkdir()
+    (tmp_path / f".objects.{dead}" / "ehb_api.o").write_text("half\n")
     (tmp_path / ".generated.notapid").mkdir()  # not of this form: left alone
     monkeypatch.setenv("CC", "false")  # a compiler that fails at once: no need to compile
     with pytest.raises(CompilerError):
         build(spec_of(paper_model), tmp_path)
     assert not (tmp_path / f".generated.{dead}").exists()
     assert not (tmp_path / f".libehb.so.{dead}").exists()
+    assert not list(tmp_path.glob(".objects.*"))
     assert (tmp_path / ".generated.notapid").exists()
 
 

@@ -70,13 +70,32 @@ class CasadiCode:
 
 
 def casadi_code(spec: Spec) -> CasadiCode:
-    """Prepare ``spec`` once and build the functions of every precision from it."""
+    """Prepare ``spec`` once and convert the controllers and the plant from sympy once:
+    every precision's are those expressions under its prefix (its C is rewritten to float
+    later, :func:`~.emit.single_precision`); the observer's and the planner's functions,
+    built of casadi matrices and nested functions, are built for each.  In file order."""
     prepared = prepare(spec)
     design = planner_design(spec) if spec.planned is not None else None  # once, both precisions
+    converted = build_functions(prepared)
+
+    def functions(prefix: str) -> list[ca.Function]:
+        observer = observer_functions(spec.observer, prefix) if spec.observer else ()
+        return [*(renamed(f, prefix) for f in converted), *observer,
+                *planned_functions(spec, design, prefix)]
     return CasadiCode(prepared, sizes(spec, prepared),
-                      {p.name: [*build_functions(prepared, p.prefix),
-                                *planned_functions(spec, design, p.prefix)]
-                       for p in PRECISIONS.values()})
+                      {p.name: functions(p.prefix) for p in PRECISIONS.values()})
+
+
+def renamed(f: ca.Function, prefix: str) -> ca.Function:
+    """The function ``f`` of the double build (its name's prefix DOUBLE.prefix) under
+    ``prefix``: its own expressions, not converted from sympy again."""
+    if prefix == DOUBLE.prefix:
+        return f
+    if not (f.is_a("SXFunction") and f.name().startswith(f"{DOUBLE.prefix}_")):
+        raise ValueError(f"{f.name()}: not an SX function of the double build")
+    args = f.sx_in()
+    return ca.Function(prefix + f.name()[len(DOUBLE.prefix):], args, f.call(args),
+                       f.name_in(), f.name_out(), OPTIONS)
 
 
 def _bind(symbols: tuple[sp.Symbol, ...], vector: ca.SX) -> dict[sp.Symbol, ca.SX]:
@@ -261,8 +280,8 @@ def _input(o: ObserverSpec) -> sp.Symbol:
 
 
 def build_functions(prepared: Prepared, prefix: str = DOUBLE.prefix) -> list[ca.Function]:
-    """Every generated function of the prepared spec, in the order they appear in the C
-    file."""
+    """The functions converted from the prepared spec's sympy expressions, in the order
+    they appear in the C file (the observer's follow them, :func:`observer_functions`)."""
     spec = prepared.spec
     n_x, n_c = len(spec.plant.states), len(spec.strategies[FINITE_TIME].states)
     plant = plant_step(prepared.spec.plant, prefix)
@@ -274,8 +293,6 @@ def build_functions(prepared: Prepared, prefix: str = DOUBLE.prefix) -> list[ca.
         name = f"{prefix}_{SHORT[strategy]}"
         update, init = controller_functions(s, name)
         functions += [update, init, closed_loop_step(update, plant, name, n_x, n_c)]
-    if spec.observer is not None:
-        functions += observer_functions(spec.observer, prefix)
     return functions
 
 

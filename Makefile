@@ -15,15 +15,19 @@ SETUP := $(MAKE) --no-print-directory --jobs=2 setup
 
 # uv installs (resolving, fetching and unpacking in parallel): a cold install took 40 s with
 # pip, 25 s with uv (2026-12-25, both from empty caches).  The packages' .pyc are written
-# here, on every core, and must be: where PYTHONDONTWRITEBYTECODE is set, no later process
-# writes one, and each would compile sympy from source.  uv's cache stays in the venv (its
-# files are hard links of the venv's), so `make clean` removes all that the set-up wrote.
+# next, on every core, and must be: where PYTHONDONTWRITEBYTECODE is set, no later process
+# writes one, and each would compile sympy from source.  Not those of the packages' own
+# test suites, which nothing imports (a quarter of the files: 11.9 s against 18.1 s for
+# all of them, 16 s by uv's --compile-bytecode).  uv's cache stays in the venv (its files
+# are hard links of the venv's), so `make clean` removes all that the set-up wrote.
 UV := uv==0.13.15
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -qq --disable-pip-version-check $(UV)
 	UV_CACHE_DIR=$(VENV)/.uv-cache $(BIN)/uv pip install --quiet --python $(BIN)/python \
-	  --compile-bytecode -e '.[dev]'
+	  -e '.[dev]'
+	$(BIN)/python -m compileall -q -j 0 -x 'site-packages/.*/tests/' \
+	  "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')"
 	@touch $(STAMP)
 
 # The project's own modules are byte-compiled before a run (up-to-date ones are skipped), as

@@ -329,16 +329,10 @@ def test_an_up_to_date_build_is_loaded_not_compiled_again(paper_model, tmp_path:
         assert first.st_ino == before
 
 
-def _count_under_lock(folder: str, times: int) -> None:
-    counter = Path(folder) / "count"
-    for _ in range(times):
-        with Lock(Path(folder) / "build", wait=True):
-            n = int(counter.read_text()) if counter.exists() else 0
-            counter.write_text(str(n + 1))
-
-
 def test_the_lock_excludes_and_leaves_nothing_behind(tmp_path: Path) -> None:
     import multiprocessing
+
+    from .lock_counter import count_under_lock
 
     with Lock(tmp_path / "out"):
         assert (tmp_path / ".out.lock").exists()
@@ -346,7 +340,7 @@ def test_the_lock_excludes_and_leaves_nothing_behind(tmp_path: Path) -> None:
     # four processes, read-modify-write under the lock: no update may be lost although
     # every release unlinks the file the others are waiting on
     ctx = multiprocessing.get_context("spawn")
-    workers = [ctx.Process(target=_count_under_lock, args=(str(tmp_path), 100))
+    workers = [ctx.Process(target=count_under_lock, args=(str(tmp_path), 100))
                for _ in range(4)]
     for w in workers:
         w.start()

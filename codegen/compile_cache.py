@@ -55,12 +55,13 @@ def entry(flags: Sequence[str], sources: Sequence[Path], suffix: str) -> Path | 
 def linked(flags: Sequence[str], parts: Sequence[Path | None], suffix: str) -> Path | None:
     """Where the output of linking the objects kept at ``parts`` (their :func:`entry`) with
     ``flags`` is kept, or None: an object without an entry."""
-    if not parts or any(part is None for part in parts):
+    kept = [part for part in parts if part is not None]
+    if not kept or len(kept) != len(parts):
         return None
     key = hashlib.sha256(" ".join(flags).encode())
-    for part in parts:
-        key.update(b"\0" + part.name.encode())  # type: ignore[union-attr]
-    return parts[0].parent / f"{key.hexdigest()}{suffix}"  # type: ignore[union-attr]
+    for part in kept:
+        key.update(b"\0" + part.name.encode())
+    return kept[0].parent / f"{key.hexdigest()}{suffix}"
 
 
 def fetch(cached: Path | None, target: Path) -> bool:

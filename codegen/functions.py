@@ -279,10 +279,11 @@ def _input(o: ObserverSpec) -> sp.Symbol:
     return next(iter(found)) if found else sp.Symbol("u", real=True)
 
 
-def build_functions(prepared: Prepared, prefix: str = DOUBLE.prefix) -> list[ca.Function]:
-    """The functions converted from the prepared spec's sympy expressions, in the order
-    they appear in the C file (the observer's follow them, :func:`observer_functions`)."""
-    spec = prepared.spec
+def build_functions(prepared: Prepared) -> list[ca.Function]:
+    """The functions of the double build converted from the prepared spec's sympy
+    expressions, in the order they appear in the C file (the observer's follow them,
+    :func:`observer_functions`)."""
+    spec, prefix = prepared.spec, DOUBLE.prefix
     n_x, n_c = len(spec.plant.states), len(spec.strategies[FINITE_TIME].states)
     plant = plant_step(prepared.spec.plant, prefix)
     functions = [prepare_function(prepared.controller, f"{prefix}_controller_prepare",

@@ -139,6 +139,26 @@ def test_static_state_check_catches_a_counter(tmp_path: Path) -> None:
     assert len(writable_symbols(source, tmp_path)) == 1
 
 
+def test_the_float32_functions_are_the_double_expressions_renamed() -> None:
+    """The controllers are converted from sympy once (casadi_code): ``renamed`` gives an SX
+    function of the double build the float32 prefix, with its names and its expressions;
+    a function of nested functions (the observer's), which it would inline (other C),
+    is refused."""
+    import casadi as ca
+
+    from ehbfta.codegen.functions import renamed
+
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("ehb_square", [x], [x * x], ["x"], ["y"])
+    g = renamed(f, "ehb_f32")
+    assert (g.name(), g.name_in(), g.name_out()) == ("ehb_f32_square", ["x"], ["y"])
+    assert np.array_equal(np.asarray(g([2.0, 3.0])), np.asarray(f([2.0, 3.0])))
+    assert renamed(f, "ehb") is f
+    m = ca.MX.sym("m", 2)
+    with pytest.raises(ValueError, match="not an SX function"):
+        renamed(ca.Function("ehb_nested", [m], [f(m)]), "ehb_f32")
+
+
 def test_single_precision_really_is_single(built: Built, tmp_path: Path) -> None:
     src = built.folder / "ehb_controller_f32.c"
     obj = tmp_path / "f32.o"

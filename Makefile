@@ -17,8 +17,9 @@ SETUP := $(MAKE) --no-print-directory --jobs=2 setup
 # pip, 25 s with uv (2026-12-25, both from empty caches).  The packages' .pyc are written
 # next, on every core, and must be: where PYTHONDONTWRITEBYTECODE is set, no later process
 # writes one, and each would compile sympy from source.  Not those of the packages' own
-# test suites, which nothing imports (a quarter of the files: 11.9 s against 18.1 s for
-# all of them, 16 s by uv's --compile-bytecode).  uv's cache stays in the venv (its files
+# tests and benchmarks, which nothing imports (a quarter of the files: 11.9 s against
+# 18.1 s for all of them, 16 s by uv's --compile-bytecode); a file that does not compile
+# is left to its import, as pip and uv leave it.  uv's cache stays in the venv (its files
 # are hard links of the venv's), so `make clean` removes all that the set-up wrote.
 UV := uv==0.13.15
 $(STAMP): pyproject.toml
@@ -26,8 +27,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -qq --disable-pip-version-check $(UV)
 	UV_CACHE_DIR=$(VENV)/.uv-cache $(BIN)/uv pip install --quiet --python $(BIN)/python \
 	  -e '.[dev]'
-	$(BIN)/python -m compileall -q -j 0 -x 'site-packages/.*/tests/' \
-	  "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')"
+	@$(BIN)/python -m compileall -q -j 0 -x 'site-packages/.*/(tests?|benchmarks)/' \
+	  "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" \
+	  >/dev/null || true
 	@touch $(STAMP)
 
 # The project's own modules are byte-compiled before a run (up-to-date ones are skipped), as
